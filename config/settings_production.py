@@ -1,0 +1,67 @@
+"""Production settings: ``DJANGO_SETTINGS_MODULE=config.settings_production``.
+
+Everything of ``config.settings``, hardened for a server that participants reach over the
+internet: DEBUG off, ``SECRET_KEY`` required, cookies only over HTTPS, HSTS, HTTPS redirect, static
+files compressed and fingerprinted (served by WhiteNoise), and a cache that every gunicorn worker
+shares (the participant-code rate limit counts there).
+
+Environment:
+- ``SECRET_KEY`` (required), ``ALLOWED_HOSTS`` (as in ``config.settings``);
+- ``SECURE_SSL_REDIRECT`` (default true): redirect plain HTTP to HTTPS; turn off only when a proxy
+  in front already does so;
+- ``BEHIND_PROXY`` (default false): trust the proxy's ``X-Forwarded-Proto: https`` header, for a
+  TLS-terminating proxy (nginx, a load balancer) in front of gunicorn;
+- ``SECURE_HSTS_SECONDS`` (default one year), ``CSRF_TRUSTED_ORIGINS`` (comma-separated origins).
+"""
+from __future__ import annotations
+
+import os
+
+from django.core.exceptions import ImproperlyConfigured
+
+from config import settings as _base
+
+# A settings module is read as module globals: take every setting of the base explicitly by name
+# (not a star import), then override below.
+globals().update({name: value for name, value in vars(_base).items() if name.isupper()})
+env_bool = _base.env_bool
+
+DEBUG = False
+SECRET_KEY = os.environ.get("SECRET_KEY", "")
+if len(SECRET_KEY) < 50 or SECRET_KEY.startswith("dev-only-insecure"):
+    raise ImproperlyConfigured(
+        "SECRET_KEY must be set in the environment to a random string of at least 50 characters "
+        "for production, e.g. python -c 'import secrets; print(secrets.token_urlsafe(50))'"
+    )
+
+SESSION_COOKIE_SECURE = True
+CSRF_COOKIE_SECURE = True
+SESSION_COOKIE_HTTPONLY = True
+SESSION_COOKIE_SAMESITE = "Lax"
+CSRF_COOKIE_SAMESITE = "Lax"
+SECURE_SSL_REDIRECT = env_bool("SECURE_SSL_REDIRECT", True)
+if env_bool("BEHIND_PROXY", False):
+    SECURE_PROXY_SSL_HEADER = ("HTTP_X_FORWARDED_PROTO", "https")
+SECURE_HSTS_SECONDS = int(os.environ.get("SECURE_HSTS_SECONDS", str(365 * 24 * 3600)))
+SECURE_HSTS_INCLUDE_SUBDOMAINS = env_bool("SECURE_HSTS_INCLUDE_SUBDOMAINS", True)
+# The preload directive only permits submitting the domain to the browsers' list; it submits nothing.
+SECURE_HSTS_PRELOAD = env_bool("SECURE_HSTS_PRELOAD", True)
+SECURE_CONTENT_TYPE_NOSNIFF = True
+SECURE_REFERRER_POLICY = "same-origin"
+X_FRAME_OPTIONS = "DENY"
+CSRF_TRUSTED_ORIGINS = [o.strip() for o in os.environ.get("CSRF_TRUSTED_ORIGINS", "").split(",") if o.strip()]
+
+# WhiteNoise serves collected static files, compressed and with content hashes in their names.
+STORAGES = {
+    **_base.STORAGES,
+    "staticfiles": {"BACKEND": "whitenoise.storage.CompressedManifestStaticFilesStorage"},
+}
+
+# One cache for all gunicorn workers (a per-process LocMemCache would let a guesser spread
+# attempts over workers). The table is made by ``createcachetable`` (bin/serve runs it).
+CACHES = {
+    "default": {
+        "BACKEND": "django.core.cache.backends.db.DatabaseCache",
+        "LOCATION": "django_cache",
+    }
+}

@@ -1,0 +1,91 @@
+"""Participant codes cannot be enumerated: unknown codes are counted per client IP and refused.
+
+A participant link carries an unguessable code (``secrets``), but a guesser could still try many.
+``limit_code_guesses`` wraps every view that looks a participant up by its code: each lookup that
+finds no participant (the view raises ``Http404`` or answers 404) counts against the client's IP
+in Django's cache; once an IP has ``CODE_GUESS_LIMIT`` misses within ``CODE_GUESS_WINDOW`` seconds,
+its further requests to these views get 429 until the window ends, whatever code they carry.
+Every miss and every refusal is logged (logger ``study.security``) with the IP and the code tried.
+
+The cache must be shared by all server processes for the count to hold (production settings use
+the database cache). Settings: ``CODE_GUESS_LIMIT`` (default 20), ``CODE_GUESS_WINDOW`` (default
+600 s), ``CODE_GUESS_PROXY_HOPS`` (default 0: trust ``REMOTE_ADDR``; n: the n-th address from the
+right of ``X-Forwarded-For``, as set by n trusted proxies).
+"""
+from __future__ import annotations
+
+import functools
+import logging
+from typing import Callable
+
+from django.conf import settings
+from django.core.cache import cache
+from django.http import Http404, HttpRequest, HttpResponse
+
+logger = logging.getLogger("study.security")
+
+DEFAULT_LIMIT = 20
+DEFAULT_WINDOW = 600  # seconds
+
+
+def client_ip(request: HttpRequest) -> str:
+    """The client's address: ``REMOTE_ADDR``, or behind ``CODE_GUESS_PROXY_HOPS`` trusted proxies
+    the address the outermost of them saw (the right-most entries of X-Forwarded-For are theirs)."""
+    hops = int(getattr(settings, "CODE_GUESS_PROXY_HOPS", 0))
+    if hops > 0:
+        forwarded = [a.strip() for a in request.META.get("HTTP_X_FORWARDED_FOR", "").split(",") if a.strip()]
+        if len(forwarded) >= hops:
+            return forwarded[-hops]
+    return request.META.get("REMOTE_ADDR", "unknown")
+
+
+def _key(ip: str) -> str:
+    return f"study:code-guesses:{ip}"
+
+
+def guesses(ip: str) -> int:
+    """Misses counted for ``ip`` in the current window."""
+    return int(cache.get(_key(ip), 0))
+
+
+def record_miss(ip: str) -> int:
+    """Count one unknown code for ``ip``; the window starts at the first miss. Returns the count."""
+    window = int(getattr(settings, "CODE_GUESS_WINDOW", DEFAULT_WINDOW))
+    key = _key(ip)
+    cache.add(key, 0, timeout=window)
+    try:
+        return cache.incr(key)
+    except ValueError:  # expired between add and incr
+        cache.set(key, 1, timeout=window)
+        return 1
+
+
+def limit_code_guesses(view: Callable[..., HttpResponse]) -> Callable[..., HttpResponse]:
+    """Decorate a view whose URL carries a participant ``code``: count its 404s per IP, refuse
+    with 429 (and a ``Retry-After``) once the IP is over the limit."""
+
+    @functools.wraps(view)
+    def wrapped(request: HttpRequest, *args, **kwargs) -> HttpResponse:
+        ip = client_ip(request)
+        code = str(kwargs.get("code", ""))[:64]
+        limit = int(getattr(settings, "CODE_GUESS_LIMIT", DEFAULT_LIMIT))
+        if guesses(ip) >= limit:
+            logger.warning("participant code guessing: refused %s (over %d unknown codes), tried %r", ip, limit, code)
+            response = HttpResponse(
+                "Too many unknown participant links from your address. Please wait and check the link you were given.",
+                status=429, content_type="text/plain; charset=utf-8",
+            )
+            response["Retry-After"] = str(int(getattr(settings, "CODE_GUESS_WINDOW", DEFAULT_WINDOW)))
+            return response
+        try:
+            response = view(request, *args, **kwargs)
+        except Http404:
+            count = record_miss(ip)
+            logger.warning("participant code guessing: unknown code %r from %s (%d in window)", code, ip, count)
+            raise
+        if response.status_code == 404:
+            count = record_miss(ip)
+            logger.warning("participant code guessing: unknown code %r from %s (%d in window)", code, ip, count)
+        return response
+
+    return wrapped
