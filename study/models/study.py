@@ -1,0 +1,129 @@
+"""A study (its protocol settings and robot) and its participants."""
+from __future__ import annotations
+
+import re
+import secrets
+
+from django.conf import settings
+from django.core.exceptions import ValidationError
+from django.db import models
+
+from study import protocol
+
+# Unambiguous lower-case letters and digits: codes are read aloud and typed from paper.
+CODE_ALPHABET = "abcdefghjkmnpqrstuvwxyz23456789"
+CODE_LENGTH = 20  # 31**20 ~ 2**99: not enumerable
+COMPLETION_ALPHABET = "ABCDEFGHJKMNPQRSTUVWXYZ23456789"
+COMPLETION_LENGTH = 10
+ROBOT_ADDRESS_RE = re.compile(r"^(virtual|tcp://[A-Za-z0-9.\-\[\]:]+:\d{1,5})$")
+
+
+def new_participant_code() -> str:
+    return "".join(secrets.choice(CODE_ALPHABET) for _ in range(CODE_LENGTH))
+
+
+def new_completion_code() -> str:
+    return "".join(secrets.choice(COMPLETION_ALPHABET) for _ in range(COMPLETION_LENGTH))
+
+
+def new_seed() -> int:
+    return secrets.randbelow(2**31)
+
+
+def validate_robot_address(value: str) -> None:
+    if not ROBOT_ADDRESS_RE.match(value or ""):
+        raise ValidationError(
+            "%(value)r is not a robot address: expected 'virtual' or 'tcp://HOST:PORT'",
+            code="robot_address", params={"value": value},
+        )
+
+
+def validate_counts(value: dict) -> None:
+    try:
+        protocol.Protocol.from_overrides(value)
+    except ValueError as exc:
+        raise ValidationError(str(exc), code="counts") from None
+
+
+class Study(models.Model):
+    """One run of the protocol: its seed, robot, counts and consent text."""
+
+    name = models.SlugField(max_length=100, unique=True)
+    owner = models.ForeignKey(settings.AUTH_USER_MODEL, on_delete=models.PROTECT, related_name="studies")
+    seed = models.BigIntegerField(default=new_seed, help_text="Seed of every participant's randomisation plan.")
+    robot_address = models.CharField(
+        max_length=200, default="virtual", validators=[validate_robot_address],
+        help_text="'virtual' (the Pepper in the participant's browser) or 'tcp://HOST:PORT' (NAOqi).",
+    )
+    counts = models.JSONField(
+        default=dict, blank=True, validators=[validate_counts],
+        help_text="Overrides of the protocol's counts, e.g. {\"godspeed_animations\": 9}; empty = the paper's.",
+    )
+    consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT)
+    protocol_version = models.CharField(max_length=50, default=protocol.PROTOCOL_VERSION)
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["name"]
+        verbose_name_plural = "studies"
+
+    def __str__(self) -> str:
+        return self.name
+
+    @property
+    def protocol(self) -> protocol.Protocol:
+        """The protocol with this study's count overrides applied."""
+        return protocol.Protocol.from_overrides(self.counts)
+
+    @property
+    def uses_server_robot(self) -> bool:
+        """True when the server drives a robot (NAOqi) instead of the browser's virtual Pepper."""
+        return self.robot_address != "virtual"
+
+
+class Participant(models.Model):
+    """One participant link. ``step`` indexes ``plan["steps"]``; the plan is drawn at Start."""
+
+    class Status(models.TextChoices):
+        NEW = "new", "not started"
+        STARTED = "started", "in progress"
+        COMPLETED = "completed", "completed"
+
+    class Sex(models.TextChoices):
+        F = "F", "Female"
+        M = "M", "Male"
+        X = "X", "Other or not disclosed"
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="participants")
+    code = models.CharField(max_length=40, unique=True, default=new_participant_code, editable=False)
+    completion_code = models.CharField(max_length=20, default=new_completion_code, editable=False)
+    plan = models.JSONField(default=dict, blank=True, help_text="The randomisation plan (study.plan).")
+    status = models.CharField(max_length=10, choices=Status.choices, default=Status.NEW)
+    step = models.PositiveIntegerField(default=0, help_text="Index of the current step in plan['steps'].")
+    created_at = models.DateTimeField(auto_now_add=True)
+    started_at = models.DateTimeField(null=True, blank=True)
+    completed_at = models.DateTimeField(null=True, blank=True)
+    last_seen_at = models.DateTimeField(null=True, blank=True, help_text="Last request or heartbeat.")
+    consented_at = models.DateTimeField(null=True, blank=True)
+    sex = models.CharField(max_length=1, choices=Sex.choices, blank=True)
+    age = models.PositiveSmallIntegerField(null=True, blank=True)
+    robot_experience = models.PositiveSmallIntegerField(null=True, blank=True, help_text="0-10, self-rated.")
+    excluded = models.BooleanField(default=False)
+    exclusion_reason = models.TextField(blank=True)
+
+    class Meta:
+        ordering = ["study", "created_at", "id"]
+        indexes = [models.Index(fields=["study", "status"])]
+
+    def __str__(self) -> str:
+        return self.code
+
+    @property
+    def steps(self) -> list[dict]:
+        return self.plan.get("steps", [])
+
+    @property
+    def current_step(self) -> dict | None:
+        """The step the participant is on (a dict of study.protocol.Step fields), None before Start."""
+        steps = self.steps
+        return steps[self.step] if self.status != self.Status.NEW and self.step < len(steps) else None

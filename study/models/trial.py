@@ -1,0 +1,93 @@
+"""What each participant was shown and what they answered."""
+from __future__ import annotations
+
+from django.db import models
+
+from study.models.stimulus import Stimulus
+from study.models.study import Participant
+
+PART_CHOICES = [("A", "Part A"), ("practice", "Practice"), ("B", "Part B"), ("C", "Part C")]
+SET_CHOICES = [("designed", "designed"), ("generated", "generated"), ("", "")]
+
+
+class Presentation(models.Model):
+    """One animation in one participant's plan (``presentations.csv``)."""
+
+    participant = models.ForeignKey(Participant, on_delete=models.CASCADE, related_name="presentations")
+    part = models.CharField(max_length=10, choices=PART_CHOICES)
+    set = models.CharField(max_length=10, choices=SET_CHOICES, blank=True)
+    position = models.PositiveSmallIntegerField(help_text="1-based order within the part (and set).")
+    stimulus = models.ForeignKey(Stimulus, on_delete=models.PROTECT, related_name="presentations")
+
+    class Meta:
+        ordering = ["participant", "id"]
+        constraints = [
+            models.UniqueConstraint(fields=["participant", "part", "set", "position"], name="presentation_once"),
+        ]
+
+
+class Trial(models.Model):
+    """A Godspeed trial (watch a set of animations, then the questionnaire) or a rating trial
+    (one animation: sliders, then the two Likert items). Created when the participant starts.
+
+    Timestamps are the server's (UTC). ``*_touch_ms``: milliseconds from the moment the slider view
+    was shown to the first touch of that slider (the browser's clock); ``*_first``: its value then.
+    """
+
+    class Kind(models.TextChoices):
+        GODSPEED = "godspeed"
+        RATING = "rating"
+
+    participant = models.ForeignKey(Participant, on_delete=models.CASCADE, related_name="trials")
+    kind = models.CharField(max_length=10, choices=Kind.choices)
+    part = models.CharField(max_length=10, choices=PART_CHOICES)
+    set = models.CharField(max_length=10, choices=SET_CHOICES, blank=True)
+    position = models.PositiveSmallIntegerField(help_text="1-based order within the part.")
+    stimulus = models.ForeignKey(Stimulus, on_delete=models.PROTECT, null=True, blank=True, related_name="trials",
+                                 help_text="Rating trials: the one animation. Godspeed trials: see Presentation.")
+    shown_at = models.DateTimeField(null=True, blank=True)
+    rated_at = models.DateTimeField(null=True, blank=True)
+    answered_at = models.DateTimeField(null=True, blank=True)
+    valence = models.FloatField(null=True, blank=True)
+    arousal = models.FloatField(null=True, blank=True)
+    dominance = models.FloatField(null=True, blank=True)
+    valence_touch_ms = models.PositiveIntegerField(null=True, blank=True)
+    arousal_touch_ms = models.PositiveIntegerField(null=True, blank=True)
+    dominance_touch_ms = models.PositiveIntegerField(null=True, blank=True)
+    valence_first = models.FloatField(null=True, blank=True)
+    arousal_first = models.FloatField(null=True, blank=True)
+    dominance_first = models.FloatField(null=True, blank=True)
+    attention = models.PositiveSmallIntegerField(null=True, blank=True)
+    emotion = models.PositiveSmallIntegerField(null=True, blank=True)
+    plays_rating = models.PositiveIntegerField(default=0, help_text="Completed plays before the sliders were submitted.")
+    plays_likert = models.PositiveIntegerField(default=0, help_text="Further plays on the Likert view.")
+
+    class Meta:
+        ordering = ["participant", "id"]
+        constraints = [
+            models.UniqueConstraint(fields=["participant", "part", "set", "position"], name="trial_once"),
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.participant.code} {self.part}{'/' + self.set if self.set else ''} #{self.position}"
+
+    def stimuli(self) -> list[Stimulus]:
+        """The animations this trial plays, in order."""
+        if self.kind == self.Kind.RATING:
+            return [self.stimulus]
+        rows = Presentation.objects.filter(participant=self.participant_id, part=self.part, set=self.set)
+        return [p.stimulus for p in rows.select_related("stimulus").order_by("position")]
+
+
+class GodspeedAnswer(models.Model):
+    """One item of the Godspeed questionnaire after a Godspeed trial (``godspeed.csv``)."""
+
+    trial = models.ForeignKey(Trial, on_delete=models.CASCADE, related_name="godspeed_answers")
+    scale = models.CharField(max_length=20)
+    item = models.CharField(max_length=40)
+    score = models.PositiveSmallIntegerField(help_text="1 = the left word, 5 = the right word.")
+    answered_at = models.DateTimeField()
+
+    class Meta:
+        ordering = ["trial", "id"]
+        constraints = [models.UniqueConstraint(fields=["trial", "scale", "item"], name="godspeed_item_once")]
