@@ -1,0 +1,174 @@
+"""Each participant's randomisation plan: drawn from (study seed, participant code), stored.
+
+The plan says which animations the participant sees in which order (paper, "Stimulus, interface,
+and questionnaires"):
+
+- Parts A and C: ``godspeed_animations`` designed and as many generated animations each; A and C
+  never share a designed or a generated one.
+- Part B: ``trials_per_cell`` generated animations from every v_cond x a_cond cell, shuffled.
+- Practice: ``practice_trials`` generated animations.
+- The generated animations of Part B, practice, A and C never overlap.
+- Which set (designed or generated) comes first in A and in C is balanced across the study's
+  participants by counting: a new participant gets the least used of the four combinations.
+
+The draw is ``draw_plan(seed, code, pool, protocol, order)``; it is a pure function, so a stored
+plan can be rebuilt and checked (``rebuild_plan``). ``start_participant`` draws and stores it,
+and creates the participant's presentations and trials, in one transaction.
+"""
+from __future__ import annotations
+
+import itertools
+import random
+from collections import Counter
+from dataclasses import dataclass
+
+from django.db import transaction
+from django.utils import timezone
+
+from study import protocol as proto
+from study.models import Participant, Presentation, Stimulus, Study, Trial
+
+PLAN_VERSION = 1
+ORDERS = [list(p) for p in itertools.permutations(proto.SETS)]  # designed first / generated first
+
+
+class PlanError(ValueError):
+    """The stimulus pool cannot satisfy the protocol's counts."""
+
+
+@dataclass(frozen=True)
+class Pool:
+    """The stimulus ids a plan draws from: designed ids, and generated ids per (v_cond, a_cond)."""
+
+    designed: tuple[str, ...]
+    generated: dict[tuple[str, str], tuple[str, ...]]
+
+    @classmethod
+    def from_database(cls) -> "Pool":
+        designed = tuple(Stimulus.objects.filter(kind="designed").order_by("animation").values_list("animation", flat=True))
+        generated: dict[tuple[str, str], list[str]] = {(v, a): [] for v in proto.V_CONDS for a in proto.A_CONDS}
+        rows = Stimulus.objects.filter(kind="generated").order_by("animation").values_list("animation", "v_cond", "a_cond")
+        for animation, v_cond, a_cond in rows:
+            if (v_cond, a_cond) not in generated:
+                raise PlanError(f"stimulus {animation}: unknown condition v_cond={v_cond!r}, a_cond={a_cond!r}")
+            generated[(v_cond, a_cond)].append(animation)
+        return cls(designed, {cell: tuple(ids) for cell, ids in generated.items()})
+
+
+def _rng(seed: int, code: str) -> random.Random:
+    # A str seed is hashed with SHA-512 by random.Random (version 2): stable across runs and platforms.
+    return random.Random(f"rebl-plan/{PLAN_VERSION}/{seed}/{code}")
+
+
+def check_pool(pool: Pool, protocol: proto.Protocol) -> None:
+    """Raise PlanError naming the shortfall when ``pool`` is too small for ``protocol``."""
+    need_designed = 2 * protocol.godspeed_animations
+    if len(pool.designed) < need_designed:
+        raise PlanError(f"{len(pool.designed)} designed stimuli imported, the protocol needs {need_designed} "
+                        "(Parts A and C); run `python manage.py quickstart` or import the dataset")
+    for cell, ids in pool.generated.items():
+        if len(ids) < protocol.trials_per_cell:
+            raise PlanError(f"{len(ids)} generated stimuli for v_cond={cell[0]}, a_cond={cell[1]}; "
+                            f"Part B needs {protocol.trials_per_cell} per cell")
+    n_generated = sum(len(ids) for ids in pool.generated.values())
+    need_generated = protocol.rating_trials + protocol.practice_trials + 2 * protocol.godspeed_animations
+    if n_generated < need_generated:
+        raise PlanError(f"{n_generated} generated stimuli imported, the protocol needs {need_generated} "
+                        "(Part B, practice, Parts A and C, without overlap)")
+
+
+def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order: dict[str, list[str]]) -> dict:
+    """The plan of participant ``code`` in a study seeded ``seed``; ``order``: the set order per
+    Godspeed part (from ``choose_order``). Same arguments, same plan."""
+    check_pool(pool, protocol)
+    rng = _rng(seed, code)
+    designed = rng.sample(pool.designed, 2 * protocol.godspeed_animations)
+    part_b: list[str] = []
+    for cell in sorted(pool.generated):
+        part_b += rng.sample(pool.generated[cell], protocol.trials_per_cell)
+    rng.shuffle(part_b)
+    taken = set(part_b)
+    rest = [a for cell in sorted(pool.generated) for a in pool.generated[cell] if a not in taken]
+    others = rng.sample(rest, protocol.practice_trials + 2 * protocol.godspeed_animations)
+    n = protocol.godspeed_animations
+    practice, gen_a, gen_c = others[: protocol.practice_trials], others[protocol.practice_trials:][:n], others[protocol.practice_trials + n:]
+    return {
+        "version": PLAN_VERSION,
+        "protocol": protocol.as_dict(),
+        "seed": seed,
+        "code": code,
+        "order": {part: list(order[part]) for part in ("A", "C")},
+        "A": {"designed": designed[:n], "generated": gen_a},
+        "C": {"designed": designed[n:], "generated": gen_c},
+        "practice": practice,
+        "B": part_b,
+        "steps": protocol.steps(order),
+    }
+
+
+def choose_order(study: Study, code: str) -> dict[str, list[str]]:
+    """The set order for A and C that the fewest started participants of ``study`` have (ties
+    broken by the participant's own seeded draw), so the four combinations stay balanced."""
+    counts = Counter({(0, 0): 0, (0, 1): 0, (1, 0): 0, (1, 1): 0})
+    for plan in study.participants.exclude(status=Participant.Status.NEW).values_list("plan", flat=True):
+        key = (ORDERS.index(plan["order"]["A"]), ORDERS.index(plan["order"]["C"]))
+        counts[key] += 1
+    fewest = min(counts.values())
+    candidates = sorted(k for k, v in counts.items() if v == fewest)
+    a, c = _rng(study.seed, code + "/order").choice(candidates)
+    return {"A": ORDERS[a], "C": ORDERS[c]}
+
+
+def rebuild_plan(participant: Participant, pool: Pool | None = None) -> dict:
+    """Draw the participant's plan again from the study seed, the code and the stored order."""
+    stored = participant.plan
+    protocol = proto.Protocol(**stored["protocol"]) if stored else participant.study.protocol
+    return draw_plan(participant.study.seed, participant.code, pool or Pool.from_database(), protocol, stored["order"])
+
+
+def presentations_of(plan: dict) -> list[tuple[str, str, int, str]]:
+    """(part, set, position, animation) for every animation of ``plan``, in the order shown."""
+    rows = []
+    for part in ("A", "C"):
+        for set_ in plan["order"][part]:
+            rows += [(part, set_, i, a) for i, a in enumerate(plan[part][set_], start=1)]
+    rows += [("practice", "", i, a) for i, a in enumerate(plan["practice"], start=1)]
+    rows += [("B", "", i, a) for i, a in enumerate(plan["B"], start=1)]
+    return rows
+
+
+def start_participant(participant: Participant) -> Participant:
+    """Draw and store the plan, create the presentations and trials, mark the participant started.
+    Idempotent: a participant already started is returned unchanged."""
+    with transaction.atomic():
+        # Lock the study row: participants starting at once are counted one after the other.
+        study = Study.objects.select_for_update().get(pk=participant.study_id)
+        participant = Participant.objects.select_for_update().get(pk=participant.pk)
+        if participant.status != Participant.Status.NEW:
+            return participant
+        plan = draw_plan(study.seed, participant.code, Pool.from_database(), study.protocol,
+                         choose_order(study, participant.code))
+        stimuli = {s.animation: s for s in Stimulus.objects.filter(animation__in=[r[3] for r in presentations_of(plan)])}
+        Presentation.objects.bulk_create(
+            Presentation(participant=participant, part=part, set=set_, position=pos, stimulus=stimuli[a])
+            for part, set_, pos, a in presentations_of(plan)
+        )
+        trials = [Trial(participant=participant, kind=Trial.Kind.GODSPEED, part=part, set=set_, position=pos)
+                  for part in ("A", "C") for pos, set_ in enumerate(plan["order"][part], start=1)]
+        trials += [Trial(participant=participant, kind=Trial.Kind.RATING, part=part, set="", position=pos,
+                         stimulus=stimuli[a])
+                   for part in ("practice", "B") for pos, a in enumerate(plan[part], start=1)]
+        Trial.objects.bulk_create(trials)
+        participant.plan = plan
+        participant.status = Participant.Status.STARTED
+        participant.step = 0
+        participant.started_at = participant.last_seen_at = timezone.now()
+        participant.save(update_fields=["plan", "status", "step", "started_at", "last_seen_at"])
+    return participant
+
+
+def create_participants(study: Study, n: int) -> list[Participant]:
+    """``n`` new participant links of ``study`` (their plans are drawn when they press Start)."""
+    if n < 1:
+        raise ValueError(f"number of participants must be >= 1, got {n}")
+    return [Participant.objects.create(study=study) for _ in range(n)]
