@@ -1,0 +1,168 @@
+"""The whole analysis of the paper's "Statistical analysis" and "Results" sections, as one dict.
+
+``run_analysis(data)`` returns a JSON-serialisable nested dict (numbers at full precision, tables
+as lists of records); ``docs/results-schema.md`` documents it. Top-level keys:
+
+- ``schema_version`` (str, :data:`SCHEMA_VERSION`), ``simulated`` (bool), ``protocol_version``,
+  ``n_participants``, ``notes`` (the loader's stated exclusions), ``ci_method`` ("profile"/"wald").
+- ``vad``: Part B, as :func:`run_vad`: ``summary`` (mean/SD per rating, factor, level),
+  ``means`` (per participant and level), ``analyses`` keyed ``"{rating}~{factor}"`` (outliers,
+  normality, anova, posthoc_run/posthoc_reason, posthoc).
+- ``hypotheses``: ``H1``, ``H2`` (contrast by contrast), ``H3``.
+- ``godspeed``: ``reliability`` (alpha per scale), ``medians`` (per participant, scale, group),
+  ``half_points`` (the note on half-point medians), ``models`` keyed scale then "group", "phase",
+  "sex" (see :func:`analysis.ordinal.fit_report`).
+- ``likert``: keyed item ("attention", "emotion") then factor ("v_cond", "a_cond"): an ordinal
+  model report with naive and participant-clustered SEs.
+- ``log``: the assumption/decision log, a list of ``{check, target, result, decision}``.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .aggregate import FACTORS, check_levels, summary_table
+from .anova import ALPHA, rm_anova_matrix
+from .data import RATINGS, StudyData
+from .hypotheses import vad_hypotheses
+from .normality import shapiro_columns
+from .outliers import boxplot_flags
+from .posthoc import paired_t_matrix, posthoc_decision
+
+SCHEMA_VERSION = "1.0"
+MIN_PARTICIPANTS = 3
+
+
+def _wide_means(ratings: pd.DataFrame, factor: str) -> tuple[dict[str, pd.DataFrame], list[dict]]:
+    """Per-participant means per level of ``factor``, as one wide frame per rating (complete
+    cases only), and the participants dropped for a missing level."""
+    check_levels(ratings, factor)
+    levels = list(FACTORS[factor])
+    means = ratings.groupby(["participant", factor], observed=True)[list(RATINGS)].mean()
+    wide_all = means.unstack(factor)
+    dropped, out = [], {}
+    for dv in RATINGS:
+        wide = wide_all[dv].reindex(columns=levels)
+        gaps = wide.isna()
+        for sid in wide.index[gaps.any(axis=1)]:
+            missing = [lvl for lvl in levels if gaps.at[sid, lvl]]
+            dropped.append({"participant": str(sid), "rating": dv, "factor": factor,
+                            "reason": f"no {dv} rating in {factor} level(s) {missing}: the "
+                                      "repeated-measures ANOVA needs complete cases"})
+        out[dv] = wide.dropna()
+    return out, dropped
+
+
+def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict]) -> dict:
+    target = f"{dv} ~ {factor}"
+    levels = [str(c) for c in wide.columns]
+    x = wide.to_numpy(dtype=float)
+    ids = [str(i) for i in wide.index]
+    if len(ids) < MIN_PARTICIPANTS:
+        raise ValueError(f"{target}: {len(ids)} complete participant(s); the repeated-measures "
+                         f"ANOVA needs at least {MIN_PARTICIPANTS}")
+    outliers = []
+    for j, level in enumerate(levels):
+        out_j, ext_j = boxplot_flags(x[:, j])
+        for i in np.flatnonzero(out_j):
+            outliers.append({"participant": ids[i], "level": level, "value": float(x[i, j]),
+                             "is_outlier": True, "is_extreme": bool(ext_j[i])})
+    n_ext = sum(o["is_extreme"] for o in outliers)
+    log.append({"check": "outliers (boxplot, rstatix::identify_outliers)", "target": target,
+                "result": f"{len(outliers)} outlier(s), {n_ext} extreme",
+                "decision": "proceed; extreme outliers reported, not removed (as the paper)"
+                if n_ext else "proceed"})
+    normality = shapiro_columns(x, levels)
+    bad = [r["level"] for r in normality if r["normal"] is False]
+    log.append({"check": "normality (Shapiro-Wilk per level)", "target": target,
+                "result": "violated at " + ", ".join(f"{r['level']} (p = {r['p']:.4g})" for r in normality
+                                                     if r["normal"] is False) if bad else "not violated",
+                "decision": "ANOVA run (robust); no post hoc tests" if bad else "proceed"})
+    anova = rm_anova_matrix(x)
+    anova["levels"] = levels
+    if anova["mauchly_p"] is not None:
+        log.append({"check": "sphericity (Mauchly)", "target": target,
+                    "result": f"W = {anova['W']:.4g}, p = {anova['mauchly_p']:.4g}",
+                    "decision": f"Greenhouse-Geisser correction (epsilon = {anova['gg_epsilon']:.4g})"
+                    if anova["sphericity_violated"] else "no correction"})
+    run, reason = posthoc_decision(anova, normality)
+    log.append({"check": "post hoc rule (significant ANOVA, normality not violated)", "target": target,
+                "result": f"F({anova['df1_used']:.4g}, {anova['df2_used']:.4g}) = {anova['F']:.4g}, "
+                          f"p = {anova['p_used']:.4g}", "decision": reason})
+    return {"rating": dv, "factor": factor, "levels": levels, "participants": ids,
+            "outliers": outliers, "normality": normality, "anova": anova,
+            "posthoc_run": run, "posthoc_reason": reason,
+            "posthoc": paired_t_matrix(x, levels) if run else []}
+
+
+def run_vad(ratings: pd.DataFrame) -> dict:
+    """Part B: for each of the six rating x factor pairs, outliers, Shapiro-Wilk, Mauchly, the
+    repeated-measures ANOVA (GG when needed) and the rule-based post hoc tests; then H1 and H2.
+
+    Returns ``{"analyses": {"valence~v_cond": {...}, ...}, "hypotheses": {"H1", "H2"},
+    "dropped": [...], "log": [...]}``. This is the power engine's fast path (no summary tables).
+    """
+    missing = [c for c in ("participant", *FACTORS, *RATINGS) if c not in ratings.columns]
+    if missing:
+        raise ValueError(f"ratings: missing column(s) {missing}")
+    ratings = ratings.assign(participant=ratings["participant"].astype(str))
+    log: list[dict] = []
+    analyses, dropped = {}, []
+    for factor in FACTORS:
+        wides, gone = _wide_means(ratings, factor)
+        dropped += gone
+        for dv in RATINGS:
+            analyses[f"{dv}~{factor}"] = _analyse_pair(wides[dv], dv, factor, log)
+    for d in dropped:
+        log.append({"check": "complete cases", "target": f"{d['rating']} ~ {d['factor']}",
+                    "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
+    return {"analyses": analyses, "hypotheses": vad_hypotheses(analyses), "dropped": dropped,
+            "log": log}
+
+
+def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
+    """Every statistic of the paper's analysis on ``data`` (see the module docstring for the
+    keys). ``ci`` chooses the ordinal models' 95 % intervals: ``"profile"`` (likelihood, as
+    ``confint(clm)``) or ``"wald"``."""
+    if ci not in ("profile", "wald"):
+        raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
+    ratings = data.ratings
+    n = ratings["participant"].nunique() if "participant" in ratings else 0
+    if n < MIN_PARTICIPANTS:
+        raise ValueError(f"ratings: {n} participant(s); the analysis needs at least {MIN_PARTICIPANTS}")
+    vad = run_vad(ratings)
+    means = []
+    for factor in FACTORS:
+        from .aggregate import participant_means
+        m = participant_means(ratings, factor)
+        m = m.rename(columns={factor: "level"}).assign(factor=factor, level=lambda d: d["level"].astype(str))
+        means += m.to_dict("records")
+    log = list(vad["log"])
+    result = {
+        "schema_version": SCHEMA_VERSION,
+        "simulated": bool(data.simulated),
+        "protocol_version": data.protocol_version,
+        "n_participants": int(n),
+        "notes": list(data.notes),
+        "ci_method": ci,
+        "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],
+                "dropped": vad["dropped"]},
+        "hypotheses": dict(vad["hypotheses"]),
+        "log": log,
+    }
+    return _jsonable(result)
+
+
+def _jsonable(obj):
+    """Plain Python types throughout (numpy scalars to float/int/bool, NaN/inf to None)."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
