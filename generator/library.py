@@ -1,0 +1,97 @@
+"""The 216-animation stimulus library of the paper: 8 longitudes x 3 radii x 3 axes x 3 labels.
+
+Arousal levels are sampling radii (low 3, medium 4, high 5), valence levels decoder labels
+(negative c = 0, neutral 0.5, positive 1). Ids ``gen_{v_cond}_{a_cond}_{axis}_{longitude}``; each
+item's ``row`` has the columns of ``stimuli.csv`` (``../shared/study-data-format.md``). All 82,080
+latent points are decoded in one batch. The same checkpoint gives a byte-identical library.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from generator.animation import Animation
+from generator.decode import Generator
+from generator.interpolate import bspline_path, steps_for_radius
+from generator.torus import AXES, N_LONGITUDES, longitude_points
+from robot.pepper import FPS
+
+V_LEVELS: dict[str, float] = {"negative": 0.0, "neutral": 0.5, "positive": 1.0}  # v_cond -> c
+A_LEVELS: dict[str, float] = {"low": 3.0, "medium": 4.0, "high": 5.0}            # a_cond -> radius
+STIMULI_COLUMNS: tuple[str, ...] = ("animation", "kind", "source", "v_cond", "a_cond", "c", "radius", "axis",
+                                    "longitude", "n_frames", "fps", "checkpoint", "sha256")
+INDEX_NAME = "index.csv"
+
+
+@dataclass
+class LibraryItem:
+    """One generated stimulus: the animation and its ``stimuli.csv`` row."""
+
+    animation: Animation
+    row: dict[str, Any]
+
+
+def stimulus_id(v_cond: str, a_cond: str, axis: str, longitude: int) -> str:
+    return f"gen_{v_cond}_{a_cond}_{axis}_{longitude}"
+
+
+def build_library(checkpoint: str | Path | None = None, *, generator: Generator | None = None) -> list[LibraryItem]:
+    """The 216 animations decoded by ``checkpoint`` (default: the committed one), ordered by v_cond,
+    a_cond, axis, longitude. CheckpointError if the checkpoint is missing or unusable."""
+    gen = generator or Generator.from_checkpoint(checkpoint)
+    # The 72 latent interpolants, shared by the three labels.
+    paths = {(a, axis, k): bspline_path(longitude_points(radius, axis, k), steps_for_radius(radius))
+             for a, radius in A_LEVELS.items() for axis in AXES for k in range(N_LONGITUDES)}
+    specs = [(v, a, axis, k) for v in V_LEVELS for a in A_LEVELS for axis in AXES for k in range(N_LONGITUDES)]
+    metas = [{"kind": "generated", "mode": "torus", "v_cond": v, "a_cond": a, "c": V_LEVELS[v],
+              "radius": A_LEVELS[a], "axis": axis, "longitude": k, "checkpoint": gen.checkpoint_sha256}
+             for v, a, axis, k in specs]
+    animations = gen.decode_paths([paths[(a, axis, k)] for _, a, axis, k in specs],
+                                  [V_LEVELS[v] for v, *_ in specs],
+                                  [stimulus_id(*s) for s in specs], metas, fps=FPS)
+    return [LibraryItem(anim, _row(anim, meta)) for anim, meta in zip(animations, metas)]
+
+
+def _row(animation: Animation, meta: dict[str, Any]) -> dict[str, Any]:
+    return {"animation": animation.id, "kind": "generated", "source": "", "v_cond": meta["v_cond"],
+            "a_cond": meta["a_cond"], "c": meta["c"], "radius": meta["radius"], "axis": meta["axis"],
+            "longitude": meta["longitude"], "n_frames": animation.n_frames, "fps": int(round(animation.fps)),
+            "checkpoint": meta["checkpoint"], "sha256": animation.sha256()}
+
+
+def index_csv(items: list[LibraryItem]) -> str:
+    """The index: one ``stimuli.csv`` row per item, header first."""
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=STIMULI_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for item in items:
+        writer.writerow(item.row)
+    return out.getvalue()
+
+
+def write_library(items: list[LibraryItem], out_dir: str | Path, *, progress: bool = True) -> Path:
+    """Write ``{id}.csv`` per animation (the dataset's column layout) and ``index.csv`` to ``out_dir``.
+
+    Each file is written beside its name and renamed, and the index comes last, so an index
+    always describes files that are complete.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for item in tqdm(items, desc="writing library", unit="animation", disable=not progress):
+        _write_atomic(out_dir / f"{item.animation.id}.csv", item.animation.to_csv())
+    index = out_dir / INDEX_NAME
+    _write_atomic(index, index_csv(items))
+    return index
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.part")
+    with open(tmp, "w", encoding="utf-8", newline="") as f:
+        f.write(text)
+    os.replace(tmp, path)
