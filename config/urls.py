@@ -1,10 +1,17 @@
 """URL routes: participants under /p/, experimenters under /experimenter/, the robot viewer
 under /robot/, and the admin."""
 from django.contrib import admin
+from django.contrib.auth import views as auth_views
 from django.urls import include, path
+
+from study import beacon
 
 urlpatterns = [
     path("admin/", admin.site.urls),
+    path("experimenter/login/", auth_views.LoginView.as_view(), name="login"),
+    path("experimenter/logout/", auth_views.LogoutView.as_view(next_page="login"), name="logout"),
+    path("experimenter/", include("study.urls_experimenter")),
+    path("p/<str:code>/visibility/", beacon.visibility, name="visibility_beacon"),
     path("robot/", include("robot.urls")),
     path("", include("study.urls")),
 ]

@@ -1,0 +1,143 @@
+"""The Django admin for what the experimenter pages do not cover: stimuli, studies, participants.
+
+Read-only where an edit would corrupt data: stimuli (their frames and hashes are what
+participants saw), a study's seed, counts, protocol and consent once a participant has started
+(plans are drawn from them), participants' progress and demographics, and every answer, trial,
+presentation and play (answers are final; the admin cannot add, change or delete them).
+The exclusion of a participant, with its reason, stays editable. A staff user who is not a
+superuser sees only the studies they own, and their participants.
+"""
+from __future__ import annotations
+
+from django.contrib import admin
+
+from study.models import GodspeedAnswer, Participant, Play, Presentation, RobotLock, Stimulus, Study, Trial
+
+
+class OwnedMixin:
+    """Restrict a non-superuser's admin to the studies they own; ``owner_path`` leads there."""
+
+    owner_path = "study__owner"
+
+    def get_queryset(self, request):
+        qs = super().get_queryset(request)
+        return qs if request.user.is_superuser else qs.filter(**{self.owner_path: request.user})
+
+
+class ReadOnlyAdmin(admin.ModelAdmin):
+    """View only: no add, no change, no delete."""
+
+    def has_add_permission(self, request, obj=None) -> bool:
+        return False
+
+    def has_change_permission(self, request, obj=None) -> bool:
+        return False
+
+    def has_delete_permission(self, request, obj=None) -> bool:
+        return False
+
+
+class ReadOnlyInline(admin.TabularInline):
+    extra = 0
+    can_delete = False
+    show_change_link = False
+
+    def has_add_permission(self, request, obj=None) -> bool:
+        return False
+
+    def has_change_permission(self, request, obj=None) -> bool:
+        return False
+
+
+@admin.register(Stimulus)
+class StimulusAdmin(ReadOnlyAdmin):
+    list_display = ["animation", "kind", "source", "v_cond", "a_cond", "radius", "axis", "longitude", "n_frames"]
+    list_filter = ["kind", "v_cond", "a_cond", "axis"]
+    search_fields = ["animation", "source"]
+    exclude = ["animation_json"]  # the frames: long, and shown by the robot viewer instead
+
+
+@admin.register(Study)
+class StudyAdmin(OwnedMixin, admin.ModelAdmin):
+    owner_path = "owner"
+    list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "created_at"]
+    search_fields = ["name"]
+    # Plans are drawn from these: frozen once any participant has started.
+    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text"]
+
+    def get_readonly_fields(self, request, obj=None):
+        fields = ["created_at"]
+        if obj is not None and obj.participants.exclude(status=Participant.Status.NEW).exists():
+            fields += self.frozen_when_started
+        return fields
+
+    def has_delete_permission(self, request, obj=None) -> bool:
+        return obj is None or not obj.participants.exclude(status=Participant.Status.NEW).exists()
+
+
+class TrialInline(ReadOnlyInline):
+    model = Trial
+    fields = ["part", "set", "position", "kind", "stimulus", "shown_at", "rated_at", "answered_at",
+              "valence", "arousal", "dominance", "attention", "emotion", "plays_rating", "plays_likert"]
+    readonly_fields = fields
+
+
+@admin.register(Participant)
+class ParticipantAdmin(OwnedMixin, admin.ModelAdmin):
+    list_display = ["code", "study", "status", "step", "started_at", "completed_at", "excluded"]
+    list_filter = [("study", admin.RelatedOnlyFieldListFilter), "status", "excluded"]
+    search_fields = ["code", "completion_code"]
+    fields = ["study", "code", "completion_code", "status", "step", "plan", "created_at", "started_at",
+              "completed_at", "last_seen_at", "consented_at", "sex", "age", "robot_experience",
+              "excluded", "exclusion_reason"]
+    inlines = [TrialInline]
+
+    def get_readonly_fields(self, request, obj=None):
+        # Everything but the exclusion; participants are created on the experimenter pages.
+        return [f for f in self.fields if f not in ("excluded", "exclusion_reason")]
+
+    def has_add_permission(self, request) -> bool:
+        return False
+
+    def has_delete_permission(self, request, obj=None) -> bool:
+        # A participant who has started has answers; deleting them would lose data silently.
+        return obj is None or obj.status == Participant.Status.NEW
+
+
+@admin.register(Trial)
+class TrialAdmin(OwnedMixin, ReadOnlyAdmin):
+    owner_path = "participant__study__owner"
+    list_display = ["participant", "part", "set", "position", "kind", "stimulus", "rated_at", "answered_at"]
+    list_filter = ["part", "kind"]
+    search_fields = ["participant__code"]
+
+
+@admin.register(GodspeedAnswer)
+class GodspeedAnswerAdmin(OwnedMixin, ReadOnlyAdmin):
+    owner_path = "trial__participant__study__owner"
+    list_display = ["trial", "scale", "item", "score", "answered_at"]
+    list_filter = ["scale", "item"]
+    search_fields = ["trial__participant__code"]
+
+
+@admin.register(Presentation)
+class PresentationAdmin(OwnedMixin, ReadOnlyAdmin):
+    owner_path = "participant__study__owner"
+    list_display = ["participant", "part", "set", "position", "stimulus"]
+    search_fields = ["participant__code"]
+
+
+@admin.register(Play)
+class PlayAdmin(OwnedMixin, ReadOnlyAdmin):
+    owner_path = "participant__study__owner"
+    list_display = ["participant", "trial", "phase", "stimulus", "robot", "started_at", "ended_at", "completed", "tab_hidden", "reason"]
+    list_filter = ["completed", "tab_hidden", "robot", "phase"]
+    search_fields = ["participant__code"]
+
+
+@admin.register(RobotLock)
+class RobotLockAdmin(ReadOnlyAdmin):
+    list_display = ["robot", "play", "expires_at"]
+
+    def has_module_permission(self, request) -> bool:
+        return request.user.is_superuser

@@ -1,0 +1,228 @@
+"""The experimenter's export: one zip with everything needed to analyse and to audit a study.
+
+- the CSVs of ``../shared/study-data-format.md``, written by ``study.export.export_responses``
+  (the same files ``python manage.py export_responses`` writes; exclusions are in
+  ``participants.csv``: ``excluded`` and ``exclusion_reason``);
+- ``codebook.csv`` and ``codebook.md``: every column of every CSV (type, coding, meaning) and the
+  wording and coding of every questionnaire item, slider and Likert item, from ``study.protocol``;
+- ``protocol.json``: the protocol version, the study's counts, seed, robot and consent text;
+- ``plans.json``: each participant's randomisation plan as stored (drawn from the study seed and
+  the participant code, so it can be rebuilt and checked).
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import tempfile
+import zipfile
+from pathlib import Path
+
+from study import protocol
+from study.models import Study
+
+# Column meanings: (type, coding, meaning), per file. ``codebook_rows`` refuses to write a
+# codebook for a CSV column missing here, so the codebook can never fall behind the export.
+_P = "the participant's code (random, never a name or an e-mail)"
+_TS = "timestamp (ISO 8601, UTC)"
+COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
+    "participants.csv": {
+        "participant": ("string", "", _P),
+        "sex": ("string", "F = female, M = male, X = other or not disclosed", "self-reported sex"),
+        "age": ("integer", "years", "self-reported age"),
+        "robot_experience": ("integer", "0 = no experience ... 10 = extremely familiar",
+                             "self-rated familiarity with the robot's animation capabilities"),
+        "started_at": ("timestamp", _TS, "when the participant pressed Start"),
+        "completed_at": ("timestamp", _TS + "; empty when not completed", "when the participant finished Part C"),
+        "completed": ("boolean", "true/false", "reached the end of Part C"),
+        "excluded": ("boolean", "true/false", "excluded from the analysis by the experimenter"),
+        "exclusion_reason": ("string", "", "the experimenter's reason for the exclusion (empty when included)"),
+        "study": ("string", "", "the study's name"),
+        "protocol_version": ("string", "", "version of the protocol (study/protocol.py) the answers were collected under"),
+    },
+    "ratings.csv": {
+        "participant": ("string", "", _P),
+        "trial": ("integer", "1-18", "position in the participant's Part B order (practice trials excluded)"),
+        "animation": ("string", "", "stimulus id, as in stimuli.csv"),
+        "v_cond": ("string", "negative (c = 0), neutral (c = 0.5), positive (c = 1)", "valence conditioning of the generator"),
+        "a_cond": ("string", "low (radius 3), medium (radius 4), high (radius 5)", "arousal conditioning (latent sampling radius)"),
+        "valence": ("float", "0 = Displeased ... 1 = Pleased, 100 steps", "valence slider rating"),
+        "arousal": ("float", "0 = Inactive ... 1 = Active, 100 steps", "arousal slider rating"),
+        "dominance": ("float", "0 = Submissive ... 1 = Dominant, 100 steps", "dominance slider rating"),
+        "attention": ("integer", "1 = strongly disagree ... 5 = strongly agree", "Likert item: " + dict(protocol.LIKERT_ITEMS)["attention"]),
+        "emotion": ("integer", "1 = strongly disagree ... 5 = strongly agree", "Likert item: " + dict(protocol.LIKERT_ITEMS)["emotion"]),
+        "plays_rating": ("integer", ">= 1", "times the animation was played before the sliders were submitted"),
+        "plays_likert": ("integer", ">= 0", "further plays on the Likert view"),
+        "shown_at": ("timestamp", _TS, "trial shown"),
+        "rated_at": ("timestamp", _TS, "sliders submitted"),
+        "answered_at": ("timestamp", _TS, "Likert items submitted"),
+        "valence_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the valence slider"),
+        "arousal_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the arousal slider"),
+        "dominance_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the dominance slider"),
+        "valence_first": ("float", "[0, 1]", "the valence slider's value at its first touch"),
+        "arousal_first": ("float", "[0, 1]", "the arousal slider's value at its first touch"),
+        "dominance_first": ("float", "[0, 1]", "the dominance slider's value at its first touch"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "godspeed.csv": {
+        "participant": ("string", "", _P),
+        "part": ("string", "A = pretest, C = posttest", "which Godspeed part"),
+        "set": ("string", "designed or generated", "which set of animations the questionnaire is about"),
+        "scale": ("string", "anthropomorphism or animacy", "Godspeed scale"),
+        "item": ("string", "see the item rows below", "Godspeed item code"),
+        "score": ("integer", "1 = the left word ... 5 = the right word", "the answer"),
+        "answered_at": ("timestamp", _TS, "questionnaire submitted"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "stimuli.csv": {
+        "animation": ("string", "", "stimulus id"),
+        "kind": ("string", "designed or generated", "hand-designed (REBL-Pepper) or generated by the CVAE"),
+        "source": ("string", "", "designed: the dataset's animation id; generated: empty"),
+        "v_cond": ("string", "negative, neutral, positive", "generated only: valence conditioning"),
+        "a_cond": ("string", "low, medium, high", "generated only: arousal conditioning"),
+        "c": ("float", "0, 0.5, 1", "generated only: valence label fed to the decoder"),
+        "radius": ("float", "3, 4, 5", "generated only: latent sampling radius"),
+        "axis": ("string", "LD1, LD2, LD3", "generated only: latent axis the torus turns around"),
+        "longitude": ("integer", "0-7", "generated only: longitude of the torus"),
+        "n_frames": ("integer", "", "number of frames"),
+        "fps": ("integer", "frames per second", "frame rate"),
+        "checkpoint": ("string", "hex", "generated only: SHA-256 of the generator checkpoint"),
+        "sha256": ("string", "hex", "SHA-256 of the animation's frames as played"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "presentations.csv": {
+        "participant": ("string", "", _P),
+        "part": ("string", "A, practice, B, C", "part of the protocol"),
+        "set": ("string", "designed, generated or empty", "set within a Godspeed part"),
+        "position": ("integer", "1-based", "order within the part (and set)"),
+        "animation": ("string", "", "stimulus id, as in stimuli.csv"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "plays.csv": {
+        "participant": ("string", "", _P),
+        "part": ("string", "A, practice, B, C", "part of the trial"),
+        "set": ("string", "designed, generated or empty", "set within a Godspeed part"),
+        "position": ("integer", "1-based", "the trial's position within its part"),
+        "trial": ("integer", "1-based", "the trial's position within its part"),
+        "phase": ("string", "watch, rating, likert", "which view asked for the play"),
+        "index": ("integer", "0-based", "position in a Godspeed trial's sequence of animations"),
+        "animation": ("string", "", "stimulus id"),
+        "robot": ("string", "virtual or tcp://HOST:PORT", "where the animation played"),
+        "started_at": ("timestamp", _TS, "play started"),
+        "ended_at": ("timestamp", _TS + "; empty while playing", "play ended"),
+        "completed": ("boolean", "true/false", "the play ran to its end"),
+        "reason": ("string", "", "why the play did not complete"),
+        "tab_hidden": ("boolean", "true/false", "the participant's browser tab was hidden during the play"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+}
+
+
+def item_rows() -> list[dict]:
+    """The wording and coding of every answer a participant gives."""
+    rows = []
+    for scale, items in protocol.GODSPEED_SCALES.items():
+        for code, left, right in items:
+            rows.append({"file": "godspeed.csv", "column": f"score (scale={scale}, item={code})", "type": "integer",
+                         "coding": f"1 = {left} ... {protocol.GODSPEED_POINTS} = {right}",
+                         "meaning": f"Godspeed {scale}: {left} / {right} (5-point semantic differential)"})
+    for field, left, right in protocol.SLIDERS:
+        rows.append({"file": "ratings.csv", "column": field, "type": "float",
+                     "coding": f"0 = {left} ... 1 = {right}, {protocol.SLIDER_STEPS} steps, no number shown",
+                     "meaning": f"slider {left}-{right}; question: {protocol.TASK_QUESTION}"})
+    likert = "; ".join(f"{v} = {label}" for v, label in protocol.LIKERT_CHOICES)
+    for field, wording in protocol.LIKERT_ITEMS:
+        rows.append({"file": "ratings.csv", "column": field, "type": "integer", "coding": likert,
+                     "meaning": f"Likert item: \"{wording}\""})
+    return rows
+
+
+def codebook_rows(headers: dict[str, list[str]]) -> list[dict]:
+    """One row per column of every exported CSV (``headers``: file name -> its header), then the
+    item rows. Raises ValueError naming a column that has no description."""
+    rows = []
+    for name, columns in headers.items():
+        known = COLUMNS.get(name)
+        if known is None:
+            raise ValueError(f"codebook: no column descriptions for {name}")
+        for column in columns:
+            if column not in known:
+                raise ValueError(f"codebook: column {column!r} of {name} has no description in study.export_zip.COLUMNS")
+            type_, coding, meaning = known[column]
+            rows.append({"file": name, "column": column, "type": type_, "coding": coding, "meaning": meaning})
+    return rows + item_rows()
+
+
+def _codebook_md(study: Study, rows: list[dict]) -> str:
+    lines = [f"# Codebook of study {study.name}", "",
+             f"Protocol version {study.protocol_version}. Timestamps ISO 8601 UTC; booleans true/false.", ""]
+    current = None
+    for row in rows:
+        if row["file"] != current:
+            current = row["file"]
+            lines += ["", f"## {current}", "", "| column | type | coding | meaning |", "|---|---|---|---|"]
+        cells = [row[k].replace("|", "\\|") for k in ("column", "type", "coding", "meaning")]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def protocol_document(study: Study) -> dict:
+    """The protocol the study ran: version, counts, seed, robot, consent, every item's wording."""
+    return {
+        "study": study.name,
+        "protocol_version": study.protocol_version,
+        "counts": study.protocol.as_dict(),
+        "seed": study.seed,
+        "robot": study.robot_address,
+        "consent_text": study.consent_text,
+        "flow": list(protocol.FLOW),
+        "godspeed": {s: [list(i) for i in items] for s, items in protocol.GODSPEED_SCALES.items()},
+        "sliders": [list(s) for s in protocol.SLIDERS],
+        "slider_steps": protocol.SLIDER_STEPS,
+        "task_question": protocol.TASK_QUESTION,
+        "likert_items": [list(i) for i in protocol.LIKERT_ITEMS],
+        "likert_choices": [list(c) for c in protocol.LIKERT_CHOICES],
+    }
+
+
+def plans_document(study: Study) -> dict:
+    """Each participant's stored randomisation plan, by code."""
+    return {
+        "study": study.name, "seed": study.seed, "protocol_version": study.protocol_version,
+        "participants": {p.code: p.plan for p in study.participants.order_by("created_at", "id")},
+    }
+
+
+def write_study_zip(study: Study, target) -> list[str]:
+    """Write the export of ``study`` as a zip to ``target`` (a path or a binary file); returns the
+    names it holds."""
+    from study.export import export_responses  # the CSVs of study-data-format.md (issue 5's)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        export_responses(study, out)
+        csvs = sorted(out.glob("*.csv"))
+        headers = {}
+        for path in csvs:
+            with path.open(newline="", encoding="utf-8") as f:
+                headers[path.name] = next(csv.reader(f), [])
+        rows = codebook_rows(headers)
+        codebook = io.StringIO()
+        writer = csv.DictWriter(codebook, fieldnames=["file", "column", "type", "coding", "meaning"], lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            for path in csvs:
+                zf.write(path, path.name)
+            zf.writestr("codebook.csv", codebook.getvalue())
+            zf.writestr("codebook.md", _codebook_md(study, rows))
+            zf.writestr("protocol.json", json.dumps(protocol_document(study), indent=2) + "\n")
+            zf.writestr("plans.json", json.dumps(plans_document(study), indent=2, sort_keys=True) + "\n")
+            return zf.namelist()
+
+
+def study_zip_bytes(study: Study) -> bytes:
+    """The export zip of ``study`` in memory (for the download view)."""
+    buffer = io.BytesIO()
+    write_study_zip(study, buffer)
+    return buffer.getvalue()

@@ -1,0 +1,135 @@
+"""The experimenter's pages, behind Django's login: studies, participant links, the live
+dashboard, data-quality flags and exclusions, the export zip and the robot's test play.
+
+Owner scoping: every view finds the study among ``request.user``'s own (``owned_study``), so
+another experimenter's study is a 404, the same as one that does not exist.
+"""
+from __future__ import annotations
+
+from django.contrib import messages
+from django.contrib.auth.decorators import login_required
+from django.db import transaction
+from django.http import HttpRequest, HttpResponse, JsonResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.views.decorators.http import require_GET, require_http_methods, require_POST
+
+from study import dashboard, export_zip, lab_robot, plan, quality
+from study.forms_experimenter import ExclusionForm, ParticipantBatchForm, StudyForm
+from study.models import Participant, Study
+
+
+def owned_study(request: HttpRequest, name: str) -> Study:
+    """The study ``name`` if the logged-in experimenter owns it, else 404."""
+    return get_object_or_404(Study, name=name, owner=request.user)
+
+
+@login_required
+@require_GET
+def study_list(request: HttpRequest) -> HttpResponse:
+    studies = Study.objects.filter(owner=request.user).order_by("-created_at")
+    return render(request, "study/experimenter/study_list.html", {"studies": studies})
+
+
+@login_required
+@require_http_methods(["GET", "POST"])
+def study_create(request: HttpRequest) -> HttpResponse:
+    form = StudyForm(request.POST or None)
+    if request.method == "POST" and form.is_valid():
+        study = form.save(commit=False)
+        study.owner = request.user
+        study.save()
+        messages.success(request, f"Study {study.name} created. Add participant links below.")
+        return redirect("experimenter:study_detail", name=study.name)
+    return render(request, "study/experimenter/study_form.html", {"form": form})
+
+
+@login_required
+@require_GET
+def study_detail(request: HttpRequest, name: str) -> HttpResponse:
+    """The live dashboard page (it polls ``dashboard_json``) and the forms that act on the study."""
+    study = owned_study(request, name)
+    return render(request, "study/experimenter/study_detail.html", {
+        "study": study, "batch_form": ParticipantBatchForm(),
+        "dashboard": dashboard.study_dashboard(study),
+        "stimuli": lab_robot.test_play_choices(),
+    })
+
+
+@login_required
+@require_GET
+def dashboard_json(request: HttpRequest, name: str) -> JsonResponse:
+    """What the dashboard page polls: every participant's position and the robot's state."""
+    return JsonResponse(dashboard.study_dashboard(owned_study(request, name)))
+
+
+@login_required
+@require_POST
+def participants_create(request: HttpRequest, name: str) -> HttpResponse:
+    study = owned_study(request, name)
+    form = ParticipantBatchForm(request.POST)
+    if not form.is_valid():
+        return render(request, "study/experimenter/study_detail.html", {
+            "study": study, "batch_form": form, "dashboard": dashboard.study_dashboard(study),
+            "stimuli": lab_robot.test_play_choices(),
+        }, status=400)
+    with transaction.atomic():  # all the links or none
+        # Codes and completion codes come from the model's defaults (``secrets``).
+        created = plan.create_participants(study, form.cleaned_data["number"])
+    messages.success(request, f"{len(created)} participant links created.")
+    return redirect("experimenter:participant_links", name=study.name)
+
+
+@login_required
+@require_GET
+def participant_links(request: HttpRequest, name: str) -> HttpResponse:
+    """Every link with its completion code: a page to print, a list to paste, or ``?format=csv``."""
+    study = owned_study(request, name)
+    participants = study.participants.order_by("created_at", "id")
+    base = request.build_absolute_uri("/")[:-1]
+    rows = [(p, f"{base}/p/{p.code}/") for p in participants]
+    if request.GET.get("format") == "csv":
+        lines = ["participant,link,completion_code"] + [f"{p.code},{url},{p.completion_code}" for p, url in rows]
+        response = HttpResponse("\n".join(lines) + "\n", content_type="text/csv; charset=utf-8")
+        response["Content-Disposition"] = f'attachment; filename="{study.name}-links.csv"'
+        return response
+    return render(request, "study/experimenter/participant_links.html", {
+        "study": study, "rows": rows, "pasteable": "\n".join(url for _, url in rows),
+    })
+
+
+@login_required
+@require_http_methods(["GET", "POST"])
+def participant_detail(request: HttpRequest, name: str, code: str) -> HttpResponse:
+    """One participant: their plan, quality flags and the exclusion form."""
+    study = owned_study(request, name)
+    participant = get_object_or_404(Participant, study=study, code=code)
+    form = ExclusionForm(request.POST or None, instance=participant)
+    if request.method == "POST" and form.is_valid():
+        form.save()
+        state = f"excluded ({participant.exclusion_reason})" if participant.excluded else "included"
+        messages.success(request, f"Participant {participant.code} is now {state}.")
+        return redirect("experimenter:participant_detail", name=study.name, code=participant.code)
+    flags = quality.participant_flags(participant)
+    return render(request, "study/experimenter/participant_detail.html", {
+        "study": study, "participant": participant, "form": form, "flags": flags,
+        "row": dashboard.participant_row(participant, flags, plays=participant.plays.count()),
+    })
+
+
+@login_required
+@require_GET
+def export(request: HttpRequest, name: str) -> HttpResponse:
+    """The study's data as one zip: the CSVs, the codebook, the protocol, every plan."""
+    study = owned_study(request, name)
+    response = HttpResponse(export_zip.study_zip_bytes(study), content_type="application/zip")
+    response["Content-Disposition"] = f'attachment; filename="{study.name}-export.zip"'
+    return response
+
+
+@login_required
+@require_POST
+def robot_test_play(request: HttpRequest, name: str) -> JsonResponse:
+    """Play one animation on the study's robot now (when no participant's play holds it)."""
+    study = owned_study(request, name)
+    result = lab_robot.test_play(study, request.POST.get("animation", ""))
+    return JsonResponse(result, status=200 if result["ok"] else (409 if result.get("busy") else 502))
