@@ -131,3 +131,35 @@ class Protocol:
                         trial = {"part": part, "set": "", "position": position}
                         steps += [{"kind": "rate", **trial}, {"kind": "likert", **trial}]
         return steps
+
+
+# What the participant reads at the start of each part ({n}: the part's count).
+INTROS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "A": ("Part A", (
+        "You will watch the robot perform two series of {n} short animations each. The animations "
+        "of a series play one after the other, without a pause.",
+        "After each series, you will describe your impression of the robot with a few pairs of words.",
+    )),
+    "practice": ("Part B: practice", (
+        "In this part you will watch one animation at a time and tell us how the robot feels.",
+        "Press Play to watch the animation. When it has ended, place each of the three sliders "
+        "where you think it belongs: how displeased or pleased, how inactive or active, how "
+        "submissive or dominant the robot seems. There are no right or wrong answers.",
+        "You can watch the animation again as often as you like. After the sliders, two short "
+        "statements follow. We start with {n} practice trials, so that you can get used to the sliders.",
+    )),
+    "B": ("Part B", (
+        "The practice is over. Now come {n} trials, in the same way: watch, set the three sliders, "
+        "answer the two statements.",
+    )),
+    "C": ("Part C", (
+        "As in Part A, you will watch two more series of {n} animations, each followed by the same "
+        "pairs of words. These are different animations from the ones you saw before.",
+    )),
+}
+
+
+def intro_count(part: str, counts: Protocol) -> int:
+    """The number the intro of ``part`` announces."""
+    return {"A": counts.godspeed_animations, "C": counts.godspeed_animations,
+            "practice": counts.practice_trials, "B": counts.rating_trials}[part]

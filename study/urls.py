@@ -1,5 +1,13 @@
-"""Routes of the study: participant pages under /p/<code>/, experimenter pages under /experimenter/."""
+"""Routes of the participant's pages, under /p/<code>/ (experimenter pages: study.urls_experimenter)."""
 from django.urls import path
 
+from study import views_participant, views_play
+
 app_name = "study"
-urlpatterns: list = []
+urlpatterns = [
+    path("p/<str:code>/", views_participant.page, name="participant"),
+    path("p/<str:code>/start/", views_participant.start, name="start"),
+    path("p/<str:code>/trial/<int:trial>/animation/<int:index>.json", views_play.animation, name="animation"),
+    path("p/<str:code>/play/", views_play.play, name="play"),
+    path("p/<str:code>/heartbeat/", views_play.heartbeat, name="heartbeat"),
+]

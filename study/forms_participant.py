@@ -1,0 +1,107 @@
+"""The participant's forms: one per kind of step. Limits sit on the fields; every value is checked
+here on the server whatever the page allowed."""
+from __future__ import annotations
+
+import math
+
+from django import forms
+from django.core.exceptions import ValidationError
+
+from study import protocol
+
+MAX_TOUCH_MS = 24 * 3600 * 1000  # a first touch later than a day after the view was shown is not plausible
+
+
+class StepForm(forms.Form):
+    """Every participant form names the step it answers (and, on trial steps, the trial)."""
+
+    step = forms.IntegerField(widget=forms.HiddenInput, min_value=0)
+    trial = forms.IntegerField(widget=forms.HiddenInput, min_value=1, required=False)
+
+
+class ContinueForm(StepForm):
+    """Intro pages and the end of a Godspeed trial's animations: nothing but the step."""
+
+
+class ConsentForm(StepForm):
+    agree = forms.BooleanField(
+        label="I have read the information above and I agree to take part.",
+        error_messages={"required": "Please tick the box to agree before continuing."},
+    )
+
+
+class DemographicsForm(StepForm):
+    age = forms.IntegerField(label="Your age (years)", min_value=protocol.AGE_RANGE[0], max_value=protocol.AGE_RANGE[1])
+    sex = forms.ChoiceField(label="Sex", choices=protocol.SEX_CHOICES, widget=forms.RadioSelect)
+    robot_experience = forms.TypedChoiceField(
+        label="How familiar are you with the animation capabilities of the robot Pepper? "
+              "(0 = no experience at all, 10 = extremely familiar)",
+        choices=[(i, str(i)) for i in range(protocol.EXPERIENCE_RANGE[0], protocol.EXPERIENCE_RANGE[1] + 1)],
+        coerce=int, widget=forms.RadioSelect,
+    )
+
+
+def _points(n: int) -> list[tuple[int, str]]:
+    return [(i, str(i)) for i in range(1, n + 1)]
+
+
+class GodspeedForm(StepForm):
+    """All eleven semantic differentials, each required; field names ``scale__item``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for scale, items in protocol.GODSPEED_SCALES.items():
+            for item, left, right in items:
+                field = forms.TypedChoiceField(
+                    label=f"{left} – {right}", choices=_points(protocol.GODSPEED_POINTS), coerce=int,
+                    widget=forms.RadioSelect,
+                    error_messages={"required": f"Please answer {left} – {right}."},
+                )
+                field.left, field.right, field.scale = left, right, scale
+                self.fields[f"{scale}__{item}"] = field
+
+    def answers(self) -> list[tuple[str, str, int]]:
+        """(scale, item, score) of every item, in the protocol's order."""
+        return [(scale, item, self.cleaned_data[f"{scale}__{item}"])
+                for scale, items in protocol.GODSPEED_SCALES.items() for item, _, _ in items]
+
+    def grouped(self) -> list[tuple[str, list]]:
+        """(scale title, bound fields) for the template."""
+        return [(scale.capitalize(), [self[f"{scale}__{item}"] for item, _, _ in items])
+                for scale, items in protocol.GODSPEED_SCALES.items()]
+
+
+class SliderField(forms.FloatField):
+    """A slider value in [0, 1] on the grid of SLIDER_STEPS steps."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(min_value=0.0, max_value=1.0, widget=forms.HiddenInput, **kwargs)
+
+    def validate(self, value) -> None:
+        super().validate(value)
+        if value is not None and (not math.isfinite(value) or abs(value * protocol.SLIDER_STEPS - round(value * protocol.SLIDER_STEPS)) > 1e-6):
+            raise ValidationError("A slider value must be one of its %(n)d steps.", code="slider_step",
+                                  params={"n": protocol.SLIDER_STEPS})
+
+
+class RatingForm(StepForm):
+    """The three sliders, with the time and value of each slider's first touch."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for name, left, right in protocol.SLIDERS:
+            self.fields[name] = SliderField(error_messages={"required": f"Please set the {left} – {right} slider."})
+            self.fields[f"{name}_first"] = SliderField(required=True)
+            self.fields[f"{name}_touch_ms"] = forms.IntegerField(widget=forms.HiddenInput, min_value=0, max_value=MAX_TOUCH_MS)
+
+
+class LikertForm(StepForm):
+    """The two Likert items of Part B's second view."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for name, text in protocol.LIKERT_ITEMS:
+            self.fields[name] = forms.TypedChoiceField(
+                label=text, choices=protocol.LIKERT_CHOICES, coerce=int, widget=forms.RadioSelect,
+                error_messages={"required": f"Please answer “{text}”."},
+            )

@@ -1,0 +1,85 @@
+"""Server-driven plays on a lab robot (NAOqi), one animation at a time per robot.
+
+The lock is a database row per robot address (``RobotLock``), claimed with one conditional UPDATE
+and released after the play, so it holds across gunicorn workers and processes; no transaction is
+held open while the robot moves (on SQLite that would block every other writer). A lock whose
+holder died is free again after the animation's duration plus ``LOCK_MARGIN_S``.
+"""
+from __future__ import annotations
+
+import logging
+import threading
+from datetime import datetime, timedelta, timezone as dt_timezone
+
+from django.db import transaction
+from django.db.models import Q
+from django.utils import timezone
+
+from study.models import Play, RobotLock, Stimulus, Trial
+
+logger = logging.getLogger("study.robot")
+LOCK_MARGIN_S = 30.0  # the robot's ramp to the first frame and back to StandInit, and the network
+
+_robots: dict = {}
+_robots_lock = threading.Lock()
+
+
+class RobotBusy(Exception):
+    """Another animation is playing on this robot."""
+
+
+def robot_for(address: str):
+    """A connected, prepared robot for ``address``, one per process (reconnected after a failure)."""
+    import robot  # the robot layer; imported here so pages without a lab robot never load it
+
+    with _robots_lock:
+        if address not in _robots:
+            r = robot.connect(address)
+            r.prepare()
+            _robots[address] = r
+        return _robots[address]
+
+
+def forget_robot(address: str) -> None:
+    with _robots_lock:
+        _robots.pop(address, None)
+
+
+def _as_datetime(value, default: datetime) -> datetime:
+    """A report's time (datetime or seconds since the epoch) as an aware UTC datetime."""
+    if isinstance(value, datetime):
+        return value if value.tzinfo else value.replace(tzinfo=dt_timezone.utc)
+    if isinstance(value, (int, float)):
+        return datetime.fromtimestamp(value, tz=dt_timezone.utc)
+    return default
+
+
+def play_on_robot(trial: Trial, stimulus: Stimulus, phase: str, index: int, address: str) -> Play:
+    """Play ``stimulus`` on the robot at ``address`` for ``trial``; the returned Play records
+    start, end, completed and why not. Raises RobotBusy (recording nothing) if the robot is playing."""
+    RobotLock.objects.get_or_create(robot=address)
+    now = timezone.now()
+    with transaction.atomic():
+        play = Play.objects.create(participant_id=trial.participant_id, trial=trial, stimulus=stimulus,
+                                   phase=phase, index=index, robot=address, started_at=now)
+        expires = now + timedelta(seconds=stimulus.duration + LOCK_MARGIN_S)
+        claimed = (RobotLock.objects.filter(robot=address)
+                   .filter(Q(play__isnull=True) | Q(expires_at__lt=now))
+                   .update(play=play, expires_at=expires))
+        if not claimed:
+            transaction.set_rollback(True)
+            raise RobotBusy(f"robot {address} is playing another animation")
+    try:
+        report = robot_for(address).play(stimulus.to_animation())
+        play.started_at = _as_datetime(getattr(report, "started_at", None), play.started_at)
+        play.ended_at = _as_datetime(getattr(report, "ended_at", None), timezone.now())
+        play.completed = bool(report.completed)
+        play.reason = str(getattr(report, "reason", "") or "")
+    except Exception as exc:  # any failure of the robot or its connection ends this play, not the trial
+        logger.exception("play of %s on %s failed", stimulus.animation, address)
+        forget_robot(address)
+        play.ended_at, play.completed, play.reason = timezone.now(), False, f"{type(exc).__name__}: {exc}"
+    finally:
+        RobotLock.objects.filter(robot=address, play=play).update(play=None, expires_at=None)
+    play.save(update_fields=["started_at", "ended_at", "completed", "reason"])
+    return play

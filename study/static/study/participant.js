@@ -1,0 +1,177 @@
+// The participant's pages: plays (virtual Pepper in the page, or the lab robot through the server),
+// the Affective-Slider-style sliders, and a heartbeat. The server checks everything again; this
+// script only keeps the page honest for the participant (no rating before the animation ended,
+// no submit while a slider is untouched).
+(function () {
+  "use strict";
+  const main = document.getElementById("step");
+  if (!main) return;
+  const cfg = main.dataset;
+  const csrfInput = document.querySelector("[name=csrfmiddlewaretoken]");
+  const csrf = csrfInput ? csrfInput.value : "";
+  const shownAt = performance.now();
+
+  async function postJson(url, body) {
+    const response = await fetch(url, {
+      method: "POST", credentials: "same-origin",
+      headers: { "Content-Type": "application/json", "X-CSRFToken": csrf },
+      body: JSON.stringify(body),
+    });
+    let data = {};
+    try { data = await response.json(); } catch (e) { /* not JSON: keep {} */ }
+    return { ok: response.ok, status: response.status, data };
+  }
+
+  // One submit per form: a second click does nothing (the server would ignore it anyway).
+  document.querySelectorAll("form").forEach((form) => form.addEventListener("submit", () => {
+    setTimeout(() => form.querySelectorAll("button[type=submit]").forEach((b) => { b.disabled = true; }), 0);
+  }));
+
+  // Heartbeat: the experimenter's dashboard sees the page is open; a tab left behind by another
+  // tab's progress reloads to the current step.
+  if (cfg.heartbeatUrl && cfg.step !== "") {
+    setInterval(async () => {
+      try {
+        const r = await postJson(cfg.heartbeatUrl, {});
+        if (r.ok && String(r.data.step) !== cfg.step) window.location.reload();
+      } catch (e) { /* offline for a moment: try again at the next beat */ }
+    }, 20000);
+  }
+
+  if (!cfg.trial) return;
+  const trial = Number(cfg.trial);
+  const nAnimations = Number(cfg.n);
+  const serverRobot = cfg.serverRobot === "true";
+  const playButton = document.getElementById("play-button");
+  const statusEl = document.getElementById("robot-status");
+  const animationUrl = (i) => cfg.animationUrl.replace(/0\.json$/, `${i}.json`);
+
+  function setStatus(text, kind) {
+    statusEl.textContent = text;
+    statusEl.className = "robot-status " + (kind || "");
+  }
+
+  // --- the players ----------------------------------------------------------------------
+  let hiddenDuringPlay = false;
+  document.addEventListener("visibilitychange", () => { if (document.hidden) hiddenDuringPlay = true; });
+
+  function virtualPlayer() {
+    const cache = {};
+    const fetchAnimation = (i) => (cache[i] = cache[i] || fetch(animationUrl(i), { credentials: "same-origin" })
+      .then((r) => { if (!r.ok) throw new Error(`animation ${i + 1}: HTTP ${r.status}`); return r.json(); }));
+    // Fetch every animation of the trial up front, so a series plays without a pause.
+    for (let i = 0; i < nAnimations; i++) fetchAnimation(i).catch(() => {});
+    const pepperReady = window.virtualPepperReady.then((VirtualPepper) => {
+      const pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
+      window.studyPepper = pepper;
+      return pepper;
+    });
+    return async function playOne(i) {
+      const [pepper, animation] = await Promise.all([pepperReady, fetchAnimation(i)]);
+      pepper.load(animation);
+      const started = await postJson(cfg.playUrl, { event: "start", trial, index: i });
+      if (!started.ok) throw new Error(started.data.error || `HTTP ${started.status}`);
+      hiddenDuringPlay = document.hidden;
+      const result = await pepper.play();
+      await postJson(cfg.playUrl, { event: "end", play: started.data.play, completed: !!result.completed,
+                                    tab_hidden: hiddenDuringPlay, reason: result.completed ? "" : "stopped" });
+      return { completed: !!result.completed, message: result.completed ? "" : "The animation was interrupted." };
+    };
+  }
+
+  function serverPlayer() {
+    return async function playOne(i) {
+      const r = await postJson(cfg.playUrl, { event: "robot", trial, index: i });
+      if (r.status === 409) return { completed: false, message: r.data.error, busy: true };
+      if (!r.ok) return { completed: false, message: r.data.error || "Please wait for the experimenter." };
+      return { completed: r.data.completed, message: r.data.message };
+    };
+  }
+
+  const playOne = serverRobot ? serverPlayer() : virtualPlayer();
+  let nextIndex = 0;  // a failed series resumes at the animation that failed
+  let plays = 0;
+
+  async function playSeries() {
+    playButton.disabled = true;
+    if (nextIndex >= nAnimations) nextIndex = 0;
+    try {
+      while (nextIndex < nAnimations) {
+        const label = nAnimations > 1 ? ` (${nextIndex + 1} of ${nAnimations})` : "";
+        setStatus((serverRobot ? "The robot is playing…" : "Playing…") + label, "playing");
+        const result = await playOne(nextIndex);
+        if (!result.completed) {
+          setStatus(result.busy ? result.message : (serverRobot ? "Please wait for the experimenter." : result.message), "failed");
+          playButton.textContent = "▶ Try again";
+          return;
+        }
+        nextIndex += 1;
+      }
+      plays += 1;
+      setStatus(serverRobot ? "The robot has finished." : "Finished.", "finished");
+      playButton.textContent = nAnimations > 1 ? "▶ Play the animations again" : "▶ Play again";
+      main.dispatchEvent(new CustomEvent("played", { detail: { plays } }));
+    } catch (e) {
+      setStatus("Please wait for the experimenter.", "failed");
+      playButton.textContent = "▶ Try again";
+      console.error(e);
+    } finally {
+      playButton.disabled = false;
+    }
+  }
+  playButton.addEventListener("click", playSeries);
+  // Only a watch page needs the whole series played before continuing.
+  const continueButton = document.getElementById("continue-button");
+  if (continueButton) {
+    main.addEventListener("played", () => {
+      continueButton.disabled = false;
+      document.getElementById("submit-hint").textContent = "All animations played. Please continue to the questions.";
+    });
+  }
+
+  // --- the sliders (rating view) --------------------------------------------------------
+  const sliderBox = document.getElementById("sliders");
+  if (!sliderBox) return;
+  const submit = document.getElementById("submit-button");
+  const hint = document.getElementById("submit-hint");
+  const steps = Number(sliderBox.querySelector(".slider-input").max);
+  let unlocked = false;
+  const sliders = Array.from(sliderBox.querySelectorAll(".affective-slider")).map((box) => {
+    const name = box.dataset.name;
+    const input = box.querySelector(".slider-input");
+    const field = (suffix) => box.querySelector(`input[name="${name}${suffix}"]`);
+    const state = { name, input, touched: false, firstRecorded: false };
+    const value = () => (Number(input.value) / steps).toFixed(2);
+    function touch() {
+      if (!unlocked || state.touched) return;
+      state.touched = true;
+      input.classList.remove("untouched");
+      field("_touch_ms").value = String(Math.round(performance.now() - shownAt));
+    }
+    function record() {
+      if (!state.touched) return;
+      if (!state.firstRecorded) { state.firstRecorded = true; field("_first").value = value(); }
+      field("").value = value();
+      refresh();
+    }
+    input.addEventListener("pointerdown", touch);
+    input.addEventListener("keydown", touch);
+    for (const ev of ["input", "change", "pointerup", "keyup"]) input.addEventListener(ev, () => { touch(); record(); });
+    return state;
+  });
+
+  function refresh() {
+    const untouched = sliders.filter((s) => !s.firstRecorded).length;
+    submit.disabled = !unlocked || untouched > 0;
+    if (!unlocked) hint.textContent = "Play the animation to its end to unlock the sliders.";
+    else if (untouched) hint.textContent = `Please set every slider (${untouched} left).`;
+    else hint.textContent = "You can change the sliders until you press Continue.";
+  }
+  main.addEventListener("played", () => {
+    unlocked = true;
+    sliderBox.classList.remove("locked");
+    sliders.forEach((s) => { s.input.disabled = false; });
+    refresh();
+  });
+  refresh();
+})();

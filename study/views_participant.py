@@ -1,0 +1,134 @@
+"""The participant's pages: one address, ``/p/<code>/``, that always shows the current step.
+
+GET never changes the flow (a link preview or a refresh does not consume anything); POST
+answers the current step, validated on the server, stored in one transaction with the step's
+advance, and redirects back (so refresh, back button and double submit land on the current step).
+A form for an earlier step (a second click, an old tab) stores nothing and shows the current step.
+"""
+from __future__ import annotations
+
+from django.contrib import messages
+from django.db import transaction
+from django.http import HttpRequest, HttpResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.utils import timezone
+from django.views.decorators.cache import never_cache
+from django.views.decorators.http import require_http_methods, require_POST
+
+from study import protocol
+from study.models import Participant, Trial
+from study.plan import PlanError, start_participant
+from study.ratelimit import limit_code_guesses
+from study.steps import HANDLERS, trial_of
+
+TEMPLATE_DIR = "study/participant/"
+
+
+def get_participant(code: str, lock: bool = False) -> Participant:
+    rows = Participant.objects.select_related("study")
+    return get_object_or_404(rows.select_for_update() if lock else rows, code=code)
+
+
+def progress(participant: Participant, step: dict) -> str:
+    """Where the participant is, in words: "Part B · trial 4 of 18"."""
+    counts = participant.study.protocol if not participant.plan else protocol.Protocol(**participant.plan["protocol"])
+    kind, part = step["kind"], step.get("part")
+    if kind in ("watch", "godspeed"):
+        return f"Part {part} · series {step['position']} of {len(protocol.SETS)}"
+    if kind in ("rate", "likert"):
+        total = counts.practice_trials if part == "practice" else counts.rating_trials
+        name = "Practice" if part == "practice" else "Part B"
+        return f"{name} · trial {step['position']} of {total}"
+    return ""
+
+
+def context_for(participant: Participant, step: dict, trial: Trial | None, form) -> dict:
+    study = participant.study
+    ctx = {"participant": participant, "study": study, "step": step, "step_index": participant.step,
+           "trial": trial, "form": form, "progress": progress(participant, step), "protocol": protocol,
+           "server_robot": study.uses_server_robot}
+    if step["kind"] == "intro":
+        counts = protocol.Protocol(**participant.plan["protocol"])
+        title, paragraphs = protocol.INTROS[step["part"]]
+        n = protocol.intro_count(step["part"], counts)
+        ctx.update(intro_title=title, intro_paragraphs=[p.format(n=n) for p in paragraphs])
+    if trial is not None and step["kind"] in ("watch", "rate", "likert"):
+        ctx["n_animations"] = len(trial.stimuli()) if step["kind"] == "watch" else 1
+        ctx["play_phase"] = {"watch": "watch", "rate": "rating", "likert": "likert"}[step["kind"]]
+    if step["kind"] == "rate":
+        ctx["sliders"] = [{"name": n, "left": l, "right": r, "bound": form[n]} for n, l, r in protocol.SLIDERS]
+    return ctx
+
+
+@limit_code_guesses
+@never_cache
+@require_http_methods(["GET", "POST"])
+def page(request: HttpRequest, code: str) -> HttpResponse:
+    """The current step: GET shows it, POST answers it."""
+    if request.method == "POST":
+        return submit(request, code)
+    participant = get_participant(code)
+    now = timezone.now()
+    Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
+    if participant.status == Participant.Status.NEW:
+        return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study})
+    step = participant.current_step
+    handler = HANDLERS[step["kind"]]
+    trial = trial_of(participant, step)
+    if trial is not None and trial.shown_at is None and step["kind"] in ("watch", "rate"):
+        Trial.objects.filter(pk=trial.pk, shown_at__isnull=True).update(shown_at=now)
+    form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None})
+    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form))
+
+
+def submit(request: HttpRequest, code: str) -> HttpResponse:
+    """Answer the current step: validate, store with the step's advance in one transaction, redirect."""
+    try:
+        posted_step = int(request.POST.get("step", ""))
+    except ValueError:
+        posted_step = None
+    with transaction.atomic():
+        participant = get_participant(code, lock=True)  # concurrent submits of one participant queue here
+        if participant.status == Participant.Status.NEW:
+            messages.info(request, "Please press Start to begin.")
+            return redirect("study:participant", code=code)
+        if posted_step is None or posted_step > participant.step:
+            messages.error(request, "That answer does not belong to this page and was not stored.")
+            return redirect("study:participant", code=code)
+        step = participant.current_step
+        if posted_step < participant.step or step["kind"] == "debrief":
+            # Already answered (double submit, back button, second tab): answers are final.
+            return redirect("study:participant", code=code)
+        handler = HANDLERS[step["kind"]]
+        trial = trial_of(participant, step)
+        form = handler.form(request.POST)
+        if form.is_valid():
+            if (trial.pk if trial else None) != form.cleaned_data.get("trial"):
+                form.add_error(None, "That answer belongs to a different trial and was not stored.")
+            elif (problem := handler.check(participant, trial)) is not None:
+                form.add_error(None, problem)
+        if form.is_valid():
+            now = timezone.now()
+            handler.save(participant, trial, form, now)
+            participant.step += 1
+            participant.last_seen_at = now
+            if participant.current_step["kind"] == "debrief":
+                participant.status = Participant.Status.COMPLETED
+                participant.completed_at = now
+            participant.save()
+            return redirect("study:participant", code=code)
+    # Refused: nothing was stored; the same step again, with the reasons.
+    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form), status=400)
+
+
+@limit_code_guesses
+@require_POST
+def start(request: HttpRequest, code: str) -> HttpResponse:
+    """The Start button: draws the plan (once) and shows the first step."""
+    participant = get_participant(code)
+    try:
+        start_participant(participant)
+    except PlanError:
+        # The study is not ready (stimuli missing): the participant cannot fix that.
+        return render(request, TEMPLATE_DIR + "unavailable.html", {"study": participant.study}, status=503)
+    return redirect("study:participant", code=code)

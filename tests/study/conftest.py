@@ -1,0 +1,26 @@
+"""Fixtures of the study tests: tiny stimuli, a study with small counts, participants."""
+from __future__ import annotations
+
+import pytest
+
+from study.plan import create_participants, start_participant
+from tests.study.factories import create_stimuli, create_study
+
+# Small counts keep a whole participant run to a few dozen requests.
+SMALL = {"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1}
+
+
+@pytest.fixture
+def stimuli(db):
+    return create_stimuli(n_frames=3)
+
+
+@pytest.fixture
+def study(stimuli):
+    return create_study(counts=SMALL)
+
+
+@pytest.fixture
+def participant(study):
+    """A participant who has pressed Start."""
+    return start_participant(create_participants(study, 1)[0])

@@ -1,0 +1,135 @@
+"""A participant's way through the protocol over the real views: start, every step, resume,
+double submits, completion."""
+from __future__ import annotations
+
+import re
+
+import pytest
+from django.test import Client
+
+from study.models import GodspeedAnswer, Participant, Trial
+from study.plan import create_participants
+from tests.study.helpers import advance, answers_for, run_to, url
+
+pytestmark = pytest.mark.django_db
+
+
+def without_csrf(html: bytes) -> bytes:
+    """The page without its CSRF tokens (masked afresh on every render)."""
+    return re.sub(rb'(name="csrfmiddlewaretoken" value="|data-csrf=")[^"]+', rb"\1", html)
+
+
+def test_opening_a_link_does_not_start_it(study):
+    """GET of a new link shows a Start button and changes nothing (link previews are harmless)."""
+    participant = create_participants(study, 1)[0]
+    response = Client().get(url(participant))
+    assert response.status_code == 200 and b"Start" in response.content
+    participant.refresh_from_db()
+    assert participant.status == "new" and participant.plan == {} and not Trial.objects.exists()
+
+
+def test_start_button_starts_and_shows_consent(study):
+    """POST to start draws the plan and the page shows the consent step."""
+    participant = create_participants(study, 1)[0]
+    client = Client()
+    response = client.post(f"/p/{participant.code}/start/", follow=True)
+    assert b"Information and consent" in response.content
+    participant.refresh_from_db()
+    assert participant.status == "started" and participant.started_at is not None
+
+
+def test_whole_flow_reaches_the_debrief_with_every_answer_stored(participant):
+    """Answering every step ends on the debrief with the completion code; all answers are stored."""
+    client = Client()
+    run_to(client, participant, "debrief")
+    participant.refresh_from_db()
+    assert participant.status == "completed" and participant.completed_at is not None
+    assert (participant.age, participant.sex, participant.robot_experience) == (30, "F", 4)
+    page = client.get(url(participant)).content.decode()
+    assert participant.completion_code in page
+    rating = Trial.objects.filter(participant=participant, kind="rating")
+    assert rating.count() == 10 and all(t.answered_at and t.rated_at and t.valence == 0.42 for t in rating)
+    assert all(t.plays_rating == 1 and t.valence_touch_ms == 1500 and t.valence_first == 0.5 for t in rating)
+    assert GodspeedAnswer.objects.filter(trial__participant=participant).count() == 4 * 11
+
+
+def test_refresh_and_new_session_resume_at_the_current_step(participant):
+    """A reload, or the link opened in another browser (closed tab), shows the same current step."""
+    client = Client()
+    run_to(client, participant, "rate", "B")
+    first = client.get(url(participant)).content
+    again = Client().get(url(participant)).content
+    assert b"How does the robot feel?" in first and b"How does the robot feel?" in again
+    participant.refresh_from_db()
+    assert f'data-step="{participant.step}"'.encode() in again
+
+
+def test_rating_page_starts_locked_so_a_resumed_trial_replays_first(participant):
+    """The rating view is served with its sliders locked and submit disabled (they unlock only after
+    a play in this page), and the server refuses a rating without a completed play."""
+    client = Client()
+    run_to(client, participant, "rate")
+    page = client.get(url(participant)).content.decode()
+    assert 'class="sliders locked"' in page and 'id="submit-button" disabled' in page
+    participant.refresh_from_db()
+    data = answers_for(participant)
+    Trial.objects.get(pk=data["trial"]).plays.all().delete()
+    response = client.post(url(participant), data)
+    assert response.status_code == 400 and b"play the animation to its end" in response.content
+    assert Trial.objects.get(pk=data["trial"]).rated_at is None
+
+
+def test_double_submit_stores_one_answer_and_shows_the_same_next_page(participant):
+    """The same Godspeed form posted twice stores one set of answers; both land on the same page."""
+    client = Client()
+    run_to(client, participant, "godspeed")
+    data = answers_for(participant)
+    first = client.post(url(participant), data, follow=True)
+    second = client.post(url(participant), data, follow=True)
+    assert GodspeedAnswer.objects.filter(trial__participant=participant).count() == 11
+    assert without_csrf(first.content) == without_csrf(second.content)
+    assert b'data-kind="watch"' in first.content
+
+
+def test_answers_are_final(participant):
+    """Posting a different answer for a step already answered changes nothing."""
+    client = Client()
+    run_to(client, participant, "likert")
+    participant.refresh_from_db()
+    data = answers_for(participant, attention=5)
+    assert client.post(url(participant), data).status_code == 302
+    client.post(url(participant), {**data, "attention": 1})
+    assert Trial.objects.get(pk=data["trial"]).attention == 5
+
+
+def test_watch_step_needs_every_animation_played(participant):
+    """Continuing from a Godspeed trial's animations before all have played is refused."""
+    client = Client()
+    run_to(client, participant, "watch")
+    participant.refresh_from_db()
+    trial = Trial.objects.get(participant=participant, part="A", position=1)
+    response = client.post(url(participant), {"step": participant.step, "trial": trial.pk})
+    assert response.status_code == 400 and b"watch all the animations" in response.content
+    participant.refresh_from_db()
+    assert participant.current_step["kind"] == "watch"
+
+
+def test_trial_shown_at_is_set_once(participant):
+    """A rating trial's shown time is the first time it was shown, not a later reload."""
+    client = Client()
+    run_to(client, participant, "rate")
+    client.get(url(participant))
+    trial = Trial.objects.filter(participant=participant, kind="rating").order_by("id").first()
+    shown = Trial.objects.get(pk=trial.pk).shown_at
+    client.get(url(participant))
+    assert shown is not None and Trial.objects.get(pk=trial.pk).shown_at == shown
+
+
+def test_completed_participant_only_sees_the_debrief(participant):
+    """After the end, old forms store nothing and the page stays the debrief."""
+    client = Client()
+    run_to(client, participant, "debrief")
+    participant.refresh_from_db()
+    response = client.post(url(participant), {"step": 0, "agree": "on"}, follow=True)
+    assert b"Thank you" in response.content
+    assert Participant.objects.get(pk=participant.pk).step == participant.step
