@@ -21,10 +21,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .aggregate import FACTORS, check_levels, summary_table
+from .aggregate import FACTORS, check_levels, participant_means, summary_table
 from .anova import ALPHA, rm_anova_matrix
 from .data import RATINGS, StudyData
-from .hypotheses import vad_hypotheses
+from .godspeed import run_godspeed
+from .hypotheses import h3, vad_hypotheses
+from .likert import run_likert
 from .normality import shapiro_columns
 from .outliers import boxplot_flags
 from .posthoc import paired_t_matrix, posthoc_decision
@@ -133,11 +135,17 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
     vad = run_vad(ratings)
     means = []
     for factor in FACTORS:
-        from .aggregate import participant_means
         m = participant_means(ratings, factor)
         m = m.rename(columns={factor: "level"}).assign(factor=factor, level=lambda d: d["level"].astype(str))
         means += m.to_dict("records")
-    log = list(vad["log"])
+    godspeed = run_godspeed(data.godspeed, data.participants, ci=ci)
+    likert = run_likert(ratings, ci=ci)
+    log = list(vad["log"]) + godspeed.pop("log") + likert["log"]
+    hypotheses = dict(vad["hypotheses"])
+    hypotheses["H3"] = h3(godspeed["models"])
+    log.append({"check": "hypotheses", "target": "H1, H2, H3",
+                "result": "; ".join(f"{k}: {v['verdict']}" for k, v in hypotheses.items()),
+                "decision": "stated in the report contrast by contrast"})
     result = {
         "schema_version": SCHEMA_VERSION,
         "simulated": bool(data.simulated),
@@ -147,7 +155,9 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         "ci_method": ci,
         "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],
                 "dropped": vad["dropped"]},
-        "hypotheses": dict(vad["hypotheses"]),
+        "hypotheses": hypotheses,
+        "godspeed": godspeed,
+        "likert": likert["models"],
         "log": log,
     }
     return _jsonable(result)

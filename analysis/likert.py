@@ -1,0 +1,48 @@
+"""Attention and Emotion (Part B Likert items, one row per trial): ordered logistic regression on
+v_cond and on a_cond, Tukey contrasts, nominal test, predicted probabilities, with naive SEs (as
+the paper) and participant-clustered SEs (one participant's 18 trials are not independent)."""
+from __future__ import annotations
+
+import pandas as pd
+
+from .aggregate import FACTORS, check_levels
+from .data import LIKERT_ITEMS
+from .ordinal import fit_report
+
+RESPONSES = [1, 2, 3, 4, 5]
+
+
+def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
+    """``{"models": {item: {factor: report}}, "log": [...]}`` for the two items and two factors;
+    each report is :func:`analysis.ordinal.fit_report` with ``cluster="participant"``."""
+    out, log = {}, []
+    for item in LIKERT_ITEMS:
+        if item not in ratings.columns:
+            raise ValueError(f"ratings: missing column {item!r}")
+        values = pd.to_numeric(ratings[item], errors="coerce")
+        bad = ~values.isin(RESPONSES)
+        if bad.any():
+            raise ValueError(f"ratings: column {item!r} must be an integer 1-5; got "
+                             f"{ratings.loc[bad, item].head(3).tolist()} at row(s) {list(ratings.index[bad][:5])}")
+        out[item] = {}
+        for factor, levels in FACTORS.items():
+            check_levels(ratings, factor)
+            df = pd.DataFrame({item: values.astype(int), factor: ratings[factor].astype(str),
+                               "participant": ratings["participant"].astype(str)})
+            rep = fit_report(df, item, factor, levels=list(levels), response_levels=RESPONSES,
+                             ci=ci, cluster="participant")
+            out[item][factor] = rep
+            if rep.get("error"):
+                log.append({"check": "ordinal model fit", "target": rep["formula"],
+                            "result": rep["error"], "decision": "model not reported"})
+                continue
+            for r in rep["nominal_test"][1:]:
+                log.append({"check": "proportional odds (nominal_test LRT)", "target": rep["formula"],
+                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
+                            if r.get("p") is not None else r.get("note", "not tested"),
+                            "decision": "assumption tenable" if r.get("p") is None or r["p"] > 0.05
+                            else "WARNING: proportional odds rejected for this term"})
+            log.append({"check": "independence of trials", "target": rep["formula"],
+                        "result": f"{rep['clustered']['n_clusters']} participants x trials",
+                        "decision": "naive SEs (as the paper) and participant-clustered SEs both reported"})
+    return {"models": out, "log": log}
