@@ -40,6 +40,7 @@ def save_checkpoint(path: str | Path, model: CVAE, meta: dict[str, Any]) -> Path
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(buffer.getvalue())
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a checkpoint is a shareable artefact
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -59,8 +60,9 @@ def load_checkpoint(path: str | Path | None = None, device: str = "cpu") -> tupl
     try:
         payload = torch.load(path, map_location=device, weights_only=True)
     except Exception as exc:  # torch raises RuntimeError, EOFError, UnpicklingError, ... for bad bytes
-        raise CheckpointError(f"{path}: not a readable checkpoint, corrupt or truncated ({type(exc).__name__}: "
-                              f"{str(exc).splitlines()[0] if str(exc) else 'no detail'})") from None
+        detail = (str(exc).splitlines() or ["no detail"])[0][:200]
+        raise CheckpointError(f"{path}: not a readable checkpoint, corrupt or truncated "
+                              f"({type(exc).__name__}: {detail})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         raise CheckpointError(f"{path}: expected a {FORMAT!r} checkpoint, found format {found!r}")
