@@ -12,17 +12,12 @@ from study import protocol
 from study.models import GodspeedAnswer, Participant, Play, Trial
 from study.plan import create_participants, start_participant
 
-PASSWORD = "correct horse battery staple"
-
-
-def login_client(username: str) -> Client:
-    """A test client logged in as experimenter ``username`` (created if new)."""
-    user, created = get_user_model().objects.get_or_create(username=username)
-    if created or not user.has_usable_password():
-        user.set_password(PASSWORD)
-        user.save()
-    client = Client()
-    assert client.login(username=username, password=PASSWORD)
+def login_client(username: str, **client_options) -> Client:
+    """A test client logged in as experimenter ``username`` (created if new). ``force_login``
+    skips the password hasher's deliberate slowness; test_security logs in through the form."""
+    user, _ = get_user_model().objects.get_or_create(username=username)
+    client = Client(**client_options)
+    client.force_login(user)
     return client
 
 
@@ -34,7 +29,7 @@ def answered_participant(study, *, start: datetime | None = None, rate_after_s: 
     ``straightline``: every Godspeed answer 3; ``first_touch``: sliders left at the first touch;
     ``hidden_play``: the tab was hidden during the first Part B play."""
     participant = start_participant(create_participants(study, 1)[0])
-    t = start or timezone.now() - timedelta(hours=1)
+    t = t0 = start or timezone.now() - timedelta(hours=1)
     k = 0
     plays, answers = [], []
     for trial in participant.trials.select_related("stimulus").order_by("id"):
@@ -72,6 +67,7 @@ def answered_participant(study, *, start: datetime | None = None, rate_after_s: 
     GodspeedAnswer.objects.bulk_create(answers)
     participant.status = Participant.Status.COMPLETED
     participant.step = len(participant.steps) - 1
+    participant.started_at = start or t0
     participant.completed_at = participant.last_seen_at = t
     participant.sex, participant.age, participant.robot_experience = "F", 30, 4
     participant.save()

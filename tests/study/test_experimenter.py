@@ -1,0 +1,135 @@
+"""The experimenter pages: create a study, participant links in bulk, the live dashboard,
+participant detail with flags, exclusion with a reason."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from study.models import Participant, Study
+from study.plan import create_participants, start_participant
+from tests.study.experimenter_helpers import answered_participant, login_client
+from tests.study.factories import create_stimuli, create_study
+
+pytestmark = pytest.mark.django_db
+
+
+@pytest.fixture
+def stimuli():
+    return create_stimuli(n_frames=50, n_designed=18, longitudes=range(2))
+
+
+def test_create_a_study_with_robot_seed_counts_and_consent():
+    """The form creates a study owned by the logged-in experimenter with its robot, seed, counts
+    and consent text, then shows its dashboard."""
+    client = login_client("alice")
+    response = client.post("/experimenter/new/", {
+        "name": "lab-2026", "robot_address": "tcp://127.0.0.1:9559", "seed": "42",
+        "counts": json.dumps({"trials_per_cell": 1}), "consent_text": "You agree to watch a robot.",
+    })
+    assert response.status_code == 302 and response["Location"] == "/experimenter/lab-2026/"
+    study = Study.objects.get(name="lab-2026")
+    assert study.owner.username == "alice"
+    assert (study.robot_address, study.seed, study.counts) == ("tcp://127.0.0.1:9559", 42, {"trials_per_cell": 1})
+    assert study.consent_text == "You agree to watch a robot."
+    assert study.protocol.rating_trials == 9
+    assert client.get(response["Location"]).status_code == 200
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("robot_address", "ssh://pepper", "is not a robot address"),
+    ("counts", json.dumps({"trials": 2}), "unknown protocol count"),
+    ("counts", json.dumps({"practice_trials": 0}), "must be a whole number"),
+    ("counts", "[1, 2]", "must be a JSON object"),
+    ("name", "has spaces", "Enter a valid"),
+])
+def test_bad_study_form_is_refused_with_a_message(field, value, message):
+    """A bad robot address, unknown or invalid counts, or a bad name store nothing and say what
+    was wrong."""
+    client = login_client("alice")
+    data = {"name": "s1", "robot_address": "virtual", "seed": "1", "counts": "{}", "consent_text": "ok"}
+    data[field] = value
+    response = client.post("/experimenter/new/", data)
+    assert response.status_code == 200
+    assert message in response.content.decode()
+    assert not Study.objects.exists()
+
+
+def test_participant_links_in_bulk_with_completion_codes():
+    """Creating 25 links gives 25 distinct unguessable codes, each with a completion code, listed
+    to print, to paste (one link a line) and as CSV."""
+    create_study("s1", owner_name="alice")
+    client = login_client("alice")
+    response = client.post("/experimenter/s1/participants/", {"number": "25"})
+    assert response.status_code == 302 and response["Location"] == "/experimenter/s1/links/"
+    participants = list(Participant.objects.filter(study__name="s1"))
+    assert len(participants) == 25 and len({p.code for p in participants}) == 25
+    assert all(len(p.code) >= 20 and len(p.completion_code) >= 8 for p in participants)
+    page = client.get("/experimenter/s1/links/").content.decode()
+    for p in participants:
+        assert f"http://testserver/p/{p.code}/" in page and p.completion_code in page
+    csv_text = client.get("/experimenter/s1/links/?format=csv").content.decode()
+    lines = csv_text.strip().splitlines()
+    assert lines[0] == "participant,link,completion_code" and len(lines) == 26
+    assert client.post("/experimenter/s1/participants/", {"number": "0"}).status_code == 400
+    assert client.post("/experimenter/s1/participants/", {"number": "5000"}).status_code == 400
+    assert Participant.objects.count() == 25
+
+
+def test_dashboard_json_shows_position_plays_time_and_heartbeat(stimuli):
+    """The dashboard poll lists every participant with status, part and trial, plays, time spent,
+    heartbeat age and flags, and counts them."""
+    study = create_study("s1", owner_name="alice")
+    fresh = create_participants(study, 1)[0]
+    started = start_participant(create_participants(study, 1)[0])
+    started.step = next(i for i, s in enumerate(started.steps) if s["kind"] == "rate" and s["part"] == "B" and s["position"] == 4)
+    started.save()
+    done = answered_participant(study, straightline=True)
+    data = login_client("alice").get("/experimenter/s1/dashboard.json").json()
+    rows = {r["participant"]: r for r in data["participants"]}
+    assert rows[fresh.code]["status"] == "new" and rows[fresh.code]["position"]["kind"] == "not started"
+    pos = rows[started.code]["position"]
+    assert (pos["kind"], pos["part"], pos["trial"]) == ("rate", "B", 4)
+    assert rows[started.code]["heartbeat_age_s"] is not None and rows[started.code]["time_spent_s"] >= 0
+    assert rows[done.code]["status"] == "completed" and rows[done.code]["plays"] == 18 + 3 + 4 * 9
+    assert rows[done.code]["time_spent_s"] > 0
+    assert [f["code"] for f in rows[done.code]["flags"]] == ["straightlined"]
+    assert data["counts"] == {"new": 1, "started": 1, "completed": 1, "excluded": 0, "flagged": 1}
+    assert data["robot"]["address"] == "virtual"
+
+
+def test_dashboard_page_renders_for_its_owner(stimuli):
+    """The dashboard page embeds the same data it polls and polls the JSON URL."""
+    study = create_study("s1", owner_name="alice")
+    answered_participant(study)
+    page = login_client("alice").get("/experimenter/s1/").content.decode()
+    assert 'id="dashboard-data"' in page and "/experimenter/s1/dashboard.json" in page
+
+
+def test_exclusion_needs_a_reason_and_reaches_the_participant(stimuli):
+    """Excluding without a reason is refused; with one it is stored; including again clears it."""
+    study = create_study("s1", owner_name="alice")
+    p = answered_participant(study, rate_after_s=0.2)
+    client = login_client("alice")
+    url = f"/experimenter/s1/participant/{p.code}/"
+    page = client.get(url).content.decode()
+    assert "rated before the animation could have ended" in page
+    response = client.post(url, {"excluded": "on", "exclusion_reason": "  "})
+    assert response.status_code == 200 and "give the reason" in response.content.decode()
+    assert not Participant.objects.get(pk=p.pk).excluded
+    assert client.post(url, {"excluded": "on", "exclusion_reason": "rated too fast"}).status_code == 302
+    p.refresh_from_db()
+    assert p.excluded and p.exclusion_reason == "rated too fast"
+    data = client.get("/experimenter/s1/dashboard.json").json()
+    assert data["participants"][0]["excluded"] and data["counts"]["excluded"] == 1
+    client.post(url, {"exclusion_reason": "whatever"})
+    p.refresh_from_db()
+    assert not p.excluded and p.exclusion_reason == ""
+
+
+def test_study_list_shows_only_own_studies():
+    """The list of studies holds the experimenter's own studies and none of another's."""
+    create_study("mine", owner_name="alice")
+    create_study("theirs", owner_name="bob")
+    page = login_client("alice").get("/experimenter/").content.decode()
+    assert "mine" in page and "theirs" not in page
