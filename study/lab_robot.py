@@ -1,19 +1,18 @@
 """The lab robot as the experimenter sees it: its state on the dashboard, and the test play.
 
-The robot layer (``robot.connect``) drives a real or simulated Pepper over NAOqi and reconnects
-on the next call after a dropped connection; this module keeps one robot object per address in
-each server process, so every call after a failure is a reconnection attempt, with no restart.
+The robot objects are those of ``study.robot_play`` (one per address and server process, the
+robot layer reconnecting on the next call after a dropped connection, and ``forget_robot``
+after a failure making the next call connect afresh): no restart is ever needed.
 
-One animation at a time per robot, across every gunicorn worker: a play first claims the robot's
-``RobotLock`` row with one conditional UPDATE (``claim_robot``) and frees it afterwards
-(``release_robot``); the claim expires after the animation's duration plus a margin, so a worker
-that died mid-play cannot hold the robot for ever. The experimenter's test play goes through the
-same lock as participants' plays, so it can never start over a participant's animation.
+One animation at a time per robot, across every gunicorn worker: participants' plays and the
+experimenter's test play claim the same ``RobotLock`` row with one conditional UPDATE. The row is
+held while ``expires_at`` lies in the future (``play`` names the participant's play, or is empty
+for a test play); a worker that dies mid-play holds it no longer than the animation's duration
+plus a margin. So a test play can never start over a participant's animation, nor the reverse.
 """
 from __future__ import annotations
 
 import logging
-import threading
 from datetime import datetime, timedelta
 
 from django.core.cache import cache
@@ -21,23 +20,12 @@ from django.db import IntegrityError
 from django.db.models import Q
 from django.utils import timezone
 
-import robot as robot_layer
 from study.models import Play, RobotLock, Stimulus, Study
+from study.robot_play import LOCK_MARGIN_S, forget_robot, robot_for
 
 logger = logging.getLogger("study.robot")
 
-LOCK_MARGIN_S = 30.0  # beyond the animation's duration: StandInit before and after, the network
 STATUS_TTL_S = 2.0  # the dashboard polls every few seconds; ask the robot at most this often
-_robots: dict[str, object] = {}
-_robots_guard = threading.Lock()
-
-
-def get_robot(address: str):
-    """This process's robot object for ``address`` (made on first use, then reused)."""
-    with _robots_guard:
-        if address not in _robots:
-            _robots[address] = robot_layer.connect(address)
-        return _robots[address]
 
 
 def claim_robot(address: str, seconds: float, play: Play | None = None) -> datetime | None:
@@ -78,15 +66,18 @@ def _status(address: str) -> dict:
         return cached
     now = timezone.now()
     try:
-        status = get_robot(address).status()
-        ok = bool(getattr(status, "connected", True))
-        detail = str(getattr(status, "detail", "") or status)
-    except Exception as exc:  # the robot layer reports every failure as an exception; show it
+        status = robot_for(address).status()
+        ok, detail = status.connected, status.detail or ("connected" if status.connected else "not connected")
+        if status.playing:
+            detail += ", playing"
+    except Exception as exc:  # unreachable at connect/prepare: shown on the dashboard, retried next poll
+        forget_robot(address)
         ok, detail = False, f"{type(exc).__name__}: {exc}"
     state = {"ok": ok, "detail": detail, "checked_at": now.isoformat()}
     if ok:
         cache.set(f"study:robot-heartbeat:{address}", now.isoformat(), None)
-    cache.set(key, state, STATUS_TTL_S)
+    # An unreachable robot costs a connect timeout per ask: ask it less often.
+    cache.set(key, state, STATUS_TTL_S if ok else 5 * STATUS_TTL_S)
     return state
 
 
@@ -138,8 +129,9 @@ def test_play(study: Study, animation: str) -> dict:
     if token is None:
         return {"ok": False, "busy": True, "reason": f"the robot is busy: {busy_with(address)}"}
     try:
-        report = get_robot(address).play(stimulus.to_animation())
+        report = robot_for(address).play(stimulus.to_animation())
     except Exception as exc:  # a robot-layer failure is a result to show, not a server error
+        forget_robot(address)
         report = None
         reason = f"{type(exc).__name__}: {exc}"
     finally:
@@ -154,7 +146,5 @@ def test_play(study: Study, animation: str) -> dict:
             "at": timezone.now().isoformat(), "participant": "(test play)", "reason": reason}, None)
     result = {"ok": ok, "busy": False, "reason": reason, "animation": stimulus.animation}
     if report is not None:
-        result.update(duration_s=round((report.ended_at - report.started_at), 2) if isinstance(report.started_at, float)
-                      else round((report.ended_at - report.started_at).total_seconds(), 2),
-                      calls=report.calls, warnings=list(report.warnings))
+        result.update(duration_s=round(report.duration, 2), calls=report.calls, warnings=list(report.warnings))
     return result

@@ -64,7 +64,8 @@ def play_on_robot(trial: Trial, stimulus: Stimulus, phase: str, index: int, addr
                                    phase=phase, index=index, robot=address, started_at=now)
         expires = now + timedelta(seconds=stimulus.duration + LOCK_MARGIN_S)
         claimed = (RobotLock.objects.filter(robot=address)
-                   .filter(Q(play__isnull=True) | Q(expires_at__lt=now))
+                   # Free = no unexpired claim; study.lab_robot's test play claims with play=None (issue 6).
+                   .filter(Q(expires_at__isnull=True) | Q(expires_at__lt=now))
                    .update(play=play, expires_at=expires))
         if not claimed:
             transaction.set_rollback(True)
