@@ -47,7 +47,10 @@ def answers_for(participant: Participant, **overrides) -> dict:
 
 
 def advance(client: Client, participant: Participant, **overrides):
-    """Answer the current step; returns the response to the POST."""
+    """Show the current step (as a browser does after each redirect), answer it; returns the
+    response to the POST."""
+    page = client.get(url(participant))
+    assert page.status_code == 200, page.content.decode()[:2000]
     return client.post(url(participant), answers_for(participant, **overrides))
 
 
