@@ -125,7 +125,7 @@ def _check_range(path: Path, values: np.ndarray, columns: tuple[str, ...],
     bad = (values < lo) | (values > hi)
     if bad.any():
         row, col = np.argwhere(bad)[0]
-        raise DatasetError(f"{path}: line {row + 2}, column {columns[col]}: {values[row, col]!r} is outside "
+        raise DatasetError(f"{path}: line {row + 2}, column {columns[col]}: {float(values[row, col])!r} is outside "
                            f"{what} [{lo[col]:.6g}, {hi[col]:.6g}]")
 
 
