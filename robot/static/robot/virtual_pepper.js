@@ -149,6 +149,16 @@ export class VirtualPepper {
     return [this.leds[base], this.leds[base + 1], this.leds[base + 2]];
   }
 
+  /** Position [x, y, z] (metres) of a link of the kinematic chain in the floor frame of the URDF
+   * (x forward, y to the robot's left, z up), as drawn now. */
+  linkPosition(name) {
+    if (!this.links[name]) throw new Error(`VirtualPepper.linkPosition: unknown link "${name}"`);
+    this._applyPosture();
+    this.scene.updateMatrixWorld(true);
+    const p = new THREE.Vector3().setFromMatrixPosition(this.links[name].matrixWorld);
+    return [p.x, -p.z, p.y]; // three.js world (y up) -> URDF floor frame (z up)
+  }
+
   resize() {
     const w = this.container.clientWidth, h = this.container.clientHeight;
     if (!w || !h) return;

@@ -1,0 +1,26 @@
+"""``python manage.py play ANIMATION [--robot tcp://HOST:PORT]``: play one animation, print the report."""
+from django.core.management.base import BaseCommand, CommandError
+
+from generator.animation import AnimationError
+from robot.base import RobotError
+from robot.catalogue import CatalogueError
+from robot.player import play_animation
+
+
+class Command(BaseCommand):
+    help = "Play one animation on a robot (prepared first: autonomous life off, StandInit) and print the playback report."
+
+    def add_arguments(self, parser):
+        parser.add_argument("animation", help="a stimulus id (e.g. Happy_4, gen_neutral_high_LD3_5) or a .json/.csv animation file")
+        parser.add_argument("--robot", default=None,
+                            help="'virtual' or tcp://HOST:PORT (NAOqi, a real Pepper listens on 9559); default: the study's robot")
+        parser.add_argument("--study", default=None, help="take the robot of this study (default: the most recent study)")
+
+    def handle(self, *args, **options):
+        try:
+            report = play_animation(options["animation"], options["robot"], options["study"])
+        except (AnimationError, CatalogueError, LookupError, RobotError) as exc:
+            raise CommandError(str(exc)) from None
+        self.stdout.write(report.summary())
+        if not report.completed:
+            raise CommandError(f"the animation did not complete: {report.reason}")

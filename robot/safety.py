@@ -1,0 +1,129 @@
+"""Make an animation safe to send to a Pepper: the safety layer every robot applies.
+
+- NaN or infinite values are refused (:class:`UnsafeAnimationError` names the frame and column).
+- Joints are clamped to the NAOqi limits, LEDs to [0, 1]; each clamped column is reported.
+- A segment between two frames that would move a joint faster than its maximum velocity
+  (``robot.pepper.MAX_VELOCITY``, from the URDF, times ``velocity_fraction``) is slowed: its
+  duration is stretched until every joint is within its limit, and the report says where.
+  Later frames shift by the same amount, so joints and LEDs stay together.
+- The robot ramps from its current posture to the first frame: the first key is placed at
+  ``ramp`` seconds, long enough that no joint exceeds ``ramp_speed_fraction`` of its maximum
+  velocity and at least ``min_ramp`` seconds; NAOqi's interpolation makes the ramp smooth.
+- KneePitch: ``knee="animation"`` (the default) plays the animation's KneePitch (clamped like
+  every joint); ``knee="standinit"`` holds it at StandInit throughout. The knee carries Pepper's
+  whole upper body, so a lab that prefers not to move it can choose ``standinit``; the recorded
+  animations only move it a few hundredths of a radian.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from generator.animation import Animation
+from robot.pepper import JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, STAND_INIT
+
+KNEE_MODES = ("animation", "standinit")
+_LOWER = np.array([JOINT_LIMITS[n][0] for n in JOINT_NAMES])
+_UPPER = np.array([JOINT_LIMITS[n][1] for n in JOINT_NAMES])
+_VMAX = np.array([MAX_VELOCITY[n] for n in JOINT_NAMES])  # rad/s (hands: fraction/s)
+
+
+class UnsafeAnimationError(ValueError):
+    """An animation the robot must not play (NaN, infinite values, bad settings)."""
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    """How the safety layer treats an animation (see the module docstring)."""
+
+    knee: str = "animation"
+    velocity_fraction: float = 1.0    # of the URDF maximum velocity, within the animation
+    ramp_speed_fraction: float = 0.25  # of the maximum velocity, for the ramp to frame 0
+    min_ramp: float = 0.5              # seconds
+
+    def __post_init__(self) -> None:
+        if self.knee not in KNEE_MODES:
+            raise UnsafeAnimationError(f"knee must be one of {KNEE_MODES}, got {self.knee!r}")
+        for name in ("velocity_fraction", "ramp_speed_fraction"):
+            if not 0 < getattr(self, name) <= 1:
+                raise UnsafeAnimationError(f"{name} must be in (0, 1], got {getattr(self, name)!r}")
+        if not self.min_ramp > 0:
+            raise UnsafeAnimationError(f"min_ramp must be positive, got {self.min_ramp!r}")
+
+
+@dataclass
+class SafeTimeline:
+    """An animation as the robot will play it: ``joints`` (n, 17) radians within the limits,
+    ``leds`` (n, 48) in [0, 1], ``times`` (n,) seconds from the start of the play, strictly
+    increasing, ``times[0] == ramp``."""
+
+    animation_id: str
+    joints: np.ndarray
+    leds: np.ndarray
+    times: np.ndarray
+    ramp: float
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the start of the play to the last key."""
+        return float(self.times[-1])
+
+    def posture_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Joints (17,) and LEDs (48,) at ``t`` seconds, linearly interpolated between keys
+        (before the first key: the first frame)."""
+        joints = np.array([np.interp(t, self.times, self.joints[:, j]) for j in range(len(JOINT_NAMES))])
+        leds = np.array([np.interp(t, self.times, self.leds[:, k]) for k in range(len(LED_COLUMNS))])
+        return joints, leds
+
+
+def _refuse_non_finite(values: np.ndarray, columns: tuple[str, ...], animation_id: str) -> None:
+    bad = np.argwhere(~np.isfinite(values))
+    if len(bad):
+        frame, col = bad[0]
+        raise UnsafeAnimationError(
+            f"animation {animation_id!r}: frame {frame}, column {columns[col]}: "
+            f"{values[frame, col]!r} is not a finite number ({len(bad)} such values); refusing to play")
+
+
+def make_safe(animation: Animation, current: Mapping[str, float] | None = None,
+              settings: SafetySettings = SafetySettings()) -> SafeTimeline:
+    """The :class:`SafeTimeline` for ``animation`` starting from posture ``current``
+    (joint -> radians; StandInit when not given)."""
+    aid = animation.id
+    _refuse_non_finite(animation.joints, JOINT_NAMES, aid)
+    _refuse_non_finite(animation.leds, LED_COLUMNS, aid)
+    warnings: list[str] = []
+
+    joints = np.clip(animation.joints, _LOWER, _UPPER)
+    for j in np.flatnonzero((joints != animation.joints).any(axis=0)):
+        excess = np.abs(joints[:, j] - animation.joints[:, j])
+        warnings.append(f"{JOINT_NAMES[j]} clamped to its limits in {(excess > 0).sum()} frames "
+                        f"(by up to {excess.max():.4f} rad)")
+    if settings.knee == "standinit":
+        joints[:, JOINT_NAMES.index("KneePitch")] = STAND_INIT["KneePitch"]
+    leds = np.clip(animation.leds, 0.0, 1.0)
+    if (leds != animation.leds).any():
+        warnings.append(f"eye LEDs clamped to [0, 1] in {(leds != animation.leds).any(axis=1).sum()} frames")
+
+    # Segment durations: 1 / fps, stretched where a joint would exceed its maximum velocity.
+    vmax = _VMAX * settings.velocity_fraction
+    nominal = np.full(len(joints) - 1, 1.0 / animation.fps)
+    needed = (np.abs(np.diff(joints, axis=0)) / vmax).max(axis=1) if len(joints) > 1 else nominal
+    dt = np.maximum(nominal, needed)
+    slowed = np.flatnonzero(needed > nominal)
+    if len(slowed):
+        worst = slowed[np.argmax(needed[slowed] / nominal[slowed])]
+        wj = int(np.argmax(np.abs(joints[worst + 1] - joints[worst]) / vmax))
+        speed = abs(joints[worst + 1, wj] - joints[worst, wj]) * animation.fps
+        warnings.append(
+            f"slowed {len(slowed)} segments exceeding the maximum joint velocity, adding "
+            f"{(dt - nominal).sum():.3f} s (worst: frames {worst}-{worst + 1}, {JOINT_NAMES[wj]} at "
+            f"{speed:.2f} rad/s, max {vmax[wj]:.2f} rad/s)")
+
+    start = np.array([(current or STAND_INIT).get(n, STAND_INIT[n]) for n in JOINT_NAMES], dtype=float)
+    ramp = max(settings.min_ramp, float((np.abs(joints[0] - start) / (_VMAX * settings.ramp_speed_fraction)).max()))
+    times = ramp + np.concatenate([[0.0], np.cumsum(dt)])
+    return SafeTimeline(aid, joints, leds, times, ramp, warnings)

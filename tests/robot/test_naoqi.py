@@ -1,0 +1,181 @@
+"""NaoqiRobot against the fake Pepper on loopback, over libqi's real protocol."""
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from robot.base import RobotError
+from robot.naoqi import NaoqiRobot
+from robot.pepper import AUTONOMOUS_ABILITIES, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT
+from robot.qi_link import Link
+from robot.timeline import int_rgb
+
+from .conftest import SPEED, wave_animation
+
+
+def _methods(pepper) -> list[str]:
+    return [f"{c['service']}.{c['method']}" for c in pepper.calls]
+
+
+def test_motion_timeline_equals_the_clamped_animation(fake_pepper, naoqi_robot):
+    """The angle lists the robot receives are the animation's joints after clamping (1e-6)."""
+    anim = wave_animation(amplitude=1.2)  # swings LShoulderPitch beyond its limit
+    report = naoqi_robot.play(anim)
+    assert report.completed, report.reason
+    (call,) = fake_pepper.calls_to("ALMotion.angleInterpolation")
+    names, angle_lists, time_lists, absolute = call["args"]
+    assert list(names) == list(JOINT_NAMES) and absolute is True
+    lower = np.array([JOINT_LIMITS[n][0] for n in JOINT_NAMES])
+    upper = np.array([JOINT_LIMITS[n][1] for n in JOINT_NAMES])
+    expected = np.clip(anim.joints, lower, upper)
+    assert (expected != anim.joints).any()  # the test really exercises clamping
+    np.testing.assert_allclose(np.array(angle_lists).T, expected, atol=1e-6)
+    for times in time_lists:
+        np.testing.assert_allclose(np.diff(times), 1 / anim.fps, atol=1e-6)
+    assert any("clamped" in w for w in report.warnings)
+
+
+def test_led_timelines_equal_the_animation(fake_pepper, naoqi_robot):
+    """Each of the 16 eye LEDs receives the animation's colours (to 1/255) at the motion's times."""
+    anim = wave_animation()
+    assert naoqi_robot.play(anim).completed
+    (motion,) = fake_pepper.calls_to("ALMotion.angleInterpolation")
+    led_calls = fake_pepper.calls_to("ALLeds.fadeListRGB")
+    assert len(led_calls) == 16
+    for call in led_calls:
+        group, colours, times = call["args"]
+        eye, k = ("R" if group.startswith("Right") else "L"), int(group[-1]) - 1
+        cols = [LED_COLUMNS.index(f"{eye}{k}{c}") for c in "RGB"]
+        decoded = np.array([int_rgb(int(c)) for c in colours])
+        np.testing.assert_allclose(decoded, np.round(anim.leds[:, cols] * 255) / 255, atol=1e-6)
+        np.testing.assert_allclose(times, motion["args"][2][0], atol=1e-6)
+
+
+def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
+    """prepare() turns autonomy off, wakes and goes to StandInit; play() sends at most 20 calls
+    and ends in StandInit."""
+    naoqi_robot.prepare()
+    assert fake_pepper.life_state == "disabled"
+    assert not any(fake_pepper.abilities[a] for a in AUTONOMOUS_ABILITIES)
+    assert fake_pepper.awake
+    before = len(fake_pepper.calls)
+    report = naoqi_robot.play(wave_animation())
+    assert report.completed
+    played = _methods(fake_pepper)
+    assert played[:before][-1] == "ALRobotPosture.goToPosture"
+    assert played[before:][-1] == "ALRobotPosture.goToPosture"
+    assert fake_pepper.calls[-1]["args"][0] == "StandInit"
+    assert report.calls == len(played) - before <= 20
+    posture = fake_pepper.snapshot()["posture"]
+    assert all(abs(posture[n] - STAND_INIT[n]) < 1e-6 for n in JOINT_NAMES)
+
+
+def test_timing_follows_the_robot_clock(fake_pepper, naoqi_robot):
+    """The play lasts the timeline (ramp included) at the fake's speed, not longer."""
+    report = naoqi_robot.play(wave_animation())
+    assert report.nominal == pytest.approx(0.5 + 284 / 25)
+    posture_time = 2.0 / SPEED  # goToPosture at half speed
+    assert report.duration == pytest.approx(report.nominal / SPEED + posture_time, abs=0.5)
+
+
+def test_dropped_connection_mid_play_fails_within_the_timeout(fake_pepper):
+    """The robot drops the connection 0.3 s into the motion: the report fails, says so, quickly;
+    the next play reconnects and completes."""
+    fake_pepper.speed = 1.0  # real time: the animation alone would take 11.9 s
+    fake_pepper.drop_after = 0.3
+    robot = NaoqiRobot(fake_pepper.endpoint, connect_timeout=2.0, call_timeout=2.0, end_margin=1.0)
+    t0 = time.monotonic()
+    report = robot.play(wave_animation())
+    elapsed = time.monotonic() - t0
+    assert not report.completed
+    assert "lost" in report.reason
+    assert elapsed < 3.0
+    fake_pepper.drop_after = None
+    fake_pepper.speed = SPEED
+    assert fake_pepper.listening.wait(2.0)  # the robot is back
+    again = robot.play(wave_animation(50))
+    assert again.completed, again.reason
+    robot.close()
+
+
+def test_slow_robot_gives_a_failed_report_not_a_hang(fake_pepper):
+    """A robot that answers after 3 s against a 0.5 s call timeout: failed report within ~1 s."""
+    fake_pepper.latency = 3.0
+    robot = NaoqiRobot(fake_pepper.endpoint, connect_timeout=1.0, call_timeout=0.5, end_margin=0.5)
+    t0 = time.monotonic()
+    report = robot.play(wave_animation(50))
+    assert not report.completed and "no answer within 0.5 s" in report.reason
+    assert time.monotonic() - t0 < 1.5
+    robot.close()
+
+
+def test_unreachable_and_silent_robots_fail_within_the_connect_timeout():
+    """Nobody listening fails at once; a socket that accepts but never speaks fails at the
+    connect timeout."""
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen()
+        port = listener.getsockname()[1]
+        robot = NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=0.5)
+        t0 = time.monotonic()
+        report = robot.play(wave_animation(20))
+        assert not report.completed and "no answer" in report.reason
+        assert time.monotonic() - t0 < 1.5
+    refused = NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=0.5).play(wave_animation(20))
+    assert not refused.completed and "cannot connect" in refused.reason
+    with pytest.raises(RobotError):
+        NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=0.5).prepare()
+
+
+def test_stop_cancels_motion_and_leds(fake_pepper, naoqi_robot):
+    """stop() from another thread ends the play as "stopped" and kills the robot's tasks."""
+    fake_pepper.speed = 1.0
+    threading.Timer(0.5, naoqi_robot.stop).start()
+    t0 = time.monotonic()
+    report = naoqi_robot.play(wave_animation())
+    assert not report.completed and report.reason == "stopped"
+    assert time.monotonic() - t0 < 2.0
+    methods = _methods(fake_pepper)
+    assert "ALMotion.killTasksUsingResources" in methods and "ALLeds.reset" in methods
+    assert not fake_pepper.snapshot()["playing"]
+
+
+def test_nan_animation_is_refused_before_moving(fake_pepper, naoqi_robot):
+    """An animation with NaN is refused; nothing is sent to the motion."""
+    anim = wave_animation(20)
+    anim.joints[4, 0] = np.nan
+    report = naoqi_robot.play(anim)
+    assert not report.completed and "refused" in report.reason and "frame 4" in report.reason
+    assert fake_pepper.calls_to("ALMotion.angleInterpolation") == []
+
+
+@pytest.mark.parametrize("args, message", [
+    ((["HeadYaw", "Elbow"], [[0.1], [0.2]], [[1.0], [1.0]], True), "unknown joint name 'Elbow'"),
+    ((["HeadYaw", "HeadPitch"], [[0.1]], [[1.0], [1.0]], True), "2 joint names but 1 angle lists"),
+    ((["HeadYaw"], [[0.1, 0.2]], [[1.0]], True), "2 angles but 1 times"),
+    ((["HeadYaw"], [[0.1, 0.2]], [[1.0, 1.0]], True), "strictly increasing"),
+])
+def test_fake_pepper_checks_arguments_like_naoqi(fake_pepper, args, message):
+    """angleInterpolation with a bad joint name, mismatched lists or non-increasing times is an
+    error for the caller, over the protocol."""
+    link = Link(fake_pepper.endpoint, 1.0, 1.0).connect()
+    try:
+        with pytest.raises(RobotError, match=message):
+            link.call("ALMotion", "angleInterpolation", *args)
+        with pytest.raises(RobotError, match="unknown LED or group name"):
+            link.call("ALLeds", "fadeListRGB", "NoseLed", [0xFF0000], [1.0])
+    finally:
+        link.close()
+
+
+def test_status_reads_posture_and_leds(fake_pepper, naoqi_robot):
+    """status() reports the robot's posture and its 48 LED values (the twin view's data)."""
+    fake_pepper.leds[LED_COLUMNS.index("L3G")] = 0.75
+    status = naoqi_robot.status()
+    assert status.connected and len(status.leds) == 48
+    assert status.leds[LED_COLUMNS.index("L3G")] == 0.75
+    assert status.posture["RShoulderPitch"] == pytest.approx(STAND_INIT["RShoulderPitch"])

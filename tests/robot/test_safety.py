@@ -1,0 +1,94 @@
+"""The safety layer: refuse NaN, clamp, slow what is too fast, ramp in, KneePitch setting."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from generator.animation import Animation
+from robot.pepper import JOINT_LIMITS, JOINT_NAMES, MAX_VELOCITY, STAND_INIT
+from robot.safety import SafetySettings, UnsafeAnimationError, make_safe
+
+from .conftest import wave_animation
+
+
+def test_nan_is_refused_with_frame_and_column():
+    """A NaN joint value is refused, naming the frame and the joint."""
+    anim = wave_animation(50)
+    anim.joints[7, JOINT_NAMES.index("RElbowRoll")] = np.nan
+    with pytest.raises(UnsafeAnimationError, match=r"frame 7, column RElbowRoll"):
+        make_safe(anim)
+
+
+def test_infinite_led_is_refused():
+    """An infinite LED value is refused too."""
+    anim = wave_animation(20)
+    anim.leds[3, 5] = np.inf
+    with pytest.raises(UnsafeAnimationError, match=r"frame 3, column L0B"):
+        make_safe(anim)
+
+
+def test_joints_are_clamped_to_the_limits_and_reported():
+    """Values beyond the NAOqi limits are clamped and the warning names the joint."""
+    anim = wave_animation(50)
+    j = JOINT_NAMES.index("LShoulderRoll")
+    anim.joints[10:12, j] = 2.5
+    safe = make_safe(anim)
+    assert safe.joints[10, j] == JOINT_LIMITS["LShoulderRoll"][1]
+    assert (safe.joints >= np.array([JOINT_LIMITS[n][0] for n in JOINT_NAMES])).all()
+    assert (safe.joints <= np.array([JOINT_LIMITS[n][1] for n in JOINT_NAMES])).all()
+    assert any("LShoulderRoll clamped" in w for w in safe.warnings)
+
+
+def test_within_limits_nothing_changes():
+    """A slow animation inside the limits plays at 1/fps per frame, unchanged."""
+    anim = wave_animation(100, amplitude=0.2)
+    safe = make_safe(anim)
+    np.testing.assert_array_equal(safe.joints, anim.joints)
+    np.testing.assert_allclose(np.diff(safe.times), 1 / 25, atol=1e-12)
+    assert safe.warnings == []
+
+
+def test_a_segment_too_fast_is_slowed_and_reported():
+    """A jump that would exceed the URDF's maximum velocity gets a longer segment, just enough."""
+    anim = wave_animation(30, amplitude=0.0)
+    j = JOINT_NAMES.index("HipRoll")  # max 2.27032 rad/s: 0.4 rad in 40 ms would be 10 rad/s
+    anim.joints[15:, j] = 0.4
+    safe = make_safe(anim)
+    dt = np.diff(safe.times)
+    assert dt[14] == pytest.approx(0.4 / MAX_VELOCITY["HipRoll"])
+    np.testing.assert_allclose(np.delete(dt, 14), 1 / 25)
+    assert any("slowed 1 segments" in w and "HipRoll" in w for w in safe.warnings)
+    speeds = np.abs(np.diff(safe.joints, axis=0)) / dt[:, None]
+    assert (speeds <= np.array([MAX_VELOCITY[n] for n in JOINT_NAMES]) + 1e-9).all()
+
+
+def test_ramp_from_a_distant_posture_is_slow():
+    """From a far-away posture the first key is late enough to move at a quarter of max speed."""
+    anim = wave_animation(20, amplitude=0.0)
+    current = dict(STAND_INIT, LShoulderPitch=-1.5)  # arm up; frame 0 has it down
+    safe = make_safe(anim, current)
+    distance = abs(anim.joints[0, JOINT_NAMES.index("LShoulderPitch")] + 1.5)
+    assert safe.ramp == pytest.approx(distance / (0.25 * MAX_VELOCITY["LShoulderPitch"]))
+    assert safe.times[0] == safe.ramp
+    assert make_safe(anim).ramp == SafetySettings().min_ramp  # from StandInit: the minimum
+
+
+def test_knee_can_be_held_at_standinit():
+    """knee="standinit" holds KneePitch; the default plays the animation's KneePitch."""
+    anim = wave_animation(20)
+    k = JOINT_NAMES.index("KneePitch")
+    anim.joints[:, k] = 0.1
+    assert (make_safe(anim).joints[:, k] == 0.1).all()
+    held = make_safe(anim, settings=SafetySettings(knee="standinit"))
+    assert (held.joints[:, k] == STAND_INIT["KneePitch"]).all()
+    with pytest.raises(UnsafeAnimationError, match="knee must be one of"):
+        SafetySettings(knee="free")
+
+
+def test_leds_are_clamped_to_unit_range():
+    """LED values outside [0, 1] are clamped and reported."""
+    anim = wave_animation(10)
+    anim.leds[2, 0] = 1.3
+    safe = make_safe(anim)
+    assert safe.leds[2, 0] == 1.0
+    assert any("eye LEDs clamped" in w for w in safe.warnings)
