@@ -6,11 +6,14 @@ The model (clm's parametrisation)::
     logit P(Y <= j | x) = theta_j - x' beta,    j = 1 .. J-1,  theta_1 < ... < theta_{J-1}
 
 with treatment-coded predictors (the first level is the reference, as R's default contrasts).
-statsmodels' ``OrderedModel`` has the same sign convention (``F(cut_j - x'beta)``, no
-intercept) but parametrises the cut points as the first one followed by log increments; we use
-it for the starting values of the proportional-odds fit and then take exact Newton steps on
-clm's parameters (thresholds, beta) with the analytic gradient and Hessian, as clm's
-Newton-Raphson does, so estimates, the Hessian-based SEs, z and p equal clm's.
+statsmodels' ``OrderedModel`` fits the same proportional-odds model with the same sign
+convention (``F(cut_j - x'beta)``, no intercept; ``MASS::polr`` and SPSS/Stata's ologit write
+``x'beta`` the same way, some texts use ``theta_j + x'beta``), but parametrises the cut points as
+the first one followed by log increments, and maximises with BFGS on numerical derivatives: it
+stops around 1e-5 from the optimum and, on our models, takes ~10 times as long. So we fit with
+Newton-Raphson on clm's own parameters (thresholds, beta) with the analytic gradient and Hessian,
+as clm does, and use ``OrderedModel`` as the independent cross-check in the tests (its
+coefficients and cluster-robust SEs agree); estimates, the Hessian-based SEs, z and p equal clm's.
 
 Written by hand because no Python library does them:
 - nominal effects (partial proportional odds, clm's ``nominal =``): the threshold of cut j is
@@ -26,7 +29,6 @@ Written by hand because no Python library does them:
 """
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,6 +36,7 @@ import pandas as pd
 from scipy import optimize, special, stats
 
 Z95 = float(stats.norm.ppf(0.975))
+BOUNDARY = 20.0   # |parameter| beyond which a logit-scale estimate is effectively infinite
 
 
 class OrdinalFitError(ValueError):
@@ -134,24 +137,6 @@ def _start(y: np.ndarray, n_cuts: int, q: int, p: int) -> np.ndarray:
     theta = np.zeros((n_cuts, q))
     theta[:, 0] = np.maximum.accumulate(special.logit(cum) + np.arange(n_cuts) * 1e-3)
     return np.concatenate([theta.ravel(), np.zeros(p)])
-
-
-def _orderedmodel_start(y: np.ndarray, X: np.ndarray, n_cuts: int) -> np.ndarray | None:
-    """Proportional-odds estimates from statsmodels' OrderedModel, converted to clm's
-    parameters (its cut points are the first cut and log increments)."""
-    from statsmodels.miscmodels.ordinal_model import OrderedModel
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            endog = pd.Series(pd.Categorical(y, categories=range(n_cuts + 1), ordered=True))
-            res = OrderedModel(endog, X, distr="logit").fit(method="bfgs", disp=False, maxiter=500)
-    except Exception:  # a failed start only costs Newton steps: fall back to the default start
-        return None
-    params = np.asarray(res.params)
-    p = X.shape[1]
-    beta, raw = params[:p], params[p:]
-    theta = np.concatenate([[raw[0]], raw[0] + np.cumsum(np.exp(raw[1:]))])
-    return np.concatenate([theta, beta]) if np.all(np.isfinite(theta)) else None
 
 
 # ---------------------------------------------------------------------- the fitted model ----
@@ -299,9 +284,7 @@ def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | Non
     X = design.matrix(df)
     n_cuts = len(observed) - 1
     N = np.ones((len(df), 1))
-    start = _orderedmodel_start(y, X, n_cuts) if X.shape[1] else None
-    if start is None:
-        start = _start(y, n_cuts, 1, X.shape[1])
+    start = _start(y, n_cuts, 1, X.shape[1])
     psi, ll, G, H, info = _newton(start, y, X, N, np.zeros(len(df)), n_cuts)
     try:
         vcov = np.linalg.inv(-H)
@@ -478,19 +461,16 @@ def nominal_test(df: pd.DataFrame, response: str, terms: list[str], *, levels: d
         N = np.hstack([np.ones((fit.n, 1)), fit.X[:, cols]])
         X = fit.X[:, keep]
         q = N.shape[1]
-        start = np.zeros(n_cuts * q + len(keep))
+        # start from the PO fit moved onto the nominal parameters: the term's common effect
+        # beta enters every threshold as -beta
         theta0 = np.zeros((n_cuts, q))
         theta0[:, 0] = fit.theta
-        start[: n_cuts * q] = theta0.ravel()
-        start[n_cuts * q:] = fit.beta[keep]
-        # start from the PO fit moved onto the nominal parameters: the term's common effect
-        # beta enters the thresholds as -beta at every cut
         theta0[:, 1:] = -fit.beta[cols][None, :]
-        start[: n_cuts * q] = theta0.ravel()
+        start = np.concatenate([theta0.ravel(), fit.beta[keep]])
         extra = (n_cuts - 1) * len(cols)
         rec = {"term": term, "df": extra}
         try:
-            psi, ll, *_ = _newton(start, fit.y, X, N, np.zeros(fit.n), n_cuts)
+            psi, ll, _, H, _ = _newton(start, fit.y, X, N, np.zeros(fit.n), n_cuts)
         except OrdinalFitError as exc:
             rec.update(loglik=None, aic=None, lrt=None, p=None, note=f"nominal fit failed: {exc}")
             out.append(rec)
@@ -498,6 +478,12 @@ def nominal_test(df: pd.DataFrame, response: str, terms: list[str], *, levels: d
         lrt = max(0.0, 2 * (ll - fit.loglik))
         rec.update(loglik=ll, aic=-2 * ll + 2 * (fit.n_params + extra), lrt=lrt,
                    p=float(stats.chi2.sf(lrt, extra)))
+        if np.max(np.abs(psi)) > BOUNDARY or np.linalg.cond(-H) > 1e10:
+            # empty response cells within a level: some nominal effects run off to +-inf; the
+            # likelihood still converges (to its supremum), so the LRT is reported, with a warning
+            rec["warning"] = ("the nominal fit is at a boundary (some threshold effects are not "
+                              "finite: response levels unobserved within a level of the term); "
+                              "the LRT and its df are approximate")
         out.append(rec)
     return out
 
@@ -523,6 +509,9 @@ def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] 
         "converged": True, "iterations": fit.info["iterations"],
         "max_abs_gradient": fit.info["max_abs_gradient"],
         "condition_hessian": fit.info["condition_hessian"],
+        "warning": None if fit.info["condition_hessian"] < 1e10 and np.max(np.abs(fit.beta), initial=0) < BOUNDARY
+        else "the Hessian is ill-conditioned or an estimate is effectively infinite (separation): "
+             "SEs and tests of this model are unreliable",
         "emmeans": means, "contrasts": contrasts,
         "nominal_test": nominal_test(df, response, [term], fit=fit),
         "probabilities": probabilities_table(fit, term),

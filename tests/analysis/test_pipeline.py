@@ -1,0 +1,139 @@
+"""run_analysis and run_vad: the whole analysis on a small synthetic study, as one JSON dict."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.data import A_LEVELS, GODSPEED_ITEMS, StudyData, V_LEVELS
+from analysis.pipeline import SCHEMA_VERSION, run_analysis, run_vad
+
+
+def _ratings(n: int, seed: int) -> pd.DataFrame:
+    """18 trials per participant (2 per v_cond x a_cond cell) with valence rising with v_cond
+    and arousal with a_cond."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for p in range(n):
+        offset = rng.normal(0, 0.05, 3)
+        for vi, v in enumerate(V_LEVELS):
+            for ai, a in enumerate(A_LEVELS):
+                for _ in range(2):
+                    rows.append({"participant": f"P{p:02d}", "v_cond": v, "a_cond": a,
+                                 "valence": np.clip(0.4 + 0.1 * vi + offset[0] + rng.normal(0, .12), 0, 1),
+                                 "arousal": np.clip(0.4 + 0.1 * ai + offset[1] + rng.normal(0, .12), 0, 1),
+                                 "dominance": np.clip(0.45 + offset[2] + rng.normal(0, .12), 0, 1),
+                                 "attention": int(np.clip(round(3 + ai * 0.5 + rng.normal(0, 1)), 1, 5)),
+                                 "emotion": int(np.clip(round(3 + rng.normal(0, 1)), 1, 5))})
+    return pd.DataFrame(rows)
+
+
+def _godspeed(n: int, seed: int) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    rows = []
+    for p in range(n):
+        trait = rng.normal(3, 0.6)
+        for part in ("A", "C"):
+            for st in ("designed", "generated"):
+                for scale, items in GODSPEED_ITEMS.items():
+                    for item in items:
+                        rows.append({"participant": f"P{p:02d}", "part": part, "set": st,
+                                     "scale": scale, "item": item,
+                                     "score": int(np.clip(round(trait + rng.normal(0, .7)), 1, 5))})
+    return pd.DataFrame(rows)
+
+
+def _study(n: int = 12, seed: int = 0) -> StudyData:
+    participants = pd.DataFrame({"participant": [f"P{p:02d}" for p in range(n)],
+                                 "sex": ["F" if p % 2 else "M" for p in range(n)]})
+    return StudyData(participants=participants, ratings=_ratings(n, seed),
+                     godspeed=_godspeed(n, seed + 1), simulated=True, protocol_version="1")
+
+
+@pytest.fixture(scope="module")
+def results() -> dict:
+    return run_analysis(_study(), ci="wald")
+
+
+def test_results_are_json_with_the_documented_keys(results):
+    """The result survives a JSON round trip unchanged and has the schema's top-level keys."""
+    assert json.loads(json.dumps(results)) == results
+    assert results["schema_version"] == SCHEMA_VERSION
+    assert {"vad", "hypotheses", "godspeed", "likert", "log", "simulated", "n_participants",
+            "ci_method"} <= set(results)
+    assert set(results["vad"]["analyses"]) == {f"{dv}~{f}" for dv in ("valence", "arousal", "dominance")
+                                               for f in ("v_cond", "a_cond")}
+    assert set(results["godspeed"]["models"]["animacy"]) == {"group", "phase", "sex"}
+    assert set(results["likert"]) == {"attention", "emotion"}
+    assert results["simulated"] is True and results["ci_method"] == "wald"
+
+
+def test_log_records_every_assumption_check(results):
+    """The log has {check, target, result, decision} entries for outliers, normality, sphericity,
+    the post hoc rule (six pairs each), reliability and proportional odds."""
+    log = results["log"]
+    assert all(set(e) == {"check", "target", "result", "decision"} for e in log)
+    checks = [e["check"] for e in log]
+    for name in ("outliers", "normality", "sphericity", "post hoc rule"):
+        assert sum(c.startswith(name) for c in checks) == 6
+    assert sum(c.startswith("reliability") for c in checks) == 2
+    assert any(c.startswith("proportional odds") for c in checks)
+
+
+def test_hypotheses_follow_the_post_hoc_tests(results):
+    """Each H1/H2 verdict agrees with its post hoc test (or says why there was none), and H3 is
+    stated from the designed-generated contrasts."""
+    for name in ("H1", "H2"):
+        h = results["hypotheses"][name]
+        analysis = results["vad"]["analyses"][f"{h['dv']}~{h['factor']}"]
+        for c in h["contrasts"]:
+            if not analysis["posthoc_run"]:
+                assert c["verdict"] == "not tested"
+                continue
+            test = next(t for t in analysis["posthoc"] if (t["group1"], t["group2"]) == (c["lower"], c["higher"]))
+            expected = "unresolved" if test["p_adj"] >= 0.05 else \
+                ("supported" if test["estimate"] < 0 else "contradicted")
+            assert c["verdict"] == expected
+        assert h["statement"].startswith(name)
+    assert results["hypotheses"]["H3"]["statement"].startswith("H3")
+
+
+def test_likert_models_report_naive_and_clustered(results):
+    """Each Likert model has clm's tables and a clustered version over the participants."""
+    rep = results["likert"]["attention"]["a_cond"]
+    assert rep["reference"] == "low" and [c["level"] for c in rep["coefficients"]] == ["medium", "high"]
+    assert rep["clustered"]["n_clusters"] == 12
+    assert len(rep["contrasts"]) == 3 and rep["contrasts"][0]["contrast"] == "low - medium"
+
+
+def test_participant_missing_a_level_is_dropped_and_named():
+    """A participant with no trial in one v_cond level is dropped from the v_cond ANOVAs (and
+    only those), and the log names them and why."""
+    study = _study()
+    r = study.ratings
+    study.ratings = r[~((r["participant"] == "P03") & (r["v_cond"] == "neutral"))]
+    out = run_vad(study.ratings)
+    assert out["analyses"]["valence~v_cond"]["anova"]["n"] == 11
+    assert out["analyses"]["valence~a_cond"]["anova"]["n"] == 12
+    assert "P03" not in out["analyses"]["valence~v_cond"]["participants"]
+    dropped = [d for d in out["dropped"] if d["participant"] == "P03"]
+    assert {d["factor"] for d in dropped} == {"v_cond"} and "neutral" in dropped[0]["reason"]
+    assert any("P03" in e["result"] for e in out["log"] if e["check"] == "complete cases")
+
+
+def test_bad_input_is_a_clear_error():
+    """An unknown level, a missing column, too few participants and an unknown ci are errors
+    that name the problem."""
+    study = _study(n=4)
+    bad = study.ratings.copy()
+    bad.loc[0, "v_cond"] = "very positive"
+    with pytest.raises(ValueError, match="unknown level"):
+        run_vad(bad)
+    with pytest.raises(ValueError, match="missing column"):
+        run_vad(study.ratings.drop(columns="dominance"))
+    with pytest.raises(ValueError, match="at least 3"):
+        run_vad(study.ratings[study.ratings["participant"].isin(["P00", "P01"])])
+    with pytest.raises(ValueError, match="ci must be"):
+        run_analysis(study, ci="bootstrap")
