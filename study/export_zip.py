@@ -189,7 +189,8 @@ def plans_document(study: Study) -> dict:
     """Each participant's stored randomisation plan, by code."""
     return {
         "study": study.name, "seed": study.seed, "protocol_version": study.protocol_version,
-        "participants": {p.code: p.plan for p in study.participants.order_by("created_at", "id")},
+        # Plans are drawn at Start: participants who never started have none (and no rows).
+        "participants": {p.code: p.plan for p in study.participants.exclude(status="new").order_by("started_at", "id")},
     }
 
 
