@@ -12,7 +12,8 @@ SMALL = {"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1}
 
 @pytest.fixture
 def stimuli(db):
-    return create_stimuli(n_frames=3)
+    """6 designed and 27 generated (one per axis and cell) stimuli of 3 frames: enough for SMALL."""
+    return create_stimuli(n_frames=3, n_designed=6, longitudes=range(1))
 
 
 @pytest.fixture

@@ -75,11 +75,11 @@ def test_export_equals_the_database(finished, tmp_path):
     assert set(mine.groupby(["part", "set"]).size()) == {11}
 
     stimuli = pd.read_csv(tmp_path / "stimuli.csv", keep_default_na=False)
-    assert len(stimuli) == Stimulus.objects.count() == 252
-    gen = stimuli[stimuli.animation == "gen_positive_high_LD2_3"].iloc[0]
+    assert len(stimuli) == Stimulus.objects.count() == 33
+    gen = stimuli[stimuli.animation == "gen_positive_high_LD2_0"].iloc[0]
     assert (gen.kind, float(gen.c), float(gen.radius), gen.axis, int(gen.longitude), int(gen.fps)) == (
-        "generated", 1.0, 5.0, "LD2", 3, 25)
-    assert gen.sha256 == Stimulus.objects.get(animation="gen_positive_high_LD2_3").to_animation().sha256()
+        "generated", 1.0, 5.0, "LD2", 0, 25)
+    assert gen.sha256 == Stimulus.objects.get(animation="gen_positive_high_LD2_0").to_animation().sha256()
 
     presentations = pd.read_csv(tmp_path / "presentations.csv", keep_default_na=False)
     assert len(presentations) == Presentation.objects.count()
