@@ -66,9 +66,12 @@ def _models(med: pd.DataFrame, participants: pd.DataFrame, ci: str) -> dict:
         raise ValueError(f"godspeed: participant(s) {who} have no row (or no sex) in participants.csv")
     sexes = [s for s in SEXES if (with_sex["sex"] == s).any()]
     return {
-        "group": fit_report(med, "median", "group", levels=list(GROUPS), response_levels=levels, ci=ci),
-        "phase": fit_report(med, "median", "phase", levels=list(PHASES), response_levels=levels, ci=ci),
-        "sex": fit_report(with_sex, "median", "sex", levels=sexes, response_levels=levels, ci=ci),
+        "group": fit_report(med, "median", "group", levels=list(GROUPS), response_levels=levels, ci=ci,
+                            cluster="participant"),
+        "phase": fit_report(med, "median", "phase", levels=list(PHASES), response_levels=levels, ci=ci,
+                            cluster="participant"),
+        "sex": fit_report(with_sex, "median", "sex", levels=sexes, response_levels=levels, ci=ci,
+                          cluster="participant"),
     }
 
 
