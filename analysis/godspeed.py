@@ -95,6 +95,13 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
                     "WARNING: alpha not above 0.7; items collapsed into the median anyway, as the "
                     "paper's design requires, but the scale's consistency is questionable"})
     med = medians(godspeed)
+    expected = med["scale"].map({k: len(v) for k, v in GODSPEED_ITEMS.items()})
+    short = med[med["n_items"] != expected]
+    for rec in short.to_dict("records"):
+        log.append({"check": "questionnaire complete", "target": f"{rec['scale']}, {rec['group']}",
+                    "result": f"participant {rec['participant']} answered {rec['n_items']} of "
+                              f"{len(GODSPEED_ITEMS[rec['scale']])} items",
+                    "decision": "median of the items answered"})
     half = med[med["median"] % 1 != 0]
     half_points = {"count": int(len(half)), "levels": sorted(float(v) for v in half["median"].unique()),
                    "note": HALF_POINT_NOTE}

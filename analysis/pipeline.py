@@ -107,6 +107,13 @@ def run_vad(ratings: pd.DataFrame) -> dict:
     missing = [c for c in ("participant", *FACTORS, *RATINGS) if c not in ratings.columns]
     if missing:
         raise ValueError(f"ratings: missing column(s) {missing}")
+    for dv in RATINGS:
+        values = pd.to_numeric(ratings[dv], errors="coerce")
+        bad = values.isna() | (values < 0) | (values > 1)
+        if bad.any():
+            # a NaN would silently drop out of a mean: refuse it
+            raise ValueError(f"ratings: column {dv!r} must be a number in [0, 1]; got "
+                             f"{ratings.loc[bad, dv].head(3).tolist()} at row(s) {list(ratings.index[bad][:5])}")
     ratings = ratings.assign(participant=ratings["participant"].astype(str))
     log: list[dict] = []
     analyses, dropped = {}, []
@@ -129,6 +136,11 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
     if ci not in ("profile", "wald"):
         raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
     ratings = data.ratings
+    for name, frame in (("participants", data.participants), ("ratings", ratings),
+                        ("godspeed", data.godspeed)):
+        if "protocol_version" in frame.columns and frame["protocol_version"].nunique() > 1:
+            raise ValueError(f"{name}: rows from several protocol versions "
+                             f"{sorted(frame['protocol_version'].astype(str).unique())}; analyse one at a time")
     n = ratings["participant"].nunique() if "participant" in ratings else 0
     if n < MIN_PARTICIPANTS:
         raise ValueError(f"ratings: {n} participant(s); the analysis needs at least {MIN_PARTICIPANTS}")

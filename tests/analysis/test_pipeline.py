@@ -137,3 +137,19 @@ def test_bad_input_is_a_clear_error():
         run_vad(study.ratings[study.ratings["participant"].isin(["P00", "P01"])])
     with pytest.raises(ValueError, match="ci must be"):
         run_analysis(study, ci="bootstrap")
+
+
+def test_invalid_ratings_and_mixed_protocols_are_refused():
+    """A missing or out-of-range slider value (which a mean would silently skip) and rows from
+    two protocol versions are errors, not numbers."""
+    study = _study(n=4)
+    bad = study.ratings.copy()
+    bad.loc[5, "arousal"] = np.nan
+    with pytest.raises(ValueError, match=r"'arousal' must be a number in \[0, 1\].*row\(s\) \[5\]"):
+        run_vad(bad)
+    bad.loc[5, "arousal"] = 1.5
+    with pytest.raises(ValueError, match="arousal"):
+        run_vad(bad)
+    study.ratings = study.ratings.assign(protocol_version=["1", "2"] * (len(study.ratings) // 2))
+    with pytest.raises(ValueError, match="several protocol versions"):
+        run_analysis(study)
