@@ -3,6 +3,7 @@ read) or a Choregraphe timeline (``.xar``, joints only, see :mod:`generator.xar`
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 from generator.animation import Animation
@@ -51,3 +52,35 @@ def export_animation(animation: Animation, path: str | Path, fmt: str | None = N
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
     return path
+
+
+def resolve_animation(source: str, *, data_dir: str | Path | None = None,
+                      checkpoint: str | Path | None = None) -> Animation:
+    """An animation named by ``source``: a ``.csv``/``.json``/``.xar`` file, a library stimulus id
+    (``gen_negative_low_LD1_0``, decoded with ``checkpoint``) or a designed animation id
+    (``Happy_4``, from the REBL-Pepper dataset in ``data_dir``)."""
+    from generator.animation import load_animation
+    from generator.library import A_LEVELS, V_LEVELS
+
+    path = Path(source)
+    if path.suffix.lower() == ".xar":
+        from generator.xar import read_xar
+        return read_xar(path)
+    if path.suffix.lower() in (".csv", ".json"):
+        return load_animation(path)
+    match = _LIBRARY_ID.match(source)
+    if match:
+        from generator.decode import Generator
+        v, a, axis, k = match.groups()
+        return Generator.from_checkpoint(checkpoint).torus_animation(V_LEVELS[v], A_LEVELS[a], axis, int(k), source)
+    if data_dir is None:
+        raise ExportError(f"{source!r} is not a file or a library id, and no dataset directory was given")
+    from generator.designed import designed_animations
+    designed = {a.id: a for a in designed_animations(data_dir)}
+    if source not in designed:
+        raise ExportError(f"{source!r}: not an animation file (.csv, .json, .xar), a library id "
+                          f"(gen_negative_low_LD1_0) or one of the {len(designed)} designed ids (e.g. Happy_4)")
+    return designed[source]
+
+
+_LIBRARY_ID = re.compile(r"^gen_(negative|neutral|positive)_(low|medium|high)_(LD[123])_([0-7])$")

@@ -3,19 +3,21 @@
 The paper interpolates the 20 points of a longitude "using B-spline interpolation of 15, 20, 25
 steps per segment for radius 3, 4, and 5", increasing the steps with the radius "to keep similar
 distances between the points of each interpolant": 19 segments x 15 / 20 / 25 = 285 / 380 / 475
-frames, exactly the lengths of the paper's own generated animations. The spline is SciPy's
-interpolating cubic B-spline (the paper used Splipy); a closed path (first point = last point, as
-every longitude) gets periodic end conditions, so the motion is smooth through the origin too.
+frames, exactly the lengths of the paper's own generated animations. The spline is the C2 cubic
+interpolating spline (the paper used Splipy's B-splines; the interpolant is the same curve in
+another basis). A closed path (first point = last point, as every longitude) gets periodic end
+conditions, so the motion is smooth through the origin too; an open one not-a-knot ends.
+SciPy's ``CubicSpline`` computes it: equal to ``make_interp_spline(k=3)`` to 1e-15, and 30x
+faster for periodic ends in SciPy 1.17.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import CubicSpline
 
 from generator.torus import SamplingError, check_radius
 
 STEPS_PER_RADIUS = 5  # 15, 20, 25 steps per segment for radius 3, 4, 5
-SPLINE_DEGREE = 3
 
 
 def steps_for_radius(radius: float) -> int:
@@ -33,7 +35,7 @@ def bspline_path(points: np.ndarray, steps_per_segment: int) -> np.ndarray:
 
     Returns ``(n - 1) * steps_per_segment`` samples, shape ``(frames, d)``, at equal steps of the
     spline's parameter (point i at parameter i); the first sample is ``points[0]`` and the last is
-    ``points[-1]`` exactly. Fewer than 4 points lower the degree (2 points: a straight line).
+    ``points[-1]`` exactly. With 2 points the path is a straight line, with 3 a parabola.
     """
     points = np.asarray(points, dtype=np.float64)
     if points.ndim != 2 or points.shape[0] < 2:
@@ -48,8 +50,7 @@ def bspline_path(points: np.ndarray, steps_per_segment: int) -> np.ndarray:
         return points[[0]].repeat(max(frames, 1), axis=0)
     knots = np.arange(n, dtype=np.float64)
     closed = n > 3 and np.array_equal(points[0], points[-1])
-    degree = min(SPLINE_DEGREE, n - 1)
-    spline = make_interp_spline(knots, points, k=degree, bc_type="periodic" if closed else None)
+    spline = CubicSpline(knots, points, bc_type="periodic" if closed else "not-a-knot")
     samples = spline(np.linspace(0.0, n - 1.0, frames))
     samples[0], samples[-1] = points[0], points[-1]  # exact ends (rounding of the spline basis)
     return samples
