@@ -388,6 +388,15 @@ def _grid(fit: OrdinalFit, spec: str) -> list[tuple[str, np.ndarray]]:
     return out
 
 
+def tukey_p(stat: float, n_means: int, df: float = np.inf) -> float:
+    """Tukey-adjusted p of a pairwise z (or t) ratio among ``n_means`` means, as emmeans:
+    ``ptukey(sqrt(2) * |stat|, n_means, df, lower.tail = FALSE)``; df = inf for z tests."""
+    if n_means <= 2:
+        tail = stats.norm.sf(abs(stat)) if np.isinf(df) else stats.t.sf(abs(stat), df)
+        return float(min(1.0, 2 * tail))
+    return float(min(1.0, stats.studentized_range.sf(np.sqrt(2) * abs(stat), n_means, df)))
+
+
 def emmeans_table(fit: OrdinalFit, spec: str, vcov: np.ndarray | None = None) -> tuple[list[dict], list[dict]]:
     """``emmeans(m, ~ spec)`` (latent scale: x'beta - mean(theta)) and
     ``pairs(..., adjust = "tukey")``: estimate, SE, z ratio, Tukey p (studentized range, df =
@@ -411,11 +420,10 @@ def emmeans_table(fit: OrdinalFit, spec: str, vcov: np.ndarray | None = None) ->
             L = rows[i][1] - rows[j][1]
             est, se = float(L @ psi), float(np.sqrt(L @ V @ L))
             zval = est / se
-            p_adj = float(stats.studentized_range.sf(np.sqrt(2) * abs(zval), k, np.inf)) if k > 2 \
-                else float(2 * stats.norm.sf(abs(zval)))
+            p_adj = tukey_p(zval, k)
             contrasts.append({"contrast": f"{rows[i][0]} - {rows[j][0]}", "level1": rows[i][0],
                               "level2": rows[j][0], "estimate": est, "se": se, "z": zval,
-                              "p_adj": min(1.0, p_adj), "adjust": "tukey"})
+                              "p_adj": p_adj, "adjust": "tukey"})
     return means, contrasts
 
 

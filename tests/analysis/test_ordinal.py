@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from scipy import special, stats
 
 from analysis.ordinal import (OrdinalFitError, clm, coefficient_table, emmeans_table, fit_report,
-                              nominal_test, probabilities_table, threshold_table)
+                              nominal_test, probabilities_table, threshold_table, tukey_p)
 
 # ordinal's `wine` data as counts: rows temp/contact, columns rating 1-5
 WINE = {("cold", "no"): [4, 9, 5, 0, 0], ("cold", "yes"): [1, 7, 8, 2, 0],
@@ -203,3 +203,14 @@ def test_fit_report_clustered(wine):
     assert naive["se"] != clus["se"] and clus["ci_method"] == "wald"
     assert rep["clustered"]["n_clusters"] == 9
     assert rep["reference"] == "cold" and rep["warning"] is None
+
+
+def test_tukey_p_equals_emmeans_ptukey():
+    """tukey_p is emmeans' Tukey adjustment: the pigs example of emmeans' "comparisons"
+    vignette (t ratios on 23 df, a family of 3 estimates)."""
+    # R: pairs(emmeans(lm(log(conc) ~ source + factor(percent), data = pigs), "source"))
+    assert_allclose(tukey_p(-2.442, 3, 23), 0.0570, atol=5e-4)
+    assert_allclose(tukey_p(-5.153, 3, 23), 0.0001, atol=5e-5)
+    assert tukey_p(-7.428, 3, 23) < 0.0001
+    # two means: the unadjusted two-sided p
+    assert_allclose(tukey_p(1.959964, 2), 0.05, rtol=1e-6)
