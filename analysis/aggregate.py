@@ -61,3 +61,34 @@ def summary_table(ratings: pd.DataFrame, dvs: tuple[str, ...] = RATINGS) -> list
                                 "n": int(values.size), "mean": float(values.mean()),
                                 "sd": float(values.std(ddof=1))})
     return records
+
+
+def participant_profile(participants: pd.DataFrame) -> dict:
+    """The paper's participant profile: N, counts by sex, and mean, SD (n - 1), min and max of
+    age and of self-reported robot experience (columns absent from the table are left out)."""
+    out: dict = {"n": int(len(participants))}
+    if "sex" in participants.columns:
+        out["sex"] = {str(k): int(v) for k, v in participants["sex"].value_counts().sort_index().items()}
+    for col in ("age", "robot_experience"):
+        if col in participants.columns:
+            x = pd.to_numeric(participants[col], errors="coerce").dropna()
+            out[col] = {"n": int(x.size), "mean": float(x.mean()) if x.size else None,
+                        "sd": float(x.std(ddof=1)) if x.size > 1 else None,
+                        "min": float(x.min()) if x.size else None,
+                        "max": float(x.max()) if x.size else None}
+    return out
+
+
+def response_distribution(df: pd.DataFrame, response: str, by: str, levels: list,
+                          responses: list) -> list[dict]:
+    """Counts and percentages of each response within each level of ``by`` (the stacked
+    percentage bars of the paper): records ``{level, response, count, percent}``."""
+    counts = pd.crosstab(df[by].astype(str), df[response]).reindex(
+        index=[str(x) for x in levels], columns=responses, fill_value=0).fillna(0)
+    out = []
+    for level, row in counts.iterrows():
+        total = row.sum()
+        for resp, count in row.items():
+            out.append({"level": level, "response": float(resp) if isinstance(resp, float) else resp,
+                        "count": int(count), "percent": float(100 * count / total) if total else None})
+    return out

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from .aggregate import response_distribution
 from .data import GODSPEED_ITEMS, GROUPS, SCALES
 from .ordinal import fit_report
 from .reliability import scale_reliability
@@ -78,8 +79,9 @@ def _models(med: pd.DataFrame, participants: pd.DataFrame, ci: str) -> dict:
 def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str = "profile") -> dict:
     """Reliability, medians and models for both scales, with a decision log.
 
-    Returns ``{"reliability": [...], "medians": [...], "half_points": {...}, "models":
-    {scale: {"group", "phase", "sex"}}, "log": [...]}``.
+    Returns ``{"reliability": [...], "medians": [...], "half_points": {...}, "distribution":
+    [{scale, level (group), response (median), count, percent}], "models": {scale: {"group",
+    "phase", "sex"}}, "log": [...]}``.
     """
     g = with_groups(godspeed)
     log = []
@@ -108,6 +110,11 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
     if len(half):
         log.append({"check": "half-point medians", "target": ", ".join(sorted(half["scale"].unique())),
                     "result": f"{len(half)} median(s) on a half point", "decision": HALF_POINT_NOTE})
+    distribution = []
+    for scale in SCALES:
+        rows = med[med["scale"] == scale]
+        distribution += [{"scale": scale, **r} for r in response_distribution(
+            rows, "median", "group", list(GROUPS), sorted(rows["median"].unique()))]
     models = {}
     for scale in SCALES:
         models[scale] = _models(med[med["scale"] == scale], participants, ci)
@@ -125,4 +132,4 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
                             "decision": "assumption tenable" if r.get("p") is None or r["p"] > 0.05
                             else "WARNING: proportional odds rejected for this term"})
     return {"reliability": reliability, "medians": med.to_dict("records"), "half_points": half_points,
-            "models": models, "log": log}
+            "distribution": distribution, "models": models, "log": log}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .aggregate import FACTORS, check_levels
+from .aggregate import FACTORS, check_levels, response_distribution
 from .data import LIKERT_ITEMS
 from .ordinal import fit_report
 
@@ -13,9 +13,11 @@ RESPONSES = [1, 2, 3, 4, 5]
 
 
 def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
-    """``{"models": {item: {factor: report}}, "log": [...]}`` for the two items and two factors;
-    each report is :func:`analysis.ordinal.fit_report` with ``cluster="participant"``."""
-    out, log = {}, []
+    """``{"models": {item: {factor: report}}, "distribution": [...], "log": [...]}`` for the two
+    items and two factors; each report is :func:`analysis.ordinal.fit_report` with
+    ``cluster="participant"``; ``distribution`` holds ``{item, factor, level, response, count,
+    percent}`` records (the stacked bars)."""
+    out, log, dist = {}, [], []
     for item in LIKERT_ITEMS:
         if item not in ratings.columns:
             raise ValueError(f"ratings: missing column {item!r}")
@@ -32,6 +34,8 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
             rep = fit_report(df, item, factor, levels=list(levels), response_levels=RESPONSES,
                              ci=ci, cluster="participant")
             out[item][factor] = rep
+            dist += [{"item": item, "factor": factor, **r}
+                     for r in response_distribution(df, item, factor, list(levels), RESPONSES)]
             if rep.get("error"):
                 log.append({"check": "ordinal model fit", "target": rep["formula"],
                             "result": rep["error"], "decision": "model not reported"})
@@ -45,4 +49,4 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
             log.append({"check": "independence of trials", "target": rep["formula"],
                         "result": f"{rep['clustered']['n_clusters']} participants x trials",
                         "decision": "naive SEs (as the paper) and participant-clustered SEs both reported"})
-    return {"models": out, "log": log}
+    return {"models": out, "distribution": dist, "log": log}

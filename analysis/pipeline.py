@@ -5,15 +5,18 @@ as lists of records); ``docs/results-schema.md`` documents it. Top-level keys:
 
 - ``schema_version`` (str, :data:`SCHEMA_VERSION`), ``simulated`` (bool), ``protocol_version``,
   ``n_participants``, ``notes`` (the loader's stated exclusions), ``ci_method`` ("profile"/"wald").
+- ``participants``: the profile (n, counts by sex, age and robot experience mean/SD/min/max).
 - ``vad``: Part B, as :func:`run_vad`: ``summary`` (mean/SD per rating, factor, level),
   ``means`` (per participant and level), ``analyses`` keyed ``"{rating}~{factor}"`` (outliers,
   normality, anova, posthoc_run/posthoc_reason, posthoc).
 - ``hypotheses``: ``H1``, ``H2`` (contrast by contrast), ``H3``.
 - ``godspeed``: ``reliability`` (alpha per scale), ``medians`` (per participant, scale, group),
-  ``half_points`` (the note on half-point medians), ``models`` keyed scale then "group", "phase",
-  "sex" (see :func:`analysis.ordinal.fit_report`).
+  ``half_points`` (the note on half-point medians), ``distribution`` (counts/percent of each
+  median per group), ``models`` keyed scale then "group", "phase", "sex" (see
+  :func:`analysis.ordinal.fit_report`).
 - ``likert``: keyed item ("attention", "emotion") then factor ("v_cond", "a_cond"): an ordinal
-  model report with naive and participant-clustered SEs.
+  model report with naive and participant-clustered SEs; ``likert_distribution``: counts and
+  percent of each response per item, factor and level.
 - ``log``: the assumption/decision log, a list of ``{check, target, result, decision}``.
 """
 from __future__ import annotations
@@ -21,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .aggregate import FACTORS, check_levels, participant_means, summary_table
+from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
 from .anova import ALPHA, rm_anova_matrix
 from .data import RATINGS, StudyData
 from .godspeed import run_godspeed
@@ -165,11 +168,13 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         "n_participants": int(n),
         "notes": list(data.notes),
         "ci_method": ci,
+        "participants": participant_profile(data.participants),
         "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],
                 "dropped": vad["dropped"]},
         "hypotheses": hypotheses,
         "godspeed": godspeed,
         "likert": likert["models"],
+        "likert_distribution": likert["distribution"],
         "log": log,
     }
     return _jsonable(result)
