@@ -33,3 +33,15 @@ def _shapiro(level: str, x: np.ndarray) -> dict:
     w, p = stats.shapiro(x)
     return {"level": level, "n": int(x.size), "W": float(w), "p": float(p),
             "normal": bool(p > 0.05)}
+
+
+def qq_points(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(theoretical, sample)`` of a normal QQ plot as R's ``qqnorm`` (and ggpubr's
+    ``ggqqplot``): sorted sample against ``qnorm(ppoints(n))``, where ``ppoints`` is
+    ``(i - a) / (n + 1 - 2a)`` with a = 3/8 for n <= 10, else 1/2. (scipy's ``probplot`` uses
+    Filliben's positions instead, which differ slightly.)"""
+    sample = np.sort(np.asarray(x, dtype=float)[~np.isnan(np.asarray(x, dtype=float))])
+    n = sample.size
+    a = 3 / 8 if n <= 10 else 0.5
+    positions = (np.arange(1, n + 1) - a) / (n + 1 - 2 * a)
+    return stats.norm.ppf(positions), sample

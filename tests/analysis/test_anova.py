@@ -101,3 +101,22 @@ def test_bad_input_is_a_clear_error(rm_long):
         rm_anova(pd.concat([rm_long, rm_long.head(1)]), "score", "time", "subject")
     with pytest.raises(ValueError, match="no column 'rating'"):
         rm_anova(rm_long, "rating", "time", "subject")
+
+
+def test_shapiro_and_qq_points_as_r():
+    """Shapiro-Wilk per level is scipy's (R's algorithm) and untestable levels say why; QQ
+    positions are R's ppoints: ppoints(5) = 0.1190476 0.3095238 0.5 0.6904762 0.8809524."""
+    from scipy import stats
+
+    from analysis.normality import qq_points, shapiro_by_level
+    rng = np.random.default_rng(2)
+    df = pd.DataFrame({"level": ["a"] * 12 + ["b"] * 2, "y": np.r_[rng.normal(size=12), 1, 2]})
+    recs = {r["level"]: r for r in shapiro_by_level(df, "y", "level")}
+    assert_allclose(recs["a"]["p"], stats.shapiro(df.y[:12]).pvalue, rtol=1e-12)
+    assert recs["b"]["p"] is None and "fewer than 3" in recs["b"]["note"]
+    theo, sample = qq_points(np.array([5.0, 1, 4, 2, 3]))
+    # R: ppoints(5)
+    assert_allclose(stats.norm.cdf(theo), [0.1190476, 0.3095238, 0.5, 0.6904762, 0.8809524], atol=5e-8)
+    assert sample.tolist() == [1, 2, 3, 4, 5]
+    # R: ppoints(20)[1] = (1 - 0.5) / 20
+    assert_allclose(stats.norm.cdf(qq_points(np.arange(20.0))[0][0]), 0.025, rtol=1e-12)
