@@ -1,0 +1,269 @@
+"""The report of one analysis: results.json, report.md, report.html, tables/, figures/.
+
+``analyze(source, out)`` loads a study directory (or takes a ``StudyData``), runs
+``analysis.pipeline.run_analysis`` and writes everything. Every number the report shows is
+formatted from the results dict written to ``results.json`` (``analysis.report_tables`` builds
+the tables from it), so the report and the JSON cannot disagree. The files are written into a
+scratch directory first and moved into ``out`` at the end: a failed run leaves nothing half-written.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from analysis.data import StudyData
+from analysis.figures import all_figures
+from analysis.io import load_study_dir
+from analysis.pipeline import run_analysis
+from analysis.report_tables import all_tables, demographics
+from analysis.tables import Table
+
+SIMULATED_BANNER = ("SIMULATED DATA: every number below comes from a simulated study "
+                    "(analysis.simulate), not from real participants.")
+
+# Figure captions, as the paper's (keys: figure names from analysis.figures).
+CAPTIONS = {
+    "box": "Each participant's mean {dv} rating per level of {iv}: boxes, points, a line per "
+           "participant; brackets show the Bonferroni-adjusted post hoc paired t-tests.",
+    "qq": "Normal QQ plots of each participant's mean {dv} rating per level of {iv}, with "
+          "Shapiro-Wilk's test.",
+    "bars_godspeed": "Godspeed {scale}: the percentage of each response for every item and for "
+                     "each participant's median, per group of animations.",
+    "prob_godspeed": "Predicted probabilities of the {scale} median score by {iv} (ordered "
+                     "logistic regression), with 95 % confidence intervals.",
+    "bars_likert": "{item}: the percentage of each response per level of v_cond and of a_cond.",
+    "prob_likert": "Predicted probabilities of the {item} score by {iv} (ordered logistic "
+                   "regression), with 95 % confidence intervals.",
+}
+
+
+def _caption(name: str) -> str:
+    parts = name.split("_")
+    if parts[0] in ("box", "qq"):
+        dv, iv = parts[1], "_".join(parts[3:])
+        return CAPTIONS[parts[0]].format(dv=dv, iv=iv)
+    if name.startswith("bars_godspeed_"):
+        return CAPTIONS["bars_godspeed"].format(scale=parts[2].capitalize())
+    if name.startswith("bars_"):
+        return CAPTIONS["bars_likert"].format(item=parts[1].capitalize())
+    if parts[1] in ("anthropomorphism", "animacy"):
+        return CAPTIONS["prob_godspeed"].format(scale=parts[1].capitalize(), iv=parts[2])
+    return CAPTIONS["prob_likert"].format(item=parts[1].capitalize(), iv="_".join(parts[2:]))
+
+
+def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -> list[tuple]:
+    """The report as an ordered list of blocks: ("h1"|"h2"|"p"|"warn", text), ("table", name),
+    ("figure", name), ("list", [texts]). Markdown and HTML are rendered from the same list."""
+    b: list[tuple] = []
+    r = results
+    if r["simulated"]:
+        b.append(("warn", SIMULATED_BANNER))
+    b.append(("h1", "Emotional body language of a Pepper robot: analysis of the user study"))
+    d = r.get("demographics", {})
+    b.append(("p", f"{r['n_participants']} participants analysed (protocol version "
+                   f"{r['protocol_version']}; results schema {r['schema_version']}; "
+                   f"95 % confidence intervals of the ordinal models by {r['ci_method']}"
+                   f"{' likelihood' if r['ci_method'] == 'profile' else ''})."))
+    if d:
+        b.append(("table", "demographics"))
+    if r["notes"]:
+        b.append(("p", "Stated exclusions and notes on loading:"))
+        b.append(("list", list(r["notes"])))
+
+    b.append(("h2", "Valence, arousal and dominance ratings (Part B)"))
+    b.append(("p", "Each participant's ratings were averaged within each level of v_cond and, "
+                   "separately, of a_cond; one-way repeated-measures ANOVAs followed, with the "
+                   "paper's rule for post hoc tests (significant ANOVA and no violation of "
+                   "normality)."))
+    for t in ("vad_summary", "vad_assumptions", "vad_anova", "vad_posthoc"):
+        b.append(("table", t))
+    skipped = [f"{a['rating']} ~ {a['factor']}: {a['posthoc_reason']}"
+               for a in r["vad"]["analyses"].values() if not a["posthoc_run"]]
+    if skipped:
+        b.append(("p", "Post hoc tests skipped, and why:"))
+        b.append(("list", skipped))
+    if r["vad"].get("dropped"):
+        b.append(("p", "Participants dropped from an ANOVA (complete cases):"))
+        b.append(("list", [f"{x['participant']} ({x['rating']} ~ {x['factor']}): {x['reason']}"
+                           for x in r["vad"]["dropped"]]))
+    for name in figures:
+        if name.startswith("box_"):
+            b.append(("figure", name))
+    b.append(("h2", "Hypotheses H1 and H2"))
+    for h in ("H1", "H2"):
+        b.append(("p", r["hypotheses"][h]["statement"]))
+    b.append(("table", "hypotheses"))
+
+    if "godspeed" in r:
+        g = r["godspeed"]
+        b.append(("h2", "Designed and generated animations: Godspeed (Parts A and C)"))
+        low = [x for x in g["reliability"] if x["group"] == "all" and not x["acceptable"]]
+        for x in low:
+            b.append(("warn", f"Cronbach's alpha of {x['scale']} is {x['alpha']:.3f} (below 0.7): "
+                              "the items are not consistent enough to be collapsed into one score "
+                              "with confidence; the medians below should be read with care."))
+        b.append(("table", "godspeed_alpha"))
+        b.append(("p", g["half_points"]["note"] + f" Here: {g['half_points']['count']} median(s) on "
+                       f"a half point ({', '.join(f'{v:g}' for v in g['half_points']['levels']) or 'none'})."))
+        for name in figures:
+            if name.startswith("bars_godspeed_"):
+                b.append(("figure", name))
+        for t in ("godspeed_olr", "godspeed_fit", "godspeed_contrasts"):
+            b.append(("table", t))
+        b.append(("p", r["hypotheses"]["H3"]["statement"]))
+        for name in figures:
+            if name.startswith("prob_anthropomorphism") or name.startswith("prob_animacy"):
+                b.append(("figure", name))
+    if "likert" in r:
+        b.append(("h2", "Attention and emotional content (Part B Likert items)"))
+        b.append(("p", "One ordered logistic regression per item and factor, on one row per trial. "
+                       "Trials of one participant are not independent (the paper treated them as "
+                       "if they were): participant-clustered standard errors are reported beside "
+                       "the model's own."))
+        for name in figures:
+            if name.startswith("bars_attention") or name.startswith("bars_emotion"):
+                b.append(("figure", name))
+        for t in ("likert_olr", "likert_contrasts", "likert_fit"):
+            b.append(("table", t))
+        for name in figures:
+            if name.startswith("prob_attention") or name.startswith("prob_emotion"):
+                b.append(("figure", name))
+    b.append(("h2", "Estimated marginal means and thresholds"))
+    b.append(("table", "ordinal_emmeans"))
+    b.append(("table", "ordinal_thresholds"))
+    b.append(("h2", "Normality: QQ plots"))
+    for name in figures:
+        if name.startswith("qq_"):
+            b.append(("figure", name))
+    b.append(("h2", "Assumption checks and decisions"))
+    b.append(("table", "log"))
+    b.append(("p", "Every number in this report is in results.json at full precision; tables/ holds "
+                   "each table as CSV and as a LaTeX booktabs table, figures/ each figure as PNG."))
+    return [x for x in b if x[0] != "table" or x[1] in tables]
+
+
+def _markdown(blocks: list[tuple], tables: dict[str, Table]) -> str:
+    out = []
+    for kind, *rest in blocks:
+        if kind == "warn":
+            out.append(f"**{rest[0]}**\n")
+        elif kind == "h1":
+            out.append(f"# {rest[0]}\n")
+        elif kind == "h2":
+            out.append(f"## {rest[0]}\n")
+        elif kind == "p":
+            out.append(rest[0] + "\n")
+        elif kind == "list":
+            out.append("\n".join(f"- {x}" for x in rest[0]) + "\n")
+        elif kind == "table":
+            out.append(tables[rest[0]].to_markdown())
+        elif kind == "figure":
+            out.append(f"![{_caption(rest[0])}](figures/{rest[0]}.png)\n\n*{_caption(rest[0])}*\n")
+    return "\n".join(out)
+
+
+_CSS = """
+body{font-family:Georgia,'Times New Roman',serif;max-width:980px;margin:2em auto;padding:0 1em;
+color:#222;line-height:1.45}
+h1{font-size:1.6em;margin-top:.4em}h2{font-size:1.25em;border-bottom:1px solid #ccc;
+padding-bottom:.2em;margin-top:2em}
+.banner{background:#fff3cd;border:1px solid #e0b400;padding:.6em 1em;font-family:sans-serif;
+font-weight:bold;margin:0 0 1em}
+.warn{background:#fdecea;border-left:4px solid #c62828;padding:.5em 1em;font-family:sans-serif}
+figure.table{margin:1.5em 0;overflow-x:auto}
+figure.table figcaption{font-weight:bold;margin-bottom:.4em}
+table{border-collapse:collapse;font-family:'Helvetica Neue',Arial,sans-serif;font-size:.82em;
+border-top:2px solid #222;border-bottom:2px solid #222}
+th{border-bottom:1px solid #222;text-align:left;padding:.3em .6em;font-weight:600}
+td{padding:.22em .6em;text-align:left;vertical-align:top}
+tbody tr:nth-child(even){background:#f6f6f6}
+p.note{font-size:.8em;font-style:italic;color:#555;margin-top:.3em}
+figure.fig{margin:1.5em 0;text-align:center}figure.fig img{max-width:100%}
+figure.fig figcaption{font-size:.85em;color:#444;text-align:left;margin-top:.3em}
+nav{font-family:sans-serif;font-size:.85em}nav a{margin-right:1em}
+"""
+
+
+def _html(blocks: list[tuple], tables: dict[str, Table], figures: dict[str, Path], simulated: bool) -> str:
+    title = "Analysis report" + (" (SIMULATED DATA)" if simulated else "")
+    body, toc = [], []
+    for kind, *rest in blocks:
+        if kind == "warn":
+            cls = "banner" if rest[0] == SIMULATED_BANNER else "warn"
+            body.append(f'<p class="{cls}">{html.escape(rest[0])}</p>')
+        elif kind == "h1":
+            body.append(f"<h1>{html.escape(rest[0])}</h1>")
+        elif kind == "h2":
+            anchor = f"s{len(toc) + 1}"
+            toc.append(f'<a href="#{anchor}">{html.escape(rest[0])}</a>')
+            body.append(f'<h2 id="{anchor}">{html.escape(rest[0])}</h2>')
+        elif kind == "p":
+            body.append(f"<p>{html.escape(rest[0])}</p>")
+        elif kind == "list":
+            body.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in rest[0]) + "</ul>")
+        elif kind == "table":
+            body.append(tables[rest[0]].to_html())
+        elif kind == "figure":
+            data = base64.b64encode(Path(figures[rest[0]]).read_bytes()).decode("ascii")
+            cap = html.escape(_caption(rest[0]))
+            body.append(f'<figure class="fig" id="fig-{rest[0]}"><img alt="{cap}" '
+                        f'src="data:image/png;base64,{data}"><figcaption>{cap}</figcaption></figure>')
+    # The first visible line is the simulated-data banner when there is one, then the contents.
+    first = 1 if simulated else 0
+    nav = "<nav>" + "".join(toc) + "</nav>"
+    body.insert(first + 1, nav)
+    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}'
+            f'</title><meta name="viewport" content="width=device-width, initial-scale=1">'
+            f"<style>{_CSS}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+
+
+def write_report(data: StudyData, results: dict, out: str | os.PathLike, *, jobs: int = 2,
+                 progress: bool = False) -> dict[str, Path]:
+    """Write results.json, report.md, report.html, tables/*.csv|.tex and figures/*.png into
+    ``out`` (replacing a previous report there). Returns the paths written, by kind."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = dict(results)
+    results["demographics"] = demographics(data.participants)
+    tmp = Path(tempfile.mkdtemp(dir=out, prefix=".report-"))
+    try:
+        figures = all_figures(data, results, tmp / "figures", jobs=jobs, progress=progress)
+        tables = all_tables(results)
+        results["report"] = {"tables": sorted(tables), "figures": list(figures)}
+        (tmp / "tables").mkdir()
+        for name, table in tables.items():
+            (tmp / "tables" / f"{name}.csv").write_text(table.to_csv(), encoding="utf-8")
+            (tmp / "tables" / f"{name}.tex").write_text(table.to_latex(), encoding="utf-8")
+        blocks = _blocks(results, tables, figures)
+        (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False) + "\n",
+                                          encoding="utf-8")
+        (tmp / "report.md").write_text(_markdown(blocks, tables), encoding="utf-8")
+        (tmp / "report.html").write_text(_html(blocks, tables, figures, results["simulated"]),
+                                         encoding="utf-8")
+        for item in ("figures", "tables", "results.json", "report.md", "report.html"):
+            target = out / item
+            if target.is_dir():
+                shutil.rmtree(target)
+            os.replace(tmp / item, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {"results": out / "results.json", "markdown": out / "report.md",
+            "html": out / "report.html", "tables": out / "tables", "figures": out / "figures"}
+
+
+def analyze(source: str | os.PathLike | StudyData, out: str | os.PathLike, *, ci: str = "profile",
+            jobs: int = 2, progress: bool = True) -> dict[str, Path]:
+    """Load (a directory in the export format) or take ``source``, analyse it and write the
+    report into ``out``. Raises ``StudyDataError`` / ``ValueError`` on bad input."""
+    started = time.perf_counter()
+    data = source if isinstance(source, StudyData) else load_study_dir(source)
+    results = run_analysis(data, ci=ci)
+    paths = write_report(data, results, out, jobs=jobs, progress=progress)
+    paths["elapsed_s"] = time.perf_counter() - started
+    return paths
