@@ -7,7 +7,7 @@ from pathlib import Path
 from generator.animation import Animation
 from generator.decode import Generator, check_valence
 from generator.export import export_animation, format_for, render
-from generator.random_walk import DEFAULT_POINTS
+from generator.random_walk import DEFAULT_POINTS, check_points
 from generator.torus import check_axis, check_longitude, check_radius
 
 
@@ -17,7 +17,9 @@ def generate_animation(valence: float, radius: float, *, axis: str = "LD1", long
     """A torus longitude (or a seeded random walk of ``points`` Gaussian samples with std ``radius``)
     decoded with c = ``valence``. Arguments are checked before the checkpoint is loaded."""
     check_valence(valence), check_radius(radius)
-    if not random:
+    if random:
+        check_points(points)
+    else:
         check_axis(axis), check_longitude(longitude)
     gen = Generator.from_checkpoint(checkpoint)
     if random:

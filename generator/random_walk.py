@@ -16,13 +16,19 @@ from generator.torus import LATENT_DIM, SamplingError, check_radius
 DEFAULT_POINTS = 20
 
 
-def random_points(n_points: int, sigma: float, seed: int, *, through_origin: bool = True) -> np.ndarray:
-    """``n_points`` samples of N(0, sigma^2 I) in the 3-d latent space, shape ``(n_points, 3)``;
-    with ``through_origin`` the first and last are replaced by the origin."""
+def check_points(n_points: int, *, through_origin: bool = True) -> int:
+    """``n_points`` as an int, or a SamplingError unless it is an integer >= 2 (>= 3 through the origin)."""
     if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
         raise SamplingError(f"a random trajectory needs an integer number of points >= 2, got {n_points!r}")
     if through_origin and n_points < 3:
         raise SamplingError("a random trajectory through the origin needs at least 3 points")
+    return int(n_points)
+
+
+def random_points(n_points: int, sigma: float, seed: int, *, through_origin: bool = True) -> np.ndarray:
+    """``n_points`` samples of N(0, sigma^2 I) in the 3-d latent space, shape ``(n_points, 3)``;
+    with ``through_origin`` the first and last are replaced by the origin."""
+    n_points = check_points(n_points, through_origin=through_origin)
     sigma = check_radius(sigma)
     rng = np.random.default_rng(seed)
     points = rng.normal(0.0, sigma, size=(int(n_points), LATENT_DIM))

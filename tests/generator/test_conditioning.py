@@ -1,0 +1,93 @@
+"""Does the conditioning do what the paper claims? The measures, and the committed checkpoint's library."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from django.core.management import CommandError, call_command
+
+from generator.animation import Animation
+from generator.checkpoint import DEFAULT_CHECKPOINT
+from generator.conditioning_report import MEASURES, build_report, measures, paper_animations, write_report
+from generator.library import A_LEVELS, V_LEVELS
+
+
+@pytest.fixture(scope="module")
+def report(rebl_dir):
+    """The report of the committed checkpoint (fixtures/cvae_rebl.pt)."""
+    if not DEFAULT_CHECKPOINT.exists():
+        pytest.fail(f"the committed checkpoint {DEFAULT_CHECKPOINT} is missing")
+    return build_report(None, rebl_dir)
+
+
+def test_measures_of_a_known_motion():
+    """A 1 Hz sine of amplitude A on every joint: std A/sqrt(2), mean speed 4A rad/s; pure red LEDs:
+    hue 0, brightness 1; pure blue: hue 240."""
+    t = np.arange(250) / 25.0
+    joints = np.tile((0.3 * np.sin(2 * np.pi * t))[:, None], (1, 17))
+    red = np.tile([1.0, 0.0, 0.0], (250, 16))
+    m = measures(Animation("sine", joints, red))
+    assert m["amplitude"] == pytest.approx(0.3 / np.sqrt(2), rel=1e-3)
+    assert m["speed"] == pytest.approx(4 * 0.3, rel=0.01)  # mean |A w cos(w t)| = 2 A w / pi = 4 A
+    assert m["jerk"] == pytest.approx(0.3 * (2 * np.pi) ** 3 * 2 / np.pi, rel=0.02)
+    assert m["led_hue"] == pytest.approx(0.0, abs=1e-6) and m["led_brightness"] == pytest.approx(1.0)
+    blue = np.tile([0.0, 0.0, 0.5], (250, 16))
+    m = measures(Animation("blue", joints, blue))
+    assert m["led_hue"] == pytest.approx(240.0) and m["led_brightness"] == pytest.approx(0.5)
+
+
+def test_papers_generated_animations_are_read_with_their_levels(rebl_dir):
+    """The paper's 18 files give 6 per v_cond and 6 per a_cond level, from their names."""
+    paper = paper_animations(rebl_dir)
+    assert len(paper) == 18
+    levels = pd.DataFrame([a.meta for a in paper])
+    assert (levels.v_cond.value_counts() == 6).all() and (levels.a_cond.value_counts() == 6).all()
+
+
+def test_amplitude_and_speed_grow_with_the_radius(report):
+    """With the committed checkpoint, mean amplitude and mean angular speed grow from low to medium to
+    high arousal (radius 3, 4, 5): the paper's arousal premise."""
+    table = report.levels[(report.levels.source == "library") & (report.levels.factor == "a_cond")]
+    assert list(table.level) == list(A_LEVELS) and (table.n == 72).all()
+    assert report.monotone_in_radius("amplitude"), table[["level", "amplitude"]]
+    assert report.monotone_in_radius("speed"), table[["level", "speed"]]
+
+
+def test_the_valence_label_changes_the_animation(report):
+    """c = 0 and c = 1 on the same trajectory decode to measurably different animations: on average more
+    than 2 degrees apart per joint and frame, or more than 0.05 apart per LED value."""
+    from generator.decode import Generator
+    from generator.interpolate import bspline_path, steps_for_radius
+    from generator.torus import longitude_points
+
+    gen = Generator.from_checkpoint(None)
+    gaps = []
+    for axis in ("LD1", "LD2", "LD3"):
+        path = bspline_path(longitude_points(4.0, axis, 2), steps_for_radius(4.0))
+        negative, positive = gen.decode_paths([path, path], [V_LEVELS["negative"], V_LEVELS["positive"]], ["n", "p"])
+        gaps.append((np.degrees(np.abs(negative.joints - positive.joints)).mean(),
+                     np.abs(negative.leds - positive.leds).mean()))
+    joint_gap, led_gap = np.mean(gaps, axis=0)
+    assert joint_gap > 2.0 or led_gap > 0.05, gaps
+
+
+def test_report_tables_and_figure_are_written(report, tmp_path):
+    """The report writes the level table (all three sources, both factors), per-animation measures,
+    reconstruction errors of the 36 designed animations, Markdown and a PNG figure."""
+    files = write_report(report, tmp_path)
+    assert [f.name for f in files] == ["conditioning.csv", "animations.csv", "reconstruction.csv", "report.md",
+                                       "conditioning.png"]
+    levels = pd.read_csv(tmp_path / "conditioning.csv")
+    assert set(levels.source) == {"library", "paper", "designed"} and set(levels.factor) == {"a_cond", "v_cond"}
+    assert set(MEASURES) <= set(levels.columns)
+    assert len(pd.read_csv(tmp_path / "animations.csv")) == 216 + 18 + 36
+    rec = pd.read_csv(tmp_path / "reconstruction.csv")
+    assert len(rec) == 36 and (rec.joint_mae_deg > 0).all()
+    assert (tmp_path / "conditioning.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "| library | a_cond | low | 72 |" in (tmp_path / "report.md").read_text()
+
+
+def test_library_report_command_with_a_missing_checkpoint(tmp_path):
+    """`library_report --checkpoint missing.pt` is a CommandError naming the file."""
+    with pytest.raises(CommandError, match="missing.pt: no such checkpoint file"):
+        call_command("library_report", checkpoint=str(tmp_path / "missing.pt"), out=str(tmp_path / "r"))
