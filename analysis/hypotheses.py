@@ -7,6 +7,8 @@ pretest (Part A) or the posttest (Part C).
 """
 from __future__ import annotations
 
+from scipy import stats
+
 ALPHA = 0.05
 H1 = ("valence", "v_cond", (("negative", "neutral"), ("negative", "positive"), ("neutral", "positive")))
 H2 = ("arousal", "a_cond", (("low", "medium"), ("low", "high"), ("medium", "high")))
@@ -63,7 +65,8 @@ def vad_hypotheses(analyses: dict) -> dict:
 
 def h3(godspeed_models: dict) -> dict:
     """H3 from the group models of both scales: consistent when no designed-generated contrast
-    within a phase (Tukey) is significant. Not finding a difference is not evidence of
+    within a phase is significant after Tukey's adjustment (the paper's method for pairwise
+    differences; the unadjusted p is given too). Not finding a difference is not evidence of
     equivalence: the statement says so."""
     checks = []
     for scale, models in godspeed_models.items():
@@ -78,6 +81,7 @@ def h3(godspeed_models: dict) -> dict:
                 differ = c["p_adj"] < ALPHA
                 checks.append({"scale": scale, "contrast": c["contrast"], "z": c["z"],
                                "p_adj": c["p_adj"],
+                               "p_unadjusted": float(2 * stats.norm.sf(abs(c["z"]))),
                                "verdict": "difference detected" if differ else "no difference detected"})
     tested = [c for c in checks if c["verdict"] != "not tested"]
     if not tested:
