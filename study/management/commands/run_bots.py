@@ -1,0 +1,37 @@
+"""python manage.py run_bots --study S --participants N [--seed K] [--base-url URL]"""
+import statistics
+
+from django.core.management.base import BaseCommand, CommandError
+
+from study.bots import BotError, run_study_bots
+from study.models import Study
+from study.plan import PlanError
+
+
+class Command(BaseCommand):
+    help = "Play N bot participants through the study's real pages over HTTP, checking every page."
+
+    def add_arguments(self, parser):
+        parser.add_argument("--study", required=True, help="Name of the study the bots take part in.")
+        parser.add_argument("--participants", type=int, required=True, help="Number of bot participants (new links).")
+        parser.add_argument("--seed", type=int, default=0, help="Seed of the bots' answers (default 0).")
+        parser.add_argument("--base-url", default=None,
+                            help="Server to use, e.g. http://127.0.0.1:8000 (default: serve this project in-process).")
+        parser.add_argument("--speed", type=float, default=None,
+                            help="Pace as a multiple of human speed, e.g. 10 (default: no waiting).")
+
+    def handle(self, *args, **options):
+        try:
+            study = Study.objects.get(name=options["study"])
+        except Study.DoesNotExist:
+            raise CommandError(f"no study named {options['study']!r}") from None
+        if options["participants"] < 1:
+            raise CommandError("--participants must be at least 1")
+        try:
+            results = run_study_bots(study, options["participants"], options["seed"], options["base_url"], options["speed"])
+        except (BotError, PlanError) as exc:
+            raise CommandError(str(exc)) from None
+        latencies = sorted(t for r in results for _, t in r.latencies)
+        p50 = statistics.median(latencies) * 1000
+        self.stdout.write(f"{sum(r.completed for r in results)} of {len(results)} bot participants completed "
+                          f"{sum(r.pages for r in results)} pages, {len(latencies)} requests, median {p50:.1f} ms")
