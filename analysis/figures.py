@@ -11,6 +11,7 @@
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -192,8 +193,8 @@ def anova_boxplot(analysis: dict, means: list[dict]) -> plt.Figure:
     ax.set_ylabel(f"{analysis['rating']} (each participant's mean)")
     ax.set_title(f"{analysis['rating'].capitalize()} by {analysis['factor']}\n"
                  f"{anova_label(analysis['anova'])}", fontsize=9)
-    ax.text(0.0, -0.17, note + "; circles: boxplot outliers (red: extreme)", transform=ax.transAxes,
-            fontsize=7, color="0.35", va="top")
+    ax.text(0.0, -0.16, textwrap.fill(note, 70) + "\ncircles: boxplot outliers (red: extreme)",
+            transform=ax.transAxes, fontsize=7, color="0.35", va="top")
     fig.tight_layout()
     return fig
 

@@ -225,7 +225,7 @@ def _read(path: Path, fname: str, problems: _Problems) -> pd.DataFrame | None:
     for idx in np.flatnonzero(dup)[:MAX_LISTED]:
         first = out.index[(out[key] == out[key].iloc[idx]).all(axis=1)][0]
         problems.add(f"{fname}, line {idx + 2}: duplicate row for "
-                     + ", ".join(f"{k}={out[k].iloc[idx]!r}" for k in key)
+                     + ", ".join(f"{k}={str(out[k].iloc[idx])!r}" for k in key)
                      + f" (first at line {first + 2})")
     return None if dup.any() else out
 
@@ -320,8 +320,7 @@ def load_study_dir(path: str | os.PathLike) -> StudyData:
     _check_participants(frames["participants.csv"], problems)
     _check_godspeed_items(frames["godspeed.csv"], problems)
     _check_ids(frames, problems)
-    protocols = _single_value({f: d for f, d in frames.items() if f != "stimuli.csv"},
-                              "protocol_version", problems)
+    protocols = _single_value(frames, "protocol_version", problems)
     sim = {f: (d["simulated"] if "simulated" in d.columns
                else pd.Series(False, index=d.index)).to_frame("simulated")
            for f, d in frames.items()}

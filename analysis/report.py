@@ -24,6 +24,7 @@ from analysis.pipeline import run_analysis
 from analysis.report_tables import all_tables, demographics
 from analysis.tables import Table
 
+DEMO_STUDY = Path(__file__).resolve().parent.parent / "fixtures" / "demo_study"
 SIMULATED_BANNER = ("SIMULATED DATA: every number below comes from a simulated study "
                     "(analysis.simulate), not from real participants.")
 
@@ -185,6 +186,7 @@ td{padding:.22em .6em;text-align:left;vertical-align:top}
 tbody tr:nth-child(even){background:#f6f6f6}
 p.note{font-size:.8em;font-style:italic;color:#555;margin-top:.3em}
 figure.fig{margin:1.5em 0;text-align:center}figure.fig img{max-width:100%}
+figure.fig.half{display:inline-block;width:48%;margin:1em 1%;vertical-align:top}
 figure.fig figcaption{font-size:.85em;color:#444;text-align:left;margin-top:.3em}
 nav{font-family:sans-serif;font-size:.85em}nav a{margin-right:1em}
 """
@@ -212,7 +214,8 @@ def _html(blocks: list[tuple], tables: dict[str, Table], figures: dict[str, Path
         elif kind == "figure":
             data = base64.b64encode(Path(figures[rest[0]]).read_bytes()).decode("ascii")
             cap = html.escape(_caption(rest[0]))
-            body.append(f'<figure class="fig" id="fig-{rest[0]}"><img alt="{cap}" '
+            half = " half" if rest[0].startswith(("box_", "prob_")) else ""
+            body.append(f'<figure class="fig{half}" id="fig-{rest[0]}"><img alt="{cap}" '
                         f'src="data:image/png;base64,{data}"><figcaption>{cap}</figcaption></figure>')
     # The first visible line is the simulated-data banner when there is one, then the contents.
     first = 1 if simulated else 0

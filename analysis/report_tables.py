@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from analysis.data import A_LEVELS, V_LEVELS
 from analysis.tables import Table, fmt_num, fmt_p, stars
 
 OLR_NOTE = ("DV = dependent variable, IV = independent variable, Coef. = coefficient of the "
@@ -24,7 +25,8 @@ def demographics(participants: pd.DataFrame) -> dict:
 
 
 def _cap(level: str) -> str:
-    return level.capitalize()
+    """Conditioning levels capitalised as the paper prints them; other levels as they are."""
+    return level.capitalize() if level in V_LEVELS + A_LEVELS else level
 
 
 def _ci(lo: float | None, hi: float | None) -> str:

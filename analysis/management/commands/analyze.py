@@ -1,0 +1,42 @@
+"""``python manage.py analyze``: the paper's analysis of a study, written as a report."""
+import tempfile
+
+from django.core.management.base import BaseCommand, CommandError
+
+from analysis.io import StudyDataError
+from analysis.report import DEMO_STUDY, analyze
+
+
+class Command(BaseCommand):
+    help = ("Run the paper's statistics on a study and write results.json, report.md, report.html, "
+            "tables/ (CSV and LaTeX) and figures/ (PNG) into --out.")
+
+    def add_arguments(self, parser):
+        source = parser.add_mutually_exclusive_group(required=True)
+        source.add_argument("--input", help="a directory in the study data format (../shared/study-data-format.md)")
+        source.add_argument("--study", help="the name of a study in this database (exported, then analysed)")
+        source.add_argument("--demo", action="store_true", help=f"the simulated demo study in {DEMO_STUDY}")
+        parser.add_argument("--out", default="out/analysis", help="report directory (default: out/analysis)")
+        parser.add_argument("--ci", choices=("profile", "wald"), default="profile",
+                            help="95 %% intervals of the ordinal models: profile likelihood (default) or Wald")
+        parser.add_argument("--jobs", type=int, default=2, help="processes drawing the figures (default 2)")
+
+    def handle(self, *args, **o):
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
+                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"])
+        except (StudyDataError, ValueError) as exc:
+            raise CommandError(str(exc)) from None
+        self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
+                          f"{paths['tables']}/ and {paths['figures']}/ in {paths['elapsed_s']:.1f} s")
+
+    def _export(self, name: str, directory: str) -> str:
+        from study.export import export_responses  # the only Django the analysis touches
+        from study.models import Study
+        try:
+            study = Study.objects.get(name=name)
+        except Study.DoesNotExist:
+            raise CommandError(f"no study named {name!r}") from None
+        export_responses(study, directory)
+        return directory
