@@ -4,9 +4,10 @@ from __future__ import annotations
 import abc
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from generator.animation import Animation
+if TYPE_CHECKING:  # generator.animation imports robot.pepper: no import cycle at run time
+    from generator.animation import Animation
 
 
 class RobotError(RuntimeError):

@@ -40,7 +40,7 @@ export class VirtualPepper {
 
     const width = container.clientWidth || 640;
     const height = container.clientHeight || 480;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: false });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.renderer.setSize(width, height);
     this.renderer.outputColorSpace = THREE.SRGBColorSpace;
@@ -110,6 +110,7 @@ export class VirtualPepper {
     return new Promise((resolve) => {
       const t0 = performance.now();
       this._playing = { anim, t0, resolve, frames: 0, timer: null };
+      this._adapt = null;
       this._showTime(0);
       this.events.dispatchEvent(new CustomEvent("start", { detail: { id: anim.id, duration: anim.duration, startedAt: t0 } }));
       this._scheduleEnd();
@@ -147,6 +148,13 @@ export class VirtualPepper {
   ledColour(eye, k) {
     const base = (k * 2 + (eye === "R" ? 0 : 1)) * 3;
     return [this.leds[base], this.leds[base + 1], this.leds[base + 2]];
+  }
+
+  /** Switch between the participant's fixed view and the experimenter's free (orbit) view. */
+  setView(view) {
+    this.view = view === "free" ? "free" : "participant";
+    if (this.view === "free" && !this._orbitEnabled) this._enableOrbit();
+    this._placeCamera();
   }
 
   /** Position [x, y, z] (metres) of a link of the kinematic chain in the floor frame of the URDF
@@ -217,21 +225,40 @@ export class VirtualPepper {
       framesRendered: p.frames, renderRate: p.frames / Math.max(elapsed, 1e-9),
     };
     this.stats.lastPlay = detail;
-    this._render();
     this.events.dispatchEvent(new CustomEvent("end", { detail }));
     p.resolve(detail);
+    this._dirty = true; // the last frame is drawn on the next display frame, after the end is signalled
   }
 
-  _loop() {
+  _loop(now) {
     this._raf = requestAnimationFrame(this._loop);
     const p = this._playing;
     if (p) {
       const t = (performance.now() - p.t0) / 1000;
       if (t >= p.anim.duration) { this._finish(true); return; }
+      this._adaptResolution(now);
+      // On a display slower than the animation, skip drawing just before the end so that the
+      // end timer finds the page idle (a draw can wait on the GPU); the end frame follows it.
+      if (p.anim.duration - t < 1.5 * this._adapt.gap / 1000) return;
       this._showTime(t);
       p.frames += 1;
     }
     if (this._dirty) this._render();
+  }
+
+  // On a slow display (software rendering, an old laptop) frames come late; drawing fewer pixels
+  // keeps the picture moving smoothly. The time base keeps the timing either way.
+  _adaptResolution(now) {
+    const a = this._adapt || (this._adapt = { last: now, gap: 1000 / 60, n: 0 });
+    a.gap = 0.9 * a.gap + 0.1 * (now - a.last);
+    a.last = now;
+    a.n += 1;
+    const ratio = this.renderer.getPixelRatio();
+    if (a.n > 20 && a.gap > 50 && ratio > 0.5) {
+      this.renderer.setPixelRatio(Math.max(0.5, ratio * 0.8));
+      this.renderer.setSize(this.container.clientWidth, this.container.clientHeight);
+      a.n = 0;
+    }
   }
 
   _render() {
@@ -262,18 +289,20 @@ export class VirtualPepper {
 
   // A small hand-written orbit (drag to turn, wheel to zoom) for the experimenter's free view.
   _enableOrbit() {
+    this._orbitEnabled = true;
     const el = this.renderer.domElement;
     let last = null;
     el.addEventListener("pointerdown", (e) => { last = [e.clientX, e.clientY]; el.setPointerCapture(e.pointerId); });
     el.addEventListener("pointerup", () => { last = null; });
     el.addEventListener("pointermove", (e) => {
-      if (!last) return;
+      if (!last || this.view !== "free") return;
       this._orbit.azimuth -= (e.clientX - last[0]) * 0.01;
       this._orbit.elevation = Math.max(-0.3, Math.min(1.4, this._orbit.elevation + (e.clientY - last[1]) * 0.01));
       last = [e.clientX, e.clientY];
       this._placeCamera();
     });
     el.addEventListener("wheel", (e) => {
+      if (this.view !== "free") return;
       e.preventDefault();
       this._orbit.distance = Math.max(0.8, Math.min(6, this._orbit.distance * (1 + Math.sign(e.deltaY) * 0.1)));
       this._placeCamera();
@@ -283,7 +312,7 @@ export class VirtualPepper {
   // --- the robot ---------------------------------------------------------------------------
 
   _buildFloor() {
-    const floor = new THREE.Mesh(new THREE.CircleGeometry(3, 48), new THREE.MeshStandardMaterial({ color: 0xc4c8cc, roughness: 0.95 }));
+    const floor = new THREE.Mesh(new THREE.CircleGeometry(3, 48), new THREE.MeshLambertMaterial({ color: 0xc4c8cc }));
     floor.rotation.x = -Math.PI / 2;
     this.scene.add(floor);
     const shadow = new THREE.Mesh(new THREE.CircleGeometry(0.34, 48),
@@ -299,11 +328,11 @@ export class VirtualPepper {
     this.scene.add(this.robot);
 
     this.materials = {
-      white: new THREE.MeshStandardMaterial({ color: WHITE, roughness: 0.35, metalness: 0.0 }),
-      grey: new THREE.MeshStandardMaterial({ color: LIGHT_GREY, roughness: 0.5 }),
-      dark: new THREE.MeshStandardMaterial({ color: DARK_GREY, roughness: 0.7 }),
-      black: new THREE.MeshStandardMaterial({ color: BLACK, roughness: 0.3 }),
-      screen: new THREE.MeshStandardMaterial({ color: 0x1a2430, roughness: 0.15, emissive: 0x0c1620 }),
+      white: new THREE.MeshLambertMaterial({ color: WHITE }),
+      grey: new THREE.MeshLambertMaterial({ color: LIGHT_GREY }),
+      dark: new THREE.MeshLambertMaterial({ color: DARK_GREY }),
+      black: new THREE.MeshLambertMaterial({ color: BLACK }),
+      screen: new THREE.MeshLambertMaterial({ color: 0x1a2430, emissive: 0x0c1620 }),
     };
 
     // The tree is re-rooted at the floor: joints between the floor and the torso (the legs) are
