@@ -104,5 +104,6 @@ def trial_of(participant: Participant, step: dict) -> Trial | None:
     """The trial a step belongs to (None for steps outside trials)."""
     if not HANDLERS[step["kind"]].has_trial:
         return None
-    return Trial.objects.select_related("stimulus").get(
+    # Frames deferred: loaded only if a robot plays them (issue 6's load target).
+    return Trial.objects.select_related("stimulus").defer("stimulus__animation_json").get(
         participant=participant, part=step["part"], set=step["set"], position=step["position"])

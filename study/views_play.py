@@ -13,6 +13,7 @@ from django.utils import timezone
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_POST
 
+from study.animation_cache import anonymised_json
 from study.models import Participant, Play, Trial
 from study.ratelimit import limit_code_guesses
 from study.robot_play import RobotBusy, play_on_robot
@@ -46,9 +47,8 @@ def animation(request: HttpRequest, code: str, trial: int, index: int) -> HttpRe
     """The animation JSON for the virtual Pepper, anonymised."""
     participant = get_participant(code)
     trial_obj, _ = current_trial(participant, trial)
-    data = json.loads(_stimulus(trial_obj, index).animation_json)
-    data["id"], data["meta"] = f"animation-{index + 1}", {}
-    response = JsonResponse(data)
+    # Encoded once per worker (study.animation_cache, issue 6's load target).
+    response = HttpResponse(anonymised_json(_stimulus(trial_obj, index), index), content_type="application/json")
     response["Cache-Control"] = "private, max-age=3600"
     return response
 

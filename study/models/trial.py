@@ -76,7 +76,8 @@ class Trial(models.Model):
         if self.kind == self.Kind.RATING:
             return [self.stimulus]
         rows = Presentation.objects.filter(participant=self.participant_id, part=self.part, set=self.set)
-        return [p.stimulus for p in rows.select_related("stimulus").order_by("position")]
+        # The frames load only when used (to_animation): a page needs the ids, not 9 x 300 kB.
+        return [p.stimulus for p in rows.select_related("stimulus").defer("stimulus__animation_json").order_by("position")]
 
 
 class GodspeedAnswer(models.Model):

@@ -1,0 +1,437 @@
+"""Load on the production server: N concurrent bot participants at ten times human speed.
+
+    python bench/load_study.py --participants 100 --database sqlite
+    python bench/load_study.py --participants 100 --database postgres
+
+Builds a scratch database (a SQLite file, or a fresh PostgreSQL database on ``--postgres``),
+imports the real stimuli (the 36 designed animations of the dataset and the 216 of the library
+from the committed checkpoint), creates a study with N participant links, starts the production
+server exactly as ``bin/serve`` does (gunicorn, WhiteNoise static files, the production settings;
+on loopback as behind a TLS-terminating proxy: ``BEHIND_PROXY=true`` and the proxy's
+``X-Forwarded-Proto: https`` header), and runs N bots at once through the participant pages
+over HTTP. Each bot does what the page does: loads the page and its static files, fetches each
+animation, reports each play's start and end, sends heartbeats, answers, and sometimes submits
+twice (a double click). Human timing divided by ``--speed``: reading and answering times below,
+and every animation played for its own duration.
+
+It prints the latency of every request (p50, p99, max, and per kind of request), the errors, and
+then, from the database, every answer a bot submitted that is missing or differs (lost) and every
+answer stored more than once (duplicated).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import re
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import requests
+from tqdm import tqdm
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+# Seconds a person spends on each kind of page besides watching animations (divided by --speed).
+HUMAN_SECONDS = {"welcome": 15.0, "consent": 40.0, "demographics": 25.0, "intro": 12.0, "watch": 3.0,
+                 "godspeed": 50.0, "rate": 9.0, "likert": 6.0}
+HEARTBEAT_S = 20.0  # the participant page's heartbeat interval (study/static/study/participant.js)
+DOUBLE_SUBMIT = 0.05  # share of answers a bot submits twice
+GODSPEED_ITEMS = None  # filled from study.protocol after Django is set up
+
+
+@dataclass
+class Stats:
+    """Latencies (seconds) by kind of request, and errors; shared by every bot thread."""
+
+    latencies: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))
+    errors: list[str] = field(default_factory=list)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def add(self, kind: str, seconds: float) -> None:
+        with self.lock:
+            self.latencies[kind].append(seconds)
+
+    def error(self, message: str) -> None:
+        with self.lock:
+            self.errors.append(message)
+
+
+class BotError(RuntimeError):
+    """A page or answer that is not what the participant's flow should give."""
+
+
+class Bot:
+    """One participant through the pages over HTTP."""
+
+    def __init__(self, base: str, code: str, speed: float, stats: Stats, rng: random.Random):
+        self.base, self.code, self.speed, self.stats, self.rng = base, code, speed, stats, rng
+        self.session = requests.Session()
+        # What the proxy adds, and what a browser's same-origin requests carry.
+        origin = "https://" + base.split("://", 1)[1]
+        self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": origin, "Referer": origin + "/"})
+        self.url = f"{base}/p/{code}/"
+        self.next_beat = time.monotonic()
+        self.static_done = False
+        self.submitted: dict[tuple, object] = {}  # what this bot answered: (kind, ...) -> value
+
+    # --- HTTP, timed ------------------------------------------------------------------------
+    def request(self, kind: str, method: str, url: str, expect: tuple[int, ...], **kwargs) -> requests.Response:
+        start = time.perf_counter()
+        try:
+            response = self.session.request(method, url, allow_redirects=False, timeout=30, **kwargs)
+        except requests.RequestException as exc:
+            self.stats.error(f"{self.code} {kind} {method} {url}: {type(exc).__name__}: {exc}")
+            raise BotError(str(exc)) from None
+        self.stats.add(kind, time.perf_counter() - start)
+        # The bots stand behind the TLS-terminating proxy: send the server's Secure cookies back
+        # over loopback HTTP, as a browser does over HTTPS.
+        for cookie in self.session.cookies:
+            cookie.secure = False
+        if response.status_code not in expect:
+            self.stats.error(f"{self.code} {kind} {method} {url}: HTTP {response.status_code} (expected {expect}): "
+                             f"{response.text[:200]!r}")
+            raise BotError(f"HTTP {response.status_code}")
+        return response
+
+    def wait(self, human_seconds: float) -> None:
+        """Spend ``human_seconds`` (scaled) on the page, sending its heartbeats when due."""
+        end = time.monotonic() + human_seconds / self.speed
+        while True:
+            now = time.monotonic()
+            if now >= self.next_beat:
+                self.request("heartbeat", "POST", self.url + "heartbeat/", (200,), json={},
+                             headers={"X-CSRFToken": self.csrf})
+                self.next_beat = now + HEARTBEAT_S / self.speed
+            if now >= end:
+                return
+            time.sleep(min(end, self.next_beat) - now)
+
+    # --- pages ------------------------------------------------------------------------------
+    def page(self) -> str:
+        html = self.request("page", "GET", self.url, (200,)).text
+        # The debrief page has no form, hence no token: keep the last one (it stays valid).
+        self.csrf = _attr(html, r'name="csrfmiddlewaretoken" value="([^"]+)"', default=getattr(self, "csrf", ""))
+        if not self.static_done:  # a browser fetches these once, then keeps them (hashed names)
+            for src in re.findall(r'(?:src|href)="(/static/[^"]+)"', html):
+                self.request("static", "GET", self.base + src, (200,))
+            self.static_done = True
+        return html
+
+    def post(self, data: dict) -> None:
+        data = {**data, "csrfmiddlewaretoken": self.csrf}
+        response = self.request("answer", "POST", self.url, (302,), data=data)
+        if self.rng.random() < DOUBLE_SUBMIT:  # a double click: the same answer again
+            self.request("answer", "POST", self.url, (302,), data=data)
+        if response.headers.get("Location") not in (f"/p/{self.code}/", self.url):
+            raise BotError(f"answer redirected to {response.headers.get('Location')}")
+
+    def play_all(self, html: str) -> None:
+        """Play every animation of the trial on the page, as the virtual Pepper does."""
+        trial = int(_attr(html, r'data-trial="(\d+)"'))
+        n = int(_attr(html, r'data-n="(\d+)"'))
+        headers = {"X-CSRFToken": self.csrf}
+        for index in range(n):
+            animation = self.request("animation", "GET", f"{self.url}trial/{trial}/animation/{index}.json", (200,))
+            data = animation.json()
+            duration = len(data["frames"]) / data["fps"]
+            started = self.request("play", "POST", self.url + "play/", (200,),
+                                   json={"event": "start", "trial": trial, "index": index}, headers=headers).json()
+            self.wait(duration)
+            self.request("play", "POST", self.url + "play/", (200,), headers=headers,
+                         json={"event": "end", "play": started["play"], "completed": True, "tab_hidden": False})
+
+    def run(self) -> None:
+        html = self.page()
+        self.wait(HUMAN_SECONDS["welcome"])
+        self.request("answer", "POST", self.url + "start/", (302,), data={"csrfmiddlewaretoken": self.csrf})
+        while True:
+            html = self.page()
+            kind = _attr(html, r'data-kind="([a-z]+)"')
+            if kind == "debrief":
+                return
+            step = int(_attr(html, r'name="step" value="(\d+)"'))
+            trial = _attr(html, r'name="trial" value="(\d*)"', default="")
+            data = {"step": step, "trial": trial}
+            if kind in ("watch", "rate"):
+                self.play_all(html)
+            self.wait(HUMAN_SECONDS.get(kind, 5.0))
+            data.update(self.answers(kind, step, trial))
+            self.post(data)
+
+    def answers(self, kind: str, step: int, trial: str) -> dict:
+        r = self.rng
+        if kind == "consent":
+            return {"agree": "on"}
+        if kind == "demographics":
+            answer = {"age": r.randint(18, 70), "sex": r.choice("FMX"), "robot_experience": r.randint(0, 10)}
+            self.submitted[("demographics",)] = answer
+            return answer
+        if kind == "godspeed":
+            answer = {f"{scale}__{item}": r.randint(1, 5) for scale, item in GODSPEED_ITEMS}
+            self.submitted[("godspeed", int(trial))] = answer
+            return answer
+        if kind == "rate":
+            answer = {}
+            for name in ("valence", "arousal", "dominance"):
+                first = r.randint(0, 100)
+                answer.update({name: f"{r.randint(0, 100) / 100:.2f}", f"{name}_first": f"{first / 100:.2f}",
+                               f"{name}_touch_ms": r.randint(300, 5000)})
+            self.submitted[("rate", int(trial))] = answer
+            return answer
+        if kind == "likert":
+            answer = {"attention": r.randint(1, 5), "emotion": r.randint(1, 5)}
+            self.submitted[("likert", int(trial))] = answer
+            return answer
+        return {}
+
+
+def _attr(html: str, pattern: str, default: str | None = None) -> str:
+    match = re.search(pattern, html)
+    if match is None:
+        if default is not None:
+            return default
+        raise BotError(f"page without {pattern!r}")
+    return match.group(1)
+
+
+# --- the database and the server --------------------------------------------------------------
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def database_env(kind: str, postgres: str, scratch: Path) -> tuple[dict, str | None]:
+    """Environment of a fresh scratch database; for PostgreSQL also the database's name."""
+    if kind == "sqlite":
+        return {"SQLITE_PATH": str(scratch / "load.sqlite3")}, None
+    import psycopg
+
+    name = f"load_study_{os.getpid()}"
+    with psycopg.connect(postgres.replace("postgres://", "postgresql://"), autocommit=True) as conn:
+        conn.execute(f'DROP DATABASE IF EXISTS "{name}"')
+        conn.execute(f'CREATE DATABASE "{name}"')
+    return {"DATABASE_URL": postgres.rsplit("/", 1)[0] + "/" + name}, name
+
+
+def drop_postgres(postgres: str, name: str) -> None:
+    import psycopg
+
+    with psycopg.connect(postgres.replace("postgres://", "postgresql://"), autocommit=True) as conn:
+        conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+def setup_study(n: int, checkpoint: str | None) -> tuple[str, list[str]]:
+    """Migrate, import the real stimuli, create the study and its participants (in this process,
+    through Django, on the scratch database)."""
+    import django
+
+    django.setup()
+    from django.conf import settings
+    from django.contrib.auth import get_user_model
+    from django.core.management import call_command
+
+    from study import protocol
+    from study.models import Study
+    from study.plan import create_participants
+    from study.stimuli import import_designed, import_generated
+
+    global GODSPEED_ITEMS
+    GODSPEED_ITEMS = [(s, i) for s, items in protocol.GODSPEED_SCALES.items() for i, _, _ in items]
+    call_command("migrate", verbosity=0)
+    call_command("createcachetable", verbosity=0)
+    import_designed(settings.REBL_DATA, progress=False)
+    import_generated(checkpoint, progress=False)
+    owner = get_user_model().objects.create_user("load-experimenter")
+    study = Study.objects.create(name="load", owner=owner, seed=2026)
+    return study.name, [p.code for p in create_participants(study, n)]
+
+
+def start_server(env: dict, port: int, workers: int | None, threads: int | None) -> subprocess.Popen:
+    env = {**env, "BIND": f"127.0.0.1:{port}", "ACCESS_LOG": "/dev/null"}
+    if workers:
+        env["WEB_CONCURRENCY"] = str(workers)
+    if threads:
+        env["THREADS"] = str(threads)
+    server = subprocess.Popen(["bash", str(ROOT / "bin" / "serve")], cwd=ROOT, env=env, start_new_session=True,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if server.poll() is not None:
+            raise RuntimeError(f"bin/serve exited with {server.returncode}: {server.stderr.read()[-2000:]}")
+        try:
+            r = requests.get(f"http://127.0.0.1:{port}/experimenter/login/", headers={"X-Forwarded-Proto": "https"}, timeout=2)
+            if r.status_code == 200:
+                return server
+        except requests.RequestException:
+            pass
+        time.sleep(0.3)
+    stop_server(server)
+    raise RuntimeError("the server did not answer within 120 s")
+
+
+def stop_server(server: subprocess.Popen) -> None:
+    if server.poll() is None:
+        os.killpg(server.pid, signal.SIGTERM)
+        try:
+            server.wait(20)
+        except subprocess.TimeoutExpired:
+            os.killpg(server.pid, signal.SIGKILL)
+            server.wait()
+
+
+# --- afterwards: every answer, from the database ----------------------------------------------
+def audit(bots: list[Bot]) -> dict:
+    """Compare what every bot submitted with what the database holds."""
+    from django.db.models import Count
+
+    from study.models import GodspeedAnswer, Participant, Trial
+
+    lost, checked = [], 0
+    for bot in bots:
+        p = Participant.objects.get(code=bot.code)
+        trials = {t.pk: t for t in Trial.objects.filter(participant=p)}
+        answers = defaultdict(dict)
+        for a in GodspeedAnswer.objects.filter(trial__participant=p):
+            answers[a.trial_id][f"{a.scale}__{a.item}"] = a.score
+        for key, sent in bot.submitted.items():
+            checked += 1
+            kind = key[0]
+            if kind == "demographics":
+                stored = {"age": p.age, "sex": p.sex, "robot_experience": p.robot_experience}
+                ok = stored == sent
+            elif kind == "godspeed":
+                ok = answers.get(key[1]) == sent
+            elif kind == "rate":
+                t = trials.get(key[1])
+                ok = t is not None and all(
+                    abs(getattr(t, n) - float(sent[n])) < 1e-9 and abs(getattr(t, f"{n}_first") - float(sent[f"{n}_first"])) < 1e-9
+                    and getattr(t, f"{n}_touch_ms") == sent[f"{n}_touch_ms"] for n in ("valence", "arousal", "dominance"))
+            else:
+                t = trials.get(key[1])
+                ok = t is not None and (t.attention, t.emotion) == (sent["attention"], sent["emotion"])
+            if not ok:
+                lost.append(f"{bot.code} {key}")
+        if p.status != Participant.Status.COMPLETED:
+            lost.append(f"{bot.code}: not completed ({p.status}, step {p.step})")
+    codes = [b.code for b in bots]
+    dup_godspeed = (GodspeedAnswer.objects.filter(trial__participant__code__in=codes)
+                    .values("trial_id", "scale", "item").annotate(n=Count("id")).filter(n__gt=1).count())
+    dup_trials = (Trial.objects.filter(participant__code__in=codes).values("participant_id", "part", "set", "position")
+                  .annotate(n=Count("id")).filter(n__gt=1).count())
+    n_answers = GodspeedAnswer.objects.filter(trial__participant__code__in=codes).count()
+    return {"answers_checked": checked, "godspeed_rows": n_answers, "lost": lost, "duplicated": dup_godspeed + dup_trials}
+
+
+def report(stats: Stats, audit_result: dict, wall: float, args) -> dict:
+    everything = np.concatenate([np.asarray(v) for v in stats.latencies.values()]) * 1000
+    out = {
+        "database": args.database, "participants": args.participants, "speed": args.speed,
+        "requests": int(everything.size), "wall_s": round(wall, 1), "requests_per_s": round(everything.size / wall, 1),
+        "p50_ms": round(float(np.percentile(everything, 50)), 1), "p99_ms": round(float(np.percentile(everything, 99)), 1),
+        "max_ms": round(float(everything.max()), 1), "errors": len(stats.errors),
+        "by_kind": {k: {"n": len(v), "p50_ms": round(float(np.percentile(v, 50)) * 1000, 1),
+                        "p99_ms": round(float(np.percentile(v, 99)) * 1000, 1)} for k, v in sorted(stats.latencies.items())},
+        "answers_checked": audit_result["answers_checked"], "lost": len(audit_result["lost"]),
+        "duplicated": audit_result["duplicated"],
+    }
+    print(f"\n{args.participants} participants at {args.speed:g}x human speed on {args.database}: "
+          f"{out['requests']} requests in {out['wall_s']} s ({out['requests_per_s']}/s)")
+    print(f"latency p50 {out['p50_ms']} ms, p99 {out['p99_ms']} ms, max {out['max_ms']} ms; errors {out['errors']}")
+    for kind, s in out["by_kind"].items():
+        print(f"  {kind:10s} n={s['n']:6d}  p50 {s['p50_ms']:7.1f} ms  p99 {s['p99_ms']:7.1f} ms")
+    print(f"answers checked against the database: {out['answers_checked']}; lost {out['lost']}; duplicated {out['duplicated']}")
+    for line in (stats.errors[:10] + audit_result["lost"][:10]):
+        print("  " + line)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--participants", type=int, default=100, help="concurrent bot participants")
+    parser.add_argument("--speed", type=float, default=10.0, help="times human speed")
+    parser.add_argument("--database", choices=["sqlite", "postgres"], default="sqlite", help="scratch database kind")
+    parser.add_argument("--postgres", default=os.environ.get("TEST_DATABASE_URL", "postgres://postgres@127.0.0.1:5432/postgres"),
+                        help="PostgreSQL server to make the scratch database on")
+    parser.add_argument("--checkpoint", default=None, help="generator checkpoint for the library (default: the committed one)")
+    parser.add_argument("--workers", type=int, default=None, help="gunicorn workers (default: bin/serve's)")
+    parser.add_argument("--threads", type=int, default=None, help="threads per worker (default: bin/serve's)")
+    parser.add_argument("--ramp", type=float, default=5.0, help="seconds over which the bots arrive")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bots' answers")
+    parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = parser.parse_args(argv)
+
+    scratch = Path(tempfile.mkdtemp(prefix="load_study_"))
+    db_env, pg_name = database_env(args.database, args.postgres, scratch)
+    env = {k: v for k, v in os.environ.items() if k not in ("DATABASE_URL", "SQLITE_PATH")}
+    env.update(db_env, DJANGO_SETTINGS_MODULE="config.settings_production", SECRET_KEY=secrets.token_urlsafe(50),
+               ALLOWED_HOSTS="127.0.0.1", BEHIND_PROXY="true", STUDY_LOG_LEVEL="WARNING",
+               VAR_DIR=str(scratch / "var"))
+    os.environ.clear()
+    os.environ.update(env)
+    server = None
+    try:
+        print("setting up the study (migrate, stimuli, participants) ...", flush=True)
+        _, codes = setup_study(args.participants, args.checkpoint)
+        port = _free_port()
+        server = start_server(env, port, args.workers, args.threads)
+        base = f"http://127.0.0.1:{port}"
+        stats = Stats()
+        master = random.Random(args.seed)
+        bots = [Bot(base, code, args.speed, stats, random.Random(master.random())) for code in codes]
+        progress = tqdm(total=len(bots), desc="participants done", unit="p")
+
+        def run(i_bot):
+            i, bot = i_bot
+            time.sleep(args.ramp * i / max(1, len(bots)))
+            try:
+                bot.run()
+            except BotError as exc:
+                stats.error(f"{bot.code}: stopped: {exc}")
+            except Exception as exc:  # a bot bug must not hide the others' figures
+                stats.error(f"{bot.code}: {type(exc).__name__}: {exc}")
+            progress.update(1)
+
+        start = time.monotonic()
+        with ThreadPoolExecutor(max_workers=len(bots)) as pool:
+            list(pool.map(run, enumerate(bots)))
+        wall = time.monotonic() - start
+        progress.close()
+        stop_server(server)
+        server = None
+        from django.db import connections
+
+        connections.close_all()
+        figures = report(stats, audit(bots), wall, args)
+        if args.json:
+            Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
+        ok = figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0
+        print("target (p99 < 200 ms, no error, none lost or duplicated):",
+              "met" if ok and figures["p99_ms"] < 200 else "NOT met")
+        return 0 if ok else 1
+    finally:
+        if server is not None:
+            stop_server(server)
+        if pg_name:
+            from django.db import connections
+
+            connections.close_all()
+            drop_postgres(args.postgres, pg_name)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
