@@ -69,6 +69,9 @@ def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     if n == 0:
         return (0.0, 1.0)
     p = k / n
+    if k in (0, n):  # the closed-form limits, exactly 0 or 1 at the boundary
+        edge = 1 / (1 + z * z / n)
+        return (0.0, 1 - edge) if k == 0 else (edge, 1.0)
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     return (max(0.0, centre - half), min(1.0, centre + half))

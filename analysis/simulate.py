@@ -14,7 +14,10 @@ with ``mu + alpha_v`` and ``mu + beta_a`` the paper's level means (Table "Summar
 and ``e`` trial noise. The SDs are fitted (least squares, ``fit_components``) so that each
 participant's mean per level has the paper's SD, and the paired differences between levels have
 the SDs implied by the paper's paired t statistics (sd_diff = |mean diff| * sqrt(20) / |t|);
-pairs the paper did not test get ``default_level_correlation``. Attention and Emotion are
+pairs the paper did not test get ``default_level_correlation``. The model shares one covariance
+between the levels of a factor while the paper's rounded figures imply a different correlation
+for each pair, so the fit is a compromise: paired t statistics within about 10 % of the paper's
+(they set the power), level SDs within 0.04. Attention and Emotion are
 cumulative-logit draws with the paper's log-odds effects; Godspeed items are ordinal cuts of a
 latent normal with participant and participant-by-group variation (item correlation sets alpha).
 """
@@ -37,6 +40,7 @@ TRIALS_PER_CELL = 2  # Part B: 18 trials, 2 per v_cond x a_cond cell
 N_TRIALS = TRIALS_PER_CELL * len(V_LEVELS) * len(A_LEVELS)
 PAPER_N = 20
 DIFF_WEIGHT = 10.0  # weight of the paired-difference targets against the level SDs in the fit
+TRIAL_SD_PENALTY = 1.0  # how strongly the fitted trial SD stays near config.trial_sd
 
 # Paper, Table "Summary statistics": rating -> factor -> (means per level, SDs per level) of each
 # participant's mean rating within a level.
@@ -129,14 +133,16 @@ def _targets(config: SimulationConfig, rating: str) -> tuple[dict, dict]:
 
 
 def fit_components(config: SimulationConfig, rating: str) -> Components:
-    """The random-effect SDs that best give the paper's level SDs and paired-difference SDs."""
+    """The random-effect SDs that best give the paper's level SDs and paired-difference SDs.
+
+    Least squares on log variances; the trial SD is fitted too, held near ``config.trial_sd`` by
+    a weak penalty (the paper's rounded figures alone cannot separate it from the rest)."""
     level_var, diff_var = _targets(config, rating)
-    e2 = config.trial_sd ** 2
     per_level = TRIALS_PER_CELL * len(A_LEVELS)  # trials behind one participant's level mean
 
     def model(theta: np.ndarray) -> np.ndarray:
-        s2 = np.exp(2 * theta)  # variances: [u, bv x3, ca x3]
-        u2, bv, ca = s2[0], s2[1:4], s2[4:7]
+        s2 = np.exp(2 * theta)  # variances: [u, bv x3, ca x3, trial]
+        u2, bv, ca, e2 = s2[0], s2[1:4], s2[4:7], s2[7]
         out = [u2 + bv + ca.sum() / 9 + e2 / per_level, u2 + ca + bv.sum() / 9 + e2 / per_level]
         diffs = [(bv if f == "v_cond" else ca)[[i]] + (bv if f == "v_cond" else ca)[[j]]
                  + 2 * e2 / per_level for (f, i, j) in diff_var]
@@ -145,12 +151,16 @@ def fit_components(config: SimulationConfig, rating: str) -> Components:
     target = np.concatenate([level_var["v_cond"], level_var["a_cond"], list(diff_var.values())])
     # Paired differences weigh more: they set the paired t statistics, hence the power.
     weight = np.concatenate([np.ones(6), np.full(len(diff_var), DIFF_WEIGHT)])
-    fit = optimize.least_squares(lambda th: weight * np.log(model(th) / target),
-                                 np.full(7, np.log(0.05)),
-                                 bounds=(np.log(1e-4), np.log(1.0)))
+
+    def residuals(theta: np.ndarray) -> np.ndarray:
+        prior = TRIAL_SD_PENALTY * (theta[7] - np.log(config.trial_sd))
+        return np.append(weight * np.log(model(theta) / target), prior)
+
+    start = np.append(np.full(7, np.log(0.05)), np.log(config.trial_sd))
+    fit = optimize.least_squares(residuals, start, bounds=(np.log(1e-4), np.log(1.0)))
     sd = np.exp(fit.x)
     return Components(float(sd[0]), tuple(map(float, sd[1:4])), tuple(map(float, sd[4:7])),
-                      config.trial_sd)
+                      float(sd[7]))
 
 
 def _level_effects(config: SimulationConfig, rating: str) -> tuple[float, np.ndarray, np.ndarray]:
