@@ -59,8 +59,10 @@
     const cache = {};
     const fetchAnimation = (i) => (cache[i] = cache[i] || fetch(animationUrl(i), { credentials: "same-origin" })
       .then((r) => { if (!r.ok) throw new Error(`animation ${i + 1}: HTTP ${r.status}`); return r.json(); }));
-    // Fetch every animation of the trial up front, so a series plays without a pause.
-    for (let i = 0; i < nAnimations; i++) fetchAnimation(i).catch(() => {});
+    // Fetch every animation of the trial up front (one after the other, to spare the server),
+    // so a series plays without a pause.
+    let chain = Promise.resolve();
+    for (let i = 0; i < nAnimations; i++) chain = chain.then(() => fetchAnimation(i)).catch(() => {});
     const pepperReady = window.virtualPepperReady.then((VirtualPepper) => {
       const pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
       window.studyPepper = pepper;
