@@ -52,82 +52,106 @@ def _cell_probs(eta_up: np.ndarray, eta_lo: np.ndarray) -> np.ndarray:
 
 
 def _loglik_parts(psi: np.ndarray, y: np.ndarray, X: np.ndarray, N: np.ndarray,
-                  offset: np.ndarray, n_cuts: int, derivs: bool = True):
-    """Log-likelihood (and gradient, Hessian) of the cumulative logit model.
+                  offset: np.ndarray, n_cuts: int, w: np.ndarray, derivs: bool = True):
+    """Log-likelihood (and per-row scores, Hessian) of the cumulative logit model.
 
-    ``psi`` = (Theta as cut-major (n_cuts, q) flattened, beta (p)); ``y`` codes 0..J-1 (n,);
-    ``X`` (n, p) location design; ``N`` (n, q) nominal design (a column of ones for plain
-    proportional odds); ``offset`` (n,) added to x'beta.
+    ``psi`` = (Theta as cut-major (n_cuts, q) flattened, beta (p)); rows are distinct patterns
+    of response and design, ``w`` (m,) how many observations share each. ``y`` codes 0..J-1
+    (m,); ``X`` (m, p) location design; ``N`` (m, q) nominal design (a column of ones for plain
+    proportional odds); ``offset`` (m,) added to x'beta. Returns ``(ll, G, H)`` with ``G``
+    (m, P) the score of ONE observation of each pattern and ``H`` the weighted Hessian.
     """
-    n, q = N.shape
+    m, q = N.shape
     p = X.shape[1]
     theta = psi[: n_cuts * q].reshape(n_cuts, q)
     beta = psi[n_cuts * q:]
-    cuts = N @ theta.T                                   # (n, n_cuts): observation-specific theta
-    lin = X @ beta + offset                              # (n,)
-    idx = np.arange(n)
+    cuts = N @ theta.T                                   # (m, n_cuts): row-specific thresholds
+    lin = X @ beta + offset                              # (m,)
+    idx = np.arange(m)
     has_up, has_lo = y < n_cuts, y > 0
     eta_up = np.where(has_up, cuts[idx, np.minimum(y, n_cuts - 1)] - lin, np.inf)
     eta_lo = np.where(has_lo, cuts[idx, np.maximum(y - 1, 0)] - lin, -np.inf)
     prob = _cell_probs(eta_up, eta_lo)
     if np.any(prob <= 0) or not np.all(np.isfinite(prob)):
         return -np.inf, None, None
-    ll = float(np.log(prob).sum())
+    ll = float(w @ np.log(prob))
     if not derivs:
         return ll, None, None
     F_up, F_lo = special.expit(eta_up), special.expit(eta_lo)
     f_up, f_lo = F_up * (1 - F_up), F_lo * (1 - F_lo)          # logistic density; 0 at +-inf
     d_up, d_lo = f_up * (1 - 2 * F_up), f_lo * (1 - 2 * F_lo)  # its derivative
     P = n_cuts * q + p
-    A_up, A_lo = np.zeros((n, P)), np.zeros((n, P))            # d eta / d psi per observation
+    A_up, A_lo = np.zeros((m, P)), np.zeros((m, P))            # d eta / d psi per row
     for j in range(n_cuts):
         A_up[y == j, j * q:(j + 1) * q] = N[y == j]
         A_lo[y == j + 1, j * q:(j + 1) * q] = N[y == j + 1]
     A_up[:, n_cuts * q:] = -X
     A_lo[:, n_cuts * q:] = -X
-    G = (f_up / prob)[:, None] * A_up - (f_lo / prob)[:, None] * A_lo   # (n, P) scores
-    H = (A_up.T * (d_up / prob)) @ A_up - (A_lo.T * (d_lo / prob)) @ A_lo - G.T @ G
+    G = (f_up / prob)[:, None] * A_up - (f_lo / prob)[:, None] * A_lo   # (m, P) scores
+    H = (A_up.T * (w * d_up / prob)) @ A_up - (A_lo.T * (w * d_lo / prob)) @ A_lo - (G.T * w) @ G
     return ll, G, H
 
 
-def _newton(psi: np.ndarray, y, X, N, offset, n_cuts, max_iter: int = 200, tol: float = 1e-10):
+def _newton(psi: np.ndarray, y, X, N, offset, n_cuts, w, max_iter: int = 200, tol: float = 1e-10):
     """Maximise the log-likelihood from ``psi`` by Newton-Raphson with step halving (and a
     Levenberg shift when the Hessian is not negative definite). Returns (psi, ll, G, H, info)."""
-    ll, G, H = _loglik_parts(psi, y, X, N, offset, n_cuts)
+    ll, G, H = _loglik_parts(psi, y, X, N, offset, n_cuts, w)
     if not np.isfinite(ll):
         raise OrdinalFitError("starting values give a zero-probability observation")
+    it = 0
     for it in range(1, max_iter + 1):
-        grad = G.sum(axis=0)
+        grad = w @ G
         if np.max(np.abs(grad)) < tol:
             return psi, ll, G, H, {"iterations": it - 1, "max_abs_gradient": float(np.max(np.abs(grad)))}
         shift = 0.0
-        while True:
+        while True:  # Levenberg: shift -H until it is positive definite (an ascent direction)
             try:
-                step = np.linalg.solve(-(H - shift * np.eye(len(psi))), grad)
-                if shift == 0.0 and grad @ step <= 0:
-                    raise np.linalg.LinAlgError
+                chol = np.linalg.cholesky(-H + shift * np.eye(len(psi)))
+                step = np.linalg.solve(chol.T, np.linalg.solve(chol, grad))
                 break
             except np.linalg.LinAlgError:
-                shift = max(1e-6, shift * 10)
+                shift = max(1e-8, shift * 10)
+                if shift > 1e12:
+                    raise OrdinalFitError("the Hessian cannot be made definite: the model is "
+                                          "not identifiable") from None
+        decrement = float(grad @ step)   # ~ twice the log-likelihood still to gain
+        if decrement < 1e-15:            # below what a double can resolve in the log-likelihood
+            return psi, ll, G, H, {"iterations": it - 1, "max_abs_gradient": float(np.max(np.abs(grad)))}
         t = 1.0
         while t > 1e-12:
             cand = psi + t * step
-            ll_c, G_c, H_c = _loglik_parts(cand, y, X, N, offset, n_cuts)
+            ll_c = _loglik_parts(cand, y, X, N, offset, n_cuts, w, derivs=False)[0]
             if np.isfinite(ll_c) and ll_c >= ll - 1e-12:
                 break
             t /= 2
         else:
             break
-        if abs(ll_c - ll) < 1e-14 and np.max(np.abs(G_c.sum(axis=0))) >= np.max(np.abs(grad)):
-            psi, ll, G, H = cand, ll_c, G_c, H_c
-            break
+        _, G_c, H_c = _loglik_parts(cand, y, X, N, offset, n_cuts, w)
+        stalled = abs(ll_c - ll) < 1e-14 and np.max(np.abs(w @ G_c)) >= np.max(np.abs(grad))
         psi, ll, G, H = cand, ll_c, G_c, H_c
-    grad = G.sum(axis=0)
+        if stalled:
+            break
+    grad = w @ G
     info = {"iterations": it, "max_abs_gradient": float(np.max(np.abs(grad)))}
-    if info["max_abs_gradient"] > 1e-6:
+    try:
+        decrement = float(grad @ np.linalg.solve(-H, grad))
+    except np.linalg.LinAlgError:
+        decrement = np.inf
+    # converged when the gradient is ~0 (clm's gradTol 1e-6) or no Newton step can raise the
+    # log-likelihood by 1e-9 any more (the gradient of a 36,000-row likelihood is rounding noise)
+    if info["max_abs_gradient"] > 1e-6 and not 0 <= decrement < 1e-9:
         raise OrdinalFitError(f"no convergence (max |gradient| {info['max_abs_gradient']:.3g} "
                               f"after {it} iterations): estimates may be infinite (separation)")
     return psi, ll, G, H, info
+
+
+def _patterns(y: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Distinct rows of (y, X): ``(y_u, X_u, counts, inverse)`` with ``inverse`` mapping each
+    observation to its row. A model of factors has few patterns (levels x responses), so the
+    likelihood costs the same for 20 or 2,000 participants."""
+    rows = np.column_stack([y.astype(float), X])
+    uniq, inverse, counts = np.unique(rows, axis=0, return_inverse=True, return_counts=True)
+    return uniq[:, 0].astype(int), uniq[:, 1:], counts.astype(float), inverse.ravel()
 
 
 def _start(y: np.ndarray, n_cuts: int, q: int, p: int) -> np.ndarray:
@@ -211,8 +235,10 @@ class OrdinalFit:
     info: dict
     scores: np.ndarray         # (n, J-1+p) per-observation scores at the optimum
     hessian: np.ndarray
-    y: np.ndarray              # response codes 0..J-1
-    X: np.ndarray
+    y: np.ndarray              # (m,) response codes 0..J-1 of the distinct patterns
+    X: np.ndarray              # (m, p) their design rows
+    w: np.ndarray              # (m,) observations per pattern
+    X_obs: np.ndarray          # (n, p) the design of every observation
 
     @property
     def threshold_names(self) -> list[str]:
@@ -281,18 +307,18 @@ def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | Non
         raise ValueError(f"ordinal model: missing values in {cols} at row(s) {bad}")
     y, observed = _response_codes(df[response], response_levels)
     design = make_design(df, terms, levels)
-    X = design.matrix(df)
+    X_obs = design.matrix(df)
     n_cuts = len(observed) - 1
-    N = np.ones((len(df), 1))
-    start = _start(y, n_cuts, 1, X.shape[1])
-    psi, ll, G, H, info = _newton(start, y, X, N, np.zeros(len(df)), n_cuts)
+    start = _start(y, n_cuts, 1, X_obs.shape[1])
+    y, X, w, inverse = _patterns(y, X_obs)
+    psi, ll, G, H, info = _newton(start, y, X, np.ones((len(y), 1)), np.zeros(len(y)), n_cuts, w)
     try:
         vcov = np.linalg.inv(-H)
     except np.linalg.LinAlgError as exc:
         raise OrdinalFitError("the Hessian is singular: some parameters are not identifiable") from exc
     info["condition_hessian"] = float(np.linalg.cond(-H))
     return OrdinalFit(observed, design, psi[:n_cuts], psi[n_cuts:], vcov, ll, len(df), info,
-                      G, H, y, X)
+                      G[inverse], H, y, X, w, X_obs)
 
 
 # ------------------------------------------------------------------------- inference ----
@@ -301,7 +327,7 @@ def _refit_fixed(fit: OrdinalFit, k: int, value: float, start: np.ndarray) -> tu
     keep = [i for i in range(fit.X.shape[1]) if i != k]
     X = fit.X[:, keep]
     offset = fit.X[:, k] * value
-    psi, ll, *_ = _newton(start, fit.y, X, np.ones((fit.n, 1)), offset, len(fit.theta))
+    psi, ll, *_ = _newton(start, fit.y, X, np.ones((len(fit.y), 1)), offset, len(fit.theta), fit.w)
     return ll, psi
 
 
@@ -383,7 +409,7 @@ def _grid(fit: OrdinalFit, spec: str) -> list[tuple[str, np.ndarray]]:
         grid[spec] = level
         for t in design.terms:
             if design.levels[t] is None:
-                grid[t] = fit.X[:, design.columns.index(t)].mean()
+                grid[t] = fit.X_obs[:, design.columns.index(t)].mean()
         out.append((level, design.matrix(grid)))
     return out
 
@@ -466,7 +492,7 @@ def nominal_test(df: pd.DataFrame, response: str, terms: list[str], *, levels: d
     for term in terms:
         cols = [i for i, t in enumerate(fit.design.term_of) if t == term]
         keep = [i for i in range(fit.X.shape[1]) if i not in cols]
-        N = np.hstack([np.ones((fit.n, 1)), fit.X[:, cols]])
+        N = np.hstack([np.ones((len(fit.y), 1)), fit.X[:, cols]])
         X = fit.X[:, keep]
         q = N.shape[1]
         # start from the PO fit moved onto the nominal parameters: the term's common effect
@@ -478,7 +504,7 @@ def nominal_test(df: pd.DataFrame, response: str, terms: list[str], *, levels: d
         extra = (n_cuts - 1) * len(cols)
         rec = {"term": term, "df": extra}
         try:
-            psi, ll, _, H, _ = _newton(start, fit.y, X, N, np.zeros(fit.n), n_cuts)
+            psi, ll, _, H, _ = _newton(start, fit.y, X, N, np.zeros(len(fit.y)), n_cuts, fit.w)
         except OrdinalFitError as exc:
             rec.update(loglik=None, aic=None, lrt=None, p=None, note=f"nominal fit failed: {exc}")
             out.append(rec)

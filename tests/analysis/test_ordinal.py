@@ -214,3 +214,14 @@ def test_tukey_p_equals_emmeans_ptukey():
     assert tukey_p(-7.428, 3, 23) < 0.0001
     # two means: the unadjusted two-sided p
     assert_allclose(tukey_p(1.959964, 2), 0.05, rtol=1e-6)
+
+
+def test_repeated_patterns_are_weights(wine, wine_fit):
+    """Observations sharing a response and design are fitted once with a weight: the wine data
+    has 15 distinct patterns for 72 rows, and doubling the data doubles the log-likelihood,
+    keeps the estimates and divides the SEs by sqrt(2)."""
+    assert len(wine_fit.y) == 15 and wine_fit.w.sum() == 72 and wine_fit.scores.shape[0] == 72
+    double = clm(pd.concat([wine, wine], ignore_index=True), "rating", ["temp", "contact"])
+    assert_allclose(double.loglik, 2 * wine_fit.loglik, rtol=1e-12)
+    assert_allclose(double.beta, wine_fit.beta, rtol=1e-9)
+    assert_allclose(double.se(), wine_fit.se() / np.sqrt(2), rtol=1e-9)
