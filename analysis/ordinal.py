@@ -363,7 +363,10 @@ def profile_ci(fit: OrdinalFit, k: int, level: float = 0.95) -> tuple[float | No
             limits.append(None)
             continue
         cache["psi"] = base.copy()
-        limits.append(float(optimize.brentq(root, min(inner, found), max(inner, found), xtol=1e-12)))
+        try:
+            limits.append(float(optimize.brentq(root, min(inner, found), max(inner, found), xtol=1e-12)))
+        except OrdinalFitError:  # the profile fit failed inside the bracket: no finite limit
+            limits.append(None)
     return limits[0], limits[1]
 
 
