@@ -123,13 +123,17 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
                 log.append({"check": "ordinal model fit", "target": f"{scale}: {rep['formula']}",
                             "result": rep["error"], "decision": "model not reported"})
                 continue
+            if rep.get("warning"):
+                log.append({"check": "ordinal model fit", "target": f"{scale}: {rep['formula']}",
+                            "result": rep["warning"], "decision": "reported with this warning"})
             nt = [r for r in rep["nominal_test"] if r["term"] != "<none>"]
             for r in nt:
                 log.append({"check": "proportional odds (nominal_test LRT)",
                             "target": f"{scale}: {rep['formula']}",
                             "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
                             if r.get("p") is not None else r.get("note", "not tested"),
-                            "decision": "assumption tenable" if r.get("p") is None or r["p"] > 0.05
-                            else "WARNING: proportional odds rejected for this term"})
+                            "decision": ("assumption tenable" if r.get("p") is None or r["p"] > 0.05
+                                         else "WARNING: proportional odds rejected for this term")
+                            + (f" ({r['warning']})" if r.get("warning") else "")})
     return {"reliability": reliability, "medians": med.to_dict("records"), "half_points": half_points,
             "distribution": distribution, "models": models, "log": log}

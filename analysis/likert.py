@@ -40,12 +40,16 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
                 log.append({"check": "ordinal model fit", "target": rep["formula"],
                             "result": rep["error"], "decision": "model not reported"})
                 continue
+            if rep.get("warning"):
+                log.append({"check": "ordinal model fit", "target": rep["formula"],
+                            "result": rep["warning"], "decision": "reported with this warning"})
             for r in rep["nominal_test"][1:]:
                 log.append({"check": "proportional odds (nominal_test LRT)", "target": rep["formula"],
                             "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
                             if r.get("p") is not None else r.get("note", "not tested"),
-                            "decision": "assumption tenable" if r.get("p") is None or r["p"] > 0.05
-                            else "WARNING: proportional odds rejected for this term"})
+                            "decision": ("assumption tenable" if r.get("p") is None or r["p"] > 0.05
+                                         else "WARNING: proportional odds rejected for this term")
+                            + (f" ({r['warning']})" if r.get("warning") else "")})
             log.append({"check": "independence of trials", "target": rep["formula"],
                         "result": f"{rep['clustered']['n_clusters']} participants x trials",
                         "decision": "naive SEs (as the paper) and participant-clustered SEs both reported"})
