@@ -132,8 +132,8 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
                             "target": f"{scale}: {rep['formula']}",
                             "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
                             if r.get("p") is not None else r.get("note", "not tested"),
-                            "decision": ("assumption tenable" if r.get("p") is None or r["p"] > 0.05
-                                         else "WARNING: proportional odds rejected for this term")
+                            "decision": ("not tested" if r.get("p") is None else "assumption tenable"
+                                         if r["p"] > 0.05 else "WARNING: proportional odds rejected for this term")
                             + (f" ({r['warning']})" if r.get("warning") else "")})
     return {"reliability": reliability, "medians": med.to_dict("records"), "half_points": half_points,
             "distribution": distribution, "models": models, "log": log}

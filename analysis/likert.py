@@ -47,8 +47,8 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
                 log.append({"check": "proportional odds (nominal_test LRT)", "target": rep["formula"],
                             "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
                             if r.get("p") is not None else r.get("note", "not tested"),
-                            "decision": ("assumption tenable" if r.get("p") is None or r["p"] > 0.05
-                                         else "WARNING: proportional odds rejected for this term")
+                            "decision": ("not tested" if r.get("p") is None else "assumption tenable"
+                                         if r["p"] > 0.05 else "WARNING: proportional odds rejected for this term")
                             + (f" ({r['warning']})" if r.get("warning") else "")})
             log.append({"check": "independence of trials", "target": rep["formula"],
                         "result": f"{rep['clustered']['n_clusters']} participants x trials",
