@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
-from .anova import ALPHA, rm_anova_matrix
+from .anova import rm_anova_matrix
 from .data import RATINGS, StudyData
 from .godspeed import run_godspeed
 from .hypotheses import h3, vad_hypotheses

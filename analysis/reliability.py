@@ -4,7 +4,6 @@ Feldt (1987) 95 % confidence interval (psych's "Feldt" confidence boundaries; pi
 precision from the same F-distribution formula)."""
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 import pingouin as pg
 from scipy import stats
