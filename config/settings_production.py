@@ -58,10 +58,15 @@ STORAGES = {
 }
 
 # One cache for all gunicorn workers (a per-process LocMemCache would let a guesser spread
-# attempts over workers). The table is made by ``createcachetable`` (bin/serve runs it).
-CACHES = {
-    "default": {
-        "BACKEND": "django.core.cache.backends.db.DatabaseCache",
-        "LOCATION": "django_cache",
-    }
-}
+# attempts over workers). ``CACHE_BACKEND=file`` (default): files under VAR_DIR/cache, shared by the
+# workers of one machine, and a lookup of an absent key is one failed open(), so the rate limit
+# costs the participants' requests next to nothing. ``CACHE_BACKEND=database``: the table made by
+# ``createcachetable`` (bin/serve runs it), shared by several machines on one database.
+_CACHE_BACKEND = os.environ.get("CACHE_BACKEND", "file")
+if _CACHE_BACKEND == "file":
+    CACHES = {"default": {"BACKEND": "django.core.cache.backends.filebased.FileBasedCache",
+                          "LOCATION": str(_base.VAR_DIR / "cache")}}
+elif _CACHE_BACKEND == "database":
+    CACHES = {"default": {"BACKEND": "django.core.cache.backends.db.DatabaseCache", "LOCATION": "django_cache"}}
+else:
+    raise ImproperlyConfigured(f"CACHE_BACKEND must be 'file' or 'database', got {_CACHE_BACKEND!r}")
