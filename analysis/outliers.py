@@ -11,9 +11,10 @@ import pandas as pd
 
 
 def boxplot_flags(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(is_outlier, is_extreme)`` boolean arrays for ``values`` (NaN is never flagged)."""
+    """``(is_outlier, is_extreme)`` boolean arrays for ``values`` (NaN is never flagged). A 2-D
+    array is taken column by column (one group per column)."""
     x = np.asarray(values, dtype=float)
-    q1, q3 = np.nanquantile(x, [0.25, 0.75], method="linear")  # R quantile type 7
+    q1, q3 = np.nanquantile(x, [0.25, 0.75], axis=0, method="linear")  # R quantile type 7
     iqr = q3 - q1
     outlier = (x < q1 - 1.5 * iqr) | (x > q3 + 1.5 * iqr)
     extreme = (x < q1 - 3.0 * iqr) | (x > q3 + 3.0 * iqr)

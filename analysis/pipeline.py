@@ -40,21 +40,28 @@ MIN_PARTICIPANTS = 3
 
 def _wide_means(ratings: pd.DataFrame, factor: str) -> tuple[dict[str, pd.DataFrame], list[dict]]:
     """Per-participant means per level of ``factor``, as one wide frame per rating (complete
-    cases only), and the participants dropped for a missing level."""
+    cases only), and the participants dropped for a missing level. numpy bincounts rather than
+    a pandas groupby: the power simulation calls this thousands of times."""
     check_levels(ratings, factor)
     levels = list(FACTORS[factor])
-    means = ratings.groupby(["participant", factor], observed=True)[list(RATINGS)].mean()
-    wide_all = means.unstack(factor)
+    pid_codes, pids = pd.factorize(ratings["participant"], sort=True)
+    lvl_codes = pd.Index(levels).get_indexer(ratings[factor])    # check_levels: no -1
+    cell = pid_codes * len(levels) + lvl_codes                    # (n_trials,) flat cell index
+    size = len(pids) * len(levels)
+    counts = np.bincount(cell, minlength=size).reshape(len(pids), len(levels))
     dropped, out = [], {}
     for dv in RATINGS:
-        wide = wide_all[dv].reindex(columns=levels)
-        gaps = wide.isna()
-        for sid in wide.index[gaps.any(axis=1)]:
-            missing = [lvl for lvl in levels if gaps.at[sid, lvl]]
-            dropped.append({"participant": str(sid), "rating": dv, "factor": factor,
+        sums = np.bincount(cell, weights=ratings[dv].to_numpy(dtype=float), minlength=size)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            means = sums.reshape(len(pids), len(levels)) / counts  # NaN where no trial
+        complete = counts.min(axis=1) > 0
+        for r in np.flatnonzero(~complete):
+            missing = [lvl for lvl, c in zip(levels, counts[r]) if c == 0]
+            dropped.append({"participant": str(pids[r]), "rating": dv, "factor": factor,
                             "reason": f"no {dv} rating in {factor} level(s) {missing}: the "
                                       "repeated-measures ANOVA needs complete cases"})
-        out[dv] = wide.dropna()
+        out[dv] = pd.DataFrame(means[complete], index=pd.Index(pids[complete].astype(str), name="participant"),
+                               columns=pd.Index(levels, name=factor))
     return out, dropped
 
 
@@ -67,11 +74,10 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict]) -> 
         raise ValueError(f"{target}: {len(ids)} complete participant(s); the repeated-measures "
                          f"ANOVA needs at least {MIN_PARTICIPANTS}")
     outliers = []
-    for j, level in enumerate(levels):
-        out_j, ext_j = boxplot_flags(x[:, j])
-        for i in np.flatnonzero(out_j):
-            outliers.append({"participant": ids[i], "level": level, "value": float(x[i, j]),
-                             "is_outlier": True, "is_extreme": bool(ext_j[i])})
+    out, ext = boxplot_flags(x)                 # per column: complete cases have no NaN
+    for i, j in zip(*np.nonzero(out)):
+        outliers.append({"participant": ids[i], "level": levels[j], "value": float(x[i, j]),
+                         "is_outlier": True, "is_extreme": bool(ext[i, j])})
     n_ext = sum(o["is_extreme"] for o in outliers)
     log.append({"check": "outliers (boxplot, rstatix::identify_outliers)", "target": target,
                 "result": f"{len(outliers)} outlier(s), {n_ext} extreme",

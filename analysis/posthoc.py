@@ -8,7 +8,7 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
-from scipy import special, stats
+from scipy import special
 
 ALPHA = 0.05
 
@@ -27,7 +27,7 @@ def paired_t_matrix(wide: np.ndarray, levels: list[str]) -> list[dict]:
         se = sd / np.sqrt(n)
         t = mean / se if se > 0 else (np.inf * np.sign(mean) if mean else np.nan)
         p = float(2 * special.stdtr(n - 1, -abs(t))) if np.isfinite(t) else (0.0 if mean else 1.0)
-        half = stats.t.ppf(0.975, n - 1) * se
+        half = special.stdtrit(n - 1, 0.975) * se
         records.append({"group1": levels[i], "group2": levels[j], "n": int(n), "estimate": float(mean),
                         "conf_low": float(mean - half), "conf_high": float(mean + half),
                         "t": float(t), "df": float(n - 1), "p": p,
