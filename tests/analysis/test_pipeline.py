@@ -153,3 +153,27 @@ def test_invalid_ratings_and_mixed_protocols_are_refused():
     study.ratings = study.ratings.assign(protocol_version=["1", "2"] * (len(study.ratings) // 2))
     with pytest.raises(ValueError, match="several protocol versions"):
         run_analysis(study)
+
+
+def test_fast_path_equals_the_tidy_functions():
+    """run_vad's numbers (numpy fast path) equal participant_means + rm_anova + the paired
+    t-tests on tidy frames, and pingouin's rm_anova, for every rating x factor pair."""
+    import pingouin as pg
+
+    from analysis.aggregate import participant_means
+    from analysis.anova import rm_anova
+    from analysis.posthoc import pairwise_paired_t
+    ratings = _ratings(10, seed=4)
+    out = run_vad(ratings)
+    for factor, levels in (("v_cond", V_LEVELS), ("a_cond", A_LEVELS)):
+        means = participant_means(ratings, factor)
+        for dv in ("valence", "arousal", "dominance"):
+            fast = out["analyses"][f"{dv}~{factor}"]
+            tidy = rm_anova(means, dv, factor, levels=levels)
+            for key in ("F", "p", "ges", "gg_epsilon", "W", "mauchly_p"):
+                assert fast["anova"][key] == pytest.approx(tidy[key], rel=1e-12)
+            ref = pg.rm_anova(means, dv=dv, within=factor, subject="participant")
+            assert fast["anova"]["F"] == pytest.approx(ref["F"].iloc[0], rel=1e-10)
+            tests = pairwise_paired_t(means, dv, factor, levels=levels)
+            for a, b in zip(fast["posthoc"], tests):
+                assert a["t"] == pytest.approx(b["t"], rel=1e-12)
