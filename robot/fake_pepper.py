@@ -109,6 +109,9 @@ class FakePepper:
         self.life_state = "solitary"
         self.abilities = {a: True for a in AUTONOMOUS_ABILITIES}
         self.calls: list[dict[str, Any]] = []
+        # Timelines played to their end: wall-clock start and end (time.monotonic) and the
+        # nominal wall-clock length (timeline seconds / speed).
+        self.finished: list[dict[str, Any]] = []
         self._tasks: list[_Task] = []
         self._lock = threading.RLock()
         self._wake = threading.Condition(self._lock)
@@ -195,6 +198,8 @@ class FakePepper:
                         target[tr.index] = tr.at(t)
                     if t >= task.end:
                         self._tasks.remove(task)
+                        self.finished.append({"kind": task.kind, "start": task.t0 / self.speed,
+                                              "end": time.monotonic(), "nominal": task.end / self.speed})
                         task.reply.set_value(None)
                 self._wake.wait(0.005)
 

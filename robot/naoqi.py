@@ -1,7 +1,8 @@
 """A Pepper driven through NAOqi (a real robot at tcp://ROBOT_IP:9559, or the fake Pepper).
 
 ``play()`` sends the whole animation as one ``ALMotion.angleInterpolation`` and 16
-``ALLeds.fadeListRGB`` lists, started together so the robot's own timeline keeps the time, waits
+``ALLeds.fadeListRGB`` lists, started together (each LED list timed from the motion's start) so
+the robot's own timeline keeps the time, waits
 for them with a deadline, then returns to StandInit: 19 calls per animation, with the
 ``getAngles`` that places the ramp. A dropped connection or a robot that stops answering ends the
 play with a failed report within ``timeline + end_margin`` seconds (calls: ``call_timeout``);
@@ -17,7 +18,7 @@ from robot.base import PlaybackReport, Robot, RobotError, RobotStatus, utcnow
 from robot.pepper import AUTONOMOUS_ABILITIES, JOINT_NAMES, LED_COLUMNS, led_device
 from robot.qi_link import Link, LinkError
 from robot.safety import SafetySettings, UnsafeAnimationError, make_safe
-from robot.timeline import build_calls
+from robot.timeline import build_calls, shifted
 
 POSTURE_SPEED = 0.5  # fraction of maximum speed for goToPosture("StandInit")
 POLL = 0.05          # seconds between checks for stop() while waiting on the robot
@@ -96,10 +97,14 @@ class NaoqiRobot(Robot):
             calls += 1
             timeline = make_safe(animation, dict(zip(JOINT_NAMES, current)), self.safety)
             warnings, nominal, ramp = timeline.warnings, timeline.duration, timeline.ramp
-            pending = []
-            for c in build_calls(timeline):
+            motion, *leds = build_calls(timeline)
+            pending = [link.start(motion.service, motion.method, *motion.args)]
+            sent = time.monotonic()  # the robot starts the motion's clock about now
+            for c in leds:
+                # Each LED list is timed from the motion's start, however long the sending took.
+                c = shifted(c, time.monotonic() - sent)
                 pending.append(link.start(c.service, c.method, *c.args))
-                calls += 1
+            calls += 1 + len(leds)
             failure = self._wait(link, pending, time.monotonic() + timeline.duration + self.end_margin)
             if failure is not None:
                 if link.connected:  # the robot is there but stuck: stop it where it is

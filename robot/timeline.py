@@ -61,6 +61,15 @@ def led_calls(timeline: SafeTimeline) -> list[Call]:
     return calls
 
 
+def shifted(call: Call, seconds: float) -> Call:
+    """An ``fadeListRGB`` call with its times ``seconds`` earlier: sent that long after the
+    motion started, it then keeps the motion's clock. The shift stops short of the first key
+    (times must stay positive)."""
+    group, colours, times = call.args
+    seconds = min(max(seconds, 0.0), times[0] - 1e-3)
+    return Call(call.service, call.method, (group, colours, [t - seconds for t in times]))
+
+
 def build_calls(timeline: SafeTimeline) -> list[Call]:
     """All the calls that play ``timeline``: the motion first, then the 16 LED lists."""
     return [motion_call(timeline), *led_calls(timeline)]

@@ -6,4 +6,8 @@ from robot import views
 app_name = "robot"
 urlpatterns = [
     path("virtual/", views.virtual, name="virtual"),
+    path("viewer/", views.viewer, name="viewer"),
+    path("animations/<str:animation_id>.json", views.animation_json, name="animation_json"),
+    path("twin/", views.twin, name="twin"),
+    path("twin/state.json", views.twin_state, name="twin_state"),
 ]

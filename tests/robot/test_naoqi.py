@@ -40,7 +40,8 @@ def test_motion_timeline_equals_the_clamped_animation(fake_pepper, naoqi_robot):
 
 
 def test_led_timelines_equal_the_animation(fake_pepper, naoqi_robot):
-    """Each of the 16 eye LEDs receives the animation's colours (to 1/255) at the motion's times."""
+    """Each of the 16 eye LEDs receives the animation's colours (to 1/255) at the motion's key
+    times, counted from the motion's start."""
     anim = wave_animation()
     assert naoqi_robot.play(anim).completed
     (motion,) = fake_pepper.calls_to("ALMotion.angleInterpolation")
@@ -52,7 +53,11 @@ def test_led_timelines_equal_the_animation(fake_pepper, naoqi_robot):
         cols = [LED_COLUMNS.index(f"{eye}{k}{c}") for c in "RGB"]
         decoded = np.array([int_rgb(int(c)) for c in colours])
         np.testing.assert_allclose(decoded, np.round(anim.leds[:, cols] * 255) / 255, atol=1e-6)
-        np.testing.assert_allclose(times, motion["args"][2][0], atol=1e-6)
+        # Timed from the motion's start: the same keys, earlier by how long after the motion
+        # this list was sent (well under the 0.5 s ramp).
+        offset = np.array(motion["args"][2][0]) - np.array(times)
+        np.testing.assert_allclose(offset, offset[0], atol=1e-6)
+        assert 0 <= offset[0] < 0.5
 
 
 def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
@@ -75,11 +80,14 @@ def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
 
 
 def test_timing_follows_the_robot_clock(fake_pepper, naoqi_robot):
-    """The play lasts the timeline (ramp included) at the fake's speed, not longer."""
+    """The play waits for the robot's timeline (ramp included) at the fake's speed, and ends
+    soon after it (a loaded machine adds some overhead, not per-frame delays)."""
     report = naoqi_robot.play(wave_animation())
     assert report.nominal == pytest.approx(0.5 + 284 / 25)
     posture_time = 2.0 / SPEED  # goToPosture at half speed
-    assert report.duration == pytest.approx(report.nominal / SPEED + posture_time, abs=0.5)
+    assert report.nominal / SPEED + posture_time <= report.duration < report.nominal / SPEED + posture_time + 2.0
+    (motion,) = [f for f in fake_pepper.finished if f["kind"] == "motion" and f["nominal"] > 0.5]
+    assert motion["end"] - motion["start"] == pytest.approx(report.nominal / SPEED, abs=0.05)
 
 
 def test_dropped_connection_mid_play_fails_within_the_timeout(fake_pepper):

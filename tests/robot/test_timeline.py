@@ -50,3 +50,13 @@ def test_rgb_int_round_trip():
     assert rgb_int(np.array([1.0, 0.0, 0.0])) == 0xFF0000
     assert rgb_int(np.array([0.0, 1.0, 0.5])) == 0x00FF80
     assert int_rgb(0x0080FF) == (0.0, 128 / 255, 1.0)
+
+
+def test_shifted_led_list_keeps_positive_times():
+    """Shifting an LED list moves every key earlier by the same amount, never to zero or below."""
+    from robot.timeline import shifted
+
+    call = led_calls(make_safe(wave_animation(10)))[0]
+    moved = shifted(call, 0.1)
+    np.testing.assert_allclose(np.array(call.args[2]) - np.array(moved.args[2]), 0.1)
+    assert shifted(call, 5.0).args[2][0] > 0

@@ -1,0 +1,144 @@
+"""The virtual Pepper in headless Chromium (Playwright): drawn, posable, on time."""
+from __future__ import annotations
+
+import io
+import json
+import os
+
+import numpy as np
+import pytest
+
+from robot.kinematics import positions
+from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
+
+from .conftest import wave_animation
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Headless Chromium. Playwright's sync API keeps an asyncio loop on this thread, which
+    Django's async-safety check mistakes for async code around the test database's setup;
+    the calls are synchronous, so the check is lifted while the browser runs."""
+    from playwright.sync_api import sync_playwright
+
+    previous = os.environ.get("DJANGO_ALLOW_ASYNC_UNSAFE")
+    os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = "true"
+    try:
+        with sync_playwright() as p:
+            b = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+            yield b
+            b.close()
+    finally:
+        if previous is None:
+            os.environ.pop("DJANGO_ALLOW_ASYNC_UNSAFE", None)
+        else:
+            os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = previous
+
+
+@pytest.fixture
+def page(browser, live_server):
+    """The bare virtual Pepper page, loaded, with page errors collected."""
+    page = browser.new_page(viewport={"width": 800, "height": 700})
+    errors: list[str] = []
+    external: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("request", lambda r: external.append(r.url) if not r.url.startswith(live_server.url) else None)
+    page.goto(f"{live_server.url}/robot/virtual/")
+    page.wait_for_selector("body[data-ready='1']", timeout=20000)
+    page.wait_for_timeout(300)
+    yield page
+    assert errors == [], errors
+    assert [u for u in external if not u.startswith("data:")] == [], "the page fetched from outside the server"
+    page.close()
+
+
+def _pixels(page) -> np.ndarray:
+    from PIL import Image
+
+    png = page.locator("#pepper").screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def test_page_renders_a_pepper(page, artifacts_dir):
+    """The canvas shows a robot: white body, the dark tablet on its chest, not a blank canvas."""
+    page.locator("#pepper").screenshot(path=str(artifacts_dir / "virtual_pepper_standinit.png"))
+    img = _pixels(page)
+    background = img[2, 2]
+    differs = np.abs(img - background).sum(axis=2) > 30
+    assert differs.mean() > 0.08  # the robot and the floor cover a good part of the view
+    white = (img.min(axis=2) > 225).mean()
+    assert white > 0.03  # the white shell
+    h, w, _ = img.shape
+    chest = img[int(h * 0.3):int(h * 0.37), int(w * 0.46):int(w * 0.54)]
+    assert (chest.max(axis=2) < 70).mean() > 0.5  # the tablet's dark screen, centred on the chest
+
+
+def test_changing_a_joint_moves_the_arm(page, artifacts_dir):
+    """Raising the left shoulder changes the robot's left side of the picture (the viewer's
+    right), not the other side."""
+    before = _pixels(page)
+    page.evaluate("pepper.setJoint('LShoulderPitch', -1.2)")
+    page.wait_for_timeout(200)
+    page.locator("#pepper").screenshot(path=str(artifacts_dir / "virtual_pepper_left_arm_up.png"))
+    after = _pixels(page)
+    changed = np.abs(after - before).sum(axis=2) > 40
+    w = changed.shape[1]
+    assert changed[:, w // 2:].sum() > 2000
+    assert changed[:, : int(w * 0.4)].sum() < changed[:, w // 2:].sum() * 0.05
+
+
+def test_joint_chain_matches_the_python_kinematics(page):
+    """The drawn hands and head are where robot.kinematics puts them (1 mm), for a posture."""
+    posture = dict(STAND_INIT, LShoulderPitch=0.3, LShoulderRoll=0.6, LElbowYaw=-0.5, LElbowRoll=-1.0,
+                   HipPitch=-0.3, HipRoll=0.2, KneePitch=0.2, HeadYaw=0.5, HeadPitch=0.3, RWristYaw=1.0)
+    page.evaluate(f"pepper.setPosture({json.dumps(posture)})")
+    ref = positions(posture)
+    for link in ("l_gripper", "r_gripper", "CameraTop_frame", "Tablet_frame"):
+        drawn = np.array(page.evaluate(f"pepper.linkPosition('{link}')"))
+        assert np.linalg.norm(drawn - ref[link]) < 1e-3, link
+
+
+def test_eye_leds_show_the_animation_colours(page, artifacts_dir):
+    """Setting the 48 LED values lights the eye rings: all-red eyes put red pixels on the face."""
+    red = [1.0 if c.endswith("R") else 0.0 for c in LED_COLUMNS]
+    page.evaluate(f"pepper.setLeds({json.dumps(red)})")
+    page.wait_for_timeout(200)
+    page.locator("#pepper").screenshot(path=str(artifacts_dir / "virtual_pepper_red_eyes.png"))
+    img = _pixels(page)
+    h = img.shape[0]
+    face = img[: int(h * 0.3)]
+    reds = (face[..., 0] > 180) & (face[..., 1] < 80) & (face[..., 2] < 80)
+    assert reds.sum() > 40
+    assert page.evaluate("pepper.ledColour('L', 3)") == [1, 0, 0]
+
+
+def test_285_frames_play_in_11_4_s_within_one_frame(page):
+    """A 285-frame animation at 25 fps plays in 11.4 s (within 40 ms), with start and end events."""
+    anim = wave_animation(285)
+    page.evaluate("(a) => { window.events = []; pepper.load(a);"
+                  " pepper.events.addEventListener('start', () => events.push(['start', performance.now()]));"
+                  " pepper.events.addEventListener('end', (e) => events.push(['end', performance.now(), e.detail.completed])); }",
+                  anim.to_dict())
+    result = page.evaluate("async () => await pepper.play()")
+    assert result["completed"] is True
+    assert abs(result["elapsed"] - 11.4) < 0.04
+    (start, t0), (end, t1, completed) = page.evaluate("window.events")
+    assert (start, end, completed) == ("start", "end", True)
+    assert abs((t1 - t0) / 1000 - 11.4) < 0.04
+    # Frames were drawn while playing (how many depends on the machine: bench/playback.py).
+    assert result["framesRendered"] > 20
+    # The last frame holds after the end.
+    last = anim.joints[-1, JOINT_NAMES.index("LShoulderPitch")]
+    assert page.evaluate("pepper.angles.LShoulderPitch") == pytest.approx(last, abs=1e-9)
+
+
+def test_stop_ends_playback_early(page):
+    """stop() ends a play: play() resolves with completed = false."""
+    page.evaluate("(a) => pepper.load(a)", wave_animation(100).to_dict())
+    result = page.evaluate("async () => { const p = pepper.play(); setTimeout(() => pepper.stop(), 300); return await p; }")
+    assert result["completed"] is False and result["elapsed"] < 1.0
