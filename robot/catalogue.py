@@ -60,16 +60,17 @@ def filter_choices() -> dict[str, list[str]]:
 
 
 def find_animation(ref: str) -> Animation:
-    """The animation named ``ref``: a ``.json``/``.csv`` file, else a stimulus id, else a designed
-    animation of the dataset. Raises :class:`CatalogueError` or ``AnimationError``."""
+    """The animation named ``ref``: a ``.json``/``.csv`` file, else a stimulus id (once stimuli
+    are imported), else a designed animation of the dataset. Raises :class:`CatalogueError` or ``AnimationError``."""
     path = Path(ref)
     if path.suffix.lower() in {".json", ".csv"}:
         return load_animation(path)  # AnimationError names the file and what is wrong
     stimuli = _stimuli()
-    if stimuli is not None:
+    if stimuli is not None and stimuli.exists():  # imported stimuli are the whole catalogue
         row = stimuli.filter(animation=ref).first()
-        if row is not None:
-            return row.to_animation()
+        if row is None:
+            raise CatalogueError(f"no stimulus, designed animation or .json/.csv file named {ref!r}")
+        return row.to_animation()
     try:
         for animation in _designed():
             if animation.id == ref:

@@ -67,9 +67,10 @@ class VirtualRobot(Robot):
             return PlaybackReport(animation.id, self.address, started, utcnow(), False, f"refused: {exc}")
         self._write({"animation": animation.to_dict(), "started": time.time(), "from": posture,
                      "safety": self.safety.__dict__})
+        t0 = time.monotonic()
         stopped = self._stop.wait(timeline.duration)
-        now = self.status()
-        self._write({"posture": now.posture, "leds": now.leds})
+        joints, leds = timeline.posture_at(time.monotonic() - t0 if stopped else timeline.duration)
+        self._write({"posture": dict(zip(JOINT_NAMES, map(float, joints))), "leds": [float(v) for v in leds]})
         return PlaybackReport(animation.id, self.address, started, utcnow(), not stopped,
                               "stopped" if stopped else "", 0, timeline.warnings, timeline.duration,
                               timeline.ramp)
