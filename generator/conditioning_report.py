@@ -8,6 +8,11 @@ They are averaged per a_cond level (radius) and per v_cond level (label c) of th
 library, of the paper's own 18 generated animations (levels from their file names), and of the
 36 designed animations (levels by their rated valence and arousal, cut at 1/3 and 2/3). Also the
 reconstruction error of each designed animation through the CVAE (encoder mean, then decoder).
+
+Speed and the paper's time base: its 15/20/25 steps per segment keep the latent distance per frame
+the same at every radius, so larger tori last longer rather than move faster. ``speed_by_radius``
+therefore also decodes the same 72 longitudes at one time base (20 steps per segment, 380 frames
+for every radius), where the speed of the decoded motion can be compared across radii.
 """
 from __future__ import annotations
 
@@ -23,8 +28,10 @@ from matplotlib.colors import rgb_to_hsv
 from generator.animation import Animation
 from generator.decode import Generator
 from generator.designed import designed_animations
+from generator.interpolate import bspline_path, n_frames_for, steps_for_radius
 from generator.library import A_LEVELS, V_LEVELS, LibraryItem, build_library
 from generator.normalise import to_model_input
+from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, longitude_points
 from robot.pepper import LED_COLUMNS
 
 MEASURES: tuple[str, ...] = ("amplitude", "speed", "jerk", "led_hue", "led_brightness")
@@ -32,6 +39,7 @@ UNITS = {"amplitude": "rad", "speed": "rad/s", "jerk": "rad/s^3", "led_hue": "de
 PAPER_DIR = Path("generated_animations")
 _PAPER_NAME = re.compile(r"^(negative|neutral|positive)_(low|medium|high)_(LD[123])_(\d+)\.csv$")
 SOURCES = ("library", "paper", "designed")
+EQUAL_STEPS = 20  # steps per segment of the equal-duration comparison (the medium radius's)
 
 
 def measures(animation: Animation) -> dict[str, float]:
@@ -123,6 +131,31 @@ def reconstruction_errors(gen: Generator, designed: list[Animation]) -> pd.DataF
     return pd.DataFrame(rows)
 
 
+def speed_by_radius(gen: Generator, animations: pd.DataFrame) -> pd.DataFrame:
+    """Per radius: frames, mean amplitude and speed of the 216 library animations (the paper's steps,
+    from ``animations``), and of the same longitudes and labels decoded at ``EQUAL_STEPS`` steps per
+    segment (decoded here where the paper's steps differ)."""
+    rows = []
+    library = animations[animations.source == "library"]
+    for a_cond, radius in A_LEVELS.items():
+        steps = steps_for_radius(radius)
+        mine = library[library.a_cond == a_cond]
+        row = {"a_cond": a_cond, "radius": radius, "frames_paper": n_frames_for(POINTS_PER_CIRCLE, steps),
+               "amplitude_paper": float(mine.amplitude.mean()), "speed_paper": float(mine.speed.mean()),
+               "frames_equal": n_frames_for(POINTS_PER_CIRCLE, EQUAL_STEPS)}
+        if steps == EQUAL_STEPS:
+            row["amplitude_equal"], row["speed_equal"] = row["amplitude_paper"], row["speed_paper"]
+        else:
+            points = [longitude_points(radius, axis, k) for axis in AXES for k in range(N_LONGITUDES)]
+            paths = [bspline_path(p, EQUAL_STEPS) for p in points] * len(V_LEVELS)
+            cs = [c for c in V_LEVELS.values() for _ in points]
+            m = [measures(a) for a in gen.decode_paths(paths, cs, [str(i) for i in range(len(paths))])]
+            row["amplitude_equal"] = float(np.mean([x["amplitude"] for x in m]))
+            row["speed_equal"] = float(np.mean([x["speed"] for x in m]))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 @dataclass
 class ConditioningReport:
     """The report's tables and where they were written."""
@@ -130,6 +163,7 @@ class ConditioningReport:
     animations: pd.DataFrame
     levels: pd.DataFrame
     reconstruction: pd.DataFrame
+    speeds: pd.DataFrame
     checkpoint_sha256: str
     files: list[Path] = field(default_factory=list)
 
@@ -139,6 +173,10 @@ class ConditioningReport:
         values = [t.loc[level, measure] for level in A_LEVELS]
         return bool(np.all(np.diff(values) > 0))
 
+    def speed_grows_at_equal_duration(self) -> bool:
+        """Whether the decoded speed grows from radius 3 to 4 to 5 on one time base."""
+        return bool(np.all(np.diff(self.speeds["speed_equal"].to_numpy()) > 0))
+
 
 def build_report(checkpoint: str | Path | None, data_dir: str | Path) -> ConditioningReport:
     """Measure the library of ``checkpoint`` (default: the committed one) against the dataset in ``data_dir``."""
@@ -146,7 +184,7 @@ def build_report(checkpoint: str | Path | None, data_dir: str | Path) -> Conditi
     designed = designed_animations(data_dir)
     animations = per_animation(build_library(generator=gen), paper_animations(data_dir), designed)
     return ConditioningReport(animations, level_table(animations), reconstruction_errors(gen, designed),
-                              gen.checkpoint_sha256)
+                              speed_by_radius(gen, animations), gen.checkpoint_sha256)
 
 
 def markdown(report: ConditioningReport) -> str:
@@ -157,10 +195,17 @@ def markdown(report: ConditioningReport) -> str:
     for r in report.levels.itertuples(index=False):
         lines.append(f"| {r.source} | {r.factor} | {r.level} | {r.n} | " +
                      " | ".join(f"{getattr(r, m):.4g}" for m in MEASURES) + " |")
-    rec = report.reconstruction
-    lines += ["", "Amplitude grows with the radius (library): "
-              f"{'yes' if report.monotone_in_radius('amplitude') else 'no'}; speed: "
-              f"{'yes' if report.monotone_in_radius('speed') else 'no'}.", "",
+    rec, sp = report.reconstruction, report.speeds
+    yes = {True: "yes", False: "no"}
+    lines += ["", f"Amplitude grows with the radius (library): {yes[report.monotone_in_radius('amplitude')]}; "
+              f"mean speed, at the paper's 15/20/25 steps: {yes[report.monotone_in_radius('speed')]}; "
+              f"at one time base ({EQUAL_STEPS} steps per segment): {yes[report.speed_grows_at_equal_duration()]}.",
+              "", "| a_cond | radius | frames (paper) | amplitude (rad) | speed (rad/s) | "
+              f"frames ({EQUAL_STEPS} steps) | amplitude (rad) | speed (rad/s) |", "|" + "---|" * 8]
+    for r in sp.itertuples(index=False):
+        lines.append(f"| {r.a_cond} | {r.radius:g} | {r.frames_paper} | {r.amplitude_paper:.4g} | {r.speed_paper:.4g} "
+                     f"| {r.frames_equal} | {r.amplitude_equal:.4g} | {r.speed_equal:.4g} |")
+    lines += ["",
               f"Reconstruction of the {len(rec)} designed animations through the CVAE: "
               f"MSE (normalised) {rec.mse_normalised.mean():.4g}, joint MAE {rec.joint_mae_deg.mean():.3g} deg, "
               f"LED MAE {rec.led_mae.mean():.3g} (means over animations; worst joint MAE "
@@ -191,15 +236,17 @@ def figure(report: ConditioningReport, path: Path) -> Path:
 
 
 def write_report(report: ConditioningReport, out_dir: str | Path) -> list[Path]:
-    """Write ``conditioning.csv``, ``animations.csv``, ``reconstruction.csv``, ``report.md`` and
-    ``conditioning.png`` to ``out_dir``."""
+    """Write ``conditioning.csv``, ``animations.csv``, ``reconstruction.csv``, ``speed_by_radius.csv``,
+    ``report.md`` and ``conditioning.png`` to ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files = [out / "conditioning.csv", out / "animations.csv", out / "reconstruction.csv", out / "report.md"]
+    files = [out / "conditioning.csv", out / "animations.csv", out / "reconstruction.csv",
+             out / "speed_by_radius.csv", out / "report.md"]
     report.levels.to_csv(files[0], index=False)
     report.animations.to_csv(files[1], index=False)
     report.reconstruction.to_csv(files[2], index=False)
-    files[3].write_text(markdown(report), encoding="utf-8")
+    report.speeds.to_csv(files[3], index=False)
+    files[4].write_text(markdown(report), encoding="utf-8")
     files.append(figure(report, out / "conditioning.png"))
     report.files = files
     return files

@@ -44,13 +44,24 @@ def test_papers_generated_animations_are_read_with_their_levels(rebl_dir):
     assert (levels.v_cond.value_counts() == 6).all() and (levels.a_cond.value_counts() == 6).all()
 
 
-def test_amplitude_and_speed_grow_with_the_radius(report):
-    """With the committed checkpoint, mean amplitude and mean angular speed grow from low to medium to
-    high arousal (radius 3, 4, 5): the paper's arousal premise."""
+def test_amplitude_grows_with_the_radius(report):
+    """With the committed checkpoint, mean amplitude grows from low to medium to high arousal
+    (radius 3, 4, 5): the paper's arousal premise."""
     table = report.levels[(report.levels.source == "library") & (report.levels.factor == "a_cond")]
     assert list(table.level) == list(A_LEVELS) and (table.n == 72).all()
     assert report.monotone_in_radius("amplitude"), table[["level", "amplitude"]]
-    assert report.monotone_in_radius("speed"), table[["level", "speed"]]
+
+
+def test_speed_grows_with_the_radius_on_one_time_base(report):
+    """With the committed checkpoint, the decoded angular speed grows with the radius when the longitudes
+    are played on one time base (20 steps per segment). The paper's 15/20/25 steps keep the latent
+    distance per frame constant, so there larger tori last longer instead (the speed is reported, and
+    the README gives both)."""
+    speeds = report.speeds
+    assert list(speeds.frames_equal) == [380, 380, 380] and list(speeds.frames_paper) == [285, 380, 475]
+    assert report.speed_grows_at_equal_duration(), speeds
+    # Same trajectories, same amplitudes: only the time base differs between the two columns.
+    np.testing.assert_allclose(speeds.amplitude_equal, speeds.amplitude_paper, rtol=0.01)
 
 
 def test_the_valence_label_changes_the_animation(report):
@@ -75,8 +86,8 @@ def test_report_tables_and_figure_are_written(report, tmp_path):
     """The report writes the level table (all three sources, both factors), per-animation measures,
     reconstruction errors of the 36 designed animations, Markdown and a PNG figure."""
     files = write_report(report, tmp_path)
-    assert [f.name for f in files] == ["conditioning.csv", "animations.csv", "reconstruction.csv", "report.md",
-                                       "conditioning.png"]
+    assert [f.name for f in files] == ["conditioning.csv", "animations.csv", "reconstruction.csv",
+                                       "speed_by_radius.csv", "report.md", "conditioning.png"]
     levels = pd.read_csv(tmp_path / "conditioning.csv")
     assert set(levels.source) == {"library", "paper", "designed"} and set(levels.factor) == {"a_cond", "v_cond"}
     assert set(MEASURES) <= set(levels.columns)
