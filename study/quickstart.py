@@ -42,7 +42,6 @@ class Demo:
 def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None) -> list[str]:
     """Import what is missing; returns notes on what was done. QuickstartError says how to get
     the dataset or the checkpoint."""
-    from generator.checkpoint import DEFAULT_CHECKPOINT, CheckpointError
     from generator.dataset import DatasetError
 
     notes = []
@@ -59,6 +58,8 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None) -> list
         except DatasetError as exc:
             raise QuickstartError(f"The dataset at {data_dir} is not valid: {exc}") from None
     if Stimulus.objects.filter(kind="generated").count() < N_GENERATED:
+        from generator.checkpoint import DEFAULT_CHECKPOINT, CheckpointError  # imports torch: only when needed
+
         try:
             notes.append(f"generated library from {checkpoint or DEFAULT_CHECKPOINT}: {import_generated(checkpoint)}")
         except CheckpointError as exc:

@@ -31,22 +31,34 @@ def test_changed_frames_of_a_shown_stimulus_are_refused(participant):
     assert Stimulus.objects.get(pk=shown.pk).n_frames == 3
 
 
-def fake_library(monkeypatch):
-    """The library is built from the committed checkpoint; here 216 tiny stand-ins with its ids."""
+def fake_imports(monkeypatch) -> list:
+    """The imports themselves are tested above and in tests/generator; here tiny stand-ins with the
+    real ids (36 designed, 216 generated). Returns the dataset directories asked for."""
     from tests.study.factories import create_stimuli
+
+    asked = []
+
+    def import_designed(data_dir, progress=True):
+        asked.append(data_dir)
+        create_stimuli(n_frames=2, n_designed=36, longitudes=[])
+        return "36 new"
 
     def import_generated(checkpoint=None, progress=True):
         create_stimuli(n_frames=2, n_designed=0)
         return "216 new"
+    monkeypatch.setattr("study.quickstart.import_designed", import_designed)
     monkeypatch.setattr("study.quickstart.import_generated", import_generated)
+    return asked
 
 
 def test_quickstart_creates_the_demo_study_links_and_login(rebl_dir, monkeypatch, capsys, settings):
-    """quickstart --no-serve imports the stimuli, creates study `demo` with the virtual robot and
-    links, and prints links and a login that works."""
+    """quickstart --no-serve imports the stimuli from REBL_DATA, creates study `demo` with the
+    virtual robot and links, and prints links and a login that works."""
     settings.REBL_DATA = rebl_dir
-    fake_library(monkeypatch)
+    settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]  # speed, not security
+    asked = fake_imports(monkeypatch)
     call_command("quickstart", "--no-serve")
+    assert asked == [rebl_dir]
     out = capsys.readouterr().out
     study = Study.objects.get(name="demo")
     assert study.robot_address == "virtual" and Stimulus.objects.count() == 36 + 216
