@@ -85,6 +85,10 @@ def test_wine_nominal_test_equals_ordinal(wine, wine_fit):
     assert_allclose(rows["contact"]["lrt"], 0.5667, atol=5e-5)
     assert_allclose(rows["contact"]["p"], 0.9040, atol=5e-5)
     assert_allclose(rows["<none>"]["loglik"], -86.4919233656, rtol=1e-9)
+    # R: the logLik and AIC columns of the same table (printed to 3 and 2 decimals)
+    assert_allclose([rows["temp"]["loglik"], rows["contact"]["loglik"]], [-84.904, -86.209], atol=5e-4)
+    assert_allclose([rows["<none>"]["aic"], rows["temp"]["aic"], rows["contact"]["aic"]],
+                    [184.98, 187.81, 190.42], atol=5e-3)
     # cold wines were never rated 5: the nominal temp fit is at a boundary, and says so
     assert "boundary" in rows["temp"]["warning"]
     assert "warning" not in rows["contact"]
