@@ -226,12 +226,11 @@ def qq_plot(analysis: dict, means: list[dict]) -> plt.Figure:
     return fig
 
 
-def probabilities_plot(model: dict, title: str) -> plt.Figure:
-    """Predicted probability of each response per level of the predictor, with 95 % intervals."""
+def _probabilities_panel(ax: plt.Axes, model: dict, title: str) -> None:
+    """One model's predicted probability of each response per level, with 95 % intervals."""
     probs = pd.DataFrame(model["probabilities"])
     responses = model["response_levels"]
     levels = model["levels"]
-    fig, ax = plt.subplots(figsize=(5.6, 3.4))
     width = 0.8 / max(len(levels), 1)
     xs = np.arange(len(responses))
     for k, lv in enumerate(levels):
@@ -245,12 +244,20 @@ def probabilities_plot(model: dict, title: str) -> plt.Figure:
                     label=_pretty(lv))
     ax.set_xticks(xs, responses)
     ax.set_xlabel("response")
-    ax.set_ylabel("predicted probability")
     ax.set_ylim(0, None)
     ax.grid(axis="y", alpha=0.25)
-    ax.legend(frameon=False, fontsize=8, title=model["formula"].split("~")[1].strip(),
-              title_fontsize=8)
-    ax.set_title(title + f"\nordered logit {model['formula']} (bars: 95 % CI)", fontsize=9)
+    ax.legend(frameon=False, fontsize=7.5, title=model["formula"].split("~")[1].strip(),
+              title_fontsize=7.5)
+    ax.set_title(f"{title}\n{model['formula']}", fontsize=9, loc="left")
+
+
+def probabilities_plot(panels: list[tuple[dict, str]], title: str) -> plt.Figure:
+    """Predicted probabilities of ordinal models side by side (panels A, B, ... as the paper)."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels), 3.5), sharey=True)
+    for k, (ax, (model, label)) in enumerate(zip(np.atleast_1d(axes), panels)):
+        _probabilities_panel(ax, model, f"{chr(65 + k)}) {label}")
+    np.atleast_1d(axes)[0].set_ylabel("predicted probability")
+    fig.suptitle(title + " (ordered logit; bars: 95 % CI)", x=0.01, ha="left", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -280,18 +287,21 @@ def figure_tasks(data, results: dict, out: Path) -> list[tuple]:
         for scale in GODSPEED_ITEMS:
             tasks.append((f"bars_godspeed_{scale}", godspeed_bars, (data.godspeed, gs["medians"], scale),
                           out / f"bars_godspeed_{scale}.png"))
-            for kind, model in gs["models"].get(scale, {}).items():
-                if model.get("probabilities"):
-                    tasks.append((f"prob_{scale}_{kind}", probabilities_plot,
-                                  (model, f"{scale.capitalize()} by {kind}"), out / f"prob_{scale}_{kind}.png"))
+        for kind, what in (("group", "designed vs generated, pre and post"), ("phase", "pretest vs posttest"),
+                           ("sex", "female vs male participants")):
+            panels = [(gs["models"][scale][kind], scale.capitalize()) for scale in GODSPEED_ITEMS
+                      if gs["models"].get(scale, {}).get(kind, {}).get("probabilities")]
+            if panels:
+                tasks.append((f"prob_godspeed_{kind}", probabilities_plot,
+                              (panels, f"Godspeed scores, {what}"), out / f"prob_godspeed_{kind}.png"))
     lk = results.get("likert")
     if lk:
         for item in LIKERT_ITEMS:
             tasks.append((f"bars_{item}", likert_bars, (data.ratings, item), out / f"bars_{item}.png"))
-            for factor, model in lk.get(item, {}).items():
-                if model.get("probabilities"):
-                    tasks.append((f"prob_{item}_{factor}", probabilities_plot,
-                                  (model, f"{item.capitalize()} by {factor}"), out / f"prob_{item}_{factor}.png"))
+            panels = [(m, f"by {factor}") for factor, m in lk.get(item, {}).items() if m.get("probabilities")]
+            if panels:
+                tasks.append((f"prob_{item}", probabilities_plot,
+                              (panels, f"{item.capitalize()}: {LIKERT_LABELS[item]}"), out / f"prob_{item}.png"))
     return tasks
 
 
@@ -304,8 +314,10 @@ def all_figures(data, results: dict, out: Path, jobs: int = 1, progress: bool = 
     bar = dict(total=len(tasks), desc="figures", unit="fig", disable=not progress)
     if jobs > 1:
         import multiprocessing as mp
+        # the slow many-panel bar charts first, so that no worker is left with one at the end
+        ordered = sorted(tasks, key=lambda t: not t[0].startswith("bars_"))
         with mp.get_context("fork").Pool(jobs) as pool:
-            done = dict(tqdm(pool.imap(_render, tasks), **bar))
+            done = dict(tqdm(pool.imap_unordered(_render, ordered), **bar))
     else:
         done = dict(tqdm(map(_render, tasks), **bar))
     return {t[0]: done[t[0]] for t in tasks}

@@ -36,11 +36,11 @@ CAPTIONS = {
           "Shapiro-Wilk's test.",
     "bars_godspeed": "Godspeed {scale}: the percentage of each response for every item and for "
                      "each participant's median, per group of animations.",
-    "prob_godspeed": "Predicted probabilities of the {scale} median score by {iv} (ordered "
-                     "logistic regression), with 95 % confidence intervals.",
+    "prob_godspeed": "Predicted probabilities of the Anthropomorphism (A) and Animacy (B) median "
+                     "scores by {iv} (ordered logistic regression), with 95 % confidence intervals.",
     "bars_likert": "{item}: the percentage of each response per level of v_cond and of a_cond.",
-    "prob_likert": "Predicted probabilities of the {item} score by {iv} (ordered logistic "
-                   "regression), with 95 % confidence intervals.",
+    "prob_likert": "Predicted probabilities of the {item} score by valence (A) and arousal (B) "
+                   "conditioning (ordered logistic regression), with 95 % confidence intervals.",
 }
 
 
@@ -53,9 +53,9 @@ def _caption(name: str) -> str:
         return CAPTIONS["bars_godspeed"].format(scale=parts[2].capitalize())
     if name.startswith("bars_"):
         return CAPTIONS["bars_likert"].format(item=parts[1].capitalize())
-    if parts[1] in ("anthropomorphism", "animacy"):
-        return CAPTIONS["prob_godspeed"].format(scale=parts[1].capitalize(), iv=parts[2])
-    return CAPTIONS["prob_likert"].format(item=parts[1].capitalize(), iv="_".join(parts[2:]))
+    if parts[1] == "godspeed":
+        return CAPTIONS["prob_godspeed"].format(iv=parts[2])
+    return CAPTIONS["prob_likert"].format(item=parts[1].capitalize())
 
 
 def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -> list[tuple]:
@@ -119,7 +119,7 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
             b.append(("table", t))
         b.append(("p", r["hypotheses"]["H3"]["statement"]))
         for name in figures:
-            if name.startswith("prob_anthropomorphism") or name.startswith("prob_animacy"):
+            if name.startswith("prob_godspeed"):
                 b.append(("figure", name))
     if "likert" in r:
         b.append(("h2", "Attention and emotional content (Part B Likert items)"))
@@ -214,7 +214,7 @@ def _html(blocks: list[tuple], tables: dict[str, Table], figures: dict[str, Path
         elif kind == "figure":
             data = base64.b64encode(Path(figures[rest[0]]).read_bytes()).decode("ascii")
             cap = html.escape(_caption(rest[0]))
-            half = " half" if rest[0].startswith(("box_", "prob_")) else ""
+            half = " half" if rest[0].startswith("box_") else ""
             body.append(f'<figure class="fig{half}" id="fig-{rest[0]}"><img alt="{cap}" '
                         f'src="data:image/png;base64,{data}"><figcaption>{cap}</figcaption></figure>')
     # The first visible line is the simulated-data banner when there is one, then the contents.

@@ -114,3 +114,11 @@ def test_power_command_rejects_bad_sizes(tmp_path):
     """--participants must be integers."""
     with pytest.raises(CommandError, match="comma-separated integers"):
         call_command("power", "--participants", "ten,20", "--out", str(tmp_path))
+
+
+def test_too_few_participants_is_a_command_error(tmp_path):
+    """Two participants cannot carry a repeated-measures ANOVA: a clear error, no report."""
+    call_command("simulate_study", "--participants", "2", "--seed", "1", "--out", str(tmp_path / "s"))
+    with pytest.raises(CommandError, match="at least 3"):
+        call_command("analyze", "--input", str(tmp_path / "s"), "--out", str(tmp_path / "out"))
+    assert not (tmp_path / "out" / "results.json").exists()

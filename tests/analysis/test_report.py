@@ -54,7 +54,8 @@ def test_every_file_is_written(written):
     assert len([f for f in figures if f.startswith("box_")]) == 6
     assert len([f for f in figures if f.startswith("qq_")]) == 6
     assert {"bars_godspeed_anthropomorphism", "bars_godspeed_animacy", "bars_attention", "bars_emotion",
-            "prob_attention_v_cond", "prob_animacy_group"} <= set(figures)
+            "prob_attention", "prob_emotion", "prob_godspeed_group", "prob_godspeed_phase",
+            "prob_godspeed_sex"} <= set(figures)
     for f in figures:
         assert (out / "figures" / f"{f}.png").read_bytes()[:8] == PNG
     assert not list(out.glob(".report-*")), "the scratch directory is removed"
@@ -184,3 +185,17 @@ def test_failure_midway_keeps_the_previous_report(written, tmp_path, monkeypatch
         report_module.write_report(simulate_study(3, 1), results, out)
     assert (out / "report.md").read_text() == "previous"
     assert sorted(p.name for p in out.iterdir()) == ["report.md"]
+
+
+def test_dropped_participant_is_named_in_the_report():
+    """A participant missing a level is dropped from that ANOVA, and the report names them and why."""
+    from analysis.pipeline import run_analysis
+    from analysis.simulate import simulate_study
+    data = simulate_study(6, seed=8)
+    data.ratings = data.ratings[~((data.ratings["participant"] == "S0002")
+                                  & (data.ratings["v_cond"] == "negative"))].reset_index(drop=True)
+    results = dict(run_analysis(data, ci="wald"), demographics={})
+    tables = report_module.all_tables(results)
+    md = report_module._markdown(report_module._blocks(results, tables, {}), tables)
+    assert "Participants dropped from an ANOVA (complete cases):" in md
+    assert re.search(r"- S0002 \(valence ~ v_cond\): no valence rating in v_cond level\(s\) \['negative'\]", md)
