@@ -177,3 +177,46 @@ def test_fast_path_equals_the_tidy_functions():
             tests = pairwise_paired_t(means, dv, factor, levels=levels)
             for a, b in zip(fast["posthoc"], tests):
                 assert a["t"] == pytest.approx(b["t"], rel=1e-12)
+
+
+def test_godspeed_half_point_medians_and_models():
+    """Six animacy items can give a median of 3.5: it is kept (not rounded), counted, stated
+    in the log, and is its own response level of the animacy models; the group model's
+    reference is designed_pre and its Tukey family has the 6 pairs of 4 groups."""
+    from analysis.godspeed import medians, run_godspeed
+    study = _study()
+    g = study.godspeed.copy()
+    rows = (g["participant"] == "P00") & (g["part"] == "A") & (g["set"] == "designed") & (g["scale"] == "animacy")
+    g.loc[rows, "score"] = [3, 3, 3, 4, 4, 4]
+    med = medians(g)
+    pick = med[(med.participant == "P00") & (med.group == "designed_pre") & (med.scale == "animacy")]
+    assert pick["median"].tolist() == [3.5]
+    out = run_godspeed(g, study.participants, ci="wald")
+    assert out["half_points"]["count"] >= 1 and 3.5 in out["half_points"]["levels"]
+    assert any(e["check"] == "half-point medians" for e in out["log"])
+    model = out["models"]["animacy"]["group"]
+    assert "3.5" in model["response_levels"]
+    assert model["reference"] == "designed_pre" and len(model["contrasts"]) == 6
+    assert [c["name"] for c in model["coefficients"]] == ["groupgenerated_pre", "groupdesigned_post",
+                                                          "groupgenerated_post"]
+
+
+def test_godspeed_bad_input_is_a_clear_error():
+    """A score outside 1-5, an unknown part or item, and a participant without a sex are
+    errors naming the column and rows."""
+    from analysis.godspeed import run_godspeed, with_groups
+    study = _study(n=4)
+    bad = study.godspeed.copy()
+    bad.loc[3, "score"] = 7
+    with pytest.raises(ValueError, match=r"'score' must be an integer 1-5.*\[3\]"):
+        with_groups(bad)
+    bad = study.godspeed.copy()
+    bad.loc[0, "part"] = "B"
+    with pytest.raises(ValueError, match="'part'"):
+        with_groups(bad)
+    bad = study.godspeed.copy()
+    bad.loc[0, "item"] = "happy_sad"
+    with pytest.raises(ValueError, match="happy_sad"):
+        with_groups(bad)
+    with pytest.raises(ValueError, match="P03"):
+        run_godspeed(study.godspeed, study.participants.iloc[:3], ci="wald")
