@@ -40,6 +40,12 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
                 log.append({"check": "ordinal model fit", "target": rep["formula"],
                             "result": rep["error"], "decision": "model not reported"})
                 continue
+            unused = [r for r in RESPONSES if str(r) not in rep["response_levels"]]
+            if unused:
+                log.append({"check": "response levels", "target": rep["formula"],
+                            "result": f"no trial answered {unused}",
+                            "decision": "unobserved levels left out of the model (their "
+                                        "thresholds are not identifiable)"})
             if rep.get("warning"):
                 log.append({"check": "ordinal model fit", "target": rep["formula"],
                             "result": rep["warning"], "decision": "reported with this warning"})

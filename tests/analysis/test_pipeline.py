@@ -220,3 +220,15 @@ def test_godspeed_bad_input_is_a_clear_error():
         with_groups(bad)
     with pytest.raises(ValueError, match="P03"):
         run_godspeed(study.godspeed, study.participants.iloc[:3], ci="wald")
+
+
+def test_likert_unobserved_response_is_left_out_and_logged():
+    """When nobody answered 1, the Likert model has four response levels (three thresholds)
+    and the log says the level was left out."""
+    from analysis.likert import run_likert
+    ratings = _ratings(6, seed=2)
+    ratings["emotion"] = ratings["emotion"].clip(lower=2)
+    out = run_likert(ratings, ci="wald")
+    rep = out["models"]["emotion"]["v_cond"]
+    assert rep["response_levels"] == ["2", "3", "4", "5"] and len(rep["thresholds"]) == 3
+    assert any(e["check"] == "response levels" and "emotion ~ v_cond" == e["target"] for e in out["log"])
