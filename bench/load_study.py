@@ -9,10 +9,11 @@ from the committed checkpoint), creates a study with N participant links, starts
 server exactly as ``bin/serve`` does (gunicorn, WhiteNoise static files, the production settings;
 on loopback as behind a TLS-terminating proxy: ``BEHIND_PROXY=true`` and the proxy's
 ``X-Forwarded-Proto: https`` header), and runs N bots at once through the participant pages
-over HTTP. Each bot does what the page does: loads the page and its static files, fetches each
-animation, reports each play's start and end, sends heartbeats, answers, and sometimes submits
-twice (a double click). Human timing divided by ``--speed``: reading and answering times below,
-and every animation played for its own duration.
+over HTTP: ``study.bots``' participant (which checks every page) doing what the page also does
+under load: it loads the page's static files once, fetches each animation, reports each play's
+start and end, sends the page's heartbeat, and sometimes submits an answer twice (a double
+click). Human timing divided by ``--speed``: ``study.bots.HUMAN_SECONDS`` per page, and every
+animation played for its own duration.
 
 It prints the latency of every request (p50, p99, max, and per kind of request), the errors, and
 then, from the database, every answer a bot submitted that is missing or differs (lost) and every
@@ -26,6 +27,7 @@ import os
 import random
 import re
 import secrets
+import shutil
 import signal
 import socket
 import subprocess
@@ -45,12 +47,10 @@ from tqdm import tqdm
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-# Seconds a person spends on each kind of page besides watching animations (divided by --speed).
-HUMAN_SECONDS = {"welcome": 15.0, "consent": 40.0, "demographics": 25.0, "intro": 12.0, "watch": 3.0,
-                 "godspeed": 50.0, "rate": 9.0, "likert": 6.0}
+from study import bots  # noqa: E402  (plain HTTP; needs no Django set-up)
+
 HEARTBEAT_S = 20.0  # the participant page's heartbeat interval (study/static/study/participant.js)
-DOUBLE_SUBMIT = 0.05  # share of answers a bot submits twice
-GODSPEED_ITEMS = None  # filled from study.protocol after Django is set up
+DOUBLE_SUBMIT = 0.05  # share of answers a bot submits twice (a double click, a retried request)
 
 
 @dataclass
@@ -70,142 +70,92 @@ class Stats:
             self.errors.append(message)
 
 
-class BotError(RuntimeError):
-    """A page or answer that is not what the participant's flow should give."""
+class RecordingAnswers(bots.Answers):
+    """study.bots' plausible answers, remembered so the database can be checked afterwards."""
+
+    def __init__(self, rng: random.Random) -> None:
+        super().__init__(rng)
+        self.sent: dict[tuple, dict] = {}
+
+    def demographics(self) -> dict:
+        self.sent[("demographics",)] = answer = super().demographics()
+        return answer
+
+    def godspeed(self, trial: int) -> dict:
+        self.sent[("godspeed", trial)] = answer = super().godspeed(trial)
+        return answer
+
+    def sliders(self, trial: int) -> dict[str, float]:
+        answer = super().sliders(trial)
+        self.sent[("rate", trial)] = {k: bots._grid(v) for k, v in answer.items()}  # as the bot posts them
+        return answer
+
+    def likert(self, trial: int) -> dict:
+        self.sent[("likert", trial)] = answer = super().likert(trial)
+        return answer
 
 
-class Bot:
-    """One participant through the pages over HTTP."""
+class LoadBot(bots._Bot):
+    """study.bots' participant, plus what a browser also does under load: it loads the page's
+    static files once, sends the page's heartbeat, sometimes submits an answer twice, and, being
+    behind the TLS-terminating proxy, speaks HTTPS as far as the server can tell."""
 
     def __init__(self, base: str, code: str, speed: float, stats: Stats, rng: random.Random):
-        self.base, self.code, self.speed, self.stats, self.rng = base, code, speed, stats, rng
-        self.session = requests.Session()
-        # What the proxy adds, and what a browser's same-origin requests carry.
-        origin = "https://" + base.split("://", 1)[1]
-        self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": origin, "Referer": origin + "/"})
-        self.url = f"{base}/p/{code}/"
+        super().__init__(base, code, RecordingAnswers(rng), speed, timeout=30.0)
+        self.stats, self.rng, self.code = stats, rng, code
+        self.https_origin = "https://" + base.split("://", 1)[1]
+        self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": self.https_origin})
         self.next_beat = time.monotonic()
         self.static_done = False
-        self.submitted: dict[tuple, object] = {}  # what this bot answered: (kind, ...) -> value
+        self.csrf = self.last_page = ""
 
-    # --- HTTP, timed ------------------------------------------------------------------------
-    def request(self, kind: str, method: str, url: str, expect: tuple[int, ...], **kwargs) -> requests.Response:
+    def request(self, label: str, method: str, url: str, **kwargs):
+        headers = dict(kwargs.pop("headers", None) or {})
+        if "Referer" in headers:  # the browser's page was https
+            headers["Referer"] = headers["Referer"].replace(self.base, self.https_origin, 1)
         start = time.perf_counter()
         try:
-            response = self.session.request(method, url, allow_redirects=False, timeout=30, **kwargs)
+            response = super().request(label, method, url, headers=headers, **kwargs)
         except requests.RequestException as exc:
-            self.stats.error(f"{self.code} {kind} {method} {url}: {type(exc).__name__}: {exc}")
-            raise BotError(str(exc)) from None
+            self.stats.error(f"{self.code} {label} {method} {url}: {type(exc).__name__}: {exc}")
+            raise
+        kind = label.split(" ")[0]
         self.stats.add(kind, time.perf_counter() - start)
-        # The bots stand behind the TLS-terminating proxy: send the server's Secure cookies back
-        # over loopback HTTP, as a browser does over HTTPS.
+        if label == "page":
+            self.last_page = response.text
+        if response.status_code >= 400:
+            self.stats.error(f"{self.code} {label} {method} {url}: HTTP {response.status_code}: {response.text[:200]!r}")
+        # Secure cookies come back over loopback HTTP, as a browser sends them over HTTPS.
         for cookie in self.session.cookies:
             cookie.secure = False
-        if response.status_code not in expect:
-            self.stats.error(f"{self.code} {kind} {method} {url}: HTTP {response.status_code} (expected {expect}): "
-                             f"{response.text[:200]!r}")
-            raise BotError(f"HTTP {response.status_code}")
+        if label.startswith("submit") and self.rng.random() < DOUBLE_SUBMIT:
+            # A double click: the same answer again must store nothing more and land on the same page.
+            again = super().request(label, method, url, headers=headers, **kwargs)
+            self.stats.add(kind, again.elapsed.total_seconds())
+            self.expect(again.status_code == 302 and again.headers.get("Location") == response.headers.get("Location"),
+                        f"double submit answered {again.status_code} {again.headers.get('Location')}")
         return response
 
-    def wait(self, human_seconds: float) -> None:
-        """Spend ``human_seconds`` (scaled) on the page, sending its heartbeats when due."""
-        end = time.monotonic() + human_seconds / self.speed
+    def page(self):
+        page = super().page()
+        self.csrf = page.value("csrfmiddlewaretoken") or self.csrf  # the debrief has no form
+        if not self.static_done:  # a browser fetches these once, then keeps them (hashed names)
+            self.static_done = True
+            for src in re.findall(r'(?:src|href)="(/static/[^"]+)"', self.last_page):
+                self.request("static", "GET", self.base + src)
+        return page
+
+    def wait(self, seconds: float) -> None:
+        """Spend ``seconds`` of human time (scaled) on the page, sending its heartbeats when due."""
+        end = time.monotonic() + seconds / self.speed
         while True:
             now = time.monotonic()
-            if now >= self.next_beat:
-                self.request("heartbeat", "POST", self.url + "heartbeat/", (200,), json={},
-                             headers={"X-CSRFToken": self.csrf})
+            if now >= self.next_beat and self.csrf:
+                self.post_json("heartbeat", self.url + "heartbeat/", {}, self.csrf)
                 self.next_beat = now + HEARTBEAT_S / self.speed
             if now >= end:
                 return
-            time.sleep(min(end, self.next_beat) - now)
-
-    # --- pages ------------------------------------------------------------------------------
-    def page(self) -> str:
-        html = self.request("page", "GET", self.url, (200,)).text
-        # The debrief page has no form, hence no token: keep the last one (it stays valid).
-        self.csrf = _attr(html, r'name="csrfmiddlewaretoken" value="([^"]+)"', default=getattr(self, "csrf", ""))
-        if not self.static_done:  # a browser fetches these once, then keeps them (hashed names)
-            for src in re.findall(r'(?:src|href)="(/static/[^"]+)"', html):
-                self.request("static", "GET", self.base + src, (200,))
-            self.static_done = True
-        return html
-
-    def post(self, data: dict) -> None:
-        data = {**data, "csrfmiddlewaretoken": self.csrf}
-        response = self.request("answer", "POST", self.url, (302,), data=data)
-        if self.rng.random() < DOUBLE_SUBMIT:  # a double click: the same answer again
-            self.request("answer", "POST", self.url, (302,), data=data)
-        if response.headers.get("Location") not in (f"/p/{self.code}/", self.url):
-            raise BotError(f"answer redirected to {response.headers.get('Location')}")
-
-    def play_all(self, html: str) -> None:
-        """Play every animation of the trial on the page, as the virtual Pepper does."""
-        trial = int(_attr(html, r'data-trial="(\d+)"'))
-        n = int(_attr(html, r'data-n="(\d+)"'))
-        headers = {"X-CSRFToken": self.csrf}
-        for index in range(n):
-            animation = self.request("animation", "GET", f"{self.url}trial/{trial}/animation/{index}.json", (200,))
-            data = animation.json()
-            duration = len(data["frames"]) / data["fps"]
-            started = self.request("play", "POST", self.url + "play/", (200,),
-                                   json={"event": "start", "trial": trial, "index": index}, headers=headers).json()
-            self.wait(duration)
-            self.request("play", "POST", self.url + "play/", (200,), headers=headers,
-                         json={"event": "end", "play": started["play"], "completed": True, "tab_hidden": False})
-
-    def run(self) -> None:
-        html = self.page()
-        self.wait(HUMAN_SECONDS["welcome"])
-        self.request("answer", "POST", self.url + "start/", (302,), data={"csrfmiddlewaretoken": self.csrf})
-        while True:
-            html = self.page()
-            kind = _attr(html, r'data-kind="([a-z]+)"')
-            if kind == "debrief":
-                return
-            step = int(_attr(html, r'name="step" value="(\d+)"'))
-            trial = _attr(html, r'name="trial" value="(\d*)"', default="")
-            data = {"step": step, "trial": trial}
-            if kind in ("watch", "rate"):
-                self.play_all(html)
-            self.wait(HUMAN_SECONDS.get(kind, 5.0))
-            data.update(self.answers(kind, step, trial))
-            self.post(data)
-
-    def answers(self, kind: str, step: int, trial: str) -> dict:
-        r = self.rng
-        if kind == "consent":
-            return {"agree": "on"}
-        if kind == "demographics":
-            answer = {"age": r.randint(18, 70), "sex": r.choice("FMX"), "robot_experience": r.randint(0, 10)}
-            self.submitted[("demographics",)] = answer
-            return answer
-        if kind == "godspeed":
-            answer = {f"{scale}__{item}": r.randint(1, 5) for scale, item in GODSPEED_ITEMS}
-            self.submitted[("godspeed", int(trial))] = answer
-            return answer
-        if kind == "rate":
-            answer = {}
-            for name in ("valence", "arousal", "dominance"):
-                first = r.randint(0, 100)
-                answer.update({name: f"{r.randint(0, 100) / 100:.2f}", f"{name}_first": f"{first / 100:.2f}",
-                               f"{name}_touch_ms": r.randint(300, 5000)})
-            self.submitted[("rate", int(trial))] = answer
-            return answer
-        if kind == "likert":
-            answer = {"attention": r.randint(1, 5), "emotion": r.randint(1, 5)}
-            self.submitted[("likert", int(trial))] = answer
-            return answer
-        return {}
-
-
-def _attr(html: str, pattern: str, default: str | None = None) -> str:
-    match = re.search(pattern, html)
-    if match is None:
-        if default is not None:
-            return default
-        raise BotError(f"page without {pattern!r}")
-    return match.group(1)
+            time.sleep(max(0.0, min(end, self.next_beat) - now))
 
 
 # --- the database and the server --------------------------------------------------------------
@@ -245,13 +195,10 @@ def setup_study(n: int, checkpoint: str | None) -> tuple[str, list[str]]:
     from django.contrib.auth import get_user_model
     from django.core.management import call_command
 
-    from study import protocol
     from study.models import Study
     from study.plan import create_participants
     from study.stimuli import import_designed, import_generated
 
-    global GODSPEED_ITEMS
-    GODSPEED_ITEMS = [(s, i) for s, items in protocol.GODSPEED_SCALES.items() for i, _, _ in items]
     call_command("migrate", verbosity=0)
     call_command("createcachetable", verbosity=0)
     import_designed(settings.REBL_DATA, progress=False)
@@ -295,46 +242,41 @@ def stop_server(server: subprocess.Popen) -> None:
 
 
 # --- afterwards: every answer, from the database ----------------------------------------------
-def audit(bots: list[Bot]) -> dict:
+def audit(participants: list[LoadBot]) -> dict:
     """Compare what every bot submitted with what the database holds."""
     from django.db.models import Count
 
     from study.models import GodspeedAnswer, Participant, Trial
 
     lost, checked = [], 0
-    for bot in bots:
+    for bot in participants:
         p = Participant.objects.get(code=bot.code)
         trials = {t.pk: t for t in Trial.objects.filter(participant=p)}
         answers = defaultdict(dict)
         for a in GodspeedAnswer.objects.filter(trial__participant=p):
             answers[a.trial_id][f"{a.scale}__{a.item}"] = a.score
-        for key, sent in bot.submitted.items():
+        for key, sent in bot.answers.sent.items():
             checked += 1
-            kind = key[0]
+            kind, t = key[0], trials.get(key[-1])
             if kind == "demographics":
-                stored = {"age": p.age, "sex": p.sex, "robot_experience": p.robot_experience}
-                ok = stored == sent
+                ok = {"age": p.age, "sex": p.sex, "robot_experience": p.robot_experience} == sent
             elif kind == "godspeed":
                 ok = answers.get(key[1]) == sent
             elif kind == "rate":
-                t = trials.get(key[1])
-                ok = t is not None and all(
-                    abs(getattr(t, n) - float(sent[n])) < 1e-9 and abs(getattr(t, f"{n}_first") - float(sent[f"{n}_first"])) < 1e-9
-                    and getattr(t, f"{n}_touch_ms") == sent[f"{n}_touch_ms"] for n in ("valence", "arousal", "dominance"))
+                ok = t is not None and all(getattr(t, n) is not None and abs(getattr(t, n) - v) < 1e-9 for n, v in sent.items())
             else:
-                t = trials.get(key[1])
-                ok = t is not None and (t.attention, t.emotion) == (sent["attention"], sent["emotion"])
+                ok = t is not None and all(getattr(t, n) == v for n, v in sent.items())
             if not ok:
-                lost.append(f"{bot.code} {key}")
+                lost.append(f"{bot.code} {key}: sent {sent}")
         if p.status != Participant.Status.COMPLETED:
             lost.append(f"{bot.code}: not completed ({p.status}, step {p.step})")
-    codes = [b.code for b in bots]
+    codes = [b.code for b in participants]
+    # The tables' unique constraints forbid duplicates; count them anyway, from the rows themselves.
     dup_godspeed = (GodspeedAnswer.objects.filter(trial__participant__code__in=codes)
                     .values("trial_id", "scale", "item").annotate(n=Count("id")).filter(n__gt=1).count())
     dup_trials = (Trial.objects.filter(participant__code__in=codes).values("participant_id", "part", "set", "position")
                   .annotate(n=Count("id")).filter(n__gt=1).count())
-    n_answers = GodspeedAnswer.objects.filter(trial__participant__code__in=codes).count()
-    return {"answers_checked": checked, "godspeed_rows": n_answers, "lost": lost, "duplicated": dup_godspeed + dup_trials}
+    return {"answers_checked": checked, "lost": lost, "duplicated": dup_godspeed + dup_trials}
 
 
 def report(stats: Stats, audit_result: dict, wall: float, args) -> dict:
@@ -348,10 +290,13 @@ def report(stats: Stats, audit_result: dict, wall: float, args) -> dict:
                         "p99_ms": round(float(np.percentile(v, 99)) * 1000, 1)} for k, v in sorted(stats.latencies.items())},
         "answers_checked": audit_result["answers_checked"], "lost": len(audit_result["lost"]),
         "duplicated": audit_result["duplicated"],
+        # The machine is shared: what else ran shows in the load average (2 cores here).
+        "load_average_1min": round(os.getloadavg()[0], 1), "cores": os.cpu_count(),
     }
     print(f"\n{args.participants} participants at {args.speed:g}x human speed on {args.database}: "
           f"{out['requests']} requests in {out['wall_s']} s ({out['requests_per_s']}/s)")
-    print(f"latency p50 {out['p50_ms']} ms, p99 {out['p99_ms']} ms, max {out['max_ms']} ms; errors {out['errors']}")
+    print(f"latency p50 {out['p50_ms']} ms, p99 {out['p99_ms']} ms, max {out['max_ms']} ms; errors {out['errors']}"
+          f" (load average {out['load_average_1min']} on {out['cores']} cores)")
     for kind, s in out["by_kind"].items():
         print(f"  {kind:10s} n={s['n']:6d}  p50 {s['p50_ms']:7.1f} ms  p99 {s['p99_ms']:7.1f} ms")
     print(f"answers checked against the database: {out['answers_checked']}; lost {out['lost']}; duplicated {out['duplicated']}")
@@ -374,6 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the bots' answers")
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
+    # A terminated bench still stops its server and drops its scratch database (finally below).
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 
     scratch = Path(tempfile.mkdtemp(prefix="load_study_"))
     db_env, pg_name = database_env(args.database, args.postgres, scratch)
@@ -392,23 +339,23 @@ def main(argv: list[str] | None = None) -> int:
         base = f"http://127.0.0.1:{port}"
         stats = Stats()
         master = random.Random(args.seed)
-        bots = [Bot(base, code, args.speed, stats, random.Random(master.random())) for code in codes]
-        progress = tqdm(total=len(bots), desc="participants done", unit="p")
+        participants = [LoadBot(base, code, args.speed, stats, random.Random(master.random())) for code in codes]
+        progress = tqdm(total=len(participants), desc="participants done", unit="p")
 
         def run(i_bot):
             i, bot = i_bot
-            time.sleep(args.ramp * i / max(1, len(bots)))
+            time.sleep(args.ramp * i / max(1, len(participants)))
             try:
                 bot.run()
-            except BotError as exc:
+            except (bots.BotError, requests.RequestException) as exc:
                 stats.error(f"{bot.code}: stopped: {exc}")
             except Exception as exc:  # a bot bug must not hide the others' figures
                 stats.error(f"{bot.code}: {type(exc).__name__}: {exc}")
             progress.update(1)
 
         start = time.monotonic()
-        with ThreadPoolExecutor(max_workers=len(bots)) as pool:
-            list(pool.map(run, enumerate(bots)))
+        with ThreadPoolExecutor(max_workers=len(participants)) as pool:
+            list(pool.map(run, enumerate(participants)))
         wall = time.monotonic() - start
         progress.close()
         stop_server(server)
@@ -416,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         from django.db import connections
 
         connections.close_all()
-        figures = report(stats, audit(bots), wall, args)
+        figures = report(stats, audit(participants), wall, args)
         if args.json:
             Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
         ok = figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0
@@ -431,6 +378,7 @@ def main(argv: list[str] | None = None) -> int:
 
             connections.close_all()
             drop_postgres(args.postgres, pg_name)
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 if __name__ == "__main__":
