@@ -133,3 +133,23 @@ def test_study_list_shows_only_own_studies():
     create_study("theirs", owner_name="bob")
     page = login_client("alice").get("/experimenter/").content.decode()
     assert "mine" in page and "theirs" not in page
+
+
+def test_create_experimenter_command_makes_an_account_that_can_log_in(settings, monkeypatch):
+    """`create_experimenter NAME` prints a password that logs in; a taken name or a weak password
+    is refused with a message naming the problem."""
+    import io
+
+    from django.core.management import CommandError, call_command
+    from django.test import Client
+
+    settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]  # fast; same flow
+    out = io.StringIO()
+    call_command("create_experimenter", "carol", stdout=out)
+    password = out.getvalue().split("password: ")[1].split(";")[0]
+    assert Client().post("/experimenter/login/", {"username": "carol", "password": password}).status_code == 302
+    with pytest.raises(CommandError, match="exists already"):
+        call_command("create_experimenter", "carol")
+    monkeypatch.setenv("WEAK_PW", "123")
+    with pytest.raises(CommandError, match="too short"):
+        call_command("create_experimenter", "dave", password_env="WEAK_PW")
