@@ -7,6 +7,7 @@ from pathlib import Path
 from generator.animation import Animation
 from generator.decode import Generator, check_valence
 from generator.export import export_animation, format_for, render
+from generator.library import A_LEVELS, V_LEVELS, stimulus_id
 from generator.random_walk import DEFAULT_POINTS, check_points
 from generator.torus import check_axis, check_longitude, check_radius
 
@@ -24,7 +25,14 @@ def generate_animation(valence: float, radius: float, *, axis: str = "LD1", long
     gen = Generator.from_checkpoint(checkpoint)
     if random:
         return gen.random_animation(valence, radius, seed, points)
-    return gen.torus_animation(valence, radius, axis, longitude)
+    return gen.torus_animation(valence, radius, axis, longitude, library_id(valence, radius, axis, longitude))
+
+
+def library_id(valence: float, radius: float, axis: str, longitude: int) -> str | None:
+    """The library's stimulus id when valence and radius are the paper's levels, else None."""
+    v = next((name for name, c in V_LEVELS.items() if c == float(valence)), None)
+    a = next((name for name, r in A_LEVELS.items() if r == float(radius)), None)
+    return stimulus_id(v, a, axis, longitude) if v and a else None
 
 
 def generate(valence: float, radius: float, *, fmt: str | None = None, out: str | Path | None = None,

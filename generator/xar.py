@@ -8,7 +8,8 @@ numbers, angles in degrees (``unit="0"``), hands as opening fractions (``unit="1
 
 Every frame of an animation would be a key: we keep only the keys needed for the linear
 interpolation between them to stay within ``max_error_deg`` of every frame (``max_error_hand``
-for the hands), and mark each key's tangents linear so that Choregraphe plays what we checked.
+for the hands), and mark each key's tangents linear (``<Tangent interpType="linear" .../>``, as the
+dataset's animators' own files do) so that Choregraphe plays what we checked.
 The eye LEDs are not part of a Choregraphe timeline and are not exported here.
 """
 from __future__ import annotations

@@ -93,6 +93,20 @@ def test_generate_command_writes_any_valence_and_radius(checkpoint, tmp_path):
     animation = load_animation(out)
     assert animation.n_frames == 19 * 18
     assert animation.meta["c"] == 0.3 and animation.meta["radius"] == 3.6 and animation.meta["axis"] == "LD3"
+    assert animation.id == "gen_c0.3_r3.6_LD3_6"
+
+
+def test_generate_at_the_papers_levels_is_the_library_stimulus(checkpoint, tmp_path):
+    """At a paper level (valence 0.5, radius 5) `generate` gives the library's id and frames."""
+    from generator.library import build_library
+
+    out = tmp_path / "n.csv"
+    call_command("generate", valence=0.5, radius=5.0, axis="LD3", longitude=5, checkpoint=str(checkpoint),
+                 out=str(out.with_suffix(".json")))
+    animation = load_animation(out.with_suffix(".json"))
+    assert animation.id == "gen_neutral_high_LD3_5"
+    item = next(i for i in build_library(checkpoint) if i.animation.id == animation.id)
+    np.testing.assert_allclose(animation.joints, item.animation.joints, atol=1e-6)
 
 
 def test_generate_random_mode_is_seeded(checkpoint, tmp_path):
