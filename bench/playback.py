@@ -102,6 +102,7 @@ PAGE = """<!doctype html><html><head><meta charset="utf-8">
 <script type="module">
 import { VirtualPepper } from "/robot/virtual_pepper.js";
 window.pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
+await window.pepper.ready;
 document.body.dataset.ready = "1";
 </script></body></html>"""
 
@@ -135,7 +136,7 @@ def bench_browser(runs: int) -> None:
         browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
         page = browser.new_page(viewport={"width": 820, "height": 640})
         page.goto(url)
-        page.wait_for_selector("body[data-ready='1']", timeout=20000)
+        page.wait_for_selector("body[data-ready='1']", timeout=60000)
         page.evaluate("(a) => pepper.load(a)", data)
         for _ in range(runs):
             results.append(page.evaluate("""async () => {
@@ -143,7 +144,8 @@ def bench_browser(runs: int) -> None:
                 pepper.events.addEventListener('start', () => { t0 = performance.now(); }, { once: true });
                 pepper.events.addEventListener('end', () => { t1 = performance.now(); }, { once: true });
                 const r = await pepper.play();
-                return { elapsed: (t1 - t0) / 1000, fps: r.renderRate, frames: r.framesRendered };
+                const s = await pepper.renderStats();
+                return { elapsed: (t1 - t0) / 1000, fps: s.frames / s.seconds, frames: s.frames };
             }"""))
         browser.close()
     server.shutdown()

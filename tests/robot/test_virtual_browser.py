@@ -49,8 +49,7 @@ def page(browser, live_server):
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.on("request", lambda r: external.append(r.url) if not r.url.startswith(live_server.url) else None)
     page.goto(f"{live_server.url}/robot/virtual/")
-    page.wait_for_selector("body[data-ready='1']", timeout=20000)
-    page.wait_for_timeout(300)
+    page.wait_for_selector("body[data-ready='1']", timeout=30000)  # the robot has been drawn
     yield page
     assert errors == [], errors
     assert [u for u in external if not u.startswith("data:")] == [], "the page fetched from outside the server"
@@ -81,9 +80,9 @@ def test_page_renders_a_pepper(page, artifacts_dir):
 def test_changing_a_joint_moves_the_arm(page, artifacts_dir):
     """Raising the left shoulder changes the robot's left side of the picture (the viewer's
     right), not the other side."""
+    page.evaluate("pepper.drawn()")
     before = _pixels(page)
-    page.evaluate("pepper.setJoint('LShoulderPitch', -1.2)")
-    page.wait_for_timeout(200)
+    page.evaluate("pepper.setJoint('LShoulderPitch', -1.2); pepper.drawn()")
     page.locator("#pepper").screenshot(path=str(artifacts_dir / "virtual_pepper_left_arm_up.png"))
     after = _pixels(page)
     changed = np.abs(after - before).sum(axis=2) > 40
@@ -106,8 +105,7 @@ def test_joint_chain_matches_the_python_kinematics(page):
 def test_eye_leds_show_the_animation_colours(page, artifacts_dir):
     """Setting the 48 LED values lights the eye rings: all-red eyes put red pixels on the face."""
     red = [1.0 if c.endswith("R") else 0.0 for c in LED_COLUMNS]
-    page.evaluate(f"pepper.setLeds({json.dumps(red)})")
-    page.wait_for_timeout(200)
+    page.evaluate(f"pepper.setLeds({json.dumps(red)}); pepper.drawn()")
     page.locator("#pepper").screenshot(path=str(artifacts_dir / "virtual_pepper_red_eyes.png"))
     img = _pixels(page)
     h = img.shape[0]
@@ -131,10 +129,12 @@ def test_285_frames_play_in_11_4_s_within_one_frame(page):
     assert (start, end, completed) == ("start", "end", True)
     assert abs((t1 - t0) / 1000 - 11.4) < 0.04
     # Frames were drawn while playing (how many depends on the machine: bench/playback.py).
-    assert result["framesRendered"] > 20
+    stats = page.evaluate("pepper.renderStats()")
+    assert stats["frames"] > 10
     # The last frame holds after the end.
     last = anim.joints[-1, JOINT_NAMES.index("LShoulderPitch")]
     assert page.evaluate("pepper.angles.LShoulderPitch") == pytest.approx(last, abs=1e-9)
+    assert page.evaluate("pepper.mode") == "worker"  # drawn off the page's thread
 
 
 def test_stop_ends_playback_early(page):

@@ -9,67 +9,89 @@
 //   pepper.events.addEventListener("start" | "end", e => e.detail);
 //   pepper.setJoint(name, radians); pepper.setLeds(array48); pepper.stop();
 //
-// Frames: URDF coordinates inside the robot (x forward, y robot's left, z up, metres); one
-// rotation maps them onto three.js's y-up world. Nothing is fetched from outside the server.
-import * as THREE from "./vendor/three/three.module.js";
-import { CHAIN, FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT } from "./pepper_model.js";
-
-const FLOOR = "base_footprint";
-const ROOT = "torso";
-const WHITE = 0xf5f5f3;
-const LIGHT_GREY = 0xc9ccd0;
-const DARK_GREY = 0x3a3d42;
-const BLACK = 0x0b0c0e;
-
-// The participant's view in the lab: seated eye height 1.2 m, robot 2.5 m in front.
-const PARTICIPANT_EYE = { distance: 2.5, height: 1.2 };
-const LOOK_AT_HEIGHT = 0.62; // middle of Pepper's 1.2 m height
+// The page keeps the clock: the start and end events, and the promise of play(), come from
+// timers on the page. Drawing happens in a worker on an OffscreenCanvas where the browser has one
+// (pepper_worker.js), so a slow display never delays them; otherwise on the page. Nothing is
+// fetched from outside the server.
+import { Stage, PepperBody, epochNow, ledIndex, poseAt, PARTICIPANT_EYE } from "./pepper_body.js";
+import { FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT } from "./pepper_model.js";
 
 export class VirtualPepper {
-  /** @param {HTMLElement} container @param {{view?: "participant"|"free", background?: number}} options */
+  /** @param {HTMLElement} container
+   *  @param {{view?: "participant"|"free", background?: number, worker?: boolean}} options */
   constructor(container, options = {}) {
     this.container = container;
-    this.view = options.view || "participant";
+    this.view = options.view === "free" ? "free" : "participant";
     this.events = new EventTarget();
-    this.angles = Object.assign({}, STAND_INIT);
-    this.leds = new Float32Array(LED_COLUMNS.length);
+    this._angles = Object.assign({}, STAND_INIT);
+    this._leds = new Float32Array(LED_COLUMNS.length);
     this.animation = null;
-    this.stats = { framesRendered: 0, lastPlay: null };
     this._playing = null;
-    this._dirty = true;
-
-    const width = container.clientWidth || 640;
-    const height = container.clientHeight || 480;
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: false });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-    this.renderer.setSize(width, height);
-    this.renderer.outputColorSpace = THREE.SRGBColorSpace;
-    this.renderer.domElement.classList.add("virtual-pepper-canvas");
-    container.appendChild(this.renderer.domElement);
-
-    this.scene = new THREE.Scene();
-    this.scene.background = new THREE.Color(options.background ?? 0xdfe4ea);
-    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8f99, 2.2));
-    const key = new THREE.DirectionalLight(0xffffff, 1.6);
-    key.position.set(2.0, 3.0, 1.5);
-    this.scene.add(key);
-    const fill = new THREE.DirectionalLight(0xffffff, 0.6);
-    fill.position.set(-1.5, 1.5, -2.0);
-    this.scene.add(fill);
-
-    this.camera = new THREE.PerspectiveCamera(32, width / height, 0.05, 50);
     this._orbit = { azimuth: 0, elevation: 0.2, distance: PARTICIPANT_EYE.distance };
-    this._placeCamera();
+    this._kinematics = new PepperBody({ shapes: false }); // the chain, for linkPosition()
+    this._version = 0;       // counts changes sent to the renderer
+    this._drawnVersion = -1; // the last change the renderer has drawn
+    this._waiters = [];
+
+    const canvas = document.createElement("canvas");
+    canvas.className = "virtual-pepper-canvas";
+    container.appendChild(canvas);
+    this.canvas = canvas;
+    const size = this._size();
+    const stageOptions = { width: size[0], height: size[1], pixelRatio: window.devicePixelRatio || 1,
+      background: options.background ?? 0xdfe4ea, view: this.view };
+    const useWorker = options.worker !== false && typeof canvas.transferControlToOffscreen === "function";
+    if (useWorker) {
+      const offscreen = canvas.transferControlToOffscreen();
+      this._worker = new Worker(new URL("./pepper_worker.js", import.meta.url), { type: "module" });
+      this._replies = new Map();
+      this._worker.onmessage = ({ data }) => {
+        if (data.type === "drawn") { this._onDrawn(data.version); return; }
+        const r = this._replies.get(data.id);
+        if (r) { this._replies.delete(data.id); r(data.stats); }
+      };
+      this._worker.onerror = (e) => console.error("virtual Pepper worker:", e.message);
+      this._send({ type: "init", canvas: offscreen, options: stageOptions,
+        angles: this._angles, leds: this._leds }, [offscreen]);
+    } else {
+      this._stage = new Stage(canvas, stageOptions);
+      this._stage.setPose(this._angles, this._leds);
+      const frame = () => {
+        const version = this._version;
+        if (this._stage.tick(epochNow())) this._onDrawn(version);
+        this._raf = requestAnimationFrame(frame);
+      };
+      this._raf = requestAnimationFrame(frame);
+    }
+    this.mode = useWorker ? "worker" : "page";
     if (this.view === "free") this._enableOrbit();
-
-    this._buildFloor();
-    this._buildRobot();
-    this._applyPosture();
-
     this._resizeObserver = new ResizeObserver(() => this.resize());
     this._resizeObserver.observe(container);
-    this._loop = this._loop.bind(this);
-    this._raf = requestAnimationFrame(this._loop);
+    /** Resolves once the robot is first drawn (the worker compiles its shaders first). */
+    this.ready = this.drawn();
+  }
+
+  /** Resolves when every change made so far (pose, LEDs, camera, size) has been drawn. */
+  drawn() {
+    const version = this._version;
+    return new Promise((resolve) => {
+      if (this._drawnVersion >= version) resolve();
+      else this._waiters.push([version, resolve]);
+    });
+  }
+
+  _onDrawn(version) {
+    this._drawnVersion = Math.max(this._drawnVersion, version);
+    const due = this._waiters.filter(([v]) => v <= this._drawnVersion);
+    this._waiters = this._waiters.filter(([v]) => v > this._drawnVersion);
+    // Two display frames later the page shows what was drawn.
+    const later = (f) => requestAnimationFrame(() => requestAnimationFrame(f));
+    for (const [, resolve] of due) later(resolve);
+  }
+
+  _send(message, transfer) {
+    message.version = ++this._version;
+    this._worker.postMessage(message, transfer || []);
   }
 
   // --- public API -------------------------------------------------------------------------
@@ -77,62 +99,70 @@ export class VirtualPepper {
   /** Load an animation (object or JSON text) and show its first frame. */
   load(animationJson) {
     const data = typeof animationJson === "string" ? JSON.parse(animationJson) : animationJson;
+    const where = `animation ${data && data.id !== undefined ? data.id : "?"}`;
     for (const key of ["fps", "joint_names", "frames", "led_names", "led_frames"]) {
-      if (!(key in data)) throw new Error(`animation ${data.id ?? "?"}: missing key "${key}"`);
+      if (!(key in data)) throw new Error(`${where}: missing key "${key}"`);
     }
-    if (!data.frames.length) throw new Error(`animation ${data.id ?? "?"}: no frames`);
+    if (!data.frames.length) throw new Error(`${where}: no frames`);
     if (data.frames.length !== data.led_frames.length) {
-      throw new Error(`animation ${data.id ?? "?"}: ${data.frames.length} joint frames but ${data.led_frames.length} LED frames`);
+      throw new Error(`${where}: ${data.frames.length} joint frames but ${data.led_frames.length} LED frames`);
     }
+    if (!(Number(data.fps) > 0)) throw new Error(`${where}: fps must be positive, got ${data.fps}`);
     // Columns are looked up by name, so any order of joint_names / led_names plays correctly.
     const jointIndex = JOINT_NAMES.map((n) => data.joint_names.indexOf(n));
-    const ledIndex = LED_COLUMNS.map((n) => data.led_names.indexOf(n));
-    const missing = JOINT_NAMES.filter((_, i) => jointIndex[i] < 0).concat(LED_COLUMNS.filter((_, i) => ledIndex[i] < 0));
-    if (missing.length) throw new Error(`animation ${data.id ?? "?"}: missing columns ${missing.join(", ")}`);
+    const ledIdx = LED_COLUMNS.map((n) => data.led_names.indexOf(n));
+    const missing = JOINT_NAMES.filter((_, i) => jointIndex[i] < 0).concat(LED_COLUMNS.filter((_, i) => ledIdx[i] < 0));
+    if (missing.length) throw new Error(`${where}: missing columns ${missing.join(", ")}`);
     const n = data.frames.length;
     const joints = new Float64Array(n * JOINT_NAMES.length);
     const leds = new Float32Array(n * LED_COLUMNS.length);
     for (let f = 0; f < n; f++) {
       for (let j = 0; j < JOINT_NAMES.length; j++) joints[f * JOINT_NAMES.length + j] = data.frames[f][jointIndex[j]];
-      for (let l = 0; l < LED_COLUMNS.length; l++) leds[f * LED_COLUMNS.length + l] = data.led_frames[f][ledIndex[l]];
+      for (let l = 0; l < LED_COLUMNS.length; l++) leds[f * LED_COLUMNS.length + l] = data.led_frames[f][ledIdx[l]];
     }
     this.stop();
-    this.animation = { id: data.id, fps: Number(data.fps), nFrames: n, joints, leds, duration: n / Number(data.fps) };
-    this._showTime(0);
+    const fps = Number(data.fps);
+    this.animation = { id: data.id, fps, nFrames: n, joints, leds, duration: n / fps };
+    poseAt(this.animation, 0, this._angles, this._leds);
+    this._pushPose();
     return this.animation;
   }
 
-  /** Play the loaded animation; resolves at its end (or on stop) with a summary. */
+  /** Play the loaded animation; resolves at its end (or on stop) with
+   * {id, completed, elapsed, duration}. */
   play() {
     if (!this.animation) return Promise.reject(new Error("VirtualPepper.play: no animation loaded"));
     this.stop();
     const anim = this.animation;
     return new Promise((resolve) => {
-      const t0 = performance.now();
-      this._playing = { anim, t0, resolve, frames: 0, timer: null };
-      this._adapt = null;
-      this._showTime(0);
-      this.events.dispatchEvent(new CustomEvent("start", { detail: { id: anim.id, duration: anim.duration, startedAt: t0 } }));
+      const t0 = epochNow();
+      this._playing = { anim, t0, resolve, timer: null };
+      if (this._worker) this._worker.postMessage({ type: "play", anim, t0 });
+      else this._stage.play(anim, t0);
+      this.events.dispatchEvent(new CustomEvent("start", { detail: { id: anim.id, duration: anim.duration } }));
       this._scheduleEnd();
     });
   }
 
   /** Stop playing; the pending play() resolves with completed = false. */
   stop() {
-    if (this._playing) this._finish(false);
+    if (!this._playing) return;
+    this._syncPose();
+    this._finish(false);
+    if (this._worker) this._send({ type: "stop", angles: this._angles, leds: this._leds });
+    else { this._version++; this._stage.stop(this._angles, this._leds); }
   }
 
   /** Set one joint (radians; hands: opening fraction 0..1), clamped to the NAOqi limits. */
   setJoint(name, radians) {
-    if (!(name in JOINT_LIMITS)) throw new Error(`VirtualPepper.setJoint: unknown joint "${name}"`);
-    const [lo, hi] = JOINT_LIMITS[name];
-    this.angles[name] = Math.min(hi, Math.max(lo, Number(radians)));
-    this._dirty = true;
+    this._setJoint(name, radians);
+    this._pushPose();
   }
 
   /** Set several joints at once from {name: radians}. */
   setPosture(posture) {
-    for (const [name, value] of Object.entries(posture)) this.setJoint(name, value);
+    for (const [name, value] of Object.entries(posture)) this._setJoint(name, value);
+    this._pushPose();
   }
 
   /** Set the 48 eye-LED values (LED_COLUMNS order, each in [0, 1]). */
@@ -140,76 +170,95 @@ export class VirtualPepper {
     if (!values || values.length !== LED_COLUMNS.length) {
       throw new Error(`VirtualPepper.setLeds: expected ${LED_COLUMNS.length} values, got ${values ? values.length : values}`);
     }
-    for (let i = 0; i < values.length; i++) this.leds[i] = Math.min(1, Math.max(0, Number(values[i])));
-    this._dirty = true;
+    for (let i = 0; i < values.length; i++) this._leds[i] = Math.min(1, Math.max(0, Number(values[i])));
+    this._pushPose();
   }
 
-  /** The RGB colour (0..1 each) of LED k (0..7) of eye "R" or "L", as currently shown. */
+  /** The current joint angles {name: radians} (during a play: at this moment of it). */
+  get angles() {
+    this._syncPose();
+    return Object.assign({}, this._angles);
+  }
+
+  /** The RGB colour (0..1 each) of LED k (0..7) of eye "R" or "L", as shown now. */
   ledColour(eye, k) {
-    const base = (k * 2 + (eye === "R" ? 0 : 1)) * 3;
-    return [this.leds[base], this.leds[base + 1], this.leds[base + 2]];
+    this._syncPose();
+    const base = ledIndex(eye, k);
+    return [this._leds[base], this._leds[base + 1], this._leds[base + 2]];
+  }
+
+  /** Position [x, y, z] (metres) of a link of the kinematic chain in the floor frame of the URDF
+   * (x forward, y to the robot's left, z up), for the current pose. */
+  linkPosition(name) {
+    this._syncPose();
+    this._kinematics.apply(this._angles, this._leds);
+    return this._kinematics.linkPosition(name);
+  }
+
+  /** Frames drawn in the last (or current) play and its seconds: {frames, seconds}. */
+  renderStats() {
+    if (!this._worker) return Promise.resolve(this._stage.stats());
+    return new Promise((resolve) => {
+      const id = Math.random().toString(36).slice(2);
+      this._replies.set(id, resolve);
+      this._worker.postMessage({ type: "stats", id });
+    });
   }
 
   /** Switch between the participant's fixed view and the experimenter's free (orbit) view. */
   setView(view) {
     this.view = view === "free" ? "free" : "participant";
     if (this.view === "free" && !this._orbitEnabled) this._enableOrbit();
-    this._placeCamera();
-  }
-
-  /** Position [x, y, z] (metres) of a link of the kinematic chain in the floor frame of the URDF
-   * (x forward, y to the robot's left, z up), as drawn now. */
-  linkPosition(name) {
-    if (!this.links[name]) throw new Error(`VirtualPepper.linkPosition: unknown link "${name}"`);
-    this._applyPosture();
-    this.scene.updateMatrixWorld(true);
-    const p = new THREE.Vector3().setFromMatrixPosition(this.links[name].matrixWorld);
-    return [p.x, -p.z, p.y]; // three.js world (y up) -> URDF floor frame (z up)
+    this._pushCamera();
   }
 
   resize() {
-    const w = this.container.clientWidth, h = this.container.clientHeight;
-    if (!w || !h) return;
-    this.renderer.setSize(w, h);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this._dirty = true;
+    const [w, h] = this._size();
+    if (this._worker) this._send({ type: "size", width: w, height: h });
+    else { this._version++; this._stage.setSize(w, h); }
   }
 
   dispose() {
     this.stop();
-    cancelAnimationFrame(this._raf);
     this._resizeObserver.disconnect();
-    this.renderer.dispose();
-    this.renderer.domElement.remove();
+    if (this._worker) this._worker.terminate();
+    else { cancelAnimationFrame(this._raf); this._stage.renderer.dispose(); }
+    this.canvas.remove();
   }
 
-  // --- playback on a time base -------------------------------------------------------------
+  // --- internals ---------------------------------------------------------------------------
 
-  /** Pose for time t (seconds from the animation's start): frame i is shown at i / fps,
-   * linearly interpolated towards frame i + 1; the last frame holds until n / fps. */
-  _showTime(t) {
-    const a = this.animation;
-    const x = Math.max(0, Math.min(t * a.fps, a.nFrames - 1));
-    const i = Math.floor(x);
-    const j = Math.min(i + 1, a.nFrames - 1);
-    const w = x - i;
-    const nj = JOINT_NAMES.length, nl = LED_COLUMNS.length;
-    for (let k = 0; k < nj; k++) {
-      const v = a.joints[i * nj + k] * (1 - w) + a.joints[j * nj + k] * w;
-      const [lo, hi] = JOINT_LIMITS[JOINT_NAMES[k]];
-      this.angles[JOINT_NAMES[k]] = Math.min(hi, Math.max(lo, v));
-    }
-    for (let k = 0; k < nl; k++) this.leds[k] = a.leds[i * nl + k] * (1 - w) + a.leds[j * nl + k] * w;
-    this._dirty = true;
+  _size() {
+    return [this.container.clientWidth || 640, this.container.clientHeight || 480];
   }
 
-  // The end is decided by the clock, not by counting frames: a timer fires at the nominal end
-  // even when the page renders slowly or requestAnimationFrame is throttled.
+  _setJoint(name, radians) {
+    if (!(name in JOINT_LIMITS)) throw new Error(`VirtualPepper.setJoint: unknown joint "${name}"`);
+    const [lo, hi] = JOINT_LIMITS[name];
+    this._angles[name] = Math.min(hi, Math.max(lo, Number(radians)));
+  }
+
+  // During a play the pose is a function of time; the page computes it when asked.
+  _syncPose() {
+    const p = this._playing;
+    if (p) poseAt(p.anim, Math.min((epochNow() - p.t0) / 1000, p.anim.duration), this._angles, this._leds);
+  }
+
+  _pushPose() {
+    if (this._worker) this._send({ type: "pose", angles: this._angles, leds: this._leds });
+    else { this._version++; this._stage.setPose(this._angles, this._leds); }
+  }
+
+  _pushCamera() {
+    if (this._worker) this._send({ type: "camera", view: this.view, orbit: this._orbit });
+    else { this._version++; this._stage.setCamera(this.view, this._orbit); }
+  }
+
+  // The end is decided by the clock, not by counting frames: a timer fires at the nominal end.
   _scheduleEnd() {
     const p = this._playing;
     if (!p) return;
-    const remaining = p.anim.duration * 1000 - (performance.now() - p.t0);
+    const remaining = p.anim.duration * 1000 - (epochNow() - p.t0);
     if (remaining <= 0) this._finish(true);
     else p.timer = setTimeout(() => this._scheduleEnd(), remaining);
   }
@@ -218,79 +267,17 @@ export class VirtualPepper {
     const p = this._playing;
     this._playing = null;
     clearTimeout(p.timer);
-    const elapsed = (performance.now() - p.t0) / 1000;
-    if (completed) this._showTime(p.anim.duration);
-    const detail = {
-      id: p.anim.id, completed, elapsed, duration: p.anim.duration,
-      framesRendered: p.frames, renderRate: p.frames / Math.max(elapsed, 1e-9),
-    };
-    this.stats.lastPlay = detail;
+    const elapsed = (epochNow() - p.t0) / 1000;
+    if (completed) poseAt(p.anim, p.anim.duration, this._angles, this._leds);
+    const detail = { id: p.anim.id, completed, elapsed, duration: p.anim.duration };
     this.events.dispatchEvent(new CustomEvent("end", { detail }));
     p.resolve(detail);
-    this._dirty = true; // the last frame is drawn on the next display frame, after the end is signalled
-  }
-
-  _loop(now) {
-    this._raf = requestAnimationFrame(this._loop);
-    const p = this._playing;
-    if (p) {
-      const t = (performance.now() - p.t0) / 1000;
-      if (t >= p.anim.duration) { this._finish(true); return; }
-      this._adaptResolution(now);
-      // On a display slower than the animation, skip drawing just before the end so that the
-      // end timer finds the page idle (a draw can wait on the GPU); the end frame follows it.
-      if (p.anim.duration - t < 1.5 * this._adapt.gap / 1000) return;
-      this._showTime(t);
-      p.frames += 1;
-    }
-    if (this._dirty) this._render();
-  }
-
-  // On a slow display (software rendering, an old laptop) frames come late; drawing fewer pixels
-  // keeps the picture moving smoothly. The time base keeps the timing either way.
-  _adaptResolution(now) {
-    const a = this._adapt || (this._adapt = { last: now, gap: 1000 / 60, n: 0 });
-    a.gap = 0.9 * a.gap + 0.1 * (now - a.last);
-    a.last = now;
-    a.n += 1;
-    const ratio = this.renderer.getPixelRatio();
-    if (a.n > 20 && a.gap > 50 && ratio > 0.5) {
-      this.renderer.setPixelRatio(Math.max(0.5, ratio * 0.8));
-      this.renderer.setSize(this.container.clientWidth, this.container.clientHeight);
-      a.n = 0;
-    }
-  }
-
-  _render() {
-    this._applyPosture();
-    this.renderer.render(this.scene, this.camera);
-    this.stats.framesRendered += 1;
-    this._dirty = false;
-  }
-
-  // --- camera ------------------------------------------------------------------------------
-
-  _placeCamera() {
-    // World (three.js) coordinates: y up, the robot faces +x.
-    const o = this._orbit;
-    let eye;
-    if (this.view === "participant") {
-      eye = new THREE.Vector3(PARTICIPANT_EYE.distance, PARTICIPANT_EYE.height, 0);
-    } else {
-      eye = new THREE.Vector3(
-        o.distance * Math.cos(o.elevation) * Math.cos(o.azimuth),
-        LOOK_AT_HEIGHT + o.distance * Math.sin(o.elevation),
-        -o.distance * Math.cos(o.elevation) * Math.sin(o.azimuth));
-    }
-    this.camera.position.copy(eye);
-    this.camera.lookAt(0, LOOK_AT_HEIGHT, 0);
-    this._dirty = true;
   }
 
   // A small hand-written orbit (drag to turn, wheel to zoom) for the experimenter's free view.
   _enableOrbit() {
     this._orbitEnabled = true;
-    const el = this.renderer.domElement;
+    const el = this.canvas;
     let last = null;
     el.addEventListener("pointerdown", (e) => { last = [e.clientX, e.clientY]; el.setPointerCapture(e.pointerId); });
     el.addEventListener("pointerup", () => { last = null; });
@@ -299,208 +286,14 @@ export class VirtualPepper {
       this._orbit.azimuth -= (e.clientX - last[0]) * 0.01;
       this._orbit.elevation = Math.max(-0.3, Math.min(1.4, this._orbit.elevation + (e.clientY - last[1]) * 0.01));
       last = [e.clientX, e.clientY];
-      this._placeCamera();
+      this._pushCamera();
     });
     el.addEventListener("wheel", (e) => {
       if (this.view !== "free") return;
       e.preventDefault();
       this._orbit.distance = Math.max(0.8, Math.min(6, this._orbit.distance * (1 + Math.sign(e.deltaY) * 0.1)));
-      this._placeCamera();
+      this._pushCamera();
     }, { passive: false });
-  }
-
-  // --- the robot ---------------------------------------------------------------------------
-
-  _buildFloor() {
-    const floor = new THREE.Mesh(new THREE.CircleGeometry(3, 48), new THREE.MeshLambertMaterial({ color: 0xc4c8cc }));
-    floor.rotation.x = -Math.PI / 2;
-    this.scene.add(floor);
-    const shadow = new THREE.Mesh(new THREE.CircleGeometry(0.34, 48),
-      new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.18, depthWrite: false }));
-    shadow.rotation.x = -Math.PI / 2;
-    shadow.position.y = 0.001;
-    this.scene.add(shadow);
-  }
-
-  _buildRobot() {
-    this.robot = new THREE.Group();
-    this.robot.rotation.x = -Math.PI / 2; // URDF z-up -> three.js y-up; the robot faces +x
-    this.scene.add(this.robot);
-
-    this.materials = {
-      white: new THREE.MeshLambertMaterial({ color: WHITE }),
-      grey: new THREE.MeshLambertMaterial({ color: LIGHT_GREY }),
-      dark: new THREE.MeshLambertMaterial({ color: DARK_GREY }),
-      black: new THREE.MeshLambertMaterial({ color: BLACK }),
-      screen: new THREE.MeshLambertMaterial({ color: 0x1a2430, emissive: 0x0c1620 }),
-    };
-
-    // The tree is re-rooted at the floor: joints between the floor and the torso (the legs) are
-    // traversed child -> parent, so their transform is inverted.
-    const parentOf = {};
-    for (const j of CHAIN) parentOf[j.child] = j;
-    const reversed = new Set();
-    for (let link = FLOOR; link !== ROOT; link = parentOf[link].parent) reversed.add(parentOf[link].name);
-
-    this.links = { [FLOOR]: new THREE.Group() };
-    this.robot.add(this.links[FLOOR]);
-    this.jointNodes = [];
-    const pending = [FLOOR];
-    while (pending.length) {
-      const link = pending.shift();
-      for (const j of CHAIN) {
-        let next = null;
-        if (reversed.has(j.name) && j.child === link) next = j.parent;
-        else if (!reversed.has(j.name) && j.parent === link) next = j.child;
-        if (!next || this.links[next]) continue;
-        const node = new THREE.Group();
-        node.matrixAutoUpdate = false;
-        this.links[link].add(node);
-        this.links[next] = node;
-        this.jointNodes.push({ joint: j, node, reversed: reversed.has(j.name) });
-        pending.push(next);
-      }
-    }
-    this._fixed = {};
-    for (const { joint } of this.jointNodes) {
-      const m = new THREE.Matrix4().makeRotationFromEuler(new THREE.Euler(joint.rpy[0], joint.rpy[1], joint.rpy[2], "ZYX"));
-      m.setPosition(joint.xyz[0], joint.xyz[1], joint.xyz[2]);
-      this._fixed[joint.name] = m;
-    }
-    this._buildShapes();
-  }
-
-  _applyPosture() {
-    const rot = new THREE.Matrix4();
-    const axis = new THREE.Vector3();
-    for (const { joint, node, reversed } of this.jointNodes) {
-      const m = node.matrix.copy(this._fixed[joint.name]);
-      if (joint.axis && !joint.name.endsWith("Hand")) {
-        axis.set(joint.axis[0], joint.axis[1], joint.axis[2]);
-        m.multiply(rot.makeRotationAxis(axis, this.angles[joint.name] ?? 0));
-      }
-      if (reversed) m.invert();
-      node.matrixWorldNeedsUpdate = true;
-    }
-    for (const side of ["L", "R"]) {
-      const open = this.angles[`${side}Hand`];
-      const curl = (1 - open) * 1.35; // radians of bend per finger, split over two phalanges
-      for (const f of this.fingers[side]) {
-        f.base.rotation.z = f.sign * curl * 0.55;
-        f.tip.rotation.z = f.sign * curl * 0.45;
-      }
-    }
-    for (let i = 0; i < this.ledMeshes.length; i++) {
-      const c = this.ledMeshes[i];
-      const [r, g, b] = this.ledColour(c.eye, c.k);
-      c.mesh.material.color.setRGB(r, g, b, THREE.SRGBColorSpace);
-    }
-  }
-
-  _mesh(geometry, material, link, position = [0, 0, 0], rotation = [0, 0, 0], scale = [1, 1, 1]) {
-    const mesh = new THREE.Mesh(geometry, material);
-    mesh.position.set(...position);
-    mesh.rotation.set(...rotation);
-    mesh.scale.set(...scale);
-    (typeof link === "string" ? this.links[link] : link).add(mesh);
-    return mesh;
-  }
-
-  _buildShapes() {
-    const M = this.materials;
-    const X = [0, 0, Math.PI / 2]; // cylinders are built along y; this turns them along x
-    const Z = [Math.PI / 2, 0, 0]; // ... and this along z
-
-    // Wheeled base: a flared skirt on the floor, three omni wheels, a dark bumper band.
-    this._mesh(new THREE.CylinderGeometry(0.17, 0.245, 0.24, 40), M.white, "Tibia", [-0.02, 0, -0.214], Z, [1, 1, 0.9]);
-    this._mesh(new THREE.CylinderGeometry(0.247, 0.25, 0.035, 40), M.dark, "Tibia", [-0.02, 0, -0.316], Z, [1, 1, 0.9]);
-    for (const w of ["WheelFL_link", "WheelFR_link", "WheelB_link"]) {
-      this._mesh(new THREE.CylinderGeometry(0.055, 0.055, 0.04, 24), M.dark, w, [-0.01, 0, -0.015], X);
-    }
-    // Shin: from the base up to the knee.
-    this._mesh(new THREE.CylinderGeometry(0.085, 0.15, 0.14, 32), M.white, "Tibia", [-0.01, 0, -0.05], Z);
-    this._mesh(new THREE.SphereGeometry(0.075, 24, 16), M.grey, "Tibia", [0, 0, 0]);
-    // Thigh (Pelvis link): knee to hip.
-    this._mesh(new THREE.CylinderGeometry(0.085, 0.075, 0.27, 32), M.white, "Pelvis", [0, 0, -0.134], Z, [1.1, 1, 1]);
-    this._mesh(new THREE.SphereGeometry(0.085, 24, 16), M.grey, "Hip", [0, 0, 0], [0, 0, 0], [1, 1.1, 0.8]);
-    // Torso: waist to shoulders, wider at the top, with the tablet on the chest.
-    // The torso is turned (lathe) from its profile: radius against height in the torso frame.
-    const profile = [[0.0, -0.2], [0.082, -0.2], [0.088, -0.12], [0.1, -0.04], [0.122, 0.03],
-      [0.132, 0.075], [0.122, 0.115], [0.085, 0.14], [0.0, 0.15]].map(([r, z]) => new THREE.Vector2(r, z));
-    this._mesh(new THREE.LatheGeometry(profile, 40), M.white, "torso", [-0.015, 0, 0], Z, [0.78, 1, 1]);
-    this._mesh(new THREE.CylinderGeometry(0.035, 0.045, 0.06, 20), M.grey, "torso", [-0.035, 0, 0.14], Z);
-    const tablet = new THREE.Group();
-    this.links.Tablet_frame.add(tablet);
-    this._mesh(new THREE.BoxGeometry(0.018, 0.27, 0.185), M.white, tablet, [-0.004, 0, 0]);
-    this._mesh(new THREE.BoxGeometry(0.004, 0.245, 0.155), M.screen, tablet, [0.006, 0, 0]);
-
-    // Head: a slightly flattened sphere, eyes with 8 LEDs on a ring each, mouth, ears, camera.
-    this._mesh(new THREE.CylinderGeometry(0.04, 0.05, 0.06, 20), M.grey, "Head", [-0.01, 0, 0.03], Z);
-    this._mesh(new THREE.SphereGeometry(0.108, 40, 28), M.white, "Head", [0.0, 0, 0.118], [0, 0, 0], [0.98, 1.02, 0.93]);
-    for (const side of [1, -1]) {
-      this._mesh(new THREE.CylinderGeometry(0.038, 0.038, 0.012, 24), M.grey, "Head", [-0.005, side * 0.105, 0.115], [0, 0, 0]);
-    }
-    this._mesh(new THREE.SphereGeometry(0.006, 12, 8), M.black, "CameraTop_frame", [0.004, 0, 0]);
-    this._mesh(new THREE.BoxGeometry(0.006, 0.03, 0.005), M.dark, "Head", [0.1005, 0, 0.067], [0, -0.5, 0]);
-    this.ledMeshes = [];
-    for (const eye of ["R", "L"]) {
-      // Each eye sits on the head's sphere, turned outwards like Pepper's; its local frame has
-      // x towards the robot's left, y up and z forward, so ring angles read as the viewer sees them.
-      const mount = new THREE.Group();
-      mount.position.set(0.0, 0, 0.122);
-      mount.rotation.z = eye === "R" ? -0.36 : 0.36; // the robot's right eye is on its -y side
-      this.links.Head.add(mount);
-      const eyeGroup = new THREE.Group();
-      eyeGroup.position.set(0.1112, 0, 0);
-      eyeGroup.quaternion.setFromRotationMatrix(new THREE.Matrix4().makeBasis(
-        new THREE.Vector3(0, 1, 0), new THREE.Vector3(0, 0, 1), new THREE.Vector3(1, 0, 0)));
-      mount.add(eyeGroup);
-      this._mesh(new THREE.CircleGeometry(0.0265, 32), M.black, eyeGroup, [0, 0, 0.0005]);
-      // LED k covers 45 degrees starting at the top, going round towards the nose for the right
-      // eye and mirrored for the left (the NAOqi diagram numbers both eyes symmetrically).
-      for (let k = 0; k < 8; k++) {
-        const dir = eye === "R" ? -1 : 1;
-        const centre = Math.PI / 2 + dir * k * Math.PI / 4;
-        const geom = new THREE.RingGeometry(0.0155, 0.0255, 6, 1, centre - Math.PI / 8 + 0.04, Math.PI / 4 - 0.08);
-        const mesh = this._mesh(geom, new THREE.MeshBasicMaterial({ color: 0x000000 }), eyeGroup, [0, 0, 0.0012]);
-        this.ledMeshes.push({ eye, k, mesh });
-      }
-    }
-
-    // Arms: shoulder ball, upper arm along x to the elbow, forearm to the wrist, a hand with
-    // three fingers and a thumb that curl as the hand closes.
-    this.fingers = { L: [], R: [] };
-    for (const s of ["L", "R"]) {
-      const side = s === "L" ? 1 : -1;
-      this._mesh(new THREE.SphereGeometry(0.05, 24, 16), M.white, `${s}Shoulder`, [0, -side * 0.005, 0]);
-      this._mesh(new THREE.CylinderGeometry(0.04, 0.036, 0.17, 24), M.white, `${s}Bicep`, [0.095, side * 0.012, 0], X);
-      this._mesh(new THREE.SphereGeometry(0.036, 20, 14), M.grey, `${s}Elbow`, [0, 0, 0]);
-      this._mesh(new THREE.CylinderGeometry(0.034, 0.028, 0.15, 24), M.white, `${s}ForeArm`, [0.075, 0, 0], X);
-      const wrist = this.links[`${s.toLowerCase()}_wrist`];
-      this._mesh(new THREE.CylinderGeometry(0.027, 0.027, 0.02, 20), M.grey, wrist, [0.0, 0, 0], X);
-      // The palm faces the body when WristYaw = 0 (normal along -side * y).
-      this._mesh(new THREE.BoxGeometry(0.065, 0.026, 0.055), M.white, wrist, [0.042, 0, 0], [0, 0, 0], [1, 1, 1]);
-      const curlSign = -side; // fingers curl towards the palm
-      for (const [z, len] of [[-0.019, 0.034], [0, 0.038], [0.019, 0.034]]) {
-        this.fingers[s].push(this._finger(wrist, [0.074, 0, z], len, curlSign));
-      }
-      this.fingers[s].push(this._finger(wrist, [0.035, -side * 0.012, 0.03], 0.03, curlSign, [Math.PI / 2.5 * side, 0, 0]));
-    }
-  }
-
-  _finger(parent, position, length, sign, rotation = [0, 0, 0]) {
-    const M = this.materials;
-    const base = new THREE.Group();
-    base.position.set(...position);
-    base.rotation.set(...rotation);
-    parent.add(base);
-    const seg = length / 2;
-    this._mesh(new THREE.CapsuleGeometry(0.0075, seg, 4, 10), M.white, base, [seg / 2, 0, 0], [0, 0, Math.PI / 2]);
-    const tip = new THREE.Group();
-    tip.position.set(seg, 0, 0);
-    base.add(tip);
-    this._mesh(new THREE.CapsuleGeometry(0.007, seg, 4, 10), M.white, tip, [seg / 2, 0, 0], [0, 0, Math.PI / 2]);
-    return { base, tip, sign };
   }
 }
 
