@@ -26,7 +26,7 @@ from generator.dataset import load_rebl  # noqa: E402
 from generator.loss import cvae_loss  # noqa: E402
 from generator.model import CVAE, CVAEConfig  # noqa: E402
 from generator.split import make_split  # noqa: E402
-from generator.train import evaluate, fit, model_inputs  # noqa: E402
+from generator.train import DEFAULT_THREADS, evaluate, fit, model_inputs  # noqa: E402
 
 PAPER_EPOCHS = 250
 
@@ -62,10 +62,9 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=2, help="alternating baseline/project rounds")
     parser.add_argument("--data", default=os.environ.get("REBL_DATA", str(Path(__file__).resolve().parents[2] / "shared" / "rebl-pepper-data")),
                         help="REBL-Pepper directory")
-    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="threads of the project's loop")
     args = parser.parse_args()
-    if args.threads:
-        torch.set_num_threads(args.threads)
+    default_threads = torch.get_num_threads()
 
     dataset = mirror(load_rebl(args.data))
     x = model_inputs(dataset)
@@ -74,22 +73,38 @@ def main() -> None:
     config = CVAEConfig(epochs=args.epochs)
     print(f"paper's configuration: {len(x_train)} training frames, batch {config.batch_size}, "
           f"Adam lr {config.learning_rate}, beta {config.beta}; {args.epochs} epochs x {args.rounds} rounds; "
-          f"torch {torch.__version__}, {torch.get_num_threads()} threads")
+          f"torch {torch.__version__}; os.cpu_count() {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}")
 
-    times = {"baseline": [], "project": []}
-    for _ in range(args.rounds):
-        t = time.perf_counter()
-        base_losses = baseline(x_train, x_val, config, seed=0)
-        times["baseline"].append((time.perf_counter() - t) / args.epochs)
-        t = time.perf_counter()
-        ours = fit(x_train, x_val, config, seed=0, device="cpu", progress=False)
-        times["project"].append((time.perf_counter() - t) / args.epochs)
+    def run_baseline(threads: int) -> list[float]:
+        torch.set_num_threads(threads)
+        try:
+            return baseline(x_train, x_val, config, seed=0)
+        finally:
+            torch.set_num_threads(default_threads)
 
-    base, ours_s = min(times["baseline"]), min(times["project"])
-    print(f"same maths: epoch-1 training loss baseline {base_losses[0]:.6f}, project {ours.history['train_loss'][0]:.6f}")
-    for name, s in (("baseline (DataLoader loop)", base), ("project (generator.train.fit)", ours_s)):
-        print(f"{name:32s} {s:7.3f} s/epoch   {PAPER_EPOCHS} epochs: {s * PAPER_EPOCHS:7.1f} s")
-    print(f"speed-up (baseline / project, same process): {base / ours_s:.2f}x")
+    runs = {
+        f"baseline, torch default ({default_threads} threads)": lambda: run_baseline(default_threads),
+        "baseline, 1 thread": lambda: run_baseline(1),
+        f"project fit ({args.threads} thread(s))":
+            lambda: fit(x_train, x_val, config, seed=0, device="cpu", progress=False,
+                        threads=args.threads).history["train_loss"],
+    }
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    first_loss: dict[str, float] = {}
+    for _ in range(args.rounds):  # alternate, keep each one's best round (least disturbed by others)
+        for name, run in runs.items():
+            t = time.perf_counter()
+            first_loss[name] = run()[0]
+            times[name].append((time.perf_counter() - t) / args.epochs)
+
+    for name, per_epoch in times.items():
+        s = min(per_epoch)
+        print(f"{name:42s} {s:7.3f} s/epoch   {PAPER_EPOCHS} epochs: {s * PAPER_EPOCHS:7.1f} s   "
+              f"epoch-1 training loss {first_loss[name]:.6f}")
+    names = list(runs)
+    ours = min(times[names[2]])
+    print(f"speed-up vs the straightforward loop (same process): {min(times[names[0]]) / ours:.2f}x; "
+          f"vs the same loop on 1 thread: {min(times[names[1]]) / ours:.2f}x")
 
 
 if __name__ == "__main__":

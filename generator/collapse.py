@@ -27,7 +27,10 @@ class CollapseReport:
         if self.collapsed:
             return (f"POSTERIOR COLLAPSE: every latent dimension's KL is below {self.threshold} nats "
                     f"({dims}); the decoder ignores z, generated animations will not vary")
-        return f"no posterior collapse: {self.active_dims}/{len(self.kl_per_dim)} latent dimensions active (KL {dims} nats)"
+        inactive = [f"LD{i + 1}" for i, k in enumerate(self.kl_per_dim) if k <= self.threshold]
+        note = f"; inactive (collapsed to the prior): {', '.join(inactive)}" if inactive else ""
+        return (f"no posterior collapse: {self.active_dims}/{len(self.kl_per_dim)} latent dimensions "
+                f"active (KL {dims} nats){note}")
 
     def to_dict(self) -> dict:
         return {**asdict(self), "kl_per_dim": list(self.kl_per_dim)}

@@ -64,7 +64,8 @@ def _mlp(sizes: list[int], dropout: float) -> nn.Sequential:
     """Dense -> ReLU -> Dropout for each consecutive pair of sizes."""
     layers: list[nn.Module] = []
     for n_in, n_out in zip(sizes[:-1], sizes[1:]):
-        layers += [nn.Linear(n_in, n_out), nn.ReLU(), nn.Dropout(dropout)]
+        # In-place ReLU: its backward needs only its output, so the Linear output can be reused.
+        layers += [nn.Linear(n_in, n_out), nn.ReLU(inplace=True), nn.Dropout(dropout)]
     return nn.Sequential(*layers)
 
 

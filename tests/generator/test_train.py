@@ -85,3 +85,45 @@ def test_train_cvae_command_errors(tmp_path):
     with pytest.raises(CommandError, match="data_raw.csv|labels_raw.csv"):
         call_command("train_cvae", data=str(tmp_path), out=str(tmp_path / "x.pt"), verbosity=0)
     assert not (tmp_path / "x.pt").exists()
+
+
+def test_partial_collapse_named():
+    """A single latent dimension at the prior is named as inactive, without calling it total collapse."""
+    mu = torch.randn(200, 3)
+    mu[:, 1] = 0.0
+    logvar = torch.full((200, 3), -2.0)
+    logvar[:, 1] = 0.0
+    report = detect_posterior_collapse(mu, logvar)
+    assert not report.collapsed and report.active_dims == 2
+    assert "inactive (collapsed to the prior): LD2" in report.message()
+
+
+def test_fit_is_the_textbook_loop(subset):
+    """fit's fast loop does the maths of the plain DataLoader / nn.Module / torch.optim.Adam loop:
+    same batches in the same order, same initialisation and dropout, same per-epoch losses."""
+    from torch.utils.data import DataLoader, TensorDataset
+
+    from generator.loss import cvae_loss
+    from generator.model import CVAE
+
+    x_train, x_val = subset
+    x_train = x_train[:300]
+    cfg = CVAEConfig(epochs=2)
+    fast = fit(x_train, x_val, cfg, seed=3, progress=False).history["train_loss"]
+    torch.manual_seed(3)
+    model = CVAE(cfg)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
+    loader = DataLoader(TensorDataset(torch.tensor(x_train, dtype=torch.float32)), batch_size=cfg.batch_size,
+                        shuffle=True, generator=torch.Generator().manual_seed(3))
+    plain = []
+    for _ in range(cfg.epochs):
+        total = 0.0
+        for (batch,) in loader:
+            opt.zero_grad()
+            recon, mu, logvar = model(batch)
+            loss, _, _ = cvae_loss(recon, batch, mu, logvar, cfg.beta)
+            loss.backward()
+            opt.step()
+            total += loss.item() * len(batch)
+        plain.append(total / len(x_train))
+    np.testing.assert_allclose(fast, plain, rtol=1e-5)
