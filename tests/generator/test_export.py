@@ -12,7 +12,7 @@ from generator.decode import Generator
 from generator.designed import designed_animations
 from generator.export import ExportError, export_animation, render, resolve_animation
 from generator.xar import read_xar
-from tests.generator.test_library import random_checkpoint
+from tests.generator.untrained_cvae import random_checkpoint
 
 
 @pytest.fixture(scope="module")

@@ -6,26 +6,16 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-import torch
 from django.core.management import CommandError, call_command
 
 from generator.animation import Animation
-from generator.checkpoint import save_checkpoint
 from generator.decode import Generator, file_sha256
 from generator.library import (A_LEVELS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library, index_csv,
                                write_library)
-from generator.model import CVAE, CVAEConfig
-from generator.normalise import FEATURE_NAMES, NAOQI_SCALER
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES
+from tests.generator.untrained_cvae import random_checkpoint
 
 FRAMES = {"low": 285, "medium": 380, "high": 475}
-
-
-def random_checkpoint(path):
-    """An untrained CVAE (seeded Xavier weights) saved as a real checkpoint."""
-    torch.manual_seed(0)
-    meta = {"feature_names": list(FEATURE_NAMES), "normalisation": NAOQI_SCALER.to_dict()}
-    return save_checkpoint(path, CVAE(CVAEConfig()), meta)
 
 
 @pytest.fixture(scope="module")
