@@ -63,11 +63,17 @@
     // so a series plays without a pause.
     let chain = Promise.resolve();
     for (let i = 0; i < nAnimations; i++) chain = chain.then(() => fetchAnimation(i)).catch(() => {});
-    const pepperReady = window.virtualPepperReady.then((VirtualPepper) => {
+    // Play is offered once the robot is on the screen (the player draws its first frame).
+    playButton.disabled = true;
+    setStatus("Loading the robot…");
+    const pepperReady = window.virtualPepperReady.then(async (VirtualPepper) => {
       const pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
       window.studyPepper = pepper;
+      await (pepper.ready || Promise.resolve());
       return pepper;
     });
+    pepperReady.then(() => { playButton.disabled = false; setStatus(""); },
+                     (e) => { setStatus("Please wait for the experimenter.", "failed"); console.error(e); });
     return async function playOne(i) {
       const [pepper, animation] = await Promise.all([pepperReady, fetchAnimation(i)]);
       pepper.load(animation);
