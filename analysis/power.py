@@ -26,7 +26,7 @@ from analysis.hypotheses import H1, H2
 from analysis.pipeline import run_vad
 from analysis.posthoc import paired_t_matrix
 from analysis.simulate import PAPER_N, SimulationConfig, fit_components, simulate_ratings
-from analysis.tables import Table, fmt_num
+from analysis.tables import Table
 
 SCHEMA_VERSION = "power/1"
 TARGET_POWER = 0.8
@@ -194,7 +194,7 @@ def power_table(result: dict) -> Table:
         label = f"{c['lower']} < {c['higher']}"
         rows.append([c["hypothesis"], c["dv"], c["factor"], label]
                     + [f"{c['power'][str(n)]:.2f}" for n in ns]
-                    + [fmt_num(c["n_for_80_simulated"], 0) if c["n_for_80_simulated"] else f"> {ns[-1]}",
+                    + [str(math.ceil(c["n_for_80_simulated"])) if c["n_for_80_simulated"] else f"> {ns[-1]}",
                        str(c["n_for_80_paired_t"] or "—")])
         raw.append({"hypothesis": c["hypothesis"], "dv": c["dv"], "factor": c["factor"],
                     "lower": c["lower"], "higher": c["higher"], "paper_t": c["paper_t"],
@@ -215,7 +215,7 @@ def power_figure(result: dict, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     ns = result["participants"]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4.4), sharey=True)
     for ax, name in zip(axes, ("H1", "H2")):
         for c in (c for c in result["contrasts"] if c["hypothesis"] == name):
             p = [c["power"][str(n)] for n in ns]
@@ -227,13 +227,14 @@ def power_figure(result: dict, path: Path) -> Path:
             ax.fill_between(ns, lo, hi, color=line.get_color(), alpha=0.15, linewidth=0)
         ax.axhline(TARGET_POWER, color="0.5", lw=0.8, ls=":")
         ax.axvline(PAPER_N, color="0.7", lw=0.8)
+        ax.text(PAPER_N, 0.02, " the paper's N", fontsize=7, color="0.45")
         ax.set_xscale("log")
         ax.set_xticks(ns, [str(n) for n in ns])
         ax.minorticks_off()
         ax.set_ylim(0, 1.02)
         ax.set_xlabel("participants (N)")
         ax.set_title(f"{name}: {'valence by v_cond' if name == 'H1' else 'arousal by a_cond'}")
-        ax.legend(fontsize=8, loc="lower right", frameon=False)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.17), frameon=False)
         ax.grid(alpha=0.25)
     axes[0].set_ylabel("power (share of studies supporting)")
     fig.tight_layout()

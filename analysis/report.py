@@ -186,7 +186,7 @@ td{padding:.22em .6em;text-align:left;vertical-align:top}
 tbody tr:nth-child(even){background:#f6f6f6}
 p.note{font-size:.8em;font-style:italic;color:#555;margin-top:.3em}
 figure.fig{margin:1.5em 0;text-align:center}figure.fig img{max-width:100%}
-figure.fig.half{display:inline-block;width:48%;margin:1em 1%;vertical-align:top}
+figure.fig.half{display:inline-block;width:47%;margin:1em 1%;vertical-align:top}
 figure.fig figcaption{font-size:.85em;color:#444;text-align:left;margin-top:.3em}
 nav{font-family:sans-serif;font-size:.85em}nav a{margin-right:1em}
 """

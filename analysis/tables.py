@@ -89,7 +89,11 @@ class Table:
         lines = ["\\begin{table}[htbp]", f"\\caption{{{_tex(self.title)}}}", "\\centering",
                  f"\\label{{table:{self.name}}}", f"\\begin{{tabular}}{{{spec}}}", "\\toprule",
                  " & ".join(_tex(h) for h in self.header) + " \\\\", "\\midrule"]
-        lines += [" & ".join(_tex(c) for c in r) + " \\\\" for r in self.rows]
+        grouped = any(r and r[0] == "" for r in self.rows)  # continuation rows: rule between groups
+        for k, r in enumerate(self.rows):
+            if grouped and k > 0 and r and r[0] != "":
+                lines.append("\\midrule")
+            lines.append(" & ".join(_tex(c) for c in r) + " \\\\")
         lines += ["\\bottomrule", "\\end{tabular}"]
         if self.note:
             lines += ["\\vspace{1ex}", "",

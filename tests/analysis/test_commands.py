@@ -94,11 +94,11 @@ def _complete(participant, rng: random.Random) -> None:
 def test_analyze_study_goes_through_the_export(study, tmp_path):
     """analyze --study exports the database study and analyses it: real data, no simulated banner."""
     rng = random.Random(7)
-    for p in create_participants(study, 4):
+    for p in create_participants(study, 3):
         _complete(p, rng)
-    call_command("analyze", "--study", study.name, "--out", str(tmp_path), "--ci", "wald", "--jobs", "1")
+    call_command("analyze", "--study", study.name, "--out", str(tmp_path), "--ci", "wald", "--jobs", "2")
     results = json.loads((tmp_path / "results.json").read_text())
-    assert results["simulated"] is False and results["n_participants"] == 4
+    assert results["simulated"] is False and results["n_participants"] == 3
     assert (tmp_path / "report.md").read_text().startswith("# ")
 
 
