@@ -113,6 +113,12 @@ after the first go through the same views with the test client, to keep the test
         if k == "consent":
             shot(page, artifacts_dir, "consent", taken)
             page.check("input[name=agree]")
+            page.click("button[type=submit]")
+            page.wait_for_selector("main.step-demographics")
+            page.go_back()  # the back button shows the current step, not the answered one
+            page.wait_for_selector("main#step")
+            assert kind(page) == "demographics"
+            continue
         elif k == "demographics":
             page.fill("input[name=age]", "31")
             page.check("input[name=sex][value=X]")
@@ -174,3 +180,53 @@ after the first go through the same views with the test client, to keep the test
     assert not Play.objects.filter(participant=participant, robot="virtual", completed=False).exists()
     assert Play.objects.filter(participant=participant, phase="watch").count() == 8  # 4 series of 2
     assert {"welcome", "consent", "demographics", "watch", "godspeed", "rate-locked", "rate-done", "likert", "debrief"} <= taken
+
+
+class FlakyRobot:
+    """A lab robot whose first play fails and whose next ones take ``seconds``."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds, self.calls = seconds, 0
+
+    def play(self, animation):
+        import time
+
+        from django.utils import timezone
+        from robot import PlaybackReport
+
+        self.calls += 1
+        if self.calls == 1:
+            raise ConnectionError("connection to the robot lost")
+        start = timezone.now()
+        time.sleep(self.seconds)
+        return PlaybackReport(animation.id, "tcp://127.0.0.1:9559", start, timezone.now(), True)
+
+
+def test_lab_robot_trial_shows_playing_failure_and_replay(page, live_server, artifacts_dir, monkeypatch):
+    """With a lab robot the Play button asks the server: the page says the robot is playing, a
+    failure reads "please wait for the experimenter", Play works again and the sliders unlock."""
+    from study import robot_play
+    from study.plan import start_participant
+
+    robot = FlakyRobot(seconds=1.5)
+    monkeypatch.setattr(robot_play, "robot_for", lambda address: robot)
+    create_stimuli(n_frames=8, n_designed=6, longitudes=range(1))
+    study = create_study(name="lab", counts=SMALL, robot_address="tcp://127.0.0.1:9559")
+    participant = start_participant(create_participants(study, 1)[0])
+    run_to(Client(), participant, "rate")
+    page.goto(f"{live_server.url}/p/{participant.code}/")
+    assert page.inner_text(".lab-robot").startswith("Please watch the robot")
+    page.click("#play-button")
+    page.wait_for_selector("#robot-status.failed")
+    assert "wait for the experimenter" in page.inner_text("#robot-status")
+    assert all(s.is_disabled() for s in page.query_selector_all(".slider-input"))
+    shot(page, artifacts_dir, "lab-robot-failure", set())
+    page.click("#play-button")
+    page.wait_for_selector("#robot-status.playing")
+    assert "The robot is playing" in page.inner_text("#robot-status")
+    shot(page, artifacts_dir, "lab-robot-playing", set())
+    page.wait_for_selector("#robot-status.finished", timeout=20000)
+    assert "finished" in page.inner_text("#robot-status")
+    assert all(s.is_enabled() for s in page.query_selector_all(".slider-input"))
+    plays = list(Play.objects.filter(participant=participant, phase="rating").order_by("id"))
+    assert [p.completed for p in plays] == [False, True] and "connection to the robot lost" in plays[0].reason
