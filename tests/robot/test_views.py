@@ -148,3 +148,33 @@ def test_virtual_robot_plays_on_its_clock(tmp_path):
     assert report.completed and report.calls == 0
     assert report.duration == pytest.approx(report.nominal, abs=0.2)
     assert not robot.status().playing
+
+
+def test_fake_pepper_command_serves_naoqi(tmp_path):
+    """`manage.py fake_pepper --listen ... --speed ...` serves a robot that NaoqiRobot plays on."""
+    import socket
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from robot.naoqi import NaoqiRobot
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    root = Path(__file__).resolve().parents[2]
+    proc = subprocess.Popen([sys.executable, "manage.py", "fake_pepper", "--listen", f"tcp://127.0.0.1:{port}",
+                             "--speed", "50"], cwd=root, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        lines = []
+        while not any("fake Pepper listening" in l for l in lines) and len(lines) < 20:
+            lines.append(proc.stdout.readline())  # libqi logs to stdout too
+        assert f"fake Pepper listening on tcp://127.0.0.1:{port}" in lines[-1]
+        robot = NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=5.0)
+        robot.prepare()
+        report = robot.play(wave_animation(100))
+        robot.close()
+        assert report.completed, report.reason
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)

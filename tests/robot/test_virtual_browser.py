@@ -142,3 +142,65 @@ def test_stop_ends_playback_early(page):
     page.evaluate("(a) => pepper.load(a)", wave_animation(100).to_dict())
     result = page.evaluate("async () => { const p = pepper.play(); setTimeout(() => pepper.stop(), 300); return await p; }")
     assert result["completed"] is False and result["elapsed"] < 1.0
+
+
+@pytest.fixture
+def logged_in_page(browser, live_server, django_user_model):
+    """A browser page with an experimenter's session cookie."""
+    from django.conf import settings
+    from django.test import Client
+
+    user = django_user_model.objects.create_user("viewer-exp")
+    client = Client()
+    client.force_login(user)
+    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    host = live_server.url.split("//")[1].split(":")[0]
+    context.add_cookies([{"name": settings.SESSION_COOKIE_NAME, "value": client.cookies[settings.SESSION_COOKIE_NAME].value,
+                          "domain": host, "path": "/"}])
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    yield page
+    assert errors == [], errors
+    context.close()
+
+
+@pytest.mark.django_db(transaction=True)
+def test_viewer_plays_two_animations_side_by_side(logged_in_page, live_server, artifacts_dir):
+    """In the viewer, an experimenter loads a generated animation into A and another into B and
+    plays both together; each ends on its own."""
+    from study.models import Stimulus
+
+    Stimulus.from_animation(wave_animation(20, id="gen_negative_low_LD1_0"), "generated",
+                            v_cond="negative", a_cond="low", axis="LD1").save()
+    Stimulus.from_animation(wave_animation(30, amplitude=1.0, id="gen_positive_high_LD2_3"), "generated",
+                            v_cond="positive", a_cond="high", axis="LD2").save()
+    page = logged_in_page
+    page.goto(f"{live_server.url}/robot/viewer/")
+    page.wait_for_selector("body[data-ready='1']", timeout=30000)
+    page.click("button[data-load='A'][data-animation='gen_negative_low_LD1_0']")
+    page.click("button[data-load='B'][data-animation='gen_positive_high_LD2_3']")
+    page.wait_for_function("document.querySelectorAll('.stage .state')[1].textContent === 'loaded'"
+                           " && document.querySelectorAll('.stage .state')[0].textContent === 'loaded'", timeout=10000)
+    page.evaluate("Promise.all([stages.A.pepper.ready, stages.B.pepper.ready])")
+    page.click("#play-both")
+    page.wait_for_function("[...document.querySelectorAll('.stage .state')].every(s => s.textContent.startsWith('ended'))",
+                           timeout=15000)
+    page.screenshot(path=str(artifacts_dir / "robot_viewer_side_by_side.png"))
+    assert page.locator(".stage .name").all_text_contents() == ["gen_negative_low_LD1_0", "gen_positive_high_LD2_3"]
+
+
+@pytest.mark.django_db(transaction=True)
+def test_twin_view_mirrors_the_fake_pepper(logged_in_page, live_server, fake_pepper, django_user_model):
+    """The twin view shows the posture the lab robot reports: moving the fake Pepper's head
+    turns the virtual one's."""
+    from study.models import Study
+
+    owner = django_user_model.objects.create_user("lab-owner")
+    Study.objects.create(name="lab", owner=owner, robot_address=fake_pepper.endpoint)
+    fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = 0.5
+    page = logged_in_page
+    page.goto(f"{live_server.url}/robot/twin/?robot={fake_pepper.endpoint}")
+    page.wait_for_function("window.pepper && Math.abs(window.pepper.angles.HeadYaw - 0.5) < 1e-6", timeout=15000)
+    fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = -0.3
+    page.wait_for_function("Math.abs(window.pepper.angles.HeadYaw + 0.3) < 1e-6", timeout=10000)
