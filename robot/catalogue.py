@@ -24,11 +24,13 @@ def _stimuli():
     try:
         from django.db import DatabaseError
         from study.models import Stimulus
-
-        Stimulus.objects.exists()  # raises when the table does not exist yet
-        return Stimulus.objects
-    except (ImportError, DatabaseError, Exception):  # no Django, no study app, no migration yet
+    except Exception:  # no Django settings or no study app: plain-Python use of the robot layer
         return None
+    try:
+        Stimulus.objects.exists()  # raises when the table does not exist yet
+    except DatabaseError:
+        return None
+    return Stimulus.objects
 
 
 def _designed() -> list[Animation]:

@@ -113,6 +113,16 @@ def test_eye_leds_show_the_animation_colours(page, artifacts_dir):
     reds = (face[..., 0] > 180) & (face[..., 1] < 80) & (face[..., 2] < 80)
     assert reds.sum() > 40
     assert page.evaluate("pepper.ledColour('L', 3)") == [1, 0, 0]
+    # LED 2 of the right eye (90 degrees on from the top) sits on the nose side: towards the
+    # middle of the picture from the right eye's centre (the right eye is on the viewer's left).
+    w = img.shape[1]
+    right_eye_x = np.nonzero(reds[:, : w // 2])[1].mean()
+    green = [1.0 if c == "R2G" else 0.0 for c in LED_COLUMNS]
+    page.evaluate(f"pepper.setLeds({json.dumps(green)}); pepper.drawn()")
+    face = _pixels(page)[: int(h * 0.3)]
+    greens = (face[..., 1] > 150) & (face[..., 0] < 90) & (face[..., 2] < 90)
+    assert greens.sum() > 5
+    assert np.nonzero(greens)[1].mean() > right_eye_x + 2
 
 
 def test_285_frames_play_in_11_4_s_within_one_frame(page):

@@ -201,8 +201,9 @@ export class PepperBody {
         new THREE.Vector3(0, 1, 0), new THREE.Vector3(0, 0, 1), new THREE.Vector3(1, 0, 0)));
       mount.add(eyeGroup);
       this._mesh(new THREE.CircleGeometry(0.0265, 32), M.black, eyeGroup, [0, 0, 0.0005]);
-      // LED k covers 45 degrees starting at the top, going round towards the nose for the right
-      // eye and mirrored for the left (the NAOqi diagram numbers both eyes symmetrically).
+      // LED k (device .../{45k}Deg) covers 45 degrees: LED 0 at the top, then round towards the
+      // nose (clockwise on the right eye as the viewer sees it, anticlockwise on the left), as
+      // in Aldebaran's face-LED diagram (NAO and Pepper share the numbering).
       for (let k = 0; k < 8; k++) {
         const dir = eye === "R" ? -1 : 1;
         const centre = Math.PI / 2 + dir * k * Math.PI / 4;
