@@ -94,7 +94,7 @@ def joint_transform(joint: Joint, angle: float = 0.0) -> np.ndarray:
     t = np.eye(4)
     t[:3, :3] = rpy_matrix(*joint.rpy)
     t[:3, 3] = joint.xyz
-    if joint.axis is not None:
+    if joint.axis is not None and not joint.name.endswith("Hand"):  # LHand/RHand: an opening, not an angle
         r = np.eye(4)
         r[:3, :3] = axis_angle_matrix(joint.axis, angle)
         t = t @ r
