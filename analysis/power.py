@@ -168,23 +168,30 @@ def _summarise(ns, reps, seed, jobs, config, counts, elapsed) -> dict:
 def unresolved_statement(result: dict) -> str:
     """How many participants the paper's unresolved contrasts need, in one paragraph."""
     parts = []
+    ns = result["participants"]
     for c in result["contrasts"]:
         if not c["paper_unresolved"]:
             continue
         label = f"{c['dv']} {c['lower']} < {c['higher']} ({c['hypothesis']})"
         sim = c["n_for_80_simulated"]
         grid = ", ".join(f"{p:.2f} at N = {n}" for n, p in c["power"].items())
-        sim_txt = (f"about {math.ceil(sim)} participants reach 80 % power in simulation"
-                   if sim is not None else f"80 % power is not reached within N = {max(result['participants'])}")
+        if sim is None:
+            sim_txt = f"80 % power is not reached within N = {ns[-1]}"
+        elif c["power"][str(ns[0])] >= TARGET_POWER:
+            sim_txt = f"80 % power is reached already at the smallest N simulated ({ns[0]})"
+        else:
+            sim_txt = f"about {math.ceil(sim)} participants reach 80 % power in simulation"
         t_only = ", ".join(f"{p:.2f}" for p in c["power_t_test_only"].values())
+        skipped = c["verdicts"][str(ns[-1])].get("not tested", 0) / result["reps"]
         parts.append(f"{label}: power {grid}; {sim_txt}. The Bonferroni t-test alone, without "
                      f"the ANOVA and Shapiro-Wilk gates, has power {t_only} at the same N, and "
                      f"needs {c['n_for_80_paired_t']} participants by the noncentral t "
-                     f"(paper's d_z = {c['paper_dz']:.3f}, alpha = .05/3)")
+                     f"(paper's d_z = {c['paper_dz']:.3f}, alpha = .05/3). At N = {ns[-1]} the "
+                     f"rule skipped this post hoc test in {skipped:.0%} of the studies "
+                     f"(normality rejected at some level), which caps its power below "
+                     f"{1 - skipped:.2f}")
     return ("Under the paper's effect sizes, with the paper's decision rule: " + ". ".join(parts)
-            + ". The rule tests normality at three levels, so even with normal data about "
-            "1 - 0.95^3 = 14 % of studies skip the post hoc tests: the rule's power cannot exceed "
-            f"about 0.86 at any N. ({result['reps']} simulated studies per N, seed {result['seed']}.)")
+            + f". ({result['reps']} simulated studies per N, seed {result['seed']}.)")
 
 
 def power_table(result: dict) -> Table:
