@@ -8,11 +8,13 @@ from datetime import timedelta
 
 import pytest
 from django.core.cache import cache
+from django.db import connection
 from django.test import Client
 from django.utils import timezone
 
 from robot.fake_pepper import FakePepper
 from study import lab_robot, protocol
+from study import robot_play as robot_layer_of_study
 from study.models import Participant, Play, RobotLock
 from study.plan import create_participants
 from study.steps import trial_of
@@ -24,10 +26,14 @@ SPEED = 20.0  # the simulated Pepper's clock runs 20x real time
 
 
 @pytest.fixture(autouse=True)
-def empty_cache():
-    cache.clear()  # robot status is cached per address
+def fresh_state():
+    """No robot status cached and no robot object kept from another test: a port freed by one
+    test's simulated Pepper may be given to the next one's."""
+    cache.clear()
     yield
     cache.clear()
+    for address in list(robot_layer_of_study._robots):
+        robot_layer_of_study.forget_robot(address)
 
 
 @pytest.fixture
@@ -148,6 +154,11 @@ def test_one_animation_at_a_time_per_robot(lab_study):
 def test_concurrent_plays_on_one_robot_play_one_at_a_time(pepper):
     """Two participants pressing play at the same moment on one robot: one plays, the other is
     told the robot is busy; the robot never received overlapping motions."""
+    if connection.vendor == "sqlite" and connection.is_in_memory_db():
+        # SQLite's shared-cache memory database (the test database) locks whole tables and fails
+        # at once instead of waiting; a file database (what the server runs on) waits. The
+        # PostgreSQL pass of bin/test runs this race for real.
+        pytest.skip("needs a database that lets two connections wait on each other")
     create_stimuli(n_frames=100, n_designed=18, longitudes=range(2))  # 4 s: 0.2 s on the fast clock
     study = create_study("lab2", owner_name="alice", robot_address=pepper.endpoint, counts=SMALL)
     a, b = create_participants(study, 2)
@@ -167,6 +178,7 @@ def test_concurrent_plays_on_one_robot_play_one_at_a_time(pepper):
         t.join(30)
     assert sorted(results.values()) == [200, 409]
     assert Play.objects.count() == 1 and Play.objects.get().completed
+    assert len(pepper.calls_to("ALMotion.angleInterpolation")) == 1
 
 
 def test_robot_failure_reaches_the_dashboard_and_the_robot_reconnects(lab_study, pepper):
