@@ -50,6 +50,7 @@ def page(browser, live_server):
     page.on("request", lambda r: external.append(r.url) if not r.url.startswith(live_server.url) else None)
     page.goto(f"{live_server.url}/robot/virtual/")
     page.wait_for_selector("body[data-ready='1']", timeout=30000)  # the robot has been drawn
+    page.evaluate("pepper.drawn()")  # ... and redrawn after any change of the layout
     yield page
     assert errors == [], errors
     assert [u for u in external if not u.startswith("data:")] == [], "the page fetched from outside the server"

@@ -172,12 +172,12 @@ export class PepperBody {
     // The torso is turned (lathe) from its profile: radius against height in the torso frame.
     const profile = [[0.0, -0.2], [0.082, -0.2], [0.088, -0.12], [0.1, -0.04], [0.122, 0.03],
       [0.132, 0.075], [0.122, 0.115], [0.085, 0.14], [0.0, 0.15]].map(([r, z]) => new THREE.Vector2(r, z));
-    this._mesh(new THREE.LatheGeometry(profile, 40), M.white, "torso", [-0.015, 0, 0], Z, [0.78, 1, 1]);
+    this._mesh(new THREE.LatheGeometry(profile, 40), M.white, "torso", [-0.02, 0, 0], Z, [0.72, 1, 1]);
     this._mesh(new THREE.CylinderGeometry(0.035, 0.045, 0.06, 20), M.grey, "torso", [-0.035, 0, 0.14], Z);
     const tablet = new THREE.Group();
     this.links.Tablet_frame.add(tablet);
-    this._mesh(new THREE.BoxGeometry(0.018, 0.27, 0.185), M.white, tablet, [-0.004, 0, 0]);
-    this._mesh(new THREE.BoxGeometry(0.004, 0.245, 0.155), M.screen, tablet, [0.006, 0, 0]);
+    this._mesh(new THREE.BoxGeometry(0.018, 0.27, 0.185), M.white, tablet, [0.006, 0, 0]);
+    this._mesh(new THREE.BoxGeometry(0.004, 0.245, 0.155), M.screen, tablet, [0.0155, 0, 0]);
 
     // Head: a slightly flattened sphere, eyes with 8 LEDs on a ring each, mouth, ears, camera.
     this._mesh(new THREE.CylinderGeometry(0.04, 0.05, 0.06, 20), M.grey, "Head", [-0.01, 0, 0.03], Z);

@@ -38,6 +38,7 @@ export class VirtualPepper {
     container.appendChild(canvas);
     this.canvas = canvas;
     const size = this._size();
+    this._sized = size;
     const stageOptions = { width: size[0], height: size[1], pixelRatio: window.devicePixelRatio || 1,
       background: options.background ?? 0xdfe4ea, view: this.view };
     const useWorker = options.worker !== false && typeof canvas.transferControlToOffscreen === "function";
@@ -214,6 +215,8 @@ export class VirtualPepper {
 
   resize() {
     const [w, h] = this._size();
+    if (this._sized && this._sized[0] === w && this._sized[1] === h) return; // nothing to redraw
+    this._sized = [w, h];
     if (this._worker) this._send({ type: "size", width: w, height: h });
     else { this._version++; this._stage.setSize(w, h); }
   }
