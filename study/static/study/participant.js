@@ -77,12 +77,16 @@
     return async function playOne(i) {
       const [pepper, animation] = await Promise.all([pepperReady, fetchAnimation(i)]);
       pepper.load(animation);
-      const started = await postJson(cfg.playUrl, { event: "start", trial, index: i });
-      if (!started.ok) throw new Error(started.data.error || `HTTP ${started.status}`);
+      // The play is recorded while it runs: no wait between the animations of a series.
+      const startedPromise = postJson(cfg.playUrl, { event: "start", trial, index: i });
       hiddenDuringPlay = document.hidden;
       const result = await pepper.play();
-      await postJson(cfg.playUrl, { event: "end", play: started.data.play, completed: !!result.completed,
-                                    tab_hidden: hiddenDuringPlay, reason: result.completed ? "" : "stopped" });
+      const started = await startedPromise;
+      if (!started.ok) throw new Error(started.data.error || `HTTP ${started.status}`);
+      const ended = postJson(cfg.playUrl, { event: "end", play: started.data.play, completed: !!result.completed,
+                                            tab_hidden: hiddenDuringPlay, reason: result.completed ? "" : "stopped" });
+      // The last play of a series is recorded before the page lets the participant go on.
+      if (i === nAnimations - 1) await ended;
       return { completed: !!result.completed, message: result.completed ? "" : "The animation was interrupted." };
     };
   }
