@@ -133,3 +133,23 @@ def test_completed_participant_only_sees_the_debrief(participant):
     response = client.post(url(participant), {"step": 0, "agree": "on"}, follow=True)
     assert b"Thank you" in response.content
     assert Participant.objects.get(pk=participant.pk).step == participant.step
+
+
+def test_start_without_stimuli_says_the_study_is_not_open(db):
+    """Pressing Start in a study whose stimuli are not imported shows a page saying so (503) and
+    leaves the link unused."""
+    from tests.study.factories import create_study
+
+    participant = create_participants(create_study(name="empty"), 1)[0]
+    response = Client().post(f"/p/{participant.code}/start/")
+    assert response.status_code == 503 and b"not open yet" in response.content
+    participant.refresh_from_db()
+    assert participant.status == "new"
+
+
+def test_heartbeat_reports_the_step_and_marks_the_participant_seen(participant):
+    """The page's heartbeat updates last_seen_at and answers the current step."""
+    Participant.objects.filter(pk=participant.pk).update(last_seen_at=None)
+    response = Client().post(f"/p/{participant.code}/heartbeat/")
+    assert response.json() == {"step": 0, "status": "started"}
+    assert Participant.objects.get(pk=participant.pk).last_seen_at is not None
