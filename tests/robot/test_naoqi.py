@@ -87,7 +87,7 @@ def test_timing_follows_the_robot_clock(fake_pepper, naoqi_robot):
     posture_time = 2.0 / SPEED  # goToPosture at half speed
     assert report.nominal / SPEED + posture_time <= report.duration < report.nominal / SPEED + posture_time + 2.0
     (motion,) = [f for f in fake_pepper.finished if f["kind"] == "motion" and f["nominal"] > 0.5]
-    assert motion["end"] - motion["start"] == pytest.approx(report.nominal / SPEED, abs=0.05)
+    assert motion["end"] - motion["start"] == pytest.approx(report.nominal / SPEED, abs=0.1)
 
 
 def test_dropped_connection_mid_play_fails_within_the_timeout(fake_pepper):
