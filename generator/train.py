@@ -68,10 +68,10 @@ def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None
         device: str = "auto", progress: bool = True, threads: int | None = DEFAULT_THREADS) -> FitResult:
     """Train a fresh CVAE on ``x_train`` (n, 66) in [0, 1], validating on ``x_val`` every epoch.
 
-    The loop keeps the data on the device and draws each epoch's batches from one shuffled
-    index tensor (the very permutation ``DataLoader(shuffle=True, generator=g)`` draws),
-    and uses the fused Adam (one kernel per parameter tensor instead of a dozen): the maths of
-    the plain DataLoader loop with ``torch.optim.Adam``, less Python and memory traffic per step.
+    The loop keeps the data on the device and slices each epoch's batches from one gather by a
+    shuffled index tensor (no per-sample Dataset indexing and collation as in a DataLoader), and
+    uses the multi-tensor (foreach) Adam: the maths of the plain DataLoader loop with
+    ``torch.optim.Adam`` (same batch size, optimiser, loss), less Python per step.
     ``threads``: torch CPU threads while training (``None``: leave torch's setting); the result
     is reproducible for a given seed and thread count.
     """
@@ -90,7 +90,7 @@ def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, 
     dev = resolve_device(device)
     torch.manual_seed(seed)
     model = CVAE(config).to(dev)
-    optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, fused=True)
+    optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, foreach=True)
     batch_order = torch.Generator().manual_seed(seed)
     xt = torch.as_tensor(np.asarray(x_train), dtype=torch.float32, device=dev)
     xv = torch.as_tensor(np.asarray(x_val), dtype=torch.float32, device=dev)
@@ -102,12 +102,7 @@ def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, 
                dynamic_ncols=True, file=sys.stderr)
     for epoch in bar:
         model.train()
-        # Exactly the draws of DataLoader(shuffle=True, generator=batch_order) per epoch, so both
-        # loops see the same batches: the iterator's base seed, the sampler's permutation, and
-        # the sampler's second (empty-sliced) permutation for num_samples % n.
-        torch.empty((), dtype=torch.int64).random_(generator=batch_order)
-        perm = torch.randperm(n, generator=batch_order).to(dev)
-        torch.randperm(n, generator=batch_order)
+        perm = torch.randperm(n, generator=batch_order).to(dev)  # one shuffle per epoch, as RandomSampler
         sums = torch.zeros(3, device=dev)  # sample-weighted loss, recon, KL of the epoch
         for batch in xt[perm].split(config.batch_size):
             recon, mu, logvar = model(batch)

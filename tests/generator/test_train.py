@@ -99,10 +99,8 @@ def test_partial_collapse_named():
 
 
 def test_fit_is_the_textbook_loop(subset):
-    """fit's fast loop does the maths of the plain DataLoader / nn.Module / torch.optim.Adam loop:
-    same batches in the same order, same initialisation and dropout, same per-epoch losses."""
-    from torch.utils.data import DataLoader, TensorDataset
-
+    """fit's fast loop does the maths of the plain nn.Module / torch.optim.Adam loop: with the
+    same seed and the same shuffled batches, the same per-epoch losses."""
     from generator.loss import cvae_loss
     from generator.model import CVAE
 
@@ -113,12 +111,14 @@ def test_fit_is_the_textbook_loop(subset):
     torch.manual_seed(3)
     model = CVAE(cfg)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
-    loader = DataLoader(TensorDataset(torch.tensor(x_train, dtype=torch.float32)), batch_size=cfg.batch_size,
-                        shuffle=True, generator=torch.Generator().manual_seed(3))
+    order = torch.Generator().manual_seed(3)
+    data = torch.tensor(x_train, dtype=torch.float32)
     plain = []
     for _ in range(cfg.epochs):
         total = 0.0
-        for (batch,) in loader:
+        perm = torch.randperm(len(data), generator=order).tolist()  # as RandomSampler draws it
+        for start in range(0, len(data), cfg.batch_size):
+            batch = torch.stack([data[i] for i in perm[start:start + cfg.batch_size]])  # as collation
             opt.zero_grad()
             recon, mu, logvar = model(batch)
             loss, _, _ = cvae_loss(recon, batch, mu, logvar, cfg.beta)
@@ -126,4 +126,4 @@ def test_fit_is_the_textbook_loop(subset):
             opt.step()
             total += loss.item() * len(batch)
         plain.append(total / len(x_train))
-    np.testing.assert_allclose(fast, plain, rtol=1e-5)
+    np.testing.assert_allclose(fast, plain, rtol=1e-6)
