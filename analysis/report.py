@@ -31,7 +31,8 @@ SIMULATED_BANNER = ("SIMULATED DATA: every number below comes from a simulated s
 # Figure captions, as the paper's (keys: figure names from analysis.figures).
 CAPTIONS = {
     "box": "Each participant's mean {dv} rating per level of {iv}: boxes, points, a line per "
-           "participant; brackets show the Bonferroni-adjusted post hoc paired t-tests.",
+           "participant; brackets show the Bonferroni-adjusted post hoc paired t-tests where the "
+           "paper's rule ran them.",
     "qq": "Normal QQ plots of each participant's mean {dv} rating per level of {iv}, with "
           "Shapiro-Wilk's test.",
     "bars_godspeed": "Godspeed {scale}: the percentage of each response for every item and for "
