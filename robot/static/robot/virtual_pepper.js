@@ -16,8 +16,6 @@
 import { Stage, PepperBody, epochNow, ledIndex, poseAt, PARTICIPANT_EYE } from "./pepper_body.js";
 import { FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT } from "./pepper_model.js";
 
-const END_LEAD_MS = 25;
-
 export class VirtualPepper {
   /** @param {HTMLElement} container
    *  @param {{view?: "participant"|"free", background?: number, worker?: boolean}} options */
@@ -259,20 +257,15 @@ export class VirtualPepper {
     else { this._version++; this._stage.setCamera(this.view, this._orbit); }
   }
 
-  // The end is decided by the clock, not by counting frames. A timer wakes the page a little
-  // before the nominal end and the last milliseconds are waited out on the clock, so a timer
-  // that fires late (a busy machine) by up to END_LEAD_MS still ends on time.
+  // The end is decided by the clock, not by counting frames: a timer fires at the nominal end.
+  // (Waking early and spinning to the end was tried: on a busy machine the scheduler preempts a
+  // spinning page, so the plain timer ends closer to time.)
   _scheduleEnd() {
     const p = this._playing;
     if (!p) return;
-    const end = p.t0 + p.anim.duration * 1000;
-    const remaining = end - epochNow();
-    if (remaining > END_LEAD_MS) {
-      p.timer = setTimeout(() => this._scheduleEnd(), remaining - END_LEAD_MS);
-      return;
-    }
-    while (epochNow() < end) { /* at most END_LEAD_MS */ }
-    this._finish(true);
+    const remaining = p.anim.duration * 1000 - (epochNow() - p.t0);
+    if (remaining <= 0) this._finish(true);
+    else p.timer = setTimeout(() => this._scheduleEnd(), remaining);
   }
 
   _finish(completed) {
