@@ -130,12 +130,18 @@ def test_guessing_participant_codes_is_rate_limited_and_logged(caplog, settings)
     real = create_participants(study, 1)[0]
     client = Client(REMOTE_ADDR="203.0.113.7")
     token = _csrf(client)
+    assert client.get(f"/p/{real.code}/").status_code == 200  # the link page, before any guessing
     with caplog.at_level(logging.WARNING, logger="study.security"):
-        for i in range(5):
-            response = client.post(f"/p/guess{i:04d}/visibility/", {"state": "hidden", "csrfmiddlewaretoken": token})
+        for i in range(5):  # guesses on the participant's link page and on the beacon count alike
+            if i % 2:
+                response = client.post(f"/p/guess{i:04d}/visibility/", {"state": "hidden", "csrfmiddlewaretoken": token})
+            else:
+                response = client.get(f"/p/guess{i:04d}/")
             assert response.status_code == 404
-        refused = client.post(f"/p/{real.code}/visibility/", {"state": "hidden", "csrfmiddlewaretoken": token})
-    assert refused.status_code == 429 and refused["Retry-After"]
+        refused = client.get(f"/p/{real.code}/")
+        refused_beacon = client.post(f"/p/{real.code}/visibility/", {"state": "hidden", "csrfmiddlewaretoken": token})
+    assert refused.status_code == 429 and refused["Retry-After"] and real.code.encode() not in refused.content
+    assert refused_beacon.status_code == 429
     misses = [r for r in caplog.records if "unknown code '" in r.getMessage()]
     assert len(misses) == 5 and "203.0.113.7" in misses[0].getMessage() and "guess0000" in misses[0].getMessage()
     assert any("refused 203.0.113.7" in r.getMessage() for r in caplog.records)
