@@ -208,18 +208,21 @@ def setup_study(n: int, checkpoint: str | None) -> tuple[str, list[str]]:
     return study.name, [p.code for p in create_participants(study, n)]
 
 
-def start_server(env: dict, port: int, workers: int | None, threads: int | None) -> subprocess.Popen:
+def start_server(env: dict, port: int, workers: int | None, threads: int | None, log: Path) -> subprocess.Popen:
+    """``bin/serve`` on ``port``; its error log goes to ``log`` (a pipe nobody reads would fill
+    and stall the workers)."""
     env = {**env, "BIND": f"127.0.0.1:{port}", "ACCESS_LOG": "/dev/null"}
     if workers:
         env["WEB_CONCURRENCY"] = str(workers)
     if threads:
         env["THREADS"] = str(threads)
-    server = subprocess.Popen(["bash", str(ROOT / "bin" / "serve")], cwd=ROOT, env=env, start_new_session=True,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with log.open("w") as sink:
+        server = subprocess.Popen(["bash", str(ROOT / "bin" / "serve")], cwd=ROOT, env=env, start_new_session=True,
+                                  stdout=subprocess.DEVNULL, stderr=sink)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         if server.poll() is not None:
-            raise RuntimeError(f"bin/serve exited with {server.returncode}: {server.stderr.read()[-2000:]}")
+            raise RuntimeError(f"bin/serve exited with {server.returncode}: {log.read_text()[-2000:]}")
         try:
             r = requests.get(f"http://127.0.0.1:{port}/experimenter/login/", headers={"X-Forwarded-Proto": "https"}, timeout=2)
             if r.status_code == 200:
@@ -335,7 +338,8 @@ def main(argv: list[str] | None = None) -> int:
         print("setting up the study (migrate, stimuli, participants) ...", flush=True)
         _, codes = setup_study(args.participants, args.checkpoint)
         port = _free_port()
-        server = start_server(env, port, args.workers, args.threads)
+        server_log = scratch / "server.log"
+        server = start_server(env, port, args.workers, args.threads, server_log)
         base = f"http://127.0.0.1:{port}"
         stats = Stats()
         master = random.Random(args.seed)
@@ -364,9 +368,12 @@ def main(argv: list[str] | None = None) -> int:
 
         connections.close_all()
         figures = report(stats, audit(participants), wall, args)
+        logged = [line for line in server_log.read_text().splitlines() if "Traceback" in line or "ERROR" in line]
+        figures["server_errors_logged"] = len(logged)
+        print(f"server error log: {len(logged)} errors/tracebacks" + "".join(f"\n  {line}" for line in logged[:5]))
         if args.json:
             Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
-        ok = figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0
+        ok = figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0 and not logged
         print("target (p99 < 200 ms, no error, none lost or duplicated):",
               "met" if ok and figures["p99_ms"] < 200 else "NOT met")
         return 0 if ok else 1
