@@ -88,6 +88,9 @@ def main() -> None:
         f"project fit ({args.threads} thread(s))":
             lambda: fit(x_train, x_val, config, seed=0, device="cpu", progress=False,
                         threads=args.threads).history["train_loss"],
+        f"project fit --fast ({args.threads} thread(s))":
+            lambda: fit(x_train, x_val, config, seed=0, device="cpu", progress=False,
+                        threads=args.threads, fast=True).history["train_loss"],
     }
     times: dict[str, list[float]] = {name: [] for name in runs}
     first_loss: dict[str, float] = {}
@@ -102,9 +105,11 @@ def main() -> None:
         print(f"{name:42s} {s:7.3f} s/epoch   {PAPER_EPOCHS} epochs: {s * PAPER_EPOCHS:7.1f} s   "
               f"epoch-1 training loss {first_loss[name]:.6f}")
     names = list(runs)
-    ours = min(times[names[2]])
-    print(f"speed-up vs the straightforward loop (same process): {min(times[names[0]]) / ours:.2f}x; "
-          f"vs the same loop on 1 thread: {min(times[names[1]]) / ours:.2f}x")
+    for label, name in (("project fit", names[2]), ("project fit --fast", names[3])):
+        ours = min(times[name])
+        print(f"{label}: speed-up vs the straightforward loop (same process) {min(times[names[0]]) / ours:.2f}x; "
+              f"vs the same loop on 1 thread {min(times[names[1]]) / ours:.2f}x; "
+              f"projected 250 epochs {ours * PAPER_EPOCHS:.0f} s")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from generator.augment import mirror
 from generator.checkpoint import save_checkpoint
 from generator.collapse import CollapseReport, detect_posterior_collapse
 from generator.dataset import ReblDataset, load_rebl
+from generator.fast_dropout import bit_dropout
 from generator.loss import cvae_loss
 from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, NAOQI_SCALER, to_model_input
@@ -65,7 +66,8 @@ def evaluate(model: CVAE, x: torch.Tensor, beta: float) -> tuple[float, float, f
 
 
 def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None, seed: int = 0,
-        device: str = "auto", progress: bool = True, threads: int | None = DEFAULT_THREADS) -> FitResult:
+        device: str = "auto", progress: bool = True, threads: int | None = DEFAULT_THREADS,
+        fast: bool = False) -> FitResult:
     """Train a fresh CVAE on ``x_train`` (n, 66) in [0, 1], validating on ``x_val`` every epoch.
 
     The loop keeps the data on the device and slices each epoch's batches from one gather by a
@@ -74,23 +76,36 @@ def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None
     ``torch.optim.Adam`` (same batch size, optimiser, loss), less Python per step.
     ``threads``: torch CPU threads while training (``None``: leave torch's setting); the result
     is reproducible for a given seed and thread count.
+    ``fast``: the fused Adam kernel and dropout masks from random bits (``generator.fast_dropout``):
+    the same model, batch size, optimiser, loss and mask distribution, another random stream, so
+    the weights differ from the default loop's for the same seed (the committed checkpoint was
+    made with ``fast=False``).
     """
     config = config or CVAEConfig()
     previous_threads = torch.get_num_threads()
     if threads is not None:
         torch.set_num_threads(threads)
     try:
-        return _fit(x_train, x_val, config, seed, device, progress)
+        return _fit(x_train, x_val, config, seed, device, progress, fast)
     finally:
         torch.set_num_threads(previous_threads)
 
 
 def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, device: str,
-         progress: bool) -> FitResult:
+         progress: bool, fast: bool = False) -> FitResult:
     dev = resolve_device(device)
     torch.manual_seed(seed)
     model = CVAE(config).to(dev)
+    if fast:
+        optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, fused=True)
+        with bit_dropout(model):
+            return _loop(model, optimiser, x_train, x_val, config, seed, dev, progress)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, foreach=True)
+    return _loop(model, optimiser, x_train, x_val, config, seed, dev, progress)
+
+
+def _loop(model: CVAE, optimiser: torch.optim.Optimizer, x_train: np.ndarray, x_val: np.ndarray,
+          config: CVAEConfig, seed: int, dev: torch.device, progress: bool) -> FitResult:
     batch_order = torch.Generator().manual_seed(seed)
     xt = torch.as_tensor(np.asarray(x_train), dtype=torch.float32, device=dev)
     xv = torch.as_tensor(np.asarray(x_val), dtype=torch.float32, device=dev)
@@ -140,7 +155,8 @@ def library_versions() -> dict[str, str]:
 def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: int | None = None,
                seed: int = 0, split: str = "frames", device: str = "auto",
                config: CVAEConfig | None = None, mirror_eye_leds: bool = False,
-               progress: bool = True, threads: int | None = DEFAULT_THREADS) -> tuple[CVAE, dict[str, Any]]:
+               progress: bool = True, threads: int | None = DEFAULT_THREADS,
+               fast: bool = False) -> tuple[CVAE, dict[str, Any]]:
     """Load, augment, normalise and split REBL-Pepper, train, and save a checkpoint to ``out``.
 
     Returns the trained model (eval mode) and the checkpoint's ``meta``. Raises
@@ -153,7 +169,7 @@ def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: i
     x = model_inputs(dataset)
     parts: Split = make_split(dataset.ids, split, seed, config.train_fraction)
     result = fit(x[parts.train], x[parts.val], config, seed=seed, device=device, progress=progress,
-                 threads=threads)
+                 threads=threads, fast=fast)
 
     val_animations = sorted(set(dataset.ids[parts.val])) if split == "animation" else None
     meta: dict[str, Any] = {
@@ -168,6 +184,7 @@ def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: i
                   "n_val": int(parts.val.size), "val_animations": val_animations},
         "device": str(resolve_device(device)),
         "threads": threads if threads is not None else torch.get_num_threads(),
+        "fast_loop": fast,
         "history": result.history,
         "final": {k: result.history[k][-1] for k in HISTORY_KEYS},
         "posterior_collapse": result.collapse.to_dict(),

@@ -18,13 +18,15 @@ class Command(BaseCommand):
                             help="frames: the paper's shuffled 80%% split; animation: whole animations")
         parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda")
         parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="torch CPU threads")
+        parser.add_argument("--fast", action="store_true",
+                            help="fused Adam and bit-drawn dropout masks: same maths, another random stream")
         parser.add_argument("--mirror-leds", action="store_true", help="also mirror the eye LEDs (off in the paper)")
 
     def handle(self, *args, **opts):
         try:
             _, meta = train_cvae(opts["data"], opts["out"], epochs=opts["epochs"], seed=opts["seed"],
                                  split=opts["split"], device=opts["device"], threads=opts["threads"],
-                                 mirror_eye_leds=opts["mirror_leds"], progress=opts["verbosity"] > 0)
+                                 mirror_eye_leds=opts["mirror_leds"], fast=opts["fast"], progress=opts["verbosity"] > 0)
         except (DatasetError, ValueError, OSError) as exc:
             raise CommandError(str(exc)) from exc
         final = meta["final"]
