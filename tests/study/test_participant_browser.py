@@ -3,7 +3,6 @@ Pepper: plays, drags sliders, answers, refreshes mid-trial and resumes. A screen
 of view goes to artifacts/ (study-*.png)."""
 from __future__ import annotations
 
-import os
 
 import pytest
 
@@ -16,29 +15,6 @@ from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
 
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
-
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run"]
-
-
-@pytest.fixture(scope="module")
-def browser():
-    """Headless Chromium. Playwright's sync API keeps an asyncio loop on this thread, which
-    Django's async-safety check mistakes for async code; the calls are synchronous."""
-    from playwright.sync_api import sync_playwright
-
-    previous = os.environ.get("DJANGO_ALLOW_ASYNC_UNSAFE")
-    os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = "true"
-    try:
-        with sync_playwright() as p:
-            b = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-            yield b
-            b.close()
-    finally:
-        if previous is None:
-            os.environ.pop("DJANGO_ALLOW_ASYNC_UNSAFE", None)
-        else:
-            os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = previous
 
 
 @pytest.fixture
