@@ -30,7 +30,6 @@ from robot.fake_pepper import FakePepper  # noqa: E402
 from robot.naoqi import NaoqiRobot  # noqa: E402
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT, led_group  # noqa: E402
 from robot.qi_link import Link  # noqa: E402
-from robot.timeline import rgb_int  # noqa: E402
 
 N_FRAMES, FPS = 285, 25.0
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -88,7 +87,7 @@ def bench_fake_pepper(runs: int) -> None:
     link = Link(endpoint).connect()
     base_calls, base_seconds = per_frame_baseline(link, animation)
     link.close()
-    print(f"baseline, the dataset's per-frame player on the same fake:")
+    print("baseline, the dataset's per-frame player on the same fake:")
     print(f"  calls per animation: {base_calls} ({base_calls / calls[0]:.0f}x more)")
     print(f"  duration {base_seconds:.3f} s vs nominal {animation.duration:.3f} s: "
           f"error {1000 * (base_seconds - animation.duration):+.0f} ms")

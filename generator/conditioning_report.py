@@ -190,7 +190,7 @@ def build_report(checkpoint: str | Path | None, data_dir: str | Path) -> Conditi
 def markdown(report: ConditioningReport) -> str:
     """The level table and the reconstruction summary as Markdown."""
     head = ["source", "factor", "level", "n", *(f"{m} ({UNITS[m]})" for m in MEASURES)]
-    lines = [f"# Conditioning report", "", f"Checkpoint SHA-256: `{report.checkpoint_sha256}`", "",
+    lines = ["# Conditioning report", "", f"Checkpoint SHA-256: `{report.checkpoint_sha256}`", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in report.levels.itertuples(index=False):
         lines.append(f"| {r.source} | {r.factor} | {r.level} | {r.n} | " +

@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from generator.animation import Animation
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES, MAX_VELOCITY, STAND_INIT
 from robot.safety import SafetySettings, UnsafeAnimationError, make_safe
 

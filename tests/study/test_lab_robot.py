@@ -214,7 +214,7 @@ def test_dashboard_shows_a_robot_that_stopped_answering_and_its_return(db):
     create_stimuli(n_frames=10, n_designed=18, longitudes=range(2))
     pepper = FakePepper(speed=SPEED)
     endpoint = pepper.serve("tcp://127.0.0.1:0")
-    study = create_study("lab3", owner_name="alice", robot_address=endpoint, counts=SMALL)
+    create_study("lab3", owner_name="alice", robot_address=endpoint, counts=SMALL)
     alice = login_client("alice")
     assert alice.get("/experimenter/lab3/dashboard.json").json()["robot"]["ok"]
     pepper.close()

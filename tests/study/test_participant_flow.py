@@ -9,7 +9,7 @@ from django.test import Client
 
 from study.models import GodspeedAnswer, Participant, Trial
 from study.plan import create_participants
-from tests.study.helpers import advance, answers_for, run_to, url
+from tests.study.helpers import answers_for, run_to, url
 
 pytestmark = pytest.mark.django_db
 
