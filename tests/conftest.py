@@ -50,3 +50,17 @@ def browser():
             os.environ.pop("DJANGO_ALLOW_ASYNC_UNSAFE", None)
         else:
             os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = previous
+
+
+FAKE_PEPPER_SPEED = 20.0  # the fake Pepper's timeline runs 20x faster than real time in tests
+
+
+@pytest.fixture
+def fake_pepper():
+    """A simulated Pepper speaking NAOqi on a free loopback port, at ``FAKE_PEPPER_SPEED``."""
+    from robot.fake_pepper import FakePepper
+
+    pepper = FakePepper(speed=FAKE_PEPPER_SPEED)
+    pepper.serve("tcp://127.0.0.1:0")
+    yield pepper
+    pepper.close()

@@ -1,4 +1,5 @@
-"""Fixtures of the robot tests: a fake Pepper on loopback, and synthetic animations."""
+"""Fixtures of the robot tests: a NAOqi robot on the fake Pepper (``tests/conftest.py``), and
+synthetic animations."""
 from __future__ import annotations
 
 import numpy as np
@@ -6,8 +7,6 @@ import pytest
 
 from generator.animation import Animation
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
-
-SPEED = 20.0  # the fake Pepper's timeline runs 20x faster than real time in tests
 
 
 def wave_animation(n_frames: int = 285, fps: float = 25.0, amplitude: float = 0.6, id: str = "wave") -> Animation:
@@ -27,17 +26,6 @@ def wave_animation(n_frames: int = 285, fps: float = 25.0, amplitude: float = 0.
 @pytest.fixture
 def animation() -> Animation:
     return wave_animation()
-
-
-@pytest.fixture
-def fake_pepper():
-    """A fake Pepper serving on a free loopback port, at :data:`SPEED`."""
-    from robot.fake_pepper import FakePepper
-
-    pepper = FakePepper(speed=SPEED)
-    pepper.serve("tcp://127.0.0.1:0")
-    yield pepper
-    pepper.close()
 
 
 @pytest.fixture

@@ -14,7 +14,9 @@ from robot.pepper import AUTONOMOUS_ABILITIES, JOINT_LIMITS, JOINT_NAMES, LED_CO
 from robot.qi_link import Link
 from robot.timeline import int_rgb
 
-from .conftest import SPEED, wave_animation
+from tests.conftest import FAKE_PEPPER_SPEED as SPEED
+
+from .conftest import wave_animation
 
 
 def _methods(pepper) -> list[str]:

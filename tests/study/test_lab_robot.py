@@ -18,11 +18,11 @@ from study import robot_play as robot_layer_of_study
 from study.models import Participant, Play, RobotLock
 from study.plan import create_participants
 from study.steps import trial_of
+from tests.conftest import FAKE_PEPPER_SPEED as SPEED
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_stimuli, create_study
 
 SMALL = {"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1}
-SPEED = 20.0  # the simulated Pepper's clock runs 20x real time
 
 
 @pytest.fixture(autouse=True)
@@ -37,12 +37,9 @@ def fresh_state():
 
 
 @pytest.fixture
-def pepper():
-    """A simulated Pepper speaking NAOqi on a free loopback port."""
-    robot = FakePepper(speed=SPEED)
-    robot.serve("tcp://127.0.0.1:0")
-    yield robot
-    robot.close()
+def pepper(fake_pepper):
+    """The simulated Pepper of ``tests/conftest.py``, under this module's name."""
+    return fake_pepper
 
 
 @pytest.fixture
