@@ -8,12 +8,13 @@ reparameterisation noise (torch), and the batch order (its own torch generator).
 """
 from __future__ import annotations
 
+import os
 import platform
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import torch
@@ -23,15 +24,17 @@ from generator.augment import mirror
 from generator.checkpoint import save_checkpoint
 from generator.collapse import CollapseReport, detect_posterior_collapse
 from generator.dataset import ReblDataset, load_rebl
-from generator.fast_dropout import bit_dropout
+from generator.fast_step import ManualStep
 from generator.loss import cvae_loss
 from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, NAOQI_SCALER, to_model_input
 from generator.split import Split, make_split
 
-# One thread: these small matrices (batch 64) gain little from a second core, and on a shared
-# machine OpenMP threads waiting for each other make a step up to ten times slower.
+# One thread for the autograd loop: its many small ops gain nothing from a second core, and on a
+# shared machine OpenMP threads waiting for each other make a step up to ten times slower. The
+# fast loop is mostly matrix products, which a second core does speed up (0.65 -> 0.44 s/epoch).
 DEFAULT_THREADS = 1
+FAST_THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 HISTORY_KEYS = ("train_loss", "train_recon", "train_kl", "val_loss", "val_recon", "val_kl")
 
 
@@ -66,7 +69,7 @@ def evaluate(model: CVAE, x: torch.Tensor, beta: float) -> tuple[float, float, f
 
 
 def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None, seed: int = 0,
-        device: str = "auto", progress: bool = True, threads: int | None = DEFAULT_THREADS,
+        device: str = "auto", progress: bool = True, threads: int | None = None,
         fast: bool = False) -> FitResult:
     """Train a fresh CVAE on ``x_train`` (n, 66) in [0, 1], validating on ``x_val`` every epoch.
 
@@ -74,17 +77,17 @@ def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None
     shuffled index tensor (no per-sample Dataset indexing and collation as in a DataLoader), and
     uses the multi-tensor (foreach) Adam: the maths of the plain DataLoader loop with
     ``torch.optim.Adam`` (same batch size, optimiser, loss), less Python per step.
-    ``threads``: torch CPU threads while training (``None``: leave torch's setting); the result
-    is reproducible for a given seed and thread count.
-    ``fast``: the fused Adam kernel and dropout masks from random bits (``generator.fast_dropout``):
-    the same model, batch size, optimiser, loss and mask distribution, another random stream, so
-    the weights differ from the default loop's for the same seed (the committed checkpoint was
-    made with ``fast=False``).
+    ``threads``: torch CPU threads while training (default: ``DEFAULT_THREADS`` for the autograd
+    loop, ``FAST_THREADS``, every core, for the fast one); the result is reproducible for a given
+    seed and thread count.
+    ``fast``: the hand-written step of ``generator.fast_step`` (no autograd, one fused Adam
+    kernel, dropout masks from random bits): the same model, batch size, optimiser, loss and
+    mask distribution, another random stream, so the weights differ from the default loop's for
+    the same seed (the committed checkpoint was made with ``fast=False``).
     """
     config = config or CVAEConfig()
     previous_threads = torch.get_num_threads()
-    if threads is not None:
-        torch.set_num_threads(threads)
+    torch.set_num_threads(threads or (FAST_THREADS if fast else DEFAULT_THREADS))
     try:
         return _fit(x_train, x_val, config, seed, device, progress, fast)
     finally:
@@ -97,15 +100,33 @@ def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, 
     torch.manual_seed(seed)
     model = CVAE(config).to(dev)
     if fast:
-        optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, fused=True)
-        with bit_dropout(model):
-            return _loop(model, optimiser, x_train, x_val, config, seed, dev, progress)
+        manual = ManualStep(model)
+
+        def step(batch: torch.Tensor) -> torch.Tensor:
+            rec, kl = manual.step(batch)
+            return torch.stack((rec + config.beta * kl, rec, kl))
+
+        try:
+            return _loop(model, step, x_train, x_val, config, seed, dev, progress)
+        finally:
+            manual.flat.release()
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, foreach=True)
-    return _loop(model, optimiser, x_train, x_val, config, seed, dev, progress)
+
+    def autograd_step(batch: torch.Tensor) -> torch.Tensor:
+        recon, mu, logvar = model(batch)
+        loss, rec, kl = cvae_loss(recon, batch, mu, logvar, config.beta)
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+        return torch.stack((loss.detach(), rec.detach(), kl.detach()))
+
+    return _loop(model, autograd_step, x_train, x_val, config, seed, dev, progress)
 
 
-def _loop(model: CVAE, optimiser: torch.optim.Optimizer, x_train: np.ndarray, x_val: np.ndarray,
-          config: CVAEConfig, seed: int, dev: torch.device, progress: bool) -> FitResult:
+def _loop(model: CVAE, step: Callable[[torch.Tensor], torch.Tensor], x_train: np.ndarray,
+          x_val: np.ndarray, config: CVAEConfig, seed: int, dev: torch.device, progress: bool) -> FitResult:
+    """Epochs of ``step(batch) -> (loss, reconstruction, KL)`` (which also updates the weights)
+    over shuffled batches, validating after each; the progress bar shows the losses."""
     batch_order = torch.Generator().manual_seed(seed)
     xt = torch.as_tensor(np.asarray(x_train), dtype=torch.float32, device=dev)
     xv = torch.as_tensor(np.asarray(x_val), dtype=torch.float32, device=dev)
@@ -120,12 +141,7 @@ def _loop(model: CVAE, optimiser: torch.optim.Optimizer, x_train: np.ndarray, x_
         perm = torch.randperm(n, generator=batch_order).to(dev)  # one shuffle per epoch, as RandomSampler
         sums = torch.zeros(3, device=dev)  # sample-weighted loss, recon, KL of the epoch
         for batch in xt[perm].split(config.batch_size):
-            recon, mu, logvar = model(batch)
-            loss, rec, kl = cvae_loss(recon, batch, mu, logvar, config.beta)
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
-            sums += torch.stack((loss.detach(), rec.detach(), kl.detach())) * batch.shape[0]
+            sums += step(batch) * batch.shape[0]
         train = (sums / n).tolist()
         val = evaluate(model, xv, config.beta)
         for key, value in zip(HISTORY_KEYS, (*train, *val)):
@@ -155,7 +171,7 @@ def library_versions() -> dict[str, str]:
 def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: int | None = None,
                seed: int = 0, split: str = "frames", device: str = "auto",
                config: CVAEConfig | None = None, mirror_eye_leds: bool = False,
-               progress: bool = True, threads: int | None = DEFAULT_THREADS,
+               progress: bool = True, threads: int | None = None,
                fast: bool = False) -> tuple[CVAE, dict[str, Any]]:
     """Load, augment, normalise and split REBL-Pepper, train, and save a checkpoint to ``out``.
 
@@ -183,7 +199,7 @@ def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: i
         "split": {"kind": split, "train_fraction": config.train_fraction, "n_train": int(parts.train.size),
                   "n_val": int(parts.val.size), "val_animations": val_animations},
         "device": str(resolve_device(device)),
-        "threads": threads if threads is not None else torch.get_num_threads(),
+        "threads": threads or (FAST_THREADS if fast else DEFAULT_THREADS),
         "fast_loop": fast,
         "history": result.history,
         "final": {k: result.history[k][-1] for k in HISTORY_KEYS},

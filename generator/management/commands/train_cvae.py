@@ -3,7 +3,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from generator.dataset import DatasetError
 from generator.split import SPLITS
-from generator.train import DEFAULT_THREADS, train_cvae
+from generator.train import train_cvae
 
 
 class Command(BaseCommand):
@@ -17,9 +17,11 @@ class Command(BaseCommand):
         parser.add_argument("--split", choices=SPLITS, default="frames",
                             help="frames: the paper's shuffled 80%% split; animation: whole animations")
         parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda")
-        parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="torch CPU threads")
+        parser.add_argument("--threads", type=int, default=None,
+                            help="torch CPU threads (default: 1, or every core with --fast)")
         parser.add_argument("--fast", action="store_true",
-                            help="fused Adam and bit-drawn dropout masks: same maths, another random stream")
+                            help="the hand-written training step (generator/fast_step.py): same maths, "
+                                 "another random stream for the dropout masks")
         parser.add_argument("--mirror-leds", action="store_true", help="also mirror the eye LEDs (off in the paper)")
 
     def handle(self, *args, **opts):
