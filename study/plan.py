@@ -9,7 +9,8 @@ and questionnaires"):
 - Practice: ``practice_trials`` generated animations.
 - The generated animations of Part B, practice, A and C never overlap.
 - Which set (designed or generated) comes first in A and in C is balanced across the study's
-  participants by counting: a new participant gets the least used of the four combinations.
+  participants by counting: a new participant gets the least used of the four combinations
+  (counted in ``SetOrderCount`` rows, so simultaneous starts do not queue on one lock).
 
 The draw is ``draw_plan(seed, code, pool, protocol, order)``; it is a pure function, so a stored
 plan can be rebuilt and checked (``rebuild_plan``). ``start_participant`` draws and stores it,
@@ -23,10 +24,11 @@ from collections import Counter
 from dataclasses import dataclass
 
 from django.db import transaction
+from django.db.models import F
 from django.utils import timezone
 
 from study import protocol as proto
-from study.models import Participant, Presentation, Stimulus, Study, Trial
+from study.models import Participant, Presentation, SetOrderCount, Stimulus, Study, Trial
 
 PLAN_VERSION = 1
 ORDERS = [list(p) for p in itertools.permutations(proto.SETS)]  # designed first / generated first
@@ -79,7 +81,7 @@ def check_pool(pool: Pool, protocol: proto.Protocol) -> None:
 
 def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order: dict[str, list[str]]) -> dict:
     """The plan of participant ``code`` in a study seeded ``seed``; ``order``: the set order per
-    Godspeed part (from ``choose_order``). Same arguments, same plan."""
+    Godspeed part (from ``claim_order``). Same arguments, same plan."""
     check_pool(pool, protocol)
     rng = _rng(seed, code)
     designed = rng.sample(pool.designed, 2 * protocol.godspeed_animations)
@@ -106,17 +108,37 @@ def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order:
     }
 
 
-def choose_order(study: Study, code: str) -> dict[str, list[str]]:
+COMBINATIONS = [(a, c) for a in range(len(ORDERS)) for c in range(len(ORDERS))]  # (A order, C order)
+
+
+def order_counts(study: Study) -> dict[tuple[int, int], int]:
+    """Started participants of ``study`` per (A order, C order) combination (``ORDERS`` indexes);
+    makes the study's counter rows on its first start."""
+    rows = SetOrderCount.objects.filter(study=study).values_list("order_a", "order_c", "started")
+    counts = {(a, c): n for a, c, n in rows}
+    if len(counts) < len(COMBINATIONS):
+        SetOrderCount.objects.bulk_create([SetOrderCount(study=study, order_a=a, order_c=c)
+                                           for a, c in COMBINATIONS if (a, c) not in counts], ignore_conflicts=True)
+        counts = {(a, c): n for a, c, n in rows.all()}
+    return counts
+
+
+def claim_order(study: Study, code: str) -> dict[str, list[str]]:
     """The set order for A and C that the fewest started participants of ``study`` have (ties
-    broken by the participant's own seeded draw), so the four combinations stay balanced."""
-    counts = Counter({(0, 0): 0, (0, 1): 0, (1, 0): 0, (1, 1): 0})
-    for plan in study.participants.exclude(status=Participant.Status.NEW).values_list("plan", flat=True):
-        key = (ORDERS.index(plan["order"]["A"]), ORDERS.index(plan["order"]["C"]))
-        counts[key] += 1
-    fewest = min(counts.values())
-    candidates = sorted(k for k, v in counts.items() if v == fewest)
-    a, c = _rng(study.seed, code + "/order").choice(candidates)
-    return {"A": ORDERS[a], "C": ORDERS[c]}
+    broken by the participant's own seeded draw), so the four combinations stay balanced; counts
+    the participant in. Call it in the start's transaction: the count rolls back with the start.
+
+    No study-wide lock: the chosen counter is incremented only if it still holds the count just
+    read (one conditional UPDATE). Counters only grow, so a counter that still holds the least
+    count read is still a least used combination; if another start took it first, read again."""
+    while True:
+        counts = order_counts(study)
+        fewest = min(counts.values())
+        candidates = sorted(k for k, v in counts.items() if v == fewest)
+        a, c = _rng(study.seed, code + "/order").choice(candidates)
+        claimed = SetOrderCount.objects.filter(study=study, order_a=a, order_c=c, started=fewest)
+        if claimed.update(started=F("started") + 1):
+            return {"A": ORDERS[a], "C": ORDERS[c]}
 
 
 def rebuild_plan(participant: Participant, pool: Pool | None = None) -> dict:
@@ -140,15 +162,18 @@ def presentations_of(plan: dict) -> list[tuple[str, str, int, str]]:
 def start_participant(participant: Participant) -> Participant:
     """Draw and store the plan, create the presentations and trials, mark the participant started.
     Idempotent: a participant already started is returned unchanged."""
+    study = Study.objects.get(pk=participant.study_id)
+    pool = Pool.from_database()
     with transaction.atomic():
-        # Lock the study row: participants starting at once are counted one after the other.
-        study = Study.objects.select_for_update().get(pk=participant.study_id)
+        # Lock the participant's row only (a double click on Start waits here and finds it started).
         participant = Participant.objects.select_for_update().get(pk=participant.pk)
         if participant.status != Participant.Status.NEW:
             return participant
-        plan = draw_plan(study.seed, participant.code, Pool.from_database(), study.protocol,
-                         choose_order(study, participant.code))
-        stimuli = {s.animation: s for s in Stimulus.objects.filter(animation__in=[r[3] for r in presentations_of(plan)])}
+        check_pool(pool, study.protocol)  # before a combination is counted
+        plan = draw_plan(study.seed, participant.code, pool, study.protocol, claim_order(study, participant.code))
+        # Ids only: the frames of ~60 animations would be ~20 MB read for nothing (issue 6's load target).
+        stimuli = {s.animation: s for s in Stimulus.objects.only("pk", "animation")
+                   .filter(animation__in=[r[3] for r in presentations_of(plan)])}
         Presentation.objects.bulk_create(
             Presentation(participant=participant, part=part, set=set_, position=pos, stimulus=stimuli[a])
             for part, set_, pos, a in presentations_of(plan)

@@ -1,13 +1,14 @@
 """The study's tables, one small module per concern.
 
-- ``study``: a study and its participants (who, where in the flow, demographics, exclusion).
+- ``study``: a study and its participants (who, where in the flow, demographics, exclusion),
+  and the counters that balance the participants' set orders.
 - ``stimulus``: the animations any participant could be shown, with their provenance.
 - ``trial``: what each participant was shown and answered (presentations, trials, Godspeed answers).
 - ``play``: every play of an animation, and the lock row that lets one robot play one at a time.
 """
 from study.models.play import Play, RobotLock
 from study.models.stimulus import Stimulus
-from study.models.study import Participant, Study
+from study.models.study import Participant, SetOrderCount, Study
 from study.models.trial import GodspeedAnswer, Presentation, Trial
 
-__all__ = ["GodspeedAnswer", "Participant", "Play", "Presentation", "RobotLock", "Stimulus", "Study", "Trial"]
+__all__ = ["GodspeedAnswer", "Participant", "Play", "Presentation", "RobotLock", "SetOrderCount", "Stimulus", "Study", "Trial"]

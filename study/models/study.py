@@ -127,3 +127,21 @@ class Participant(models.Model):
         """The step the participant is on (a dict of study.protocol.Step fields), None before Start."""
         steps = self.steps
         return steps[self.step] if self.status != self.Status.NEW and self.step < len(steps) else None
+
+
+class SetOrderCount(models.Model):
+    """How many started participants of a study have one combination of set orders (which set
+    comes first in Part A, which in Part C; indexes into ``study.plan.ORDERS``). Starts balance
+    the combinations by these counters, each claimed with one conditional UPDATE, so that
+    participants starting at once need not queue on a study-wide lock (``study.plan``)."""
+
+    study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="set_order_counts")
+    order_a = models.PositiveSmallIntegerField()
+    order_c = models.PositiveSmallIntegerField()
+    started = models.PositiveIntegerField(default=0)
+
+    class Meta:
+        constraints = [models.UniqueConstraint(fields=["study", "order_a", "order_c"], name="set_order_count_once")]
+
+    def __str__(self) -> str:
+        return f"{self.study}: A {self.order_a}, C {self.order_c}: {self.started}"

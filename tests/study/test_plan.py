@@ -1,13 +1,16 @@
 """The randomisation plan: its constraints over many participants, rebuilding, balancing."""
 from __future__ import annotations
 
+import threading
 from collections import Counter
 
 import pytest
+from django.db import connection, transaction
 
 from study import protocol
-from study.models import Presentation, Stimulus, Trial
-from study.plan import Pool, PlanError, check_pool, create_participants, draw_plan, rebuild_plan, start_participant
+from study.models import Presentation, SetOrderCount, Stimulus, Study, Trial
+from study.plan import (ORDERS, Pool, PlanError, check_pool, create_participants, draw_plan, order_counts,
+                        rebuild_plan, start_participant)
 from tests.study.factories import create_stimuli, create_study
 
 pytestmark = pytest.mark.django_db
@@ -85,6 +88,84 @@ def test_set_order_is_balanced_by_counting(stimuli):
     combos = Counter((tuple(p["order"]["A"]), tuple(p["order"]["C"])) for p in plans)
     assert sorted(combos.values()) == [2, 2, 2, 2]
     assert Counter(p["order"]["A"][0] for p in plans) == {"designed": 4, "generated": 4}
+
+
+def test_order_counters_count_the_started_participants(stimuli):
+    """Each start counts its (A order, C order) combination in the study's counter rows, which
+    then agree with the stored plans; a second start of the same participant counts nothing."""
+    study = create_study()
+    people = [start_participant(p) for p in create_participants(study, 5)]
+    start_participant(people[0])
+    from_plans = Counter((ORDERS.index(p.plan["order"]["A"]), ORDERS.index(p.plan["order"]["C"])) for p in people)
+    assert order_counts(study) == {k: from_plans.get(k, 0) for k in order_counts(study)}
+    assert SetOrderCount.objects.filter(study=study).count() == 4 and sum(order_counts(study).values()) == 5
+
+
+def test_start_reads_no_animation_frames(stimuli):
+    """Start needs the stimuli's ids only: no query of it reads their frames (issue 6's load target)."""
+    from django.test.utils import CaptureQueriesContext
+
+    participant = create_participants(create_study(), 1)[0]
+    with CaptureQueriesContext(connection) as queries:
+        start_participant(participant)
+    assert len(queries) > 0 and not any("animation_json" in q["sql"] for q in queries)
+
+
+def test_a_refused_start_counts_nothing(stimuli):
+    """A start the pool cannot serve leaves the counters as they were."""
+    study = create_study(counts={"trials_per_cell": 50})
+    with pytest.raises(PlanError):
+        start_participant(create_participants(study, 1)[0])
+    assert sum(SetOrderCount.objects.filter(study=study).values_list("started", flat=True)) == 0
+
+
+@pytest.mark.django_db(transaction=True)
+def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
+    """Eight participants pressing Start at once, while another connection holds the study row
+    locked: every start completes (none waits on the study row) and each of the four
+    combinations is used exactly twice."""
+    if connection.vendor != "postgresql":
+        pytest.skip("threads on the in-memory SQLite test database share one connection; runs on PostgreSQL")
+    study = create_study()
+    people = create_participants(study, 8)
+    locked, release = threading.Event(), threading.Event()
+
+    def hold_study_row():
+        try:
+            with transaction.atomic():
+                Study.objects.select_for_update().get(pk=study.pk)
+                locked.set()
+                release.wait(30)
+        finally:
+            connection.close()
+
+    holder = threading.Thread(target=hold_study_row)
+    holder.start()
+    assert locked.wait(10)
+    barrier, plans, errors = threading.Barrier(len(people)), [], []
+
+    def press(participant):
+        try:
+            barrier.wait()
+            plans.append(start_participant(participant).plan)
+        except Exception as exc:  # reported below
+            errors.append(exc)
+        finally:
+            connection.close()
+
+    threads = [threading.Thread(target=press, args=(p,)) for p in people]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(20)
+    finished = sum(not t.is_alive() for t in threads)
+    release.set()
+    holder.join()
+    for t in threads:
+        t.join()
+    assert finished == len(people) and not errors
+    combos = Counter((tuple(p["order"]["A"]), tuple(p["order"]["C"])) for p in plans)
+    assert sorted(combos.values()) == [2, 2, 2, 2]
 
 
 def test_study_counts_override_the_protocol(stimuli):
