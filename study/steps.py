@@ -40,7 +40,7 @@ def _save_demographics(participant, trial, form, now) -> None:
 
 
 def _check_watched(participant, trial) -> str | None:
-    n = len(trial.stimuli())
+    n = trial.n_stimuli()
     done = set(Play.objects.filter(trial=trial, phase="watch", completed=True).values_list("index", flat=True))
     if not set(range(n)) <= done:
         return "Please watch all the animations to the end before answering the questions."
@@ -104,6 +104,8 @@ def trial_of(participant: Participant, step: dict) -> Trial | None:
     """The trial a step belongs to (None for steps outside trials)."""
     if not HANDLERS[step["kind"]].has_trial:
         return None
-    # Frames deferred: loaded only if a robot plays them (issue 6's load target).
-    return Trial.objects.select_related("stimulus").defer("stimulus__animation_json").get(
-        participant=participant, part=step["part"], set=step["set"], position=step["position"])
+    # Frames deferred: loaded only if a robot plays them (issue 6's load target). Godspeed trials
+    # (watch and godspeed steps) have no stimulus of their own: no join to build.
+    rows = Trial.objects.all() if step["kind"] in ("watch", "godspeed") else (
+        Trial.objects.select_related("stimulus").defer("stimulus__animation_json"))
+    return rows.get(participant=participant, part=step["part"], set=step["set"], position=step["position"])

@@ -53,7 +53,7 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form)
         n = protocol.intro_count(step["part"], counts)
         ctx.update(intro_title=title, intro_paragraphs=[p.format(n=n) for p in paragraphs])
     if trial is not None and step["kind"] in ("watch", "rate", "likert"):
-        ctx["n_animations"] = len(trial.stimuli()) if step["kind"] == "watch" else 1
+        ctx["n_animations"] = trial.n_stimuli() if step["kind"] == "watch" else 1
         ctx["play_phase"] = {"watch": "watch", "rate": "rating", "likert": "likert"}[step["kind"]]
     if step["kind"] == "rate":
         ctx["sliders"] = [{"name": n, "left": l, "right": r, "bound": form[n]} for n, l, r in protocol.SLIDERS]

@@ -35,10 +35,10 @@ def current_trial(participant: Participant, trial_id: int) -> tuple[Trial, str]:
 
 
 def _stimulus(trial: Trial, index: int):
-    stimuli = trial.stimuli()
-    if not 0 <= index < len(stimuli):
+    stimulus = trial.stimulus_at(index)
+    if stimulus is None:
         raise Http404("no such animation in this trial")
-    return stimuli[index]
+    return stimulus
 
 
 @limit_code_guesses
@@ -125,6 +125,10 @@ def _end(participant: Participant, body: dict) -> JsonResponse:
 @require_POST
 def heartbeat(request: HttpRequest, code: str) -> HttpResponse:
     """The open page says it is still there; answers the current step (a stale tab reloads)."""
-    participant = get_participant(code)
-    Participant.objects.filter(pk=participant.pk).update(last_seen_at=timezone.now())
-    return JsonResponse({"step": participant.step, "status": participant.status})
+    # Two small queries: saying the page is there needs neither the plan nor the study.
+    seen = Participant.objects.filter(code=code).values_list("pk", "step", "status").first()
+    if seen is None:
+        raise Http404("no such participant")
+    pk, step, status = seen
+    Participant.objects.filter(pk=pk).update(last_seen_at=timezone.now())
+    return JsonResponse({"step": step, "status": status})

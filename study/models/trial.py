@@ -79,6 +79,23 @@ class Trial(models.Model):
         # The frames load only when used (to_animation): a page needs the ids, not 9 x 300 kB.
         return [p.stimulus for p in rows.select_related("stimulus").defer("stimulus__animation_json").order_by("position")]
 
+    def n_stimuli(self) -> int:
+        """How many animations this trial plays (one query at most, no rows loaded)."""
+        if self.kind == self.Kind.RATING:
+            return 1
+        return Presentation.objects.filter(participant=self.participant_id, part=self.part, set=self.set).count()
+
+    def stimulus_at(self, index: int) -> Stimulus | None:
+        """The ``index``-th (0-based) animation of this trial without its frames, None if there is
+        none: what a play request needs, loaded alone (the load target of issue 6)."""
+        if self.kind == self.Kind.RATING:
+            return self.stimulus if index == 0 else None
+        if index < 0:
+            return None
+        return (Stimulus.objects.defer("animation_json")
+                .filter(presentations__participant=self.participant_id, presentations__part=self.part,
+                        presentations__set=self.set, presentations__position=index + 1).first())
+
 
 class GodspeedAnswer(models.Model):
     """One item of the Godspeed questionnaire after a Godspeed trial (``godspeed.csv``)."""

@@ -8,8 +8,9 @@ import pytest
 from django.core.cache import cache
 from django.test import Client
 
-from study.models import GodspeedAnswer, Participant, Play, Trial
+from study.models import GodspeedAnswer, Participant, Play, Stimulus, Trial
 from study.plan import create_participants, start_participant
+from study.steps import trial_of
 from tests.study.helpers import answers_for, run_to, url
 
 pytestmark = pytest.mark.django_db
@@ -144,6 +145,29 @@ def test_animation_of_the_current_trial_is_served_without_its_provenance(partici
     assert data["id"] == "animation-1" and data["meta"] == {}
     assert trial.stimulus.animation not in json.dumps(data) and len(data["frames"]) == trial.stimulus.n_frames
     assert client.get(f"/p/{participant.code}/trial/{trial.pk}/animation/1.json").status_code == 404
+
+
+def test_a_series_serves_each_of_its_animations_in_order_and_no_other(participant):
+    """On a watch page, animation i is the series' i-th presentation, and a play of it records
+    that stimulus; an index past either end of the series is 404."""
+    client = Client()
+    run_to(client, participant, "watch")
+    participant.refresh_from_db()
+    trial = trial_of(participant, participant.current_step)
+    series = trial.stimuli()
+    assert len(series) == trial.n_stimuli() > 1
+    for i, stimulus in enumerate(series):
+        data = client.get(f"/p/{participant.code}/trial/{trial.pk}/animation/{i}.json").json()
+        assert data["id"] == f"animation-{i + 1}"
+        assert data["frames"] == json.loads(Stimulus.objects.get(pk=stimulus.pk).animation_json)["frames"]
+        start = client.post(f"/p/{participant.code}/play/", json.dumps({"event": "start", "trial": trial.pk, "index": i}),
+                            content_type="application/json")
+        assert Play.objects.get(pk=start.json()["play"]).stimulus_id == stimulus.pk
+    assert client.get(f"/p/{participant.code}/trial/{trial.pk}/animation/{len(series)}.json").status_code == 404
+    for index in (len(series), -1):
+        start = client.post(f"/p/{participant.code}/play/", json.dumps({"event": "start", "trial": trial.pk, "index": index}),
+                            content_type="application/json")
+        assert start.status_code == 404
 
 
 @pytest.mark.parametrize("body, status", [
