@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from django.db.models import Count
+from django.db.models import Count, Max
 from django.utils import timezone
 
 from study import lab_robot, quality
@@ -14,6 +14,16 @@ from study.models import Participant, Study
 # A participant whose page has not been heard from for this long is shown as away (seconds);
 # the participant page sends a heartbeat well within it.
 AWAY_AFTER_S = 60
+
+# What the dashboard hears from a page: page loads and heartbeats (``last_seen_at``) and the
+# page's play reports (the page skips a heartbeat when it has just reported a play).
+LAST_PLAY = {"last_play_started": Max("plays__started_at"), "last_play_ended": Max("plays__ended_at")}
+
+
+def last_heard(participant: Participant, *play_times: datetime | None) -> datetime | None:
+    """The latest of the participant's ``last_seen_at`` and the given play times."""
+    times = [t for t in (participant.last_seen_at, *play_times) if t is not None]
+    return max(times) if times else None
 
 
 def _seconds(start: datetime | None, end: datetime | None) -> float | None:
@@ -34,11 +44,12 @@ def position(participant: Participant) -> dict:
 
 
 def participant_row(participant: Participant, flags: list[quality.Flag], plays: int,
-                    now: datetime | None = None) -> dict:
-    """One line of the dashboard."""
+                    now: datetime | None = None, last_play: tuple[datetime | None, ...] = ()) -> dict:
+    """One line of the dashboard; ``last_play``: the times of the participant's latest play
+    start and end (``LAST_PLAY``)."""
     now = now or timezone.now()
     end = participant.completed_at or (now if participant.started_at else None)
-    seen = participant.last_seen_at
+    seen = last_heard(participant, *last_play)
     return {
         "participant": participant.code,
         "status": participant.status,
@@ -57,9 +68,10 @@ def participant_row(participant: Participant, flags: list[quality.Flag], plays: 
 def study_dashboard(study: Study) -> dict:
     """The whole dashboard of ``study``."""
     now = timezone.now()
-    participants = list(study.participants.annotate(n_plays=Count("plays")).order_by("created_at", "id"))
+    participants = list(study.participants.annotate(n_plays=Count("plays"), **LAST_PLAY).order_by("created_at", "id"))
     flags = quality.study_flags(study)
-    rows = [participant_row(p, flags.get(p.id, []), p.n_plays, now) for p in participants]
+    rows = [participant_row(p, flags.get(p.id, []), p.n_plays, now, (p.last_play_started, p.last_play_ended))
+            for p in participants]
     counts = {s.value: 0 for s in Participant.Status}
     for p in participants:
         counts[p.status] += 1

@@ -3,10 +3,12 @@ participant detail with flags, exclusion with a reason."""
 from __future__ import annotations
 
 import json
+from datetime import timedelta
 
 import pytest
+from django.utils import timezone
 
-from study.models import Participant, Study
+from study.models import Participant, Play, Study, Trial
 from study.plan import create_participants, start_participant
 from tests.study.experimenter_helpers import answered_participant, login_client
 from tests.study.factories import create_stimuli, create_study
@@ -74,6 +76,27 @@ def test_participant_links_in_bulk_with_completion_codes():
     assert client.post("/experimenter/s1/participants/", {"number": "0"}).status_code == 400
     assert client.post("/experimenter/s1/participants/", {"number": "5000"}).status_code == 400
     assert Participant.objects.count() == 25
+
+
+def test_dashboard_hears_a_page_by_its_play_reports(stimuli):
+    """The page skips its heartbeat after a play report, so the dashboard counts the latest play
+    start or end as the page being there: not away, the heartbeat age from the play."""
+    study = create_study("s1", owner_name="alice")
+    started = start_participant(create_participants(study, 1)[0])
+    Participant.objects.filter(pk=started.pk).update(last_seen_at=timezone.now() - timedelta(seconds=600))
+    client = login_client("alice")
+
+    def row():
+        return client.get("/experimenter/s1/dashboard.json").json()["participants"][0]
+
+    assert row()["away"] and row()["heartbeat_age_s"] >= 600
+    trial = Trial.objects.filter(participant=started, kind="rating").first()
+    Play.objects.create(participant=started, trial=trial, stimulus=trial.stimulus, phase="rating", index=0,
+                        robot="virtual", started_at=timezone.now() - timedelta(seconds=30),
+                        ended_at=timezone.now() - timedelta(seconds=5), completed=True)
+    assert not row()["away"] and 4 <= row()["heartbeat_age_s"] < 60
+    detail = client.get(f"/experimenter/s1/participant/{started.code}/")
+    assert detail.status_code == 200 and not detail.context["row"]["away"]
 
 
 def test_dashboard_json_shows_position_plays_time_and_heartbeat(stimuli):

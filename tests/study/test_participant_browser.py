@@ -9,7 +9,7 @@ import pytest
 from django.test import Client
 
 from study.models import Play, Trial
-from study.plan import create_participants
+from study.plan import create_participants, start_participant
 from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
@@ -206,3 +206,38 @@ def test_lab_robot_trial_shows_playing_failure_and_replay(page, live_server, art
     assert all(s.is_enabled() for s in page.query_selector_all(".slider-input"))
     plays = list(Play.objects.filter(participant=participant, phase="rating").order_by("id"))
     assert [p.completed for p in plays] == [False, True] and "connection to the robot lost" in plays[0].reason
+
+
+def test_the_page_sends_its_heartbeat_only_when_it_has_not_reported_a_play(page, live_server):
+    """participant.js, on the page's own (faked) clock: an idle page sends a heartbeat every 20 s;
+    at the tick after a play report it sends none (the dashboard has heard from it), and at the
+    next one it beats again."""
+    create_stimuli(n_frames=8, n_designed=6, longitudes=range(1))  # 0.32 s animations
+    participant = start_participant(create_participants(create_study(counts=SMALL), 1)[0])
+    run_to(Client(), participant, "watch")
+    beats: list[str] = []
+    page.on("request", lambda r: beats.append(r.url) if r.url.endswith("/heartbeat/") else None)
+    page.clock.install()
+    page.goto(f"{live_server.url}/p/{participant.code}/")
+    page.wait_for_selector("#pepper canvas")
+
+    def run_for(ms: int, expected: int) -> None:
+        page.clock.run_for(ms)
+        for _ in range(50):  # the request leaves the page asynchronously
+            if len(beats) >= expected:
+                break
+            page.wait_for_timeout(100)
+        page.wait_for_timeout(300)  # and no further one follows
+        assert len(beats) == expected, beats
+
+    run_for(20_100, 1)  # idle: a beat at 20 s
+    page.click("#play-button")
+    for _ in range(100):  # the series plays on the faked clock
+        if page.is_visible("#robot-status.finished"):
+            break
+        page.clock.run_for(100)
+        page.wait_for_timeout(20)
+    assert page.is_visible("#robot-status.finished")
+    assert Play.objects.filter(participant=participant, completed=True).count() == 2
+    run_for(20_000, 1)  # the tick at 40 s follows the play reports: no beat
+    run_for(20_000, 2)  # the page has been idle since: a beat at 60 s

@@ -11,12 +11,17 @@
   const csrf = csrfInput ? csrfInput.value : "";
   const shownAt = performance.now();
 
+  // Whether a play report reached the server since the last heartbeat tick: the experimenter's
+  // dashboard counts it as the page being there, as it counts a heartbeat.
+  let reportedSinceBeat = false;
+
   async function postJson(url, body) {
     const response = await fetch(url, {
       method: "POST", credentials: "same-origin",
       headers: { "Content-Type": "application/json", "X-CSRFToken": csrf },
       body: JSON.stringify(body),
     });
+    if (response.ok && url !== cfg.heartbeatUrl) reportedSinceBeat = true;
     let data = {};
     try { data = await response.json(); } catch (e) { /* not JSON: keep {} */ }
     return { ok: response.ok, status: response.status, data };
@@ -28,14 +33,18 @@
   }));
 
   // Heartbeat: the experimenter's dashboard sees the page is open; a tab left behind by another
-  // tab's progress reloads to the current step.
+  // tab's progress reloads to the current step. A tick after a play report sends none: the
+  // report has told the dashboard already (and a tab left behind reports no plays), so a page
+  // is heard from at least every two intervals.
+  const HEARTBEAT_MS = 20000;
   if (cfg.heartbeatUrl && cfg.step !== "") {
     setInterval(async () => {
+      if (reportedSinceBeat) { reportedSinceBeat = false; return; }
       try {
         const r = await postJson(cfg.heartbeatUrl, {});
         if (r.ok && String(r.data.step) !== cfg.step) window.location.reload();
       } catch (e) { /* offline for a moment: try again at the next beat */ }
-    }, 20000);
+    }, HEARTBEAT_MS);
   }
 
   if (!cfg.trial) return;
