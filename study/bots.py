@@ -151,6 +151,10 @@ class _Bot:
         self.result.pages += 1
         return page
 
+    def read_animation(self, response: requests.Response) -> dict:
+        """The animation JSON of ``response``, parsed (as the page does before it plays it)."""
+        return response.json()
+
     def post_json(self, label: str, url: str, body: dict, csrf: str) -> dict:
         response = self.request(label, "POST", url, json=body, headers={"X-CSRFToken": csrf, "Referer": self.url})
         self.expect(response.status_code == 200, f"{label} {body} answered {response.status_code}: {response.text[:200]}")
@@ -169,10 +173,15 @@ class _Bot:
             url = self.base + re.sub(r"0\.json$", f"{i}.json", m["data-animation-url"])
             response = self.request("animation", "GET", url)
             self.expect(response.status_code == 200, f"animation {i} answered {response.status_code}")
-            animation = response.json()
+            animation = self.read_animation(response)
             self.expect(len(animation["frames"]) > 0 and not animation["meta"], "animation JSON without frames or with provenance")
-            started = self.post_json("play start", play_url, {"event": "start", "trial": trial, "index": i}, csrf)
+            start = {"event": "start", "trial": trial, "index": i}
+            if i > 0:  # as the page: the previous play's end goes with the next start of the series
+                start["ended"] = {"play": started["play"], "completed": True}
+            started = self.post_json("play start", play_url, start, csrf)
+            self.expect(started.get("ended", True), f"the end of animation {i} of the series was not recorded")
             self.wait(started["duration"])
+        if m["data-server-robot"] != "true" and n:
             self.post_json("play end", play_url, {"event": "end", "play": started["play"], "completed": True}, csrf)
 
     def fields(self, kind: str, page: _Page, trial: int) -> dict:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 
+from django.db import transaction
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.utils import timezone
 from django.views.decorators.cache import never_cache
@@ -76,7 +77,10 @@ def _int(body: dict, key: str) -> int:
 def play(request: HttpRequest, code: str) -> HttpResponse:
     """Record a play. ``{"event": "start", "trial", "index"}`` opens one (virtual Pepper) and
     answers its id; ``{"event": "end", "play", "completed", "tab_hidden"}`` closes it;
-    ``{"event": "robot", "trial", "index"}`` plays on the lab robot and answers when it has finished."""
+    ``{"event": "robot", "trial", "index"}`` plays on the lab robot and answers when it has finished.
+    A start may carry the end of the series' previous play (``"ended": {"play", "completed",
+    "tab_hidden", "reason"}``, as the page sends it: one request between two animations instead of
+    two); it is closed first, in the same transaction, and the answer says whether it was open."""
     participant = get_participant(code)
     try:
         body = _body(request)
@@ -94,9 +98,22 @@ def play(request: HttpRequest, code: str) -> HttpResponse:
     except ValueError as exc:
         return JsonResponse({"error": str(exc)}, status=400)
     if event == "start":
-        p = Play.objects.create(participant=participant, trial=trial, stimulus=stimulus, phase=phase, index=index,
-                                robot="virtual", started_at=timezone.now())
-        return JsonResponse({"play": p.pk, "duration": stimulus.duration})
+        def start() -> Play:
+            return Play.objects.create(participant=participant, trial=trial, stimulus=stimulus, phase=phase,
+                                       index=index, robot="virtual", started_at=timezone.now())
+
+        ended = body.get("ended")
+        if ended is None:
+            return JsonResponse({"play": start().pk, "duration": stimulus.duration})
+        try:
+            if not isinstance(ended, dict):
+                raise ValueError(f"'ended' must be a JSON object, got {ended!r}")
+            with transaction.atomic():
+                closed = _close(participant, ended)
+                p = start()
+        except ValueError as exc:
+            return JsonResponse({"error": str(exc)}, status=400)
+        return JsonResponse({"play": p.pk, "duration": stimulus.duration, "ended": closed})
     try:
         p = play_on_robot(trial, stimulus, phase, index, participant.study.robot_address)
     except RobotBusy:
@@ -105,19 +122,23 @@ def play(request: HttpRequest, code: str) -> HttpResponse:
                          "message": "" if p.completed else FAILURE_MESSAGE})
 
 
-def _end(participant: Participant, body: dict) -> JsonResponse:
+def _close(participant: Participant, body: dict) -> bool:
+    """Close the participant's open virtual play ``body["play"]``; False if there is none such."""
     play_id = _int(body, "play")
     completed = body.get("completed")
     if not isinstance(completed, bool):
         raise ValueError(f"'completed' must be true or false, got {completed!r}")
     # Only the participant's own open play can be closed, once.
-    updated = Play.objects.filter(pk=play_id, participant=participant, ended_at__isnull=True, robot="virtual").update(
+    return bool(Play.objects.filter(pk=play_id, participant=participant, ended_at__isnull=True, robot="virtual").update(
         ended_at=timezone.now(), completed=completed, tab_hidden=bool(body.get("tab_hidden", False)),
         reason="" if completed else str(body.get("reason", "stopped"))[:200],
-    )
-    if not updated:
+    ))
+
+
+def _end(participant: Participant, body: dict) -> JsonResponse:
+    if not _close(participant, body):
         raise Http404("no such open play")
-    return JsonResponse({"play": play_id, "completed": completed})
+    return JsonResponse({"play": body["play"], "completed": body["completed"]})
 
 
 @limit_code_guesses

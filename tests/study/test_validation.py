@@ -170,6 +170,34 @@ def test_a_series_serves_each_of_its_animations_in_order_and_no_other(participan
         assert start.status_code == 404
 
 
+def test_a_start_carries_the_end_of_the_series_previous_play(participant):
+    """Between two animations of a series the page sends one request: the next start, with the
+    previous play's end. Both are stored; an end that names no open play of the participant's
+    (closed already, or another's) is answered ``"ended": false`` and changes nothing; a
+    malformed one is refused and records nothing."""
+    client = Client()
+    run_to(client, participant, "watch")
+    participant.refresh_from_db()
+    trial = trial_of(participant, participant.current_step)
+
+    def start(index, **extra):
+        return client.post(f"/p/{participant.code}/play/", json.dumps({"event": "start", "trial": trial.pk, "index": index, **extra}),
+                           content_type="application/json")
+
+    first = start(0).json()["play"]
+    second = start(1, ended={"play": first, "completed": True, "tab_hidden": True}).json()
+    assert second["ended"] is True
+    closed = Play.objects.get(pk=first)
+    assert closed.completed and closed.tab_hidden and closed.ended_at is not None
+    assert Play.objects.get(pk=second["play"]).ended_at is None and Play.objects.get(pk=second["play"]).index == 1
+    again = start(1, ended={"play": first, "completed": False}).json()
+    assert again["ended"] is False and Play.objects.get(pk=first).completed
+    n = Play.objects.count()
+    assert start(1, ended={"play": second["play"], "completed": "yes"}).status_code == 400
+    assert start(1, ended=[second["play"]]).status_code == 400
+    assert Play.objects.count() == n and Play.objects.get(pk=second["play"]).ended_at is None
+
+
 @pytest.mark.parametrize("body, status", [
     ("not json", 400),
     ('{"event": "jump"}', 400),

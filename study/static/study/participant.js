@@ -83,19 +83,35 @@
     });
     pepperReady.then(() => { playButton.disabled = false; setStatus(""); },
                      (e) => { setStatus("Please wait for the experimenter.", "failed"); console.error(e); });
+    // The end of a play that the next animation of the series follows at once goes with that
+    // one's start (one request between two animations, not two).
+    let pendingEnd = null;
     return async function playOne(i) {
-      const [pepper, animation] = await Promise.all([pepperReady, fetchAnimation(i)]);
+      const ended = pendingEnd;
+      pendingEnd = null;
+      let pepper, animation;
+      try {
+        [pepper, animation] = await Promise.all([pepperReady, fetchAnimation(i)]);
+      } catch (e) {
+        if (ended) postJson(cfg.playUrl, { event: "end", ...ended });  // no start to carry it
+        throw e;
+      }
       pepper.load(animation);
       // The play is recorded while it runs: no wait between the animations of a series.
-      const startedPromise = postJson(cfg.playUrl, { event: "start", trial, index: i });
+      const startedPromise = postJson(cfg.playUrl, { event: "start", trial, index: i, ...(ended ? { ended } : {}) });
       hiddenDuringPlay = document.hidden;
       const result = await pepper.play();
       const started = await startedPromise;
       if (!started.ok) throw new Error(started.data.error || `HTTP ${started.status}`);
-      const ended = postJson(cfg.playUrl, { event: "end", play: started.data.play, completed: !!result.completed,
-                                            tab_hidden: hiddenDuringPlay, reason: result.completed ? "" : "stopped" });
-      // The last play of a series is recorded before the page lets the participant go on.
-      if (i === nAnimations - 1) await ended;
+      const end = { play: started.data.play, completed: !!result.completed,
+                    tab_hidden: hiddenDuringPlay, reason: result.completed ? "" : "stopped" };
+      if (result.completed && i < nAnimations - 1) {
+        pendingEnd = end;
+      } else {
+        // The last play of a series (or an interrupted one) is recorded before the page lets the
+        // participant go on.
+        await postJson(cfg.playUrl, { event: "end", ...end });
+      }
       return { completed: !!result.completed, message: result.completed ? "" : "The animation was interrupted." };
     };
   }
