@@ -12,21 +12,27 @@ on loopback as behind a TLS-terminating proxy: ``BEHIND_PROXY=true`` and the pro
 over HTTP: ``study.bots``' participant (which checks every page) doing what the page also does
 under load: it loads the page's static files once, fetches each animation, reports each play's
 start and end, sends the page's heartbeat, and sometimes submits an answer twice (a double
-click). Human timing divided by ``--speed``: ``study.bots.HUMAN_SECONDS`` per page, and every
-animation played for its own duration.
+click). The heartbeat follows the page's own rule (a 20 s interval from each page load, skipped
+at a tick after a play report). Human timing divided by ``--speed``: ``study.bots.HUMAN_SECONDS``
+per page, and every animation played for its own duration.
 
-It prints the latency of every request (p50, p99, max, and per kind of request), the errors, and
-then, from the database, every answer a bot submitted that is missing or differs (lost) and every
-answer stored more than once (duplicated).
+It prints the latency of every request (p50, p99, max, p99 in each quarter of the run, and per
+kind of request), the errors, the CPU time of the server's processes and of the bench itself
+(both on this machine: the bots speak HTTP through a small keep-alive client, ``LoopbackSession``,
+to take little of it), and then, from the database, every answer a bot submitted that is missing
+or differs (lost) and every answer stored more than once (duplicated).
 """
 from __future__ import annotations
 
 import argparse
+import http.client
+import http.cookies
 import json
 import os
 import random
 import re
 import secrets
+import select
 import shutil
 import signal
 import socket
@@ -38,10 +44,17 @@ import time
 from collections import defaultdict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from datetime import timedelta
 from pathlib import Path
+from urllib.parse import urlencode, urlsplit
 
 import numpy as np
 import requests
+
+try:  # parses the animations' JSON ~5x faster than json: less of the bench's CPU taken from the server
+    import orjson
+except ImportError:  # pragma: no cover
+    orjson = None
 from tqdm import tqdm
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,6 +63,7 @@ sys.path.insert(0, str(ROOT))
 from study import bots  # noqa: E402  (plain HTTP; needs no Django set-up)
 
 HEARTBEAT_S = 20.0  # the participant page's heartbeat interval (study/static/study/participant.js)
+NEVER = float("inf")
 DOUBLE_SUBMIT = 0.05  # share of answers a bot submits twice (a double click, a retried request)
 
 
@@ -60,14 +74,85 @@ class Stats:
     latencies: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))
     errors: list[str] = field(default_factory=list)
     lock: threading.Lock = field(default_factory=threading.Lock)
+    finished: list[tuple[float, float]] = field(default_factory=list)  # (time.monotonic() at the end, seconds)
 
     def add(self, kind: str, seconds: float) -> None:
         with self.lock:
             self.latencies[kind].append(seconds)
+            self.finished.append((time.monotonic(), seconds))
 
     def error(self, message: str) -> None:
         with self.lock:
             self.errors.append(message)
+
+
+class Response:
+    """What the bots read of a response (the names of ``requests.Response``)."""
+
+    def __init__(self, status: int, headers: http.client.HTTPMessage, content: bytes, elapsed: float) -> None:
+        self.status_code, self.headers, self.content = status, headers, content
+        self.elapsed = timedelta(seconds=elapsed)
+
+    @property
+    def text(self) -> str:
+        return self.content.decode("utf-8", "replace")
+
+    def json(self):
+        return json.loads(self.content)
+
+
+class LoopbackSession:
+    """A keep-alive HTTP/1.1 client with a cookie jar, for one bot: what the bots use of
+    ``requests.Session`` (``request(method, url, data=, json=, headers=)``, no redirects followed).
+    ``requests`` spends ~2 ms of Python per request, and this machine's two cores are the server's
+    too; this spends a fraction of that, so the figures measure the server more than the bench.
+    Failures raise ``requests.ConnectionError``, as requests would."""
+
+    def __init__(self, timeout: float) -> None:
+        self.timeout = timeout
+        self.headers: dict[str, str] = {}
+        self.cookies: dict[str, str] = {}
+        self.connection: http.client.HTTPConnection | None = None
+
+    def _connection(self, host: str, port: int) -> http.client.HTTPConnection:
+        c = self.connection
+        if c is not None and c.sock is not None and select.select([c.sock], [], [], 0)[0]:
+            c.close()  # readable while idle: the server closed it (its keep-alive timeout)
+        if c is None or (c.host, c.port) != (host, port):
+            c = self.connection = http.client.HTTPConnection(host, port, timeout=self.timeout)
+        return c
+
+    def request(self, method: str, url: str, timeout: float | None = None, allow_redirects: bool = False,
+                data: dict | None = None, json: dict | None = None, headers: dict | None = None) -> Response:
+        parts = urlsplit(url)
+        body, sent = None, {**self.headers, **(headers or {})}
+        if json is not None:
+            body, sent["Content-Type"] = _json_bytes(json), "application/json"
+        elif data is not None:
+            body, sent["Content-Type"] = urlencode(data).encode(), "application/x-www-form-urlencoded"
+        if self.cookies:
+            sent["Cookie"] = "; ".join(f"{k}={v}" for k, v in self.cookies.items())
+        start = time.perf_counter()
+        try:
+            c = self._connection(parts.hostname, parts.port)
+            c.request(method, parts.path + (f"?{parts.query}" if parts.query else ""), body=body, headers=sent)
+            r = c.getresponse()
+            content = r.read()
+        except (OSError, http.client.HTTPException) as exc:
+            if self.connection is not None:
+                self.connection.close()
+            raise requests.ConnectionError(f"{type(exc).__name__}: {exc}") from exc
+        for header in r.headers.get_all("Set-Cookie") or []:
+            for name, morsel in http.cookies.SimpleCookie(header).items():
+                if morsel["max-age"] == "0":
+                    self.cookies.pop(name, None)
+                else:  # Secure cookies come back over loopback HTTP, as a browser sends them over HTTPS
+                    self.cookies[name] = morsel.value
+        return Response(r.status, r.headers, content, time.perf_counter() - start)
+
+
+def _json_bytes(body) -> bytes:
+    return orjson.dumps(body) if orjson else json.dumps(body).encode()
 
 
 class RecordingAnswers(bots.Answers):
@@ -104,8 +189,10 @@ class LoadBot(bots._Bot):
         super().__init__(base, code, RecordingAnswers(rng), speed, timeout=30.0)
         self.stats, self.rng, self.code = stats, rng, code
         self.https_origin = "https://" + base.split("://", 1)[1]
+        self.session = LoopbackSession(timeout=30.0)
         self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": self.https_origin})
-        self.next_beat = time.monotonic()
+        self.next_beat = NEVER
+        self.reported = False  # participant.js: a play report since the last heartbeat tick
         self.static_done = False
         self.csrf = self.last_page = ""
 
@@ -125,9 +212,6 @@ class LoadBot(bots._Bot):
             self.last_page = response.text
         if response.status_code >= 400:
             self.stats.error(f"{self.code} {label} {method} {url}: HTTP {response.status_code}: {response.text[:200]!r}")
-        # Secure cookies come back over loopback HTTP, as a browser sends them over HTTPS.
-        for cookie in self.session.cookies:
-            cookie.secure = False
         if label.startswith("submit") and self.rng.random() < DOUBLE_SUBMIT:
             # A double click: the same answer again must store nothing more and land on the same page.
             again = super().request(label, method, url, headers=headers, **kwargs)
@@ -136,23 +220,42 @@ class LoadBot(bots._Bot):
                         f"double submit answered {again.status_code} {again.headers.get('Location')}")
         return response
 
+    def read_animation(self, response: requests.Response) -> dict:
+        return orjson.loads(response.content) if orjson else response.json()
+
     def page(self):
         page = super().page()
         self.csrf = page.value("csrfmiddlewaretoken") or self.csrf  # the debrief has no form
+        self.start_heartbeat(page.main)
         if not self.static_done:  # a browser fetches these once, then keeps them (hashed names)
             self.static_done = True
             for src in re.findall(r'(?:src|href)="(/static/[^"]+)"', self.last_page):
                 self.request("static", "GET", self.base + src)
         return page
 
+    def start_heartbeat(self, main: dict) -> None:
+        """As participant.js on a page load: a fresh 20 s interval, on a page with a step."""
+        beats = main.get("data-heartbeat-url") and main.get("data-step", "") != ""
+        self.next_beat = time.monotonic() + HEARTBEAT_S / self.speed if beats else NEVER
+        self.reported = False
+
+    def post_json(self, label: str, url: str, body: dict, csrf: str) -> dict:
+        answer = super().post_json(label, url, body, csrf)  # raises unless the server stored it
+        if label != "heartbeat":
+            self.reported = True
+        return answer
+
     def wait(self, seconds: float) -> None:
         """Spend ``seconds`` of human time (scaled) on the page, sending its heartbeats when due."""
         end = time.monotonic() + seconds / self.speed
         while True:
             now = time.monotonic()
-            if now >= self.next_beat and self.csrf:
-                self.post_json("heartbeat", self.url + "heartbeat/", {}, self.csrf)
-                self.next_beat = now + HEARTBEAT_S / self.speed
+            if now >= self.next_beat:  # a tick of the page's setInterval (a fixed schedule)
+                if self.reported:  # a play report told the dashboard already: no heartbeat
+                    self.reported = False
+                else:
+                    self.post_json("heartbeat", self.url + "heartbeat/", {}, self.csrf)
+                self.next_beat += HEARTBEAT_S / self.speed
             if now >= end:
                 return
             time.sleep(max(0.0, min(end, self.next_beat) - now))
@@ -234,6 +337,19 @@ def start_server(env: dict, port: int, workers: int | None, threads: int | None,
     raise RuntimeError("the server did not answer within 120 s")
 
 
+def server_cpu_seconds(server: subprocess.Popen) -> float:
+    """CPU time (user + system) of every process of the server's session so far (Linux /proc)."""
+    total, tick = 0.0, os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the process ended meanwhile
+            continue
+        if int(fields[3]) == server.pid:  # the session id (start_new_session: the server's pid)
+            total += (int(fields[11]) + int(fields[12])) / tick
+    return total
+
+
 def stop_server(server: subprocess.Popen) -> None:
     if server.poll() is None:
         os.killpg(server.pid, signal.SIGTERM)
@@ -282,13 +398,17 @@ def audit(participants: list[LoadBot]) -> dict:
     return {"answers_checked": checked, "lost": lost, "duplicated": dup_godspeed + dup_trials}
 
 
-def report(stats: Stats, audit_result: dict, wall: float, args) -> dict:
+def report(stats: Stats, audit_result: dict, wall: float, args, start: float) -> dict:
     everything = np.concatenate([np.asarray(v) for v in stats.latencies.values()]) * 1000
+    when, seconds = np.asarray(stats.finished).T
+    # Where the slow requests fall: p99 of each quarter of the run (the arrivals are in the first).
+    quarters = [seconds[(when - start >= wall * q / 4) & (when - start < wall * (q + 1) / 4)] * 1000 for q in range(4)]
     out = {
         "database": args.database, "participants": args.participants, "speed": args.speed,
         "requests": int(everything.size), "wall_s": round(wall, 1), "requests_per_s": round(everything.size / wall, 1),
         "p50_ms": round(float(np.percentile(everything, 50)), 1), "p99_ms": round(float(np.percentile(everything, 99)), 1),
         "max_ms": round(float(everything.max()), 1), "errors": len(stats.errors),
+        "p99_ms_by_quarter": [round(float(np.percentile(q, 99)), 1) if q.size else None for q in quarters],
         "by_kind": {k: {"n": len(v), "p50_ms": round(float(np.percentile(v, 50)) * 1000, 1),
                         "p99_ms": round(float(np.percentile(v, 99)) * 1000, 1)} for k, v in sorted(stats.latencies.items())},
         "answers_checked": audit_result["answers_checked"], "lost": len(audit_result["lost"]),
@@ -300,6 +420,7 @@ def report(stats: Stats, audit_result: dict, wall: float, args) -> dict:
           f"{out['requests']} requests in {out['wall_s']} s ({out['requests_per_s']}/s)")
     print(f"latency p50 {out['p50_ms']} ms, p99 {out['p99_ms']} ms, max {out['max_ms']} ms; errors {out['errors']}"
           f" (load average {out['load_average_1min']} on {out['cores']} cores)")
+    print("p99 in each quarter of the run:", ", ".join(f"{q} ms" for q in out["p99_ms_by_quarter"]))
     for kind, s in out["by_kind"].items():
         print(f"  {kind:10s} n={s['n']:6d}  p50 {s['p50_ms']:7.1f} ms  p99 {s['p99_ms']:7.1f} ms")
     print(f"answers checked against the database: {out['answers_checked']}; lost {out['lost']}; duplicated {out['duplicated']}")
@@ -357,17 +478,22 @@ def main(argv: list[str] | None = None) -> int:
                 stats.error(f"{bot.code}: {type(exc).__name__}: {exc}")
             progress.update(1)
 
-        start = time.monotonic()
+        cpu_server, cpu_bench, start = server_cpu_seconds(server), time.process_time(), time.monotonic()
         with ThreadPoolExecutor(max_workers=len(participants)) as pool:
             list(pool.map(run, enumerate(participants)))
         wall = time.monotonic() - start
+        cpu = {"server_cpu_s": round(server_cpu_seconds(server) - cpu_server, 1),
+               "bench_cpu_s": round(time.process_time() - cpu_bench, 1)}
         progress.close()
         stop_server(server)
         server = None
         from django.db import connections
 
         connections.close_all()
-        figures = report(stats, audit(participants), wall, args)
+        figures = report(stats, audit(participants), wall, args, start)
+        figures.update(cpu)
+        print(f"CPU: server {cpu['server_cpu_s']} s ({1000 * cpu['server_cpu_s'] / figures['requests']:.1f} ms a request), "
+              f"bench {cpu['bench_cpu_s']} s, in {figures['wall_s']} s of wall time")
         logged = [line for line in server_log.read_text().splitlines() if "Traceback" in line or "ERROR" in line]
         figures["server_errors_logged"] = len(logged)
         print(f"server error log: {len(logged)} errors/tracebacks" + "".join(f"\n  {line}" for line in logged[:5]))

@@ -1,0 +1,64 @@
+"""The load bench's bot does what the participant page does (bench/load_study.py)."""
+from __future__ import annotations
+
+import importlib.util
+import random
+import sys
+from pathlib import Path
+
+import pytest
+
+from study import bots
+
+BENCH = Path(__file__).resolve().parents[2] / "bench" / "load_study.py"
+
+
+@pytest.fixture(scope="module")
+def load_study():
+    spec = importlib.util.spec_from_file_location("load_study", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    yield module
+    del sys.modules[spec.name]
+
+
+class FakeTime:
+    """A clock that moves only when the bot sleeps."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def monotonic(self) -> float:
+        return self.now
+
+    perf_counter = monotonic
+
+    def sleep(self, seconds: float) -> None:
+        self.now += seconds
+
+
+def test_the_bots_heartbeat_follows_the_page(load_study, monkeypatch):
+    """As participant.js: a 20 s interval from each page load (none on a page without a step),
+    and no heartbeat at a tick that follows a play report; at 10 x speed, in seconds of the
+    bench's clock."""
+    clock, sent = FakeTime(), []
+    monkeypatch.setattr(load_study, "time", clock)
+    monkeypatch.setattr(bots._Bot, "post_json", lambda self, label, url, body, csrf: sent.append((label, clock.now)) or {})
+    bot = load_study.LoadBot("http://127.0.0.1:1", "code", 10.0, load_study.Stats(), random.Random(0))
+    step_page = {"data-heartbeat-url": "/p/code/heartbeat/", "data-step": "4"}
+
+    bot.start_heartbeat(step_page)  # an idle page: a beat every 2 s
+    bot.wait(45)
+    assert sent == [("heartbeat", 2.0), ("heartbeat", 4.0)]
+
+    sent.clear()
+    bot.start_heartbeat(step_page)  # the next page loads at 4.5 s and reports a play
+    bot.post_json("play start", "/p/code/play/", {}, "csrf")
+    bot.wait(45)  # ticks at 6.5 s (after the report: none) and 8.5 s (idle: a beat)
+    assert [label for label, _ in sent] == ["play start", "heartbeat"] and sent[1][1] == pytest.approx(8.5)
+
+    sent.clear()
+    bot.start_heartbeat({"data-heartbeat-url": "/p/code/heartbeat/", "data-step": ""})  # the welcome page
+    bot.wait(60)
+    assert sent == []
