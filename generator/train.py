@@ -33,8 +33,11 @@ from generator.split import Split, make_split
 # One thread for the autograd loop: its many small ops gain nothing from a second core, and on a
 # shared machine OpenMP threads waiting for each other make a step up to ten times slower. The
 # fast loop is mostly matrix products, which a second core does speed up (0.65 -> 0.44 s/epoch).
+# Capped at 4: a (64, 512) x (512, 512) product split further leaves each thread too little
+# (measured only up to the 2 cores here).
 DEFAULT_THREADS = 1
-FAST_THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+FAST_THREADS = min(_CORES, 4)
 HISTORY_KEYS = ("train_loss", "train_recon", "train_kl", "val_loss", "val_recon", "val_kl")
 
 
