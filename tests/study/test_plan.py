@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from collections import Counter
 
 import pytest
@@ -122,8 +123,8 @@ def test_a_refused_start_counts_nothing(stimuli):
 @pytest.mark.django_db(transaction=True)
 def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
     """Eight participants pressing Start at once, while another connection holds the study row
-    locked: every start completes (none waits on the study row) and each of the four
-    combinations is used exactly twice."""
+    as an edit of the study does (FOR NO KEY UPDATE, which a study-wide FOR UPDATE lock would
+    wait for): every start completes and each of the four combinations is used exactly twice."""
     if connection.vendor != "postgresql":
         pytest.skip("threads on the in-memory SQLite test database share one connection; runs on PostgreSQL")
     study = create_study()
@@ -133,9 +134,9 @@ def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
     def hold_study_row():
         try:
             with transaction.atomic():
-                Study.objects.select_for_update().get(pk=study.pk)
+                Study.objects.select_for_update(no_key=True).get(pk=study.pk)
                 locked.set()
-                release.wait(30)
+                release.wait(60)
         finally:
             connection.close()
 
@@ -156,9 +157,10 @@ def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
     threads = [threading.Thread(target=press, args=(p,)) for p in people]
     for t in threads:
         t.start()
+    deadline = time.monotonic() + 15
     for t in threads:
-        t.join(20)
-    finished = sum(not t.is_alive() for t in threads)
+        t.join(max(0.0, deadline - time.monotonic()))
+    finished = sum(not t.is_alive() for t in threads)  # while the study row is still held
     release.set()
     holder.join()
     for t in threads:
