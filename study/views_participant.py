@@ -7,6 +7,8 @@ A form for an earlier step (a second click, an old tab) stores nothing and shows
 """
 from __future__ import annotations
 
+from datetime import timedelta
+
 from django.contrib import messages
 from django.db import transaction
 from django.http import HttpRequest, HttpResponse
@@ -22,6 +24,10 @@ from study.ratelimit import limit_code_guesses
 from study.steps import HANDLERS, trial_of
 
 TEMPLATE_DIR = "study/participant/"
+# A page load within this long of the last one heard (a submit's redirect, a quick refresh) does
+# not write ``last_seen_at`` again: the dashboard marks a page away after 60 s, and on SQLite
+# every write waits for the one writer lock.
+SEEN_RESOLUTION = timedelta(seconds=10)
 
 
 def get_participant(code: str, lock: bool = False) -> Participant:
@@ -69,7 +75,8 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
         return submit(request, code)
     participant = get_participant(code)
     now = timezone.now()
-    Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
+    if participant.last_seen_at is None or now - participant.last_seen_at >= SEEN_RESOLUTION:
+        Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
     if participant.status == Participant.Status.NEW:
         return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study})
     step = participant.current_step
@@ -87,27 +94,34 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
         posted_step = int(request.POST.get("step", ""))
     except ValueError:
         posted_step = None
-    with transaction.atomic():
-        participant = get_participant(code, lock=True)  # concurrent submits of one participant queue here
-        if participant.status == Participant.Status.NEW:
-            messages.info(request, "Please press Start to begin.")
-            return redirect("study:participant", code=code)
-        if posted_step is None or posted_step > participant.step:
-            messages.error(request, "That answer does not belong to this page and was not stored.")
-            return redirect("study:participant", code=code)
-        step = participant.current_step
-        if posted_step < participant.step or step["kind"] == "debrief":
-            # Already answered (double submit, back button, second tab): answers are final.
-            return redirect("study:participant", code=code)
-        handler = HANDLERS[step["kind"]]
-        trial = trial_of(participant, step)
-        form = handler.form(request.POST)
-        if form.is_valid():
-            if (trial.pk if trial else None) != form.cleaned_data.get("trial"):
-                form.add_error(None, "That answer belongs to a different trial and was not stored.")
-            elif (problem := handler.check(participant, trial)) is not None:
-                form.add_error(None, problem)
-        if form.is_valid():
+    # Read and validate without the lock: the form, the trial and the checks (plays are only ever
+    # added) do not change under us, so the lock (on SQLite the one writer lock) is held only to
+    # store the answer with the step's advance.
+    participant = get_participant(code)
+    if participant.status == Participant.Status.NEW:
+        messages.info(request, "Please press Start to begin.")
+        return redirect("study:participant", code=code)
+    if posted_step is None or posted_step > participant.step:
+        messages.error(request, "That answer does not belong to this page and was not stored.")
+        return redirect("study:participant", code=code)
+    step = participant.current_step
+    if posted_step < participant.step or step["kind"] == "debrief":
+        # Already answered (double submit, back button, second tab): answers are final.
+        return redirect("study:participant", code=code)
+    handler = HANDLERS[step["kind"]]
+    trial = trial_of(participant, step)
+    form = handler.form(request.POST)
+    if form.is_valid():
+        if (trial.pk if trial else None) != form.cleaned_data.get("trial"):
+            form.add_error(None, "That answer belongs to a different trial and was not stored.")
+        elif (problem := handler.check(participant, trial)) is not None:
+            form.add_error(None, problem)
+    if form.is_valid():
+        with transaction.atomic():
+            participant = get_participant(code, lock=True)  # concurrent submits of one participant queue here
+            if participant.step != posted_step:
+                # The same answer was stored meanwhile (a double submit that raced): answers are final.
+                return redirect("study:participant", code=code)
             now = timezone.now()
             handler.save(participant, trial, form, now)
             participant.step += 1
@@ -116,7 +130,7 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
                 participant.status = Participant.Status.COMPLETED
                 participant.completed_at = now
             participant.save()
-            return redirect("study:participant", code=code)
+        return redirect("study:participant", code=code)
     # Refused: nothing was stored; the same step again, with the reasons.
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form), status=400)
 

@@ -91,6 +91,51 @@ def test_double_submit_stores_one_answer_and_shows_the_same_next_page(participan
     assert b'data-kind="watch"' in first.content
 
 
+def test_a_double_submit_that_races_past_validation_stores_once(participant, monkeypatch):
+    """Two posts of one Godspeed form validated side by side: the one that takes the lock second
+    finds the step already answered, stores nothing and lands on the same next page."""
+    from study import views_participant
+
+    client = Client()
+    run_to(client, participant, "godspeed")
+    data = answers_for(participant)
+    real = views_participant.get_participant
+    raced = []
+
+    def first_post_lands_meanwhile(code, lock=False):
+        if lock and not raced:  # the other post validated too and is now stored, before this one locks
+            raced.append(True)
+            assert Client().post(url(participant), data).status_code == 302
+        return real(code, lock=lock)
+
+    monkeypatch.setattr(views_participant, "get_participant", first_post_lands_meanwhile)
+    response = client.post(url(participant), data)
+    assert raced and response.status_code == 302
+    assert GodspeedAnswer.objects.filter(trial__participant=participant).count() == 11
+    participant.refresh_from_db()
+    assert participant.step == data["step"] + 1
+
+
+def test_page_loads_close_together_write_last_seen_once(participant):
+    """A page load within SEEN_RESOLUTION of the last one heard leaves last_seen_at alone (no
+    write); a later one moves it."""
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    from study.views_participant import SEEN_RESOLUTION
+
+    client = Client()
+    recent = timezone.now() - SEEN_RESOLUTION / 2
+    Participant.objects.filter(pk=participant.pk).update(last_seen_at=recent)
+    assert client.get(url(participant)).status_code == 200
+    assert Participant.objects.get(pk=participant.pk).last_seen_at == recent
+    old = timezone.now() - SEEN_RESOLUTION - timedelta(seconds=1)
+    Participant.objects.filter(pk=participant.pk).update(last_seen_at=old)
+    assert client.get(url(participant)).status_code == 200
+    assert Participant.objects.get(pk=participant.pk).last_seen_at > recent
+
+
 def test_answers_are_final(participant):
     """Posting a different answer for a step already answered changes nothing."""
     client = Client()
