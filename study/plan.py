@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import random
+import time
 from collections import Counter
 from dataclasses import dataclass
 
@@ -108,6 +109,7 @@ def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order:
     }
 
 
+CLAIM_RETRY_S = 0.005  # how long a start waits to read the counts again when all it could take are held
 COMBINATIONS = [(a, c) for a in range(len(ORDERS)) for c in range(len(ORDERS))]  # (A order, C order)
 
 
@@ -128,17 +130,25 @@ def claim_order(study: Study, code: str) -> dict[str, list[str]]:
     broken by the participant's own seeded draw), so the four combinations stay balanced; counts
     the participant in. Call it in the start's transaction: the count rolls back with the start.
 
-    No study-wide lock: the chosen counter is incremented only if it still holds the count just
-    read (one conditional UPDATE). Counters only grow, so a counter that still holds the least
-    count read is still a least used combination; if another start took it first, read again."""
+    No study-wide lock, and no waiting on a counter another open start holds: a start takes a
+    least used counter that no other start holds (``SELECT ... FOR UPDATE SKIP LOCKED``; a held
+    one is as good as counted already), increments it, and holds it until its transaction ends;
+    when every least used counter is held, it reads the counts again a moment later. (Waiting on
+    a held counter instead deadlocks on PostgreSQL: an UPDATE that waited and then found the
+    counter changed keeps the lock it waited for while it goes on to another counter.) On SQLite,
+    where a start's transaction holds the one writer lock, there is nothing to skip."""
     while True:
         counts = order_counts(study)
         fewest = min(counts.values())
         candidates = sorted(k for k, v in counts.items() if v == fewest)
-        a, c = _rng(study.seed, code + "/order").choice(candidates)
-        claimed = SetOrderCount.objects.filter(study=study, order_a=a, order_c=c, started=fewest)
-        if claimed.update(started=F("started") + 1):
-            return {"A": ORDERS[a], "C": ORDERS[c]}
+        first = _rng(study.seed, code + "/order").choice(candidates)
+        for a, c in [first, *(k for k in candidates if k != first)]:
+            free = (SetOrderCount.objects.select_for_update(skip_locked=True, no_key=True)
+                    .filter(study=study, order_a=a, order_c=c, started=fewest).values_list("pk", flat=True).first())
+            if free is not None:
+                SetOrderCount.objects.filter(pk=free).update(started=F("started") + 1)
+                return {"A": ORDERS[a], "C": ORDERS[c]}
+        time.sleep(CLAIM_RETRY_S)
 
 
 def rebuild_plan(participant: Participant, pool: Pool | None = None) -> dict:

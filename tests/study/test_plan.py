@@ -170,6 +170,37 @@ def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
     assert sorted(combos.values()) == [2, 2, 2, 2]
 
 
+@pytest.mark.django_db(transaction=True)
+def test_many_simultaneous_starts_do_not_deadlock(stimuli):
+    """Twenty-four participants pressing Start at once (many more than the four counters, so
+    starts race for the same counter): every start completes, none with a database error such
+    as PostgreSQL's deadlock, and the combinations are used six times each."""
+    if connection.vendor != "postgresql":
+        pytest.skip("threads on the in-memory SQLite test database share one connection; runs on PostgreSQL")
+    study = create_study()
+    people = create_participants(study, 24)
+    barrier, plans, errors = threading.Barrier(len(people)), [], []
+
+    def press(participant):
+        try:
+            barrier.wait()
+            plans.append(start_participant(participant).plan)
+        except Exception as exc:  # reported below
+            errors.append(exc)
+        finally:
+            connection.close()
+
+    threads = [threading.Thread(target=press, args=(p,)) for p in people]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    assert not errors, errors[:3]
+    combos = Counter((tuple(p["order"]["A"]), tuple(p["order"]["C"])) for p in plans)
+    assert sorted(combos.values()) == [6, 6, 6, 6]
+    assert sorted(SetOrderCount.objects.filter(study=study).values_list("started", flat=True)) == [6, 6, 6, 6]
+
+
 def test_study_counts_override_the_protocol(stimuli):
     """A study's counts change the plan's sizes and its steps."""
     study = create_study(counts={"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1})
