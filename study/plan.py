@@ -21,7 +21,6 @@ from __future__ import annotations
 import itertools
 import random
 import time
-from collections import Counter
 from dataclasses import dataclass
 
 from django.db import transaction
