@@ -121,5 +121,8 @@ LOGGING = {
     "loggers": {
         "study": {"handlers": ["console"], "level": os.environ.get("STUDY_LOG_LEVEL", "INFO")},
         "robot": {"handlers": ["console"], "level": "INFO"},
+        # A server error's traceback goes to stderr (gunicorn's error log) also when DEBUG is off,
+        # where Django's default would only mail it to ADMINS.
+        "django.request": {"handlers": ["console"], "level": "ERROR"},
     },
 }

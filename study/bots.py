@@ -165,6 +165,7 @@ class _Bot:
         m = page.main
         trial, n = int(m["data-trial"]), int(m["data-n"])
         play_url = self.base + m["data-play-url"]
+        started: dict = {}  # the answer to the series' latest play start
         for i in range(n):
             if m["data-server-robot"] == "true":
                 played = self.post_json("robot play", play_url, {"event": "robot", "trial": trial, "index": i}, csrf)

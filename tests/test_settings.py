@@ -34,3 +34,25 @@ def test_postgresql_keeps_its_connections_between_requests():
     """DATABASE_URL=postgres://... keeps each thread's connection for CONN_MAX_AGE (default 60 s)."""
     db = database_settings(DATABASE_URL="postgres://user@db.example.org:5432/study")
     assert db["ENGINE"] == "django.db.backends.postgresql" and db["CONN_MAX_AGE"] == 60
+
+
+def test_a_server_error_is_logged_to_stderr_without_debug(client, settings, monkeypatch):
+    """With DEBUG off (as in production) a view that raises answers 500 and its traceback is
+    written to stderr by the console handler, where gunicorn's error log and the load bench see it."""
+    import io
+    import logging
+
+    from study import views_participant
+
+    def broken(code, lock=False):
+        raise RuntimeError("database gone")
+
+    settings.DEBUG = False
+    monkeypatch.setattr(views_participant, "get_participant", broken)
+    handler = next(h for h in logging.getLogger("django.request").handlers if isinstance(h, logging.StreamHandler))
+    stream = io.StringIO()
+    monkeypatch.setattr(handler, "stream", stream)
+    client.raise_request_exception = False
+    assert client.get("/p/abcdefghijklmnopqrst/").status_code == 500
+    assert "Internal Server Error: /p/abcdefghijklmnopqrst/" in stream.getvalue()
+    assert "RuntimeError: database gone" in stream.getvalue()
