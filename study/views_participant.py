@@ -28,6 +28,8 @@ TEMPLATE_DIR = "study/participant/"
 # not write ``last_seen_at`` again: the dashboard marks a page away after 60 s, and on SQLite
 # every write waits for the one writer lock.
 SEEN_RESOLUTION = timedelta(seconds=10)
+# The participant's fields a submit (study.steps' handlers and the step's advance) writes.
+SUBMIT_FIELDS = ["step", "last_seen_at", "status", "completed_at", "consented_at", "age", "sex", "robot_experience"]
 
 
 def get_participant(code: str, lock: bool = False) -> Participant:
@@ -118,8 +120,10 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
             form.add_error(None, problem)
     if form.is_valid():
         with transaction.atomic():
-            participant = get_participant(code, lock=True)  # concurrent submits of one participant queue here
-            if participant.step != posted_step:
+            # Concurrent submits of one participant queue on its row; the step under the lock says
+            # whether this answer is still to be stored.
+            locked = Participant.objects.select_for_update().filter(pk=participant.pk)
+            if locked.values_list("step", flat=True).first() != posted_step:
                 # The same answer was stored meanwhile (a double submit that raced): answers are final.
                 return redirect("study:participant", code=code)
             now = timezone.now()
@@ -129,7 +133,9 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
             if participant.current_step["kind"] == "debrief":
                 participant.status = Participant.Status.COMPLETED
                 participant.completed_at = now
-            participant.save()
+            # Only what a submit writes: a field another request changed meanwhile (an exclusion
+            # by the experimenter, a heartbeat) is not overwritten with what was read before the lock.
+            participant.save(update_fields=SUBMIT_FIELDS)
         return redirect("study:participant", code=code)
     # Refused: nothing was stored; the same step again, with the reasons.
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form), status=400)

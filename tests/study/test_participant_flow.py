@@ -99,21 +99,42 @@ def test_a_double_submit_that_races_past_validation_stores_once(participant, mon
     client = Client()
     run_to(client, participant, "godspeed")
     data = answers_for(participant)
-    real = views_participant.get_participant
+    real = views_participant.trial_of
     raced = []
 
-    def first_post_lands_meanwhile(code, lock=False):
-        if lock and not raced:  # the other post validated too and is now stored, before this one locks
+    def first_post_lands_meanwhile(p, step):
+        if not raced:  # this post has read the step; the other is stored before this one locks
             raced.append(True)
             assert Client().post(url(participant), data).status_code == 302
-        return real(code, lock=lock)
+        return real(p, step)
 
-    monkeypatch.setattr(views_participant, "get_participant", first_post_lands_meanwhile)
+    monkeypatch.setattr(views_participant, "trial_of", first_post_lands_meanwhile)
     response = client.post(url(participant), data)
     assert raced and response.status_code == 302
     assert GodspeedAnswer.objects.filter(trial__participant=participant).count() == 11
     participant.refresh_from_db()
     assert participant.step == data["step"] + 1
+
+
+def test_a_submit_keeps_an_exclusion_made_while_it_was_validated(participant, monkeypatch):
+    """An experimenter's exclusion stored while a submit is being validated survives the submit,
+    which writes only its own fields, and the answer is stored."""
+    from study import views_participant
+
+    client = Client()
+    run_to(client, participant, "likert")
+    data = answers_for(participant)
+    real = views_participant.trial_of
+
+    def excluded_meanwhile(p, step):
+        Participant.objects.filter(pk=p.pk).update(excluded=True, exclusion_reason="left the room")
+        return real(p, step)
+
+    monkeypatch.setattr(views_participant, "trial_of", excluded_meanwhile)
+    assert client.post(url(participant), data).status_code == 302
+    participant.refresh_from_db()
+    assert participant.excluded and participant.exclusion_reason == "left the room"
+    assert participant.step == data["step"] + 1 and Trial.objects.get(pk=data["trial"]).attention is not None
 
 
 def test_page_loads_close_together_write_last_seen_once(participant):
