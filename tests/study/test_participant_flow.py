@@ -219,3 +219,25 @@ def test_heartbeat_reports_the_step_and_marks_the_participant_seen(participant):
     response = Client().post(f"/p/{participant.code}/heartbeat/")
     assert response.json() == {"step": 0, "status": "started"}
     assert Participant.objects.get(pk=participant.pk).last_seen_at is not None
+
+
+@pytest.mark.parametrize("kind", ["godspeed", "likert"])
+def test_radios_are_written_as_django_renders_them(participant, kind):
+    """The Godspeed and Likert pages write each radio out by hand (for speed); every one is the
+    markup Django's own widget renders for that choice, unanswered and after a refused answer."""
+    from study.steps import HANDLERS
+
+    client = Client()
+    run_to(client, participant, kind)
+    participant.refresh_from_db()
+    form_class = HANDLERS[kind].form
+    for response, form in (
+        (client.get(url(participant)), form_class()),
+        (client.post(url(participant), {"step": participant.step, **{n: "2" for n in list(form_class().fields)[3:]}}),
+         form_class({"step": participant.step, **{n: "2" for n in list(form_class().fields)[3:]}})),
+    ):
+        page = response.content.decode()
+        radios = [str(radio.tag()) for field in form if getattr(field.field.widget, "input_type", "") == "radio"
+                  for radio in field]
+        assert len(radios) >= 10
+        assert re.findall(r'<input type="radio"[^>]*>', page) == radios
