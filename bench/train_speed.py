@@ -100,19 +100,18 @@ def main() -> None:
           f"Adam lr {config.learning_rate}, beta {config.beta}; {args.epochs} epochs x {args.rounds} rounds; "
           f"torch {torch.__version__}; os.cpu_count() {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}")
 
-    def run_baseline(threads: int) -> list[float]:
+    def on_threads(threads: int, run) -> list[float]:
         torch.set_num_threads(threads)
         try:
-            return baseline(x_train, x_val, config, seed=0)
+            return run()
         finally:
             torch.set_num_threads(default_threads)
 
+    def run_baseline(threads: int) -> list[float]:
+        return on_threads(threads, lambda: baseline(x_train, x_val, config, seed=0))
+
     def run_floor(threads: int) -> list[float]:
-        torch.set_num_threads(threads)
-        try:
-            return matmul_floor(len(x_train), config, args.epochs)
-        finally:
-            torch.set_num_threads(default_threads)
+        return on_threads(threads, lambda: matmul_floor(len(x_train), config, args.epochs))
 
     runs = {
         f"baseline, torch default ({default_threads} threads)": lambda: run_baseline(default_threads),

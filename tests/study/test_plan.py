@@ -120,6 +120,26 @@ def test_a_refused_start_counts_nothing(stimuli):
     assert sum(SetOrderCount.objects.filter(study=study).values_list("started", flat=True)) == 0
 
 
+def press_start_at_once(people: list) -> tuple[list[threading.Thread], list[dict], list[Exception]]:
+    """Each participant presses Start in a thread of its own, all released together; returns the
+    running threads and the lists their plans and errors land in."""
+    barrier, plans, errors = threading.Barrier(len(people)), [], []
+
+    def press(participant):
+        try:
+            barrier.wait()
+            plans.append(start_participant(participant).plan)
+        except Exception as exc:  # reported by the caller
+            errors.append(exc)
+        finally:
+            connection.close()
+
+    threads = [threading.Thread(target=press, args=(p,)) for p in people]
+    for t in threads:
+        t.start()
+    return threads, plans, errors
+
+
 @pytest.mark.django_db(transaction=True)
 def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
     """Eight participants pressing Start at once, while another connection holds the study row
@@ -143,20 +163,7 @@ def test_simultaneous_starts_are_balanced_without_a_study_lock(stimuli):
     holder = threading.Thread(target=hold_study_row)
     holder.start()
     assert locked.wait(10)
-    barrier, plans, errors = threading.Barrier(len(people)), [], []
-
-    def press(participant):
-        try:
-            barrier.wait()
-            plans.append(start_participant(participant).plan)
-        except Exception as exc:  # reported below
-            errors.append(exc)
-        finally:
-            connection.close()
-
-    threads = [threading.Thread(target=press, args=(p,)) for p in people]
-    for t in threads:
-        t.start()
+    threads, plans, errors = press_start_at_once(people)
     deadline = time.monotonic() + 15
     for t in threads:
         t.join(max(0.0, deadline - time.monotonic()))
@@ -179,20 +186,7 @@ def test_many_simultaneous_starts_do_not_deadlock(stimuli):
         pytest.skip("threads on the in-memory SQLite test database share one connection; runs on PostgreSQL")
     study = create_study()
     people = create_participants(study, 24)
-    barrier, plans, errors = threading.Barrier(len(people)), [], []
-
-    def press(participant):
-        try:
-            barrier.wait()
-            plans.append(start_participant(participant).plan)
-        except Exception as exc:  # reported below
-            errors.append(exc)
-        finally:
-            connection.close()
-
-    threads = [threading.Thread(target=press, args=(p,)) for p in people]
-    for t in threads:
-        t.start()
+    threads, plans, errors = press_start_at_once(people)
     for t in threads:
         t.join(60)
     assert not errors, errors[:3]
