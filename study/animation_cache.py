@@ -1,38 +1,55 @@
-"""The anonymised animation JSON the participant's page fetches, encoded once per process.
+"""The anonymised animation JSON the participant's page fetches: encoded once, when a stimulus is
+stored, and kept in each server worker's memory once served.
 
-Encoding an animation's ~30,000 floats as JSON costs tens of milliseconds, and every participant
-fetches every animation of every trial: under load that was most of the server's time
-(bench/load_study.py). Stimuli never change once a participant has been shown them
-(``study.stimuli`` refuses to), so the anonymised body is encoded once per server into Django's
-cache (shared by the workers: files in production), each worker keeps the bodies it served in
-memory (``MAX_CACHED`` of them, ~0.1-0.4 MB each), and only the per-position id is put in.
+Every participant fetches every animation of every trial, and a generated animation's body is
+0.2-0.6 MB of full-precision frames that take 15-30 ms to encode. Encoding in each worker at its
+first fetch of each stimulus was a third of the server's time under load, and half of it while
+the participants arrived (bench/load_study.py, issue 6's load target). So ``study.stimuli``
+stores the body with the stimulus (``ServedAnimation``), a worker reads it from the database
+once, keeps it (``MAX_CACHED`` bodies: the paper's 252 stimuli fit) and puts only the
+per-position id in. A stimulus stored some other way is encoded at its first fetch and stored.
 """
 from __future__ import annotations
 
 import json
+import threading
 from functools import lru_cache
 
-from django.core.cache import cache
-
-from study.models import Stimulus
+from study.models import ServedAnimation, Stimulus
 
 MAX_CACHED = 256  # all 252 stimuli of the paper's library fit
 _ID = "\u0000animation-id\u0000"  # a placeholder that cannot occur in the encoded frames
+_fetching = threading.Lock()
+
+
+def encode(animation_json: str) -> str:
+    """The animation JSON without its id (a placeholder) and provenance."""
+    data = json.loads(animation_json)
+    data["id"], data["meta"] = _ID, {}  # the conditions and provenance stay hidden
+    return json.dumps(data, separators=(",", ":"))
+
+
+def store(stimulus: Stimulus) -> None:
+    """Encode ``stimulus`` for the page and store it (study.stimuli, at import)."""
+    ServedAnimation.objects.update_or_create(
+        stimulus=stimulus, defaults={"sha256": stimulus.sha256, "body": encode(stimulus.animation_json)})
 
 
 @lru_cache(maxsize=MAX_CACHED)
-def _encoded(stimulus_pk: int, sha256: str) -> str:
-    # Keyed by the frames' hash too: a stimulus re-imported with other frames is encoded afresh.
-    key = f"study:animation-json:{stimulus_pk}:{sha256}"
-    body = cache.get(key)
+def _body(stimulus_pk: int, sha256: str) -> str:
+    # Keyed by the frames' hash too: a stimulus re-imported with other frames is served afresh.
+    body = ServedAnimation.objects.filter(stimulus=stimulus_pk, sha256=sha256).values_list("body", flat=True).first()
     if body is None:
-        data = json.loads(Stimulus.objects.values_list("animation_json", flat=True).get(pk=stimulus_pk))
-        data["id"], data["meta"] = _ID, {}  # the conditions and provenance stay hidden
-        body = json.dumps(data, separators=(",", ":"))
-        cache.set(key, body, timeout=None)
+        stimulus = Stimulus.objects.get(pk=stimulus_pk)
+        store(stimulus)
+        body = encode(stimulus.animation_json)
     return body
 
 
 def anonymised_json(stimulus: Stimulus, index: int) -> bytes:
     """The animation as the virtual Pepper reads it, with id ``animation-{index + 1}`` and no meta."""
-    return _encoded(stimulus.pk, stimulus.sha256).replace(json.dumps(_ID), json.dumps(f"animation-{index + 1}"), 1).encode()
+    # A worker's threads read a body one at a time: a series' first animation is asked for by many
+    # participants at once, and each thread reading it alone multiplied the work.
+    with _fetching:
+        body = _body(stimulus.pk, stimulus.sha256)
+    return body.replace(json.dumps(_ID), json.dumps(f"animation-{index + 1}"), 1).encode()

@@ -14,6 +14,7 @@ from django.db import transaction
 from tqdm import tqdm
 
 from generator.animation import Animation
+from study import animation_cache
 from study.models import Stimulus
 
 PROVENANCE = ("source", "v_cond", "a_cond", "c", "radius", "axis", "longitude", "checkpoint")
@@ -44,6 +45,7 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
             old = existing.get(animation.id)
             if old is None:
                 new.save()
+                animation_cache.store(new)
                 report.created += 1
             elif old.sha256 == new.sha256 and old.kind == kind:
                 report.unchanged += 1
@@ -54,6 +56,7 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
             else:
                 new.pk = old.pk
                 new.save()
+                animation_cache.store(new)
                 report.replaced += 1
     return report
 

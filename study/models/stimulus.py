@@ -56,3 +56,17 @@ class Stimulus(models.Model):
             animation=animation.id, kind=kind, n_frames=animation.n_frames, fps=float(animation.fps),
             sha256=animation.sha256(), animation_json=animation.to_json(), **provenance,
         )
+
+
+class ServedAnimation(models.Model):
+    """A stimulus' animation as the participant's page gets it: the frames without the stimulus id
+    and provenance (a placeholder stands for the id, filled in per position). Encoded once, when the
+    stimulus is stored (study.animation_cache), so no server worker encodes 0.2-0.6 MB of frames
+    while participants wait; ``sha256`` names the frames it was made from."""
+
+    stimulus = models.OneToOneField(Stimulus, on_delete=models.CASCADE, primary_key=True, related_name="served")
+    sha256 = models.CharField(max_length=64)
+    body = models.TextField()
+
+    def __str__(self) -> str:
+        return f"served {self.stimulus_id}"
