@@ -14,7 +14,7 @@ from typing import Callable
 from django import forms
 
 from study import forms_participant as f
-from study import protocol
+from study import participant_cache, protocol
 from study.models import GodspeedAnswer, Participant, Play, Trial
 
 # Which play phase belongs to which step kind.
@@ -41,7 +41,7 @@ def _save_demographics(participant, trial, form, now) -> None:
 
 def _check_watched(participant, trial) -> str | None:
     n = trial.n_stimuli()
-    done = set(Play.objects.filter(trial=trial, phase="watch", completed=True).values_list("index", flat=True))
+    done = set(Play.objects.filter(trial=trial, phase="watch", completed=True).order_by().values_list("index", flat=True))
     if not set(range(n)) <= done:
         return "Please watch all the animations to the end before answering the questions."
     return None
@@ -62,13 +62,18 @@ def _check_rated_after_play(participant, trial) -> str | None:
     return None
 
 
+# What a rating writes (the sliders, each with its first touch) and no other field of the trial.
+RATING_FIELDS = [name + suffix for name, _, _ in protocol.SLIDERS for suffix in ("", "_first", "_touch_ms")] + [
+    "rated_at", "plays_rating"]
+
+
 def _save_rating(participant, trial, form, now) -> None:
     for name, _, _ in protocol.SLIDERS:
         for suffix in ("", "_first", "_touch_ms"):
             setattr(trial, name + suffix, form.cleaned_data[name + suffix])
     trial.rated_at = now
     trial.plays_rating = Play.objects.filter(trial=trial, phase="rating").count()
-    trial.save()
+    trial.save(update_fields=RATING_FIELDS)
 
 
 def _save_likert(participant, trial, form, now) -> None:
@@ -76,7 +81,7 @@ def _save_likert(participant, trial, form, now) -> None:
         setattr(trial, name, form.cleaned_data[name])
     trial.answered_at = now
     trial.plays_likert = Play.objects.filter(trial=trial, phase="likert").count()
-    trial.save()
+    trial.save(update_fields=[name for name, _ in protocol.LIKERT_ITEMS] + ["answered_at", "plays_likert"])
 
 
 @dataclass(frozen=True)
@@ -101,11 +106,8 @@ HANDLERS: dict[str, StepHandler] = {
 
 
 def trial_of(participant: Participant, step: dict) -> Trial | None:
-    """The trial a step belongs to (None for steps outside trials)."""
+    """The trial a step belongs to (None for steps outside trials), with its stimulus and series
+    from ``study.participant_cache``: its answers and timestamps load only if read."""
     if not HANDLERS[step["kind"]].has_trial:
         return None
-    # Frames deferred: loaded only if a robot plays them (issue 6's load target). Godspeed trials
-    # (watch and godspeed steps) have no stimulus of their own: no join to build.
-    rows = Trial.objects.all() if step["kind"] in ("watch", "godspeed") else (
-        Trial.objects.select_related("stimulus").defer("stimulus__animation_json"))
-    return rows.get(participant=participant, part=step["part"], set=step["set"], position=step["position"])
+    return participant_cache.trial(participant, step["part"], step["set"], step["position"])

@@ -11,14 +11,15 @@ from datetime import timedelta
 
 from django.contrib import messages
 from django.db import transaction
-from django.http import HttpRequest, HttpResponse
-from django.shortcuts import get_object_or_404, redirect, render
+from django.http import Http404, HttpRequest, HttpResponse
+from django.shortcuts import redirect, render
 from django.utils import timezone
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_http_methods, require_POST
 
-from study import protocol
+from study import participant_cache, protocol
 from study.models import Participant, Trial
+from study.participant_query import participant_by_code
 from study.plan import PlanError, start_participant
 from study.ratelimit import limit_code_guesses
 from study.steps import HANDLERS, trial_of
@@ -32,9 +33,15 @@ SEEN_RESOLUTION = timedelta(seconds=10)
 SUBMIT_FIELDS = ["step", "last_seen_at", "status", "completed_at", "consented_at", "age", "sex", "robot_experience"]
 
 
-def get_participant(code: str, lock: bool = False) -> Participant:
-    rows = Participant.objects.select_related("study")
-    return get_object_or_404(rows.select_for_update() if lock else rows, code=code)
+def get_participant(code: str) -> Participant:
+    """The participant of ``code`` with its study, else 404. The plan comes from
+    ``study.participant_cache`` (it never changes after Start), not from the row."""
+    participant = participant_by_code(code)
+    if participant is None:
+        raise Http404("no such participant")
+    fixed = participant_cache.fixed(participant)
+    participant.plan = fixed.plan if fixed is not None else {}
+    return participant
 
 
 def progress(participant: Participant, step: dict) -> str:
@@ -84,7 +91,9 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
     step = participant.current_step
     handler = HANDLERS[step["kind"]]
     trial = trial_of(participant, step)
-    if trial is not None and trial.shown_at is None and step["kind"] in ("watch", "rate"):
+    if trial is not None and step["kind"] in ("watch", "rate"):
+        # The first showing only (the cached trial does not know whether it was shown: one
+        # conditional UPDATE instead of a read and a write).
         Trial.objects.filter(pk=trial.pk, shown_at__isnull=True).update(shown_at=now)
     form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None})
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form))
@@ -122,7 +131,7 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
         with transaction.atomic():
             # Concurrent submits of one participant queue on its row; the step under the lock says
             # whether this answer is still to be stored.
-            locked = Participant.objects.select_for_update().filter(pk=participant.pk)
+            locked = Participant.objects.select_for_update().filter(pk=participant.pk).order_by()
             if locked.values_list("step", flat=True).first() != posted_step:
                 # The same answer was stored meanwhile (a double submit that raced): answers are final.
                 return redirect("study:participant", code=code)

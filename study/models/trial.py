@@ -71,10 +71,15 @@ class Trial(models.Model):
     def __str__(self) -> str:
         return f"{self.participant.code} {self.part}{'/' + self.set if self.set else ''} #{self.position}"
 
+    # The series' animations when the trial came from study.participant_cache (no query needed).
+    series_cache: list[Stimulus] | None = None
+
     def stimuli(self) -> list[Stimulus]:
         """The animations this trial plays, in order."""
         if self.kind == self.Kind.RATING:
             return [self.stimulus]
+        if self.series_cache is not None:
+            return list(self.series_cache)
         rows = Presentation.objects.filter(participant=self.participant_id, part=self.part, set=self.set)
         # The frames load only when used (to_animation): a page needs the ids, not 9 x 300 kB.
         return [p.stimulus for p in rows.select_related("stimulus").defer("stimulus__animation_json").order_by("position")]
@@ -83,6 +88,8 @@ class Trial(models.Model):
         """How many animations this trial plays (one query at most, no rows loaded)."""
         if self.kind == self.Kind.RATING:
             return 1
+        if self.series_cache is not None:
+            return len(self.series_cache)
         return Presentation.objects.filter(participant=self.participant_id, part=self.part, set=self.set).count()
 
     def stimulus_at(self, index: int) -> Stimulus | None:
@@ -92,6 +99,8 @@ class Trial(models.Model):
             return self.stimulus if index == 0 else None
         if index < 0:
             return None
+        if self.series_cache is not None:
+            return self.series_cache[index] if index < len(self.series_cache) else None
         return (Stimulus.objects.defer("animation_json")
                 .filter(presentations__participant=self.participant_id, presentations__part=self.part,
                         presentations__set=self.set, presentations__position=index + 1).first())
