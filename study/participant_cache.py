@@ -6,7 +6,8 @@ presented (``study.stimuli`` refuses). Every page, answer, animation and play re
 read them again: the plan's JSON, a trial (with its stimulus joined), the series' presentations,
 the stimulus at an index. Under load that ORM work was most of the server's time
 (bench/load_study.py, issue 6's load target), so each worker reads them once per participant
-and keeps them (``MAX_PARTICIPANTS``, ~10 kB each). What does change (the participant's step and
+and keeps them (the last ``MAX_PARTICIPANTS`` served: ~55 kB each with the paper's counts, so
+~55 MB per worker at most). What does change (the participant's step and
 status, the trials' answers, the plays) is still read from the database on every request.
 
 The key is the participant's primary key with its ``started_at``, which Start sets once:
@@ -20,7 +21,7 @@ from functools import lru_cache
 
 from study.models import Participant, Presentation, Stimulus, Trial
 
-MAX_PARTICIPANTS = 4096
+MAX_PARTICIPANTS = 1024  # several times the participants a study runs at once
 
 
 def _in_model_order(model, names: set[str]) -> tuple[str, ...]:
