@@ -5,9 +5,10 @@ Django's ORM compiles a queryset's SQL afresh on every evaluation. For
 ``Participant.objects.select_related("study").defer("plan").get(code=...)`` the compiling took a
 quarter of the study server's CPU under load (``bench/load_study.py``, issue 6's load target),
 ten times the query's own cost. No library caches a compiled Django query, so this module writes
-that one SELECT from the models' own field lists once per database vendor and converts each value
-with the converters Django itself applies to the column (``connection.ops.get_db_converters`` and
-the field's ``from_db_value``), then builds the instances with ``Model.from_db`` as the ORM does.
+that one SELECT from the models' own field lists once per database connection (one per server
+thread), converts each value with the converters Django itself applies to the column
+(``connection.ops.get_db_converters`` and the field's ``from_db_value``), and builds the
+instances with ``Model.from_db`` as the ORM does.
 The plan is left out (``study.participant_cache`` holds it); reading it stays deferred.
 """
 from __future__ import annotations
@@ -20,8 +21,7 @@ from study.models import Participant, Study
 
 LEFT_OUT = {"plan"}  # deferred: study.participant_cache reads it once per process
 
-# Per database connection (one per server thread): (sql, participant names, study names,
-# [(column, its converters)]).
+# Per database connection: (sql, participant names, study names, [(index, column, its converters)]).
 _prepared: WeakKeyDictionary = WeakKeyDictionary()
 
 
