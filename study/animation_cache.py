@@ -29,10 +29,11 @@ def encode(animation_json: str) -> str:
     return json.dumps(data, separators=(",", ":"))
 
 
-def store(stimulus: Stimulus) -> None:
-    """Encode ``stimulus`` for the page and store it (study.stimuli, at import)."""
-    ServedAnimation.objects.update_or_create(
-        stimulus=stimulus, defaults={"sha256": stimulus.sha256, "body": encode(stimulus.animation_json)})
+def store(stimulus: Stimulus) -> str:
+    """Encode ``stimulus`` for the page and store it (study.stimuli, at import); returns the body."""
+    body = encode(stimulus.animation_json)
+    ServedAnimation.objects.update_or_create(stimulus=stimulus, defaults={"sha256": stimulus.sha256, "body": body})
+    return body
 
 
 @lru_cache(maxsize=MAX_CACHED)
@@ -40,9 +41,7 @@ def _body(stimulus_pk: int, sha256: str) -> str:
     # Keyed by the frames' hash too: a stimulus re-imported with other frames is served afresh.
     body = ServedAnimation.objects.filter(stimulus=stimulus_pk, sha256=sha256).values_list("body", flat=True).first()
     if body is None:
-        stimulus = Stimulus.objects.get(pk=stimulus_pk)
-        store(stimulus)
-        body = encode(stimulus.animation_json)
+        body = store(Stimulus.objects.get(pk=stimulus_pk))
     return body
 
 

@@ -90,8 +90,3 @@ def trial(participant: Participant, part: str, set_: str, position: int) -> Tria
     # The animations the trial plays (study.models.Trial.stimulus_at and n_stimuli read these).
     t.series_cache = [stimulus(f.stimuli[s]) for s in f.series.get((part, set_), ())] if t.kind == Trial.Kind.GODSPEED else None
     return t
-
-
-def clear() -> None:
-    """Forget every participant (tests that rewrite a started participant's trials)."""
-    _fixed.cache_clear()

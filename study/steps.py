@@ -62,18 +62,17 @@ def _check_rated_after_play(participant, trial) -> str | None:
     return None
 
 
-# What a rating writes (the sliders, each with its first touch) and no other field of the trial.
-RATING_FIELDS = [name + suffix for name, _, _ in protocol.SLIDERS for suffix in ("", "_first", "_touch_ms")] + [
-    "rated_at", "plays_rating"]
+# A rating's form fields, stored on the trial as they are named: each slider with its first touch.
+SLIDER_FIELDS = [name + suffix for name, _, _ in protocol.SLIDERS for suffix in ("", "_first", "_touch_ms")]
 
 
 def _save_rating(participant, trial, form, now) -> None:
-    for name, _, _ in protocol.SLIDERS:
-        for suffix in ("", "_first", "_touch_ms"):
-            setattr(trial, name + suffix, form.cleaned_data[name + suffix])
+    for name in SLIDER_FIELDS:
+        setattr(trial, name, form.cleaned_data[name])
     trial.rated_at = now
     trial.plays_rating = Play.objects.filter(trial=trial, phase="rating").count()
-    trial.save(update_fields=RATING_FIELDS)
+    # Only what a rating writes: no other field of the trial.
+    trial.save(update_fields=SLIDER_FIELDS + ["rated_at", "plays_rating"])
 
 
 def _save_likert(participant, trial, form, now) -> None:

@@ -147,7 +147,8 @@ def _end(participant: Participant, body: dict) -> JsonResponse:
 def heartbeat(request: HttpRequest, code: str) -> HttpResponse:
     """The open page says it is still there; answers the current step (a stale tab reloads)."""
     # Two small queries: saying the page is there needs neither the plan nor the study.
-    seen = Participant.objects.filter(code=code).values_list("pk", "step", "status").first()
+    # order_by(): the model's default ordering would join the study table to sort one row.
+    seen = Participant.objects.filter(code=code).order_by().values_list("pk", "step", "status").first()
     if seen is None:
         raise Http404("no such participant")
     pk, step, status = seen
