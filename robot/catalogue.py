@@ -1,14 +1,16 @@
-"""Where the robot layer finds animations: the study's stimuli, the REBL-Pepper designed
-animations, or a CSV/JSON file in the generator's formats.
+"""Where the robot layer finds animations: a registered stimulus catalogue, the REBL-Pepper
+designed animations, or a CSV/JSON file in the generator's formats.
 
-The study's ``Stimulus`` table (``study.models``) is the catalogue once stimuli are imported;
-before that, the 36 designed animations are read from the dataset (``settings.REBL_DATA``).
-Django is imported lazily, so plain-Python users of ``robot`` never need it.
+The robot layer imports nothing from the study app. An app that keeps stimuli registers them with
+:func:`use_stimuli` (the study app does so in ``StudyConfig.ready``, with
+``study.catalogue.StimulusCatalogue``); once its catalogue has stimuli it is the whole catalogue.
+Without one, or before stimuli are imported, the 36 designed animations are read from the
+dataset (``settings.REBL_DATA``).
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from generator.animation import Animation, AnimationError, load_animation
 
@@ -19,18 +21,32 @@ class CatalogueError(LookupError):
     """No animation of that name or file."""
 
 
-def _stimuli():
-    """The Stimulus model's manager, or None when the study app or its table is not there."""
-    try:
-        from django.db import DatabaseError
-        from study.models import Stimulus
-    except Exception:  # no Django settings or no study app: plain-Python use of the robot layer
-        return None
-    try:
-        Stimulus.objects.exists()  # raises when the table does not exist yet
-    except DatabaseError:
-        return None
-    return Stimulus.objects
+class StimulusSource(Protocol):
+    """A catalogue of stimuli kept elsewhere (the study's ``Stimulus`` table)."""
+
+    def available(self) -> bool:
+        """True once it holds stimuli (then it is the whole catalogue)."""
+
+    def rows(self, filters: dict[str, str]) -> list[dict[str, Any]]:
+        """Rows with ``animation``, ``kind``, ``v_cond``, ``a_cond``, ``axis``, ``n_frames``,
+        ``duration``, equal to ``filters`` on those keys."""
+
+    def get(self, ref: str) -> Animation | None:
+        """The stimulus ``ref``, or None."""
+
+
+_source: StimulusSource | None = None
+
+
+def use_stimuli(source: StimulusSource | None) -> None:
+    """Make ``source`` the catalogue once it has stimuli (None: designed animations only)."""
+    global _source
+    _source = source
+
+
+def _stimuli() -> StimulusSource | None:
+    """The registered catalogue when it holds stimuli, else None."""
+    return _source if _source is not None and _source.available() else None
 
 
 def _designed() -> list[Animation]:
@@ -45,11 +61,8 @@ def list_animations(**filters: str) -> list[dict[str, Any]]:
     ``duration``), filtered by equality on any of :data:`FILTERS` (empty values ignored)."""
     wanted = {k: v for k, v in filters.items() if k in FILTERS and v}
     stimuli = _stimuli()
-    if stimuli is not None and stimuli.exists():
-        rows = [{"animation": s.animation, "kind": s.kind, "v_cond": s.v_cond, "a_cond": s.a_cond,
-                 "axis": s.axis, "n_frames": s.n_frames, "duration": s.duration}
-                for s in stimuli.filter(**wanted).order_by("kind", "animation")]
-        return rows
+    if stimuli is not None:
+        return stimuli.rows(wanted)
     rows = [{"animation": a.id, "kind": "designed", "v_cond": "", "a_cond": "", "axis": "",
              "n_frames": a.n_frames, "duration": a.duration} for a in _designed()]
     return [r for r in rows if all(r[k] == v for k, v in wanted.items())]
@@ -68,11 +81,11 @@ def find_animation(ref: str) -> Animation:
     if path.suffix.lower() in {".json", ".csv"}:
         return load_animation(path)  # AnimationError names the file and what is wrong
     stimuli = _stimuli()
-    if stimuli is not None and stimuli.exists():  # imported stimuli are the whole catalogue
-        row = stimuli.filter(animation=ref).first()
-        if row is None:
+    if stimuli is not None:  # imported stimuli are the whole catalogue
+        animation = stimuli.get(ref)
+        if animation is None:
             raise CatalogueError(f"no stimulus, designed animation or .json/.csv file named {ref!r}")
-        return row.to_animation()
+        return animation
     try:
         for animation in _designed():
             if animation.id == ref:

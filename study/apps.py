@@ -3,3 +3,10 @@ from django.apps import AppConfig
 
 class StudyConfig(AppConfig):
     name = "study"
+
+    def ready(self) -> None:
+        # The robot layer finds stimuli through this registration; it imports nothing from here.
+        from robot.catalogue import use_stimuli
+        from study.catalogue import StimulusCatalogue
+
+        use_stimuli(StimulusCatalogue())
