@@ -92,11 +92,18 @@ class Robot(abc.ABC):
 
     @abc.abstractmethod
     def play(self, animation: Animation) -> PlaybackReport:
-        """Play one animation to its end (or failure) and report; never hangs."""
+        """Play one animation to its end (or failure) and report; never hangs. The eyes end in
+        the neutral colour."""
 
     @abc.abstractmethod
     def stop(self) -> None:
-        """Stop any motion and LED animation now (callable from another thread)."""
+        """Stop any motion and LED animation now, eyes to the neutral colour
+        (``robot.pepper.NEUTRAL_EYES``); callable from another thread or a signal handler."""
+
+    @abc.abstractmethod
+    def rest(self) -> None:
+        """End a session: the robot rests (motors off) and its autonomous life is set back to
+        what :meth:`prepare` found. The next play prepares it again."""
 
     @abc.abstractmethod
     def status(self) -> RobotStatus:

@@ -4,8 +4,11 @@ It serves ALMotion, ALLeds, ALRobotPosture and ALAutonomousLife with NAOqi's met
 argument lists, checks its arguments as NAOqi does (unknown joint or LED names, lists of different
 lengths, times not strictly increasing: an error), plays timelines on its own clock in real time
 or ``speed`` times faster, and records every call. It can be told to fail: ``drop_after`` seconds
-into each ``angleInterpolation`` it drops every connection (and accepts new ones), and
-``latency`` delays every answer. :meth:`FakePepper.snapshot` is its current posture and eye LEDs
+into each ``angleInterpolation`` it drops every connection (and accepts new ones); ``latency``
+delays every answer; ``freeze_after`` seconds into each ``angleInterpolation`` it hangs
+(:meth:`FakePepper.freeze`: connections stay open, nothing is answered, its clock stops, as a
+NAOqi process that is stopped); :meth:`FakePepper.restart` is a reboot on the same port (every
+connection dropped, back asleep with autonomous life on). :meth:`FakePepper.snapshot` is its current posture and eye LEDs
 (the digital twin shown by the viewer page).
 
 Motion between keys is linear here (NAOqi uses smooth curves); timing and values at the keys
@@ -96,12 +99,17 @@ class _Task:
 class FakePepper:
     """The simulated robot. ``serve(url)`` starts it; ``close()`` stops it."""
 
-    def __init__(self, speed: float = 1.0, latency: float = 0.0, drop_after: float | None = None):
+    def __init__(self, speed: float = 1.0, latency: float = 0.0, drop_after: float | None = None,
+                 freeze_after: float | None = None):
         if not speed > 0:
             raise ValueError(f"speed must be positive, got {speed!r}")
         self.speed = speed
         self.latency = latency
         self.drop_after = drop_after
+        self.freeze_after = freeze_after
+        self.frozen = False
+        self._unanswered: list[Deferred] = []  # replies a frozen robot never gives (kept alive:
+        # a dropped qi.Promise would answer with an error)
         self.joints = [STAND_INIT[n] for n in JOINT_NAMES]
         self.leds = [0.0] * len(LED_COLUMNS)
         self.stiffness = [0.0] * len(JOINT_NAMES)
@@ -141,6 +149,9 @@ class FakePepper:
             for task in self._tasks:
                 task.reply.set_error("robot shut down")
             self._tasks.clear()
+            for reply in self._unanswered:
+                reply.set_error("robot shut down")
+            self._unanswered.clear()
             self._wake.notify_all()
         self._host.close()
         if self._clock:
@@ -153,6 +164,28 @@ class FakePepper:
         self.listening.set()
         with self._lock:
             self._tasks.clear()  # what was playing stops, as when a robot loses its session
+
+    def freeze(self) -> None:
+        """Hang: every call from now on is recorded and never answered, nothing moves."""
+        with self._lock:
+            self.frozen = True
+
+    def thaw(self) -> None:
+        """Answer new calls again (those swallowed while frozen stay unanswered)."""
+        with self._lock:
+            self.frozen = False
+            self._wake.notify_all()
+
+    def restart(self) -> None:
+        """A reboot on the same port: every connection dropped, what played stops, and the robot
+        comes back asleep (stiffness off) with autonomous life ``solitary`` and its abilities on."""
+        with self._lock:
+            self.frozen = False
+            self.awake = False
+            self.stiffness = [0.0] * len(JOINT_NAMES)
+            self.life_state = "solitary"
+            self.abilities = {a: True for a in AUTONOMOUS_ABILITIES}
+        self.drop_connections()
 
     # --- what it exposes --------------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:
@@ -187,7 +220,7 @@ class FakePepper:
         # each task when its timeline ends.
         with self._lock:
             while self._running:
-                if not self._tasks:
+                if not self._tasks or self.frozen:
                     self._wake.wait(0.5)
                     continue
                 now = self._now()
@@ -216,6 +249,10 @@ class FakePepper:
 
     def _serve(self, service: str, method: str, args: tuple, fn: Callable[[], Any]) -> Any:
         self._record(service, method, args)
+        with self._lock:
+            if self.frozen:
+                self._unanswered.append(Deferred())
+                return self._unanswered[-1].future
         return answer(fn, f"{service}::{method}", self.latency)
 
     # --- behaviour behind the services --------------------------------------------------------
@@ -260,10 +297,11 @@ class FakePepper:
                 values = [min(hi, max(lo, base + float(a))) for a in angles]  # NAOqi clamps to limits
                 tracks.append(_Track(idx, self.joints[idx], times, values))
         reply = self._start("motion", tracks, max(tr.times[-1] for tr in tracks))
-        if self.drop_after is not None:
-            timer = threading.Timer(self.drop_after, self.drop_connections)
-            timer.daemon = True
-            timer.start()
+        for after, fault in ((self.drop_after, self.drop_connections), (self.freeze_after, self.freeze)):
+            if after is not None:
+                timer = threading.Timer(after, fault)
+                timer.daemon = True
+                timer.start()
         return reply
 
     def go_to(self, posture: dict[str, float], seconds: float) -> Deferred:

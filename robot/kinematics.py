@@ -20,7 +20,7 @@ from typing import Mapping
 
 import numpy as np
 
-from robot.pepper import FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT
+from robot.pepper import FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES, NEUTRAL_FADE_S, STAND_INIT
 
 
 @dataclass(frozen=True)
@@ -127,6 +127,8 @@ def js_model() -> str:
         "JOINT_LIMITS": {k: list(v) for k, v in JOINT_LIMITS.items()},
         "STAND_INIT": STAND_INIT,
         "LED_COLUMNS": list(LED_COLUMNS),
+        "NEUTRAL_EYES": list(NEUTRAL_EYES),
+        "NEUTRAL_FADE_S": NEUTRAL_FADE_S,
         "CHAIN": [
             {"name": j.name, "parent": j.parent, "child": j.child, "xyz": list(j.xyz),
              "rpy": list(j.rpy), "axis": list(j.axis) if j.axis else None}

@@ -72,6 +72,13 @@ LED_COLUMNS: tuple[str, ...] = tuple(
 
 FEATURE_COLUMNS: tuple[str, ...] = JOINT_NAMES + LED_COLUMNS  # 65 per frame
 
+# The eyes' neutral colour (R, G, B in [0, 1]), shown at rest and faded to after every play so
+# that no animation's last colour stays on through the rating that follows: white, the colour
+# 27 of the 36 designed REBL-Pepper animations start from (all 48 LED values 1.0 in their first
+# frame of ``data_raw.csv``) and NAOqi's default face colour.
+NEUTRAL_EYES: tuple[float, float, float] = (1.0, 1.0, 1.0)
+NEUTRAL_FADE_S = 0.5  # seconds the eyes take to fade to NEUTRAL_EYES after a play
+
 _EYE_WORD = {"R": "Right", "L": "Left"}
 
 

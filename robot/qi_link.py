@@ -23,6 +23,9 @@ def _ms(seconds: float) -> int:
     return max(1, int(seconds * 1000))
 
 
+WAIT_SLICE = 0.1  # seconds: long waits return to Python this often, so Ctrl-C and SIGTERM are handled
+
+
 class Pending:
     """A call in flight (wraps a ``qi.Future``)."""
 
@@ -32,8 +35,13 @@ class Pending:
 
     def done(self, timeout: float = 0.0) -> bool:
         """Wait up to ``timeout`` seconds; True once the call has finished (value or error)."""
-        self._future.wait(_ms(timeout) if timeout > 0 else 0)
-        return self._future.isFinished()
+        deadline = time.monotonic() + timeout
+        while True:
+            remaining = deadline - time.monotonic()
+            # qi's wait is one C call that signals do not interrupt: wait in slices.
+            self._future.wait(_ms(min(remaining, WAIT_SLICE)) if remaining > 0 else 0)
+            if remaining <= 0 or self._future.isFinished():
+                return self._future.isFinished()
 
     def error(self) -> str | None:
         """The remote error message of a finished call, or None."""
@@ -113,15 +121,24 @@ class Link:
     def call(self, service: str, method: str, *args: Any, timeout: float | None = None) -> Any:
         """``service.method(*args)``, waiting at most ``timeout`` (default ``call_timeout``) seconds."""
         timeout = self.call_timeout if timeout is None else timeout
-        pending = self.start(service, method, *args)
-        if not pending.done(timeout):
-            pending.cancel()
-            raise LinkError(f"{service}.{method} on {self.url}: no answer within {timeout:g} s")
-        if pending.error() is not None:
-            if self.dropped.is_set() or not self._session.isConnected():
-                raise LinkError(f"connection to {self.url} lost during {service}.{method}: {pending.error()}")
-            raise RobotError(f"{service}.{method} on {self.url} failed: {pending.error()}")
-        return pending.value()
+        return self.gather([self.start(service, method, *args)], timeout)[0]
+
+    def gather(self, pending: list[Pending], timeout: float | None = None) -> list[Any]:
+        """The values of calls sent with :meth:`start`, all waited for within one ``timeout``
+        (default ``call_timeout``) seconds; raises as :meth:`call` does for the first that fails."""
+        timeout = self.call_timeout if timeout is None else timeout
+        deadline = time.monotonic() + timeout
+        for p in pending:
+            if not p.done(max(deadline - time.monotonic(), 0.0)):
+                for q in pending:
+                    q.cancel()
+                raise LinkError(f"{p.what} on {self.url}: no answer within {timeout:g} s")
+        for p in pending:
+            if p.error() is not None:
+                if self.dropped.is_set() or self._session is None or not self._session.isConnected():
+                    raise LinkError(f"connection to {self.url} lost during {p.what}: {p.error()}")
+                raise RobotError(f"{p.what} on {self.url} failed: {p.error()}")
+        return [p.value() for p in pending]
 
     def close(self) -> None:
         if self._session is not None:

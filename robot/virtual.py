@@ -17,7 +17,7 @@ from pathlib import Path
 
 from generator.animation import Animation
 from robot.base import PlaybackReport, Robot, RobotStatus, utcnow
-from robot.pepper import JOINT_NAMES, STAND_INIT
+from robot.pepper import JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES, STAND_INIT
 from robot.safety import SafetySettings, UnsafeAnimationError, make_safe
 
 
@@ -30,6 +30,11 @@ def default_state_path() -> Path:
     except Exception:  # outside Django (plain Python use): no settings to read
         base = Path(tempfile.gettempdir())
     return base / "robot" / "virtual_robot.json"
+
+
+def neutral_leds() -> list[float]:
+    """The 48 LED values of the neutral eyes (``NEUTRAL_EYES`` on every LED)."""
+    return [float(v) for v in NEUTRAL_EYES] * (len(LED_COLUMNS) // 3)
 
 
 class VirtualRobot(Robot):
@@ -55,7 +60,12 @@ class VirtualRobot(Robot):
             return {}
 
     def prepare(self) -> None:
-        self._write({"posture": STAND_INIT, "leds": None})
+        self._write({"posture": STAND_INIT, "leds": neutral_leds()})
+
+    def rest(self) -> None:
+        """Nothing to power down: the virtual Pepper stands at StandInit with neutral eyes."""
+        self.stop()
+        self.prepare()
 
     def play(self, animation: Animation) -> PlaybackReport:
         started = utcnow()
@@ -69,8 +79,9 @@ class VirtualRobot(Robot):
                      "safety": self.safety.__dict__})
         t0 = time.monotonic()
         stopped = self._stop.wait(timeline.duration)
-        joints, leds = timeline.posture_at(time.monotonic() - t0 if stopped else timeline.duration)
-        self._write({"posture": dict(zip(JOINT_NAMES, map(float, joints))), "leds": [float(v) for v in leds]})
+        joints, _ = timeline.posture_at(time.monotonic() - t0 if stopped else timeline.duration)
+        # As on the NAOqi robot, the eyes end in the neutral colour.
+        self._write({"posture": dict(zip(JOINT_NAMES, map(float, joints))), "leds": neutral_leds()})
         return PlaybackReport(animation.id, self.address, started, utcnow(), not stopped,
                               "stopped" if stopped else "", 0, timeline.warnings, timeline.duration,
                               timeline.ramp)
@@ -82,11 +93,12 @@ class VirtualRobot(Robot):
         state = self._read()
         if "animation" not in state:
             return RobotStatus(self.address, True, False, "idle", state.get("posture") or dict(STAND_INIT),
-                               state.get("leds"))
+                               state.get("leds") or neutral_leds())
         animation = Animation.from_dict(state["animation"], str(self.state_path))
         timeline = make_safe(animation, state["from"], SafetySettings(**state["safety"]))
         elapsed = time.time() - state["started"]
         joints, leds = timeline.posture_at(elapsed)
         playing = elapsed < timeline.duration
         return RobotStatus(self.address, True, playing, f"playing {animation.id}" if playing else "idle",
-                           dict(zip(JOINT_NAMES, map(float, joints))), [float(v) for v in leds])
+                           dict(zip(JOINT_NAMES, map(float, joints))),
+                           [float(v) for v in leds] if playing else neutral_leds())

@@ -11,11 +11,12 @@ import logging
 import threading
 from datetime import datetime, timedelta, timezone as dt_timezone
 
+from django.core.cache import cache
 from django.db import transaction
 from django.db.models import Q
 from django.utils import timezone
 
-from study.models import Play, RobotLock, Stimulus, Trial
+from study.models import Play, RobotLock, Stimulus, Study, Trial
 
 logger = logging.getLogger("study.robot")
 LOCK_MARGIN_S = 30.0  # the robot's ramp to the first frame and back to StandInit, and the network
@@ -28,6 +29,10 @@ class RobotBusy(Exception):
     """Another animation is playing on this robot."""
 
 
+def _life_key(address: str) -> str:
+    return f"study:robot-life:{address}"
+
+
 def robot_for(address: str):
     """A connected, prepared robot for ``address``, one per process (reconnected after a failure)."""
     import robot  # the robot layer; imported here so pages without a lab robot never load it
@@ -36,6 +41,9 @@ def robot_for(address: str):
         if address not in _robots:
             r = robot.connect(address)
             r.prepare()
+            found = getattr(r, "found_life", None)
+            if found and found[0] != "disabled":  # shared with the worker that ends the session
+                cache.set(_life_key(address), [found[0], found[1]], None)
             _robots[address] = r
         return _robots[address]
 
@@ -43,6 +51,55 @@ def robot_for(address: str):
 def forget_robot(address: str) -> None:
     with _robots_lock:
         _robots.pop(address, None)
+
+
+def configured_robot(study: str | None = None) -> str:
+    """The study's robot address (``Study.robot_address``): the named study, else the most
+    recently created one; ``"virtual"`` when there is no study (``manage.py play``'s default)."""
+    studies = Study.objects.order_by("-created_at")
+    if study:
+        row = studies.filter(name=study).first()
+        if row is None:
+            raise LookupError(f"no study named {study!r}")
+        return row.robot_address
+    row = studies.first()
+    return row.robot_address if row else "virtual"
+
+
+def end_lab_session(address: str) -> bool:
+    """A participant's session on the robot at ``address`` has ended: put the robot to rest with
+    its autonomous life restored (``Robot.rest``), under the robot lock so that it never rests
+    over another participant's play. The next play prepares it again. True when it rested; a
+    busy or unreachable robot is logged and left as it is."""
+    RobotLock.objects.get_or_create(robot=address)
+    now = timezone.now()
+    expires = now + timedelta(seconds=LOCK_MARGIN_S)
+    free = Q(expires_at__isnull=True) | Q(expires_at__lte=now)
+    if not RobotLock.objects.filter(free, robot=address).update(play=None, expires_at=expires):
+        logger.info("robot %s is playing for another participant: not put to rest", address)
+        return False
+    r = None
+    try:
+        with _robots_lock:
+            r = _robots.pop(address, None)  # the next play connects and prepares afresh
+        if r is None:
+            import robot
+
+            r = robot.connect(address)
+        # What autonomous life was before any worker turned it off (robot_for keeps it).
+        found = cache.get(_life_key(address))
+        if found and (getattr(r, "found_life", None) is None or r.found_life[0] == "disabled"):
+            r.found_life = (found[0], dict(found[1]))
+        r.rest()
+        cache.delete(_life_key(address))
+        return True
+    except Exception as exc:  # the session is over either way; the experimenter sees the log
+        logger.warning("robot %s could not be put to rest at the end of a session: %s", address, exc)
+        return False
+    finally:
+        if r is not None and hasattr(r, "close"):
+            r.close()
+        RobotLock.objects.filter(robot=address, expires_at=expires).update(play=None, expires_at=None)
 
 
 def _as_datetime(value, default: datetime) -> datetime:

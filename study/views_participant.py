@@ -21,6 +21,7 @@ from study import participant_cache, protocol
 from study.models import Participant, Trial
 from study.participant_query import participant_by_code
 from study.plan import PlanError, start_participant
+from study.robot_play import end_lab_session
 from study.ratelimit import limit_code_guesses
 from study.steps import HANDLERS, trial_of
 
@@ -145,6 +146,8 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
             # Only what a submit writes: a field another request changed meanwhile (an exclusion
             # by the experimenter, a heartbeat) is not overwritten with what was read before the lock.
             participant.save(update_fields=SUBMIT_FIELDS)
+        if participant.status == Participant.Status.COMPLETED and participant.study.uses_server_robot:
+            end_lab_session(participant.study.robot_address)  # the lab robot rests until the next play
         return redirect("study:participant", code=code)
     # Refused: nothing was stored; the same step again, with the reasons.
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form), status=400)

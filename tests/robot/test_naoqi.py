@@ -10,7 +10,8 @@ import pytest
 
 from robot.base import RobotError
 from robot.naoqi import NaoqiRobot
-from robot.pepper import AUTONOMOUS_ABILITIES, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT
+from robot.pepper import (AUTONOMOUS_ABILITIES, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES,
+                          NEUTRAL_FADE_S, STAND_INIT)
 from robot.qi_link import Link
 from robot.timeline import int_rgb
 
@@ -63,8 +64,9 @@ def test_led_timelines_equal_the_animation(fake_pepper, naoqi_robot):
 
 
 def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
-    """prepare() turns autonomy off, wakes and goes to StandInit; play() sends at most 20 calls
-    and ends in StandInit."""
+    """prepare() turns autonomy off, wakes and goes to StandInit; play() of a prepared robot sends
+    22 calls (2 state queries, getAngles, the motion, 16 LED lists, StandInit and the eyes'
+    fade to neutral) and ends in StandInit."""
     naoqi_robot.prepare()
     assert fake_pepper.life_state == "disabled"
     assert not any(fake_pepper.abilities[a] for a in AUTONOMOUS_ABILITIES)
@@ -73,10 +75,10 @@ def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
     report = naoqi_robot.play(wave_animation())
     assert report.completed
     played = _methods(fake_pepper)
-    assert played[:before][-1] == "ALRobotPosture.goToPosture"
-    assert played[before:][-1] == "ALRobotPosture.goToPosture"
-    assert fake_pepper.calls[-1]["args"][0] == "StandInit"
-    assert report.calls == len(played) - before <= 20
+    assert "ALRobotPosture.goToPosture" in played[:before][-2:]
+    assert set(played[before:][-2:]) == {"ALRobotPosture.goToPosture", "ALLeds.fadeRGB"}
+    assert fake_pepper.calls_to("ALRobotPosture.goToPosture")[-1]["args"][0] == "StandInit"
+    assert report.calls == len(played) - before == 22
     posture = fake_pepper.snapshot()["posture"]
     assert all(abs(posture[n] - STAND_INIT[n]) < 1e-6 for n in JOINT_NAMES)
 
@@ -95,9 +97,10 @@ def test_timing_follows_the_robot_clock(fake_pepper, naoqi_robot):
 def test_dropped_connection_mid_play_fails_within_the_timeout(fake_pepper):
     """The robot drops the connection 0.3 s into the motion: the report fails, says so, quickly;
     the next play reconnects and completes."""
+    robot = NaoqiRobot(fake_pepper.endpoint, connect_timeout=2.0, call_timeout=2.0, end_margin=1.0)
+    robot.prepare()
     fake_pepper.speed = 1.0  # real time: the animation alone would take 11.9 s
     fake_pepper.drop_after = 0.3
-    robot = NaoqiRobot(fake_pepper.endpoint, connect_timeout=2.0, call_timeout=2.0, end_margin=1.0)
     t0 = time.monotonic()
     report = robot.play(wave_animation())
     elapsed = time.monotonic() - t0
@@ -142,7 +145,8 @@ def test_unreachable_and_silent_robots_fail_within_the_connect_timeout():
 
 
 def test_stop_cancels_motion_and_leds(fake_pepper, naoqi_robot):
-    """stop() from another thread ends the play as "stopped" and kills the robot's tasks."""
+    """stop() from another thread ends the play as "stopped", kills the robot's motion task and
+    fades its eyes to the neutral colour."""
     fake_pepper.speed = 1.0
     threading.Timer(0.5, naoqi_robot.stop).start()
     t0 = time.monotonic()
@@ -150,7 +154,8 @@ def test_stop_cancels_motion_and_leds(fake_pepper, naoqi_robot):
     assert not report.completed and report.reason == "stopped"
     assert time.monotonic() - t0 < 2.0
     methods = _methods(fake_pepper)
-    assert "ALMotion.killTasksUsingResources" in methods and "ALLeds.reset" in methods
+    assert "ALMotion.killTasksUsingResources" in methods
+    assert fake_pepper.calls_to("ALLeds.fadeRGB")[-1]["args"] == ("FaceLeds", *NEUTRAL_EYES, NEUTRAL_FADE_S)
     assert not fake_pepper.snapshot()["playing"]
 
 

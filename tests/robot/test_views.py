@@ -90,13 +90,16 @@ def test_twin_state_of_a_fake_lab_robot(client, experimenter, fake_pepper):
 
 
 def test_play_command_plays_a_file_on_the_fake_pepper(fake_pepper, tmp_path, capsys):
-    """`play FILE --robot tcp://...` prepares the robot, plays and prints the report."""
+    """`play FILE --robot tcp://...` prepares the robot, plays, prints the report, and leaves
+    the robot resting with its autonomous life as it found it."""
     path = tmp_path / "wave.json"
     path.write_text(wave_animation(60).to_json())
     call_command("play", str(path), robot=fake_pepper.endpoint)
     out = capsys.readouterr().out
-    assert "wave on tcp://" in out and "completed" in out and "calls sent: 19" in out
-    assert fake_pepper.life_state == "disabled"
+    assert "wave on tcp://" in out and "completed" in out and "calls sent: 22" in out
+    assert [c["args"] for c in fake_pepper.calls_to("ALAutonomousLife.setState")] == [("disabled",), ("solitary",)]
+    assert len(fake_pepper.calls_to("ALMotion.rest")) == 1
+    assert fake_pepper.life_state == "solitary" and not fake_pepper.awake
 
 
 def test_play_command_uses_the_study_robot_and_stimulus_ids(fake_pepper, stimuli, django_user_model, capsys):

@@ -16,11 +16,13 @@ class Command(BaseCommand):
         parser.add_argument("--speed", type=float, default=1.0, help="timeline speed factor (default 1: real time)")
         parser.add_argument("--drop-after", type=float, default=None,
                             help="drop every connection this many seconds into each angleInterpolation")
+        parser.add_argument("--freeze-after", type=float, default=None,
+                            help="stop answering anything (connections stay open) this many seconds into each angleInterpolation")
         parser.add_argument("--latency", type=float, default=0.0, help="delay every answer by this many seconds")
 
     def handle(self, *args, **options):
         try:
-            pepper = FakePepper(options["speed"], options["latency"], options["drop_after"])
+            pepper = FakePepper(options["speed"], options["latency"], options["drop_after"], options["freeze_after"])
             endpoint = pepper.serve(options["listen"])
         except (RobotError, ValueError) as exc:
             raise CommandError(str(exc)) from None

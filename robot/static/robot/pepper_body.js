@@ -25,6 +25,14 @@ export function epochNow() {
   return performance.timeOrigin + performance.now();
 }
 
+/** Eyes fading to a colour: ``fade`` is {from, to (48 values each), t0 (epoch ms), ms}; writes
+ * the 48 LED values at ``now`` into ``leds``; true once the fade is over. */
+export function fadeAt(fade, now, leds) {
+  const w = fade.ms > 0 ? Math.min(1, Math.max(0, (now - fade.t0) / fade.ms)) : 1;
+  for (let k = 0; k < leds.length; k++) leds[k] = fade.from[k] + (fade.to[k] - fade.from[k]) * w;
+  return w >= 1;
+}
+
 /** The pose at t seconds into ``anim`` ({fps, nFrames, joints, leds} flat arrays): frame i is
  * shown at i / fps, linearly interpolated towards frame i + 1; the last frame holds. Writes into
  * ``angles`` (object) and ``leds`` (48 values). */
@@ -280,6 +288,7 @@ export class Stage {
     this.angles = {};
     this.leds = new Float32Array(LED_COLUMNS.length);
     this.playing = null; // {anim, t0 (epoch ms), frames}
+    this.fading = null;  // {from, to, t0, ms}: the eyes fading to neutral after a play
     this.lastPlay = { frames: 0, seconds: 0 };
     this.dirty = true;
     this.setSize(width, height);
@@ -306,12 +315,20 @@ export class Stage {
 
   setPose(angles, leds) {
     Object.assign(this.angles, angles);
-    if (leds) this.leds.set(leds);
+    if (leds) { this.leds.set(leds); this.fading = null; }
     this.dirty = true;
   }
 
   play(anim, t0) {
+    this.fading = null;
     this.playing = { anim, t0, frames: 0, gap: 1000 / 60, last: null, n: 0 };
+  }
+
+  /** Fade the eyes from ``from`` to ``to`` (48 values each) over ``ms`` from ``t0`` (epoch ms),
+   * once no play is running. */
+  fade(from, to, t0, ms) {
+    this.fading = { from: Float32Array.from(from), to: Float32Array.from(to), t0, ms };
+    this.dirty = true;
   }
 
   stop(angles, leds) {
@@ -347,6 +364,11 @@ export class Stage {
         p.frames += 1;
         this.dirty = true;
       }
+    }
+    const f = this.fading;
+    if (f && !this.playing) {
+      if (fadeAt(f, now, this.leds)) this.fading = null;
+      this.dirty = true;
     }
     if (!this.dirty) return false;
     this.body.apply(this.angles, this.leds);

@@ -22,7 +22,7 @@ function draw() {
 }
 
 function schedule() {
-  if (stage.dirty || stage.playing || presented !== null) self.requestAnimationFrame(draw);
+  if (stage.dirty || stage.playing || stage.fading || presented !== null) self.requestAnimationFrame(draw);
   else setTimeout(schedule, IDLE_MS);
 }
 
@@ -39,6 +39,7 @@ self.onmessage = ({ data }) => {
     case "pose": stage.setPose(data.angles, data.leds); break;
     case "play": stage.play(data.anim, data.t0); break;
     case "stop": stage.stop(data.angles, data.leds); break;
+    case "fade": stage.fade(data.from, data.to, data.t0, data.ms); break;
     case "stats": self.postMessage({ type: "stats", id: data.id, stats: stage.stats() }); break;
     default: throw new Error(`pepper_worker: unknown message ${data.type}`);
   }

@@ -9,12 +9,18 @@
 //   pepper.events.addEventListener("start" | "end", e => e.detail);
 //   pepper.setJoint(name, radians); pepper.setLeds(array48); pepper.stop();
 //
+// The eyes show the neutral colour (NEUTRAL_EYES of robot/pepper.py, white) at rest, and fade to
+// it over NEUTRAL_FADE_S after every play, completed or stopped, as the NAOqi robot's do.
+//
 // The page keeps the clock: the start and end events, and the promise of play(), come from
 // timers on the page. Drawing happens in a worker on an OffscreenCanvas where the browser has one
 // (pepper_worker.js), so a slow display never delays them; otherwise on the page. Nothing is
 // fetched from outside the server.
-import { Stage, PepperBody, epochNow, ledIndex, poseAt, PARTICIPANT_EYE } from "./pepper_body.js";
-import { FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, STAND_INIT } from "./pepper_model.js";
+import { Stage, PepperBody, epochNow, fadeAt, ledIndex, poseAt, PARTICIPANT_EYE } from "./pepper_body.js";
+import { FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES, NEUTRAL_FADE_S, STAND_INIT } from "./pepper_model.js";
+
+/** The 48 LED values of the neutral eyes. */
+export const NEUTRAL_LEDS = Float32Array.from(LED_COLUMNS, (_, i) => NEUTRAL_EYES[i % 3]);
 
 export class VirtualPepper {
   /** @param {HTMLElement} container
@@ -24,7 +30,8 @@ export class VirtualPepper {
     this.view = options.view === "free" ? "free" : "participant";
     this.events = new EventTarget();
     this._angles = Object.assign({}, STAND_INIT);
-    this._leds = new Float32Array(LED_COLUMNS.length);
+    this._leds = Float32Array.from(NEUTRAL_LEDS);
+    this._fade = null; // {from, to, t0, ms}: the eyes fading to neutral after a play
     this.animation = null;
     this._playing = null;
     this._orbit = { azimuth: 0, elevation: 0.2, distance: PARTICIPANT_EYE.distance };
@@ -122,6 +129,7 @@ export class VirtualPepper {
       for (let l = 0; l < LED_COLUMNS.length; l++) leds[f * LED_COLUMNS.length + l] = data.led_frames[f][ledIdx[l]];
     }
     this.stop();
+    this._fade = null;
     const fps = Number(data.fps);
     this.animation = { id: data.id, fps, nFrames: n, joints, leds, duration: n / fps };
     poseAt(this.animation, 0, this._angles, this._leds);
@@ -150,8 +158,9 @@ export class VirtualPepper {
     if (!this._playing) return;
     this._syncPose();
     this._finish(false);
-    if (this._worker) this._send({ type: "stop", angles: this._angles, leds: this._leds });
-    else { this._version++; this._stage.stop(this._angles, this._leds); }
+    // The eyes go on from where they are to neutral (the fade _finish started).
+    if (this._worker) this._send({ type: "stop", angles: this._angles, leds: null });
+    else { this._version++; this._stage.stop(this._angles, null); }
   }
 
   /** Set one joint (radians; hands: opening fraction 0..1), clamped to the NAOqi limits. */
@@ -171,6 +180,7 @@ export class VirtualPepper {
     if (!values || values.length !== LED_COLUMNS.length) {
       throw new Error(`VirtualPepper.setLeds: expected ${LED_COLUMNS.length} values, got ${values ? values.length : values}`);
     }
+    this._fade = null;
     for (let i = 0; i < values.length; i++) this._leds[i] = Math.min(1, Math.max(0, Number(values[i])));
     this._pushPose();
   }
@@ -245,11 +255,22 @@ export class VirtualPepper {
   _syncPose() {
     const p = this._playing;
     if (p) poseAt(p.anim, Math.min((epochNow() - p.t0) / 1000, p.anim.duration), this._angles, this._leds);
+    else if (this._fade && fadeAt(this._fade, epochNow(), this._leds)) this._fade = null;
   }
 
   _pushPose() {
-    if (this._worker) this._send({ type: "pose", angles: this._angles, leds: this._leds });
-    else { this._version++; this._stage.setPose(this._angles, this._leds); }
+    const leds = this._fade ? null : this._leds; // a running fade keeps going on the stage
+    if (this._worker) this._send({ type: "pose", angles: this._angles, leds });
+    else { this._version++; this._stage.setPose(this._angles, leds); }
+  }
+
+  // After every play the eyes fade to neutral: no animation's last colour stays on through the
+  // rating that follows.
+  _fadeToNeutral() {
+    this._fade = { from: Float32Array.from(this._leds), to: NEUTRAL_LEDS, t0: epochNow(), ms: NEUTRAL_FADE_S * 1000 };
+    const { from, to, t0, ms } = this._fade;
+    if (this._worker) this._send({ type: "fade", from, to, t0, ms });
+    else { this._version++; this._stage.fade(from, to, t0, ms); }
   }
 
   _pushCamera() {
@@ -274,6 +295,7 @@ export class VirtualPepper {
     clearTimeout(p.timer);
     const elapsed = (epochNow() - p.t0) / 1000;
     if (completed) poseAt(p.anim, p.anim.duration, this._angles, this._leds);
+    this._fadeToNeutral();
     const detail = { id: p.anim.id, completed, elapsed, duration: p.anim.duration };
     this.events.dispatchEvent(new CustomEvent("end", { detail }));
     p.resolve(detail);
@@ -302,4 +324,4 @@ export class VirtualPepper {
   }
 }
 
-export { JOINT_NAMES, LED_COLUMNS, STAND_INIT, JOINT_LIMITS, FPS };
+export { JOINT_NAMES, LED_COLUMNS, STAND_INIT, JOINT_LIMITS, FPS, NEUTRAL_EYES, NEUTRAL_FADE_S };

@@ -1,0 +1,31 @@
+"""``python manage.py play ANIMATION [--robot tcp://HOST:PORT | --study NAME]``: play one
+animation on a robot, print the report. Ctrl-C or SIGTERM stops the robot and exits 130 / 143."""
+from django.core.management.base import BaseCommand, CommandError
+
+from generator.animation import AnimationError
+from robot.base import RobotError
+from robot.catalogue import CatalogueError
+from robot.player import PlayInterrupted, play_animation
+from study.robot_play import configured_robot
+
+
+class Command(BaseCommand):
+    help = ("Play one animation on a robot (prepared first: autonomous life off, awake, StandInit; "
+            "rested after, autonomous life restored) and print the playback report. Ctrl-C stops the robot.")
+
+    def add_arguments(self, parser):
+        parser.add_argument("animation", help="a stimulus id (e.g. Happy_4, gen_neutral_high_LD3_5) or a .json/.csv animation file")
+        parser.add_argument("--robot", default=None,
+                            help="'virtual' or tcp://HOST:PORT (NAOqi, a real Pepper listens on 9559); default: the study's robot")
+        parser.add_argument("--study", default=None, help="take the robot of this study (default: the most recent study)")
+
+    def handle(self, *args, **options):
+        try:
+            report = play_animation(options["animation"], options["robot"] or configured_robot(options["study"]))
+        except PlayInterrupted as exc:
+            raise CommandError(str(exc), returncode=exc.exit_code) from None
+        except (AnimationError, CatalogueError, LookupError, RobotError) as exc:
+            raise CommandError(str(exc)) from None
+        self.stdout.write(report.summary())
+        if not report.completed:
+            raise CommandError(f"the animation did not complete: {report.reason}")
