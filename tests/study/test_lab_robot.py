@@ -94,7 +94,8 @@ def run_participant(client: Client, participant: Participant) -> int:
 def test_whole_participant_run_on_the_simulated_pepper(lab_study, pepper):
     """A participant goes from consent to debrief with every animation played on the simulated
     Pepper over libqi: each play is recorded complete on that robot, the robot received one
-    timed motion per play, and the dashboard shows the robot connected and the run complete."""
+    timed motion per play, the session's end put it to rest with autonomous life restored, and
+    the dashboard shows the robot connected and the run complete."""
     participant = create_participants(lab_study, 1)[0]
     n = run_participant(Client(), participant)
     participant.refresh_from_db()
@@ -103,7 +104,10 @@ def test_whole_participant_run_on_the_simulated_pepper(lab_study, pepper):
     plays = Play.objects.filter(participant=participant)
     assert plays.count() == n and all(p.completed and p.robot == pepper.endpoint and p.ended_at > p.started_at for p in plays)
     assert len(pepper.calls_to("ALMotion.angleInterpolation")) == n
-    assert pepper.snapshot()["life_state"] == "disabled"  # prepare() took autonomous life off
+    # prepare() took autonomous life off; the end of the session rested the robot and gave it back.
+    assert [c["args"] for c in pepper.calls_to("ALAutonomousLife.setState")] == [("disabled",), ("solitary",)]
+    assert len(pepper.calls_to("ALMotion.rest")) == 1 and pepper.calls[-1]["method"] == "setState"
+    assert pepper.snapshot()["life_state"] == "solitary" and not pepper.snapshot()["awake"]
     data = login_client("alice").get("/experimenter/lab/dashboard.json").json()
     assert data["robot"]["ok"] and data["robot"]["busy"] is None and data["robot"]["heartbeat"]
     assert data["participants"][0]["status"] == "completed" and data["participants"][0]["plays"] == n
