@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from robot.kinematics import positions
-from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
+from robot.pepper import JOINT_NAMES, LED_COLUMNS, NEUTRAL_FADE_S, STAND_INIT
 
 from .conftest import wave_animation
 
@@ -99,6 +99,25 @@ def test_eye_leds_show_the_animation_colours(page, artifacts_dir):
     greens = (face[..., 1] > 150) & (face[..., 0] < 90) & (face[..., 2] < 90)
     assert greens.sum() > 5
     assert np.nonzero(greens)[1].mean() > right_eye_x + 2
+
+
+def test_eyes_are_neutral_at_rest_and_fade_to_neutral_after_a_play(page, artifacts_dir):
+    """The eyes show the neutral colour (white) before anything is played, and after a play whose
+    eyes are red to its last frame they fade back to it within NEUTRAL_FADE_S, on screen too."""
+    assert page.evaluate("[0, 3, 7].map((k) => pepper.ledColour('R', k).concat(pepper.ledColour('L', k)))") == [[1, 1, 1] * 2] * 3
+    anim = wave_animation(10)
+    anim.leds[:] = [1.0 if c.endswith("R") else 0.0 for c in LED_COLUMNS]
+    page.evaluate("(a) => pepper.load(a)", anim.to_dict())
+    result = page.evaluate("async () => { const r = await pepper.play(); r.eyes = pepper.ledColour('R', 0); return r; }")
+    assert result["completed"] is True
+    assert result["eyes"][1] < 0.5  # still red-ish as the play ends: the fade starts there
+    page.wait_for_timeout(int(NEUTRAL_FADE_S * 1000) + 200)
+    assert page.evaluate("pepper.ledColour('L', 5)") == [1, 1, 1]
+    page.evaluate("pepper.drawn()")
+    page.locator("#pepper").screenshot(path=str(artifacts_dir / "virtual_pepper_neutral_eyes_after_play.png"))
+    face = _pixels(page)[: int(_pixels(page).shape[0] * 0.3)]
+    reds = (face[..., 0] > 180) & (face[..., 1] < 80) & (face[..., 2] < 80)
+    assert reds.sum() < 5
 
 
 def test_285_frames_play_in_11_4_s_within_one_frame(page):
