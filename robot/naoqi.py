@@ -211,9 +211,10 @@ class NaoqiRobot(Robot):
         return None
 
     def _cancel(self, link: Link) -> int:
-        """Stop motion and fade the eyes to neutral on the robot (best effort), waiting at most
-        ``cancel_timeout`` for both together; the number of calls sent. A robot that leaves them
-        unanswered is taken as frozen: its link is dropped and :meth:`rest` does not wait on it."""
+        """Stop motion and fade the eyes to neutral on the robot (best effort); the number of
+        calls sent. Both are sent at once and only the motion's cancel is waited for, at most
+        ``cancel_timeout`` (the fade runs on the robot). A robot that leaves it unanswered is
+        taken as frozen: its link is dropped and :meth:`rest` does not wait on it."""
         pending = []
         for service, method, args in (("ALMotion", "killTasksUsingResources", (list(JOINT_NAMES),)),
                                       NEUTRAL_EYES_CALL):
@@ -221,8 +222,7 @@ class NaoqiRobot(Robot):
                 pending.append(link.start(service, method, *args))
             except RobotError:
                 pass
-        deadline = time.monotonic() + self.cancel_timeout
-        if not all([p.done(max(deadline - time.monotonic(), 0.0)) for p in pending]) or len(pending) < 2:
+        if not pending or not pending[0].done(self.cancel_timeout) or pending[0].what != "ALMotion.killTasksUsingResources":
             self._answering = False
             self._forget_link()
         return 2
