@@ -118,9 +118,13 @@ class NaoqiRobot(Robot):
             while not p.done(POLL) and time.monotonic() < deadline:
                 if self._stop.is_set():
                     raise _Stopped()
-        if self._stop.is_set():
-            raise _Stopped()
-        return link.gather(pending, max(deadline - time.monotonic(), 0.0))
+            if self._stop.is_set():
+                raise _Stopped()
+            if not p.done():
+                for q in pending:
+                    q.cancel()
+                raise LinkError(f"{p.what} on {self.address}: no answer within {timeout:g} s")
+        return link.gather(pending, POLL)  # all finished: their values, or the first error
 
     def _check_ready(self, link: Link) -> tuple[int, str | None]:
         """Ask whether the robot is awake with autonomous life off; prepare it again when not (a
