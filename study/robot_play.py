@@ -90,8 +90,7 @@ def end_lab_session(address: str) -> bool:
         found = cache.get(_life_key(address))
         if found and (getattr(r, "found_life", None) is None or r.found_life[0] == "disabled"):
             r.found_life = (found[0], dict(found[1]))
-        r.rest()
-        cache.delete(_life_key(address))
+        r.rest()  # the cache keeps the state: a worker whose robot object has not re-prepared may end the next session
         return True
     except Exception as exc:  # the session is over either way; the experimenter sees the log
         logger.warning("robot %s could not be put to rest at the end of a session: %s", address, exc)
