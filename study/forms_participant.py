@@ -18,6 +18,13 @@ class StepForm(forms.Form):
     step = forms.IntegerField(widget=forms.HiddenInput, min_value=0)
     trial = forms.IntegerField(widget=forms.HiddenInput, min_value=1, required=False)
 
+    def field_errors(self) -> list[str]:
+        """The fields' error messages for the page's error box: in the fields' order, each once."""
+        messages: list[str] = []
+        for name in self.fields:
+            messages += [m for m in self.errors.get(name, ()) if m not in messages]
+        return messages
+
 
 class ContinueForm(StepForm):
     """Intro pages and the end of a Godspeed trial's animations: nothing but the step."""
@@ -93,6 +100,27 @@ class RatingForm(StepForm):
             self.fields[name] = SliderField(error_messages={"required": f"Please set the {left} – {right} slider."})
             self.fields[f"{name}_first"] = SliderField(required=True)
             self.fields[f"{name}_touch_ms"] = forms.IntegerField(widget=forms.HiddenInput, min_value=0, max_value=MAX_TOUCH_MS)
+
+    def clean(self) -> dict:
+        """Each slider's errors, said once, on the slider. Its value, first value and first-touch
+        time come from one gesture, so a slider left untouched misses all three: the participant
+        has one thing to do ("Please set the Displeased – Pleased slider."), not three messages."""
+        cleaned = super().clean()
+        for name, _, _ in protocol.SLIDERS:
+            names = (name, f"{name}_first", f"{name}_touch_ms")
+            if not any(n in self._errors for n in names):
+                continue
+            required = self.fields[name].error_messages["required"]
+            messages: list[ValidationError] = []
+            for n in names:
+                for error in self._errors.pop(n, self.error_class()).as_data():
+                    if error.code == "required":
+                        error = ValidationError(required, code="required")
+                    if all(e.messages != error.messages for e in messages):
+                        messages.append(error)
+                cleaned.pop(n, None)
+            self._errors[name] = self.error_class(messages, renderer=self.renderer)
+        return cleaned
 
 
 class LikertForm(StepForm):

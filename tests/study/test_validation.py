@@ -52,6 +52,37 @@ def test_bad_slider_submissions_are_refused_and_store_nothing(participant, overr
     assert not Trial.objects.filter(participant=participant, rated_at__isnull=False).exists()
 
 
+def test_untouched_sliders_show_each_error_once(participant):
+    """Three sliders left untouched (value, first value and touch time all missing) are refused
+    with one message per slider, each once, and no bare "This field is required."."""
+    from study import protocol
+
+    client = Client()
+    run_to(client, participant, "rate")
+    participant.refresh_from_db()
+    data = {k: v for k, v in answers_for(participant).items()
+            if not any(k.startswith(name) for name, _, _ in protocol.SLIDERS)}
+    page = client.post(url(participant), data).content.decode()
+    for _, left, right in protocol.SLIDERS:
+        assert page.count(f"Please set the {left} – {right} slider.") == 1, page
+    assert "This field is required" not in page
+    assert page.count("<li>") == len(protocol.SLIDERS)
+
+
+def test_a_slider_missing_only_its_first_touch_says_so_once(participant):
+    """A slider whose value came but whose first value and touch time did not (a tampered or
+    broken page) reads as that slider not set, once."""
+    client = Client()
+    run_to(client, participant, "rate")
+    participant.refresh_from_db()
+    data = {k: v for k, v in answers_for(participant).items() if k not in ("arousal_first", "arousal_touch_ms")}
+    response = client.post(url(participant), data)
+    page = response.content.decode()
+    assert response.status_code == 400
+    assert page.count("Please set the Inactive – Active slider.") == 1 and "This field is required" not in page
+    assert "Displeased – Pleased slider" not in page
+
+
 @pytest.mark.parametrize("overrides, message", [
     ({"attention": "0"}, b"Select a valid choice"),
     ({"emotion": "6"}, b"Select a valid choice"),
