@@ -21,6 +21,7 @@ from study import participant_cache, protocol
 from study.models import Participant, Trial
 from study.participant_query import participant_by_code
 from study.plan import PlanError, start_participant
+from study.progress import progress_of
 from study.ratelimit import limit_code_guesses
 from study.steps import HANDLERS, trial_of
 
@@ -44,29 +45,16 @@ def get_participant(code: str) -> Participant:
     return participant
 
 
-def progress(participant: Participant, step: dict) -> str:
-    """Where the participant is, in words: "Part B · trial 4 of 18"."""
-    counts = participant.study.protocol if not participant.plan else protocol.Protocol(**participant.plan["protocol"])
-    kind, part = step["kind"], step.get("part")
-    if kind in ("watch", "godspeed"):
-        return f"Part {part} · series {step['position']} of {len(protocol.SETS)}"
-    if kind in ("rate", "likert"):
-        total = counts.practice_trials if part == "practice" else counts.rating_trials
-        name = "Practice" if part == "practice" else "Part B"
-        return f"{name} · trial {step['position']} of {total}"
-    return ""
-
-
 def context_for(participant: Participant, step: dict, trial: Trial | None, form) -> dict:
     study = participant.study
     ctx = {"participant": participant, "study": study, "step": step, "step_index": participant.step,
-           "trial": trial, "form": form, "progress": progress(participant, step), "protocol": protocol,
+           "trial": trial, "form": form, "progress": progress_of(participant.plan, participant.step), "protocol": protocol,
            "server_robot": study.uses_server_robot}
     if step["kind"] == "intro":
-        counts = protocol.Protocol(**participant.plan["protocol"])
-        title, paragraphs = protocol.INTROS[step["part"]]
-        n = protocol.intro_count(step["part"], counts)
-        ctx.update(intro_title=title, intro_paragraphs=[p.format(n=n) for p in paragraphs])
+        title, paragraphs = protocol.intro_paragraphs(step["part"], protocol.Protocol(**participant.plan["protocol"]))
+        ctx.update(intro_title=title, intro_paragraphs=paragraphs)
+    if step["kind"] == "debrief":
+        ctx["debrief_about"] = protocol.debrief_about()
     if trial is not None and step["kind"] in ("watch", "rate", "likert"):
         ctx["n_animations"] = trial.n_stimuli() if step["kind"] == "watch" else 1
         ctx["play_phase"] = {"watch": "watch", "rate": "rating", "likert": "likert"}[step["kind"]]

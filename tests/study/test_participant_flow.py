@@ -241,3 +241,55 @@ def test_radios_are_written_as_django_renders_them(participant, kind):
                   for radio in field]
         assert len(radios) >= 10
         assert re.findall(r'<input type="radio"[^>]*>', page) == radios
+
+
+def progress_on(page: str) -> tuple[str, int, int]:
+    """(label, value, max) of a page's progress line and bar."""
+    label = re.search(r'data-testid="progress">([^<]*)<', page)
+    bar = re.search(r'<progress class="progress-bar"[^>]*value="(\d+)" max="(\d+)"', page)
+    assert label and bar, page[:3000]
+    return label.group(1), int(bar.group(1)), int(bar.group(2))
+
+
+def test_every_page_shows_its_progress_counted_from_one(participant):
+    """Every step's page, consent to debrief, carries the progress bar at (step + 1) of the plan's
+    steps and a line in the protocol's words: "Part B, trial 4 of 9"; the debrief's bar is full."""
+    client = Client()
+    participant.refresh_from_db()
+    total = len(participant.steps)
+    seen = {}
+    for _ in range(total):
+        participant.refresh_from_db()
+        step = participant.current_step
+        label, value, maximum = progress_on(client.get(url(participant)).content.decode())
+        assert (value, maximum) == (participant.step + 1, total)
+        seen[(step["kind"], step.get("part"), step.get("position"))] = label
+        if step["kind"] == "debrief":
+            break
+        assert client.post(url(participant), answers_for(participant)).status_code == 302
+    assert value == maximum  # the debrief: finished
+    n_b = 9  # SMALL: one trial per cell
+    assert seen[("consent", None, None)] == "Information and consent"
+    assert seen[("demographics", None, None)] == "About you"
+    assert seen[("intro", "A", None)] == "Part A" and seen[("intro", "practice", None)] == "Part B: practice"
+    assert seen[("watch", "A", 2)] == "Part A, series 2 of 2" and seen[("godspeed", "C", 1)] == "Part C, series 1 of 2"
+    assert seen[("rate", "practice", 1)] == "Part B: practice, trial 1 of 1"
+    assert seen[("rate", "B", 4)] == seen[("likert", "B", 4)] == f"Part B, trial 4 of {n_b}"
+    assert seen[("debrief", None, None)] == "Finished"
+    assert len(seen) == total
+
+
+def test_participant_pages_use_the_sliders_words(participant):
+    """The practice intro and the debrief name valence and arousal with the sliders' own words
+    (study.protocol.SLIDERS), not other words for them."""
+    from study import protocol
+
+    client = Client()
+    run_to(client, participant, "intro", "practice")
+    intro = client.get(url(participant)).content.decode()
+    run_to(client, participant, "debrief")
+    debrief = client.get(url(participant)).content.decode()
+    for name, left, right in protocol.SLIDERS:
+        assert f"{left} – {right}" in intro
+    assert "valence (Displeased – Pleased)" in debrief and "arousal (Inactive – Active)" in debrief
+    assert "unpleasant" not in debrief and "calm to excited" not in debrief
