@@ -14,6 +14,22 @@ const BLACK = 0x0b0c0e;
 // The participant's view in the lab: seated eye height 1.2 m, robot 2.5 m in front.
 export const PARTICIPANT_EYE = { distance: 2.5, height: 1.2 };
 export const LOOK_AT_HEIGHT = 0.62; // middle of Pepper's 1.2 m height
+// The participant's view always shows the whole robot in any pose of the animations: from the
+// wheels to the top of the head (a 32 degree vertical field from the seat), and the hands'
+// reach (the REBL animations' wrists reach 0.33 m to either side and 0.31 m forward, measured
+// with robot.kinematics; with the hand and a margin, 0.45 m and 0.30 m). A wide stage is framed
+// by the robot's height, a narrow one by its reach.
+export const PARTICIPANT_FOV = 32; // degrees, vertical
+export const PARTICIPANT_REACH = { side: 0.45, forward: 0.3 }; // metres from the robot's centre
+
+/** The vertical field of view (degrees) of ``view`` on a stage of ``aspect`` (width / height). */
+export function fieldOfView(view, aspect) {
+  if (view !== "participant" || !(aspect > 0)) return PARTICIPANT_FOV;
+  // A hand held forward is nearer the eye, so it takes the wider angle.
+  const halfAngle = Math.atan(PARTICIPANT_REACH.side / (PARTICIPANT_EYE.distance - PARTICIPANT_REACH.forward)); // rad
+  const fromWidth = 2 * Math.atan(Math.tan(halfAngle) / aspect) * 180 / Math.PI;
+  return Math.max(PARTICIPANT_FOV, fromWidth);
+}
 
 /** Index of the red value of LED k (0..7) of eye "R" or "L" in the 48 LED columns. */
 export function ledIndex(eye, k) {
@@ -276,7 +292,7 @@ export class Stage {
     this.scene.add(shadow);
     this.body = new PepperBody();
     this.scene.add(this.body.robot);
-    this.camera = new THREE.PerspectiveCamera(32, width / height, 0.05, 50);
+    this.camera = new THREE.PerspectiveCamera(PARTICIPANT_FOV, width / height, 0.05, 50);
     this.angles = {};
     this.leds = new Float32Array(LED_COLUMNS.length);
     this.playing = null; // {anim, t0 (epoch ms), frames}
@@ -293,14 +309,18 @@ export class Stage {
     this.renderer.setPixelRatio(this.pixelRatio);
     this.renderer.setSize(width, height, false); // the page sizes the canvas element with CSS
     this.camera.aspect = width / height;
+    if (this.view) this.camera.fov = fieldOfView(this.view, this.camera.aspect);
     this.camera.updateProjectionMatrix();
     this.dirty = true;
   }
 
   setCamera(view, orbit) {
     const { eye, target } = cameraPose(view, orbit);
+    this.view = view;
     this.camera.position.set(...eye);
     this.camera.lookAt(...target);
+    this.camera.fov = fieldOfView(view, this.camera.aspect);
+    this.camera.updateProjectionMatrix();
     this.dirty = true;
   }
 
