@@ -241,3 +241,250 @@ def test_the_page_sends_its_heartbeat_only_when_it_has_not_reported_a_play(page,
     assert Play.objects.filter(participant=participant, completed=True).count() == 2
     run_for(20_000, 1)  # the tick at 40 s follows the play reports: no beat
     run_for(20_000, 2)  # the page has been idle since: a beat at 60 s
+
+
+# --- the trial page's layout, progress, errors and framing (issue 14) ------------------------
+
+PHONE, DESKTOP = {"width": 390, "height": 844}, {"width": 1280, "height": 800}
+
+
+def advance_until(client: Client, participant, kind: str, part: str | None = None, position: int | None = None) -> None:
+    """Answer steps with the test client until the current one is ``kind`` (``part``, ``position``)."""
+    from tests.study.helpers import advance
+
+    for _ in range(500):
+        participant.refresh_from_db()
+        step = participant.current_step
+        if step["kind"] == kind and part in (None, step.get("part")) and position in (None, step.get("position")):
+            return
+        assert advance(client, participant).status_code == 302
+    raise AssertionError(f"never reached {kind} {part} {position}")
+
+
+@pytest.fixture
+def sized_page(browser, live_server):
+    """Open pages at a given viewport; page errors fail the test."""
+    opened = []
+
+    def open_page(viewport: dict):
+        page = browser.new_page(viewport=viewport)
+        errors: list[str] = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        opened.append((page, errors))
+        return page
+
+    yield open_page
+    for page, errors in opened:
+        page.goto("about:blank")
+        page.wait_for_timeout(300)
+        assert errors == [], errors
+        page.close()
+
+
+def participant_at(kind: str, part: str | None = None, position: int | None = None):
+    """A started participant (virtual Pepper, SMALL counts) answered up to the given step."""
+    create_stimuli(n_frames=8, n_designed=6, longitudes=range(1))
+    participant = start_participant(create_participants(create_study(counts=SMALL), 1)[0])
+    advance_until(Client(), participant, kind, part, position)
+    return participant
+
+
+def open_step(page, live_server, participant) -> None:
+    page.goto(f"{live_server.url}/p/{participant.code}/")
+    page.wait_for_selector("main#step")
+    if page.query_selector("#pepper"):
+        page.wait_for_selector("#play-button:not([disabled])", timeout=30000)  # the robot is drawn
+        page.evaluate("window.studyPepper.drawn()")
+
+
+def in_viewport(page, selector: str) -> bool:
+    """Whether every element of ``selector`` lies wholly inside the viewport as the page opens."""
+    size = page.viewport_size
+    boxes = [e.bounding_box() for e in page.query_selector_all(selector)]
+    return bool(boxes) and all(b and b["x"] >= 0 and b["y"] >= 0 and b["x"] + b["width"] <= size["width"] + 0.5
+                               and b["y"] + b["height"] <= size["height"] + 0.5 for b in boxes)
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["1280x800", "390x844"])
+def test_the_rating_page_fits_one_screen(sized_page, live_server, artifacts_dir, viewport):
+    """At 1280x800 and at 390x844 the rating page shows the robot, the slider instruction, the
+    three sliders and Continue without scrolling (side by side on the desktop, stacked on the
+    phone), and nothing runs off the side."""
+    page = sized_page(viewport)
+    participant = participant_at("rate", "B", 1)
+    open_step(page, live_server, participant)
+    assert page.evaluate("window.scrollY") == 0
+    for selector in ("#pepper", "#play-button", "[data-testid=slider-instruction]", ".slider-input", "#submit-button"):
+        assert in_viewport(page, selector), selector
+    assert len(page.query_selector_all(".slider-input")) == 3
+    assert page.is_visible("[data-testid=slider-instruction]")
+    assert "Click on each line" in page.inner_text("[data-testid=slider-instruction]")
+    assert page.evaluate("document.documentElement.scrollWidth") <= viewport["width"]
+    robot = page.locator("#pepper").bounding_box()
+    first = page.locator(".slider-input").first.bounding_box()
+    if viewport is DESKTOP:
+        assert robot["x"] + robot["width"] <= first["x"]  # beside
+    else:
+        assert robot["y"] + robot["height"] <= first["y"]  # above
+    page.screenshot(path=str(artifacts_dir / f"study-rate-{viewport['width']}x{viewport['height']}.png"))
+
+
+def test_untouched_sliders_forced_show_each_error_once(sized_page, live_server, artifacts_dir):
+    """Continue forced with the three sliders untouched: the page comes back with one message per
+    slider, each once, and no "This field is required."."""
+    from study import protocol
+
+    page = sized_page(DESKTOP)
+    participant = participant_at("rate", "B", 1)
+    open_step(page, live_server, participant)
+    page.evaluate("document.getElementById('submit-button').disabled = false")
+    page.click("#submit-button")
+    page.wait_for_selector("[data-testid=errors]")
+    text = page.inner_text("[data-testid=errors]")
+    for _, left, right in protocol.SLIDERS:
+        assert text.count(f"Please set the {left} – {right} slider.") == 1, text
+    assert "required" not in text
+    page.screenshot(path=str(artifacts_dir / "study-rate-errors.png"))
+
+
+STEPS_WITH_PROGRESS = [
+    ("consent", None, None, "Information and consent"),
+    ("demographics", None, None, "About you"),
+    ("intro", "A", None, "Part A"),
+    ("watch", "A", 1, "Part A, series 1 of 2"),
+    ("godspeed", "A", 1, "Part A, series 1 of 2"),
+    ("intro", "practice", None, "Part B: practice"),
+    ("rate", "practice", 1, "Part B: practice, trial 1 of 1"),
+    ("intro", "B", None, "Part B"),
+    ("rate", "B", 4, "Part B, trial 4 of 9"),
+    ("likert", "B", 4, "Part B, trial 4 of 9"),
+    ("godspeed", "C", 2, "Part C, series 2 of 2"),
+    ("debrief", None, None, "Finished"),
+]
+
+
+def test_every_page_shows_a_progress_bar_and_line(sized_page, live_server, artifacts_dir):
+    """Consent, demographics, the intros, the Godspeed, rating and Likert pages and the debrief
+    each show the thin progress bar at its step (counted from 1, full on the debrief) and the
+    line in the protocol's words ("Part B, trial 4 of 9")."""
+    page = sized_page(DESKTOP)
+    create_stimuli(n_frames=8, n_designed=6, longitudes=range(1))
+    participant = start_participant(create_participants(create_study(counts=SMALL), 1)[0])
+    client = Client()
+    total = len(participant.steps)
+    for kind_, part, position, label in STEPS_WITH_PROGRESS:
+        advance_until(client, participant, kind_, part, position)
+        open_step(page, live_server, participant)
+        assert page.is_visible("[data-testid=progress-bar]") and in_viewport(page, "[data-testid=progress-bar]")
+        assert page.inner_text("[data-testid=progress]") == label
+        value = int(page.get_attribute("[data-testid=progress-bar]", "value"))
+        assert (value, int(page.get_attribute("[data-testid=progress-bar]", "max"))) == (participant.step + 1, total)
+        bar = page.locator("[data-testid=progress-bar]").bounding_box()
+        assert bar["height"] <= 8 and bar["width"] >= 0.9 * DESKTOP["width"]  # thin, the page's width
+        name = "-".join(str(x) for x in (kind_, part, position) if x is not None)
+        page.screenshot(path=str(artifacts_dir / f"study-progress-{name}.png"))
+    assert value == total
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["1280x800", "390x844"])
+def test_godspeed_radio_columns_line_up(sized_page, live_server, artifacts_dir, viewport):
+    """The Godspeed page's two tables (anthropomorphism, animacy) put their five radio columns at
+    the same x positions, row for row, and list the items in the published order (with
+    Artificial - Lifelike in both)."""
+    from study import protocol
+
+    page = sized_page(viewport)
+    participant = participant_at("godspeed")
+    open_step(page, live_server, participant)
+    tables = page.query_selector_all("table.differential")
+    assert len(tables) == 2
+    columns = []
+    for table, (scale, items) in zip(tables, protocol.GODSPEED_SCALES.items()):
+        rows = table.query_selector_all("tr")
+        assert [r.query_selector("th.left").inner_text() for r in rows] == [left for _, left, _ in items]
+        for row in rows:
+            boxes = [i.bounding_box() for i in row.query_selector_all("input[type=radio]")]
+            columns.append([b["x"] + b["width"] / 2 for b in boxes])
+    assert all(len(c) == protocol.GODSPEED_POINTS for c in columns)
+    for c in columns[1:]:
+        assert max(abs(a - b) for a, b in zip(c, columns[0])) <= 1.0, (c, columns[0])
+    assert page.evaluate("document.documentElement.scrollWidth") <= viewport["width"]
+    page.screenshot(path=str(artifacts_dir / f"study-godspeed-{viewport['width']}x{viewport['height']}.png"), full_page=True)
+
+
+def test_the_experience_scale_is_one_line_on_a_phone(sized_page, live_server, artifacts_dir):
+    """At 390 px the 0-10 robot-experience scale keeps its eleven points on one line, inside the
+    screen, with its end words under the ends."""
+    page = sized_page(PHONE)
+    participant = participant_at("demographics")
+    open_step(page, live_server, participant)
+    points = [e.bounding_box() for e in page.query_selector_all("input[name=robot_experience]")]
+    assert len(points) == 11
+    assert max(b["y"] for b in points) - min(b["y"] for b in points) <= 1.0
+    assert min(b["x"] for b in points) >= 0 and max(b["x"] + b["width"] for b in points) <= PHONE["width"]
+    assert [b["x"] for b in points] == sorted(b["x"] for b in points)
+    ends = page.locator(".scale-0-10 .ends").bounding_box()
+    assert ends["y"] >= max(b["y"] + b["height"] for b in points)
+    page.locator("[data-testid=experience-scale]").scroll_into_view_if_needed()
+    page.screenshot(path=str(artifacts_dir / "study-demographics-390x844.png"), full_page=True)
+
+
+def robot_box(png: bytes) -> tuple[int, int, int, int, int, int]:
+    """(top, bottom, left, right, height, width) in pixels of the robot drawn in a screenshot of
+    the stage: what is neither the wall, nor the floor, nor the robot's shadow (the shadow is the
+    floor under an 18 % black disc), nor a blend of two of them (anti-aliased edges), nor the
+    page's white in the stage's rounded corners."""
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(float)
+    h, w, _ = img.shape
+    wall, floor = img[3, w // 2], img[h - 4, 12]
+    shadow, white = np.round(floor * 0.82), np.array([255.0, 255.0, 255.0])
+
+    def blend_of(a, b, tol=4.0):
+        d = b - a
+        t = np.clip(((img - a) @ d) / max(float(d @ d), 1e-9), 0, 1)
+        return np.abs(img - (a + t[..., None] * d)).max(axis=2) <= tol
+
+    robot = ~(blend_of(wall, floor) | blend_of(floor, shadow) | blend_of(wall, white) | blend_of(floor, white))
+    rows = np.nonzero(robot.sum(axis=1) >= 3)[0]
+    cols = np.nonzero(robot.sum(axis=0) >= 3)[0]
+    return rows.min(), rows.max() + 1, cols.min(), cols.max() + 1, h, w
+
+
+# Both arms forward and out, the wrists 0.36 m to the sides and 0.25 m forward (robot.kinematics):
+# a little wider than any REBL animation reaches (0.33 m).
+REACH_POSE = {"LShoulderPitch": 0.2, "RShoulderPitch": 0.2, "LShoulderRoll": 0.6, "RShoulderRoll": -0.6,
+              "LElbowRoll": -0.05, "RElbowRoll": 0.05, "LElbowYaw": 0.0, "RElbowYaw": 0.0}
+NARROW = {"width": 780, "height": 800}  # the narrowest side-by-side layout: a tall, narrow stage
+
+
+def test_the_virtual_pepper_is_framed_large(sized_page, live_server, artifacts_dir):
+    """On the 1280x800 rating page the drawn robot is over 400 px tall (274 px in the old 330 px
+    stage) and its bounding box covers a fifth of the stage (a tenth before)."""
+    page = sized_page(DESKTOP)
+    open_step(page, live_server, participant_at("rate", "B", 1))
+    png = page.locator("#pepper").screenshot(path=str(artifacts_dir / "study-pepper-1280x800.png"))
+    top, bottom, left, right, h, w = robot_box(png)
+    assert bottom - top >= 400 and (bottom - top) >= 0.8 * h, (top, bottom, h)
+    assert (bottom - top) * (right - left) >= 0.2 * h * w, (top, bottom, left, right, h, w)
+
+
+@pytest.mark.parametrize("viewport", [DESKTOP, NARROW, PHONE], ids=["1280x800", "780x800", "390x844"])
+def test_the_virtual_pepper_is_never_cut_off(sized_page, live_server, artifacts_dir, viewport):
+    """Whatever the stage's shape, the robot's reach stays in the picture: with the arms
+    forward and out (wider than any REBL animation) the drawn robot keeps clear of every edge
+    of the stage, on a tall and narrow stage too (where the view widens to the reach)."""
+    import json
+
+    page = sized_page(viewport)
+    open_step(page, live_server, participant_at("rate", "B", 1))
+    page.evaluate(f"window.studyPepper.setPosture({json.dumps(REACH_POSE)}); window.studyPepper.drawn()")
+    png = page.locator("#pepper").screenshot(
+        path=str(artifacts_dir / f"study-pepper-reach-{viewport['width']}x{viewport['height']}.png"))
+    top, bottom, left, right, h, w = robot_box(png)
+    assert top >= 3 and left >= 3 and right <= w - 3 and bottom <= h - 3, (top, bottom, left, right, h, w)
+    assert bottom - top >= 0.6 * h  # and still large
