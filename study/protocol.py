@@ -143,7 +143,7 @@ INTROS: dict[str, tuple[str, tuple[str, ...]]] = {
     "practice": ("Part B: practice", (
         "In this part you will watch one animation at a time and tell us how the robot feels.",
         "Press Play to watch the animation. When it has ended, click on each of the three lines "
-        "where you think it belongs: {sliders}. There are no right or wrong answers.",
+        "({sliders}) at the point that fits how the robot seems. There are no right or wrong answers.",
         "You can watch the animation again as often as you like. After the sliders, two short "
         "statements follow. We start with {n} practice trials, so that you can get used to the sliders.",
     )),

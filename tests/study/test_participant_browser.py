@@ -331,7 +331,7 @@ def test_the_rating_page_fits_one_screen(sized_page, live_server, artifacts_dir,
 
 def test_untouched_sliders_forced_show_each_error_once(sized_page, live_server, artifacts_dir):
     """Continue forced with the three sliders untouched: the page comes back with one message per
-    slider, each once, and no "This field is required."."""
+    slider, each once, and no "This field is required."; Continue stays on the 1280x800 screen."""
     from study import protocol
 
     page = sized_page(DESKTOP)
@@ -344,6 +344,8 @@ def test_untouched_sliders_forced_show_each_error_once(sized_page, live_server, 
     for _, left, right in protocol.SLIDERS:
         assert text.count(f"Please set the {left} – {right} slider.") == 1, text
     assert "required" not in text
+    assert in_viewport(page, "#submit-button")  # the errors do not push Continue off the screen
+    page.wait_for_selector("#play-button:not([disabled])", timeout=30000)
     page.screenshot(path=str(artifacts_dir / "study-rate-errors.png"))
 
 
