@@ -309,7 +309,7 @@ def in_viewport(page, selector: str) -> bool:
 def test_the_rating_page_fits_one_screen(sized_page, live_server, artifacts_dir, viewport):
     """At 1280x800 and at 390x844 the rating page shows the robot, the slider instruction, the
     three sliders and Continue without scrolling (side by side on the desktop, stacked on the
-    phone), and nothing runs off the side."""
+    phone): the page is no taller and no wider than the screen."""
     page = sized_page(viewport)
     participant = participant_at("rate", "B", 1)
     open_step(page, live_server, participant)
@@ -320,6 +320,7 @@ def test_the_rating_page_fits_one_screen(sized_page, live_server, artifacts_dir,
     assert page.is_visible("[data-testid=slider-instruction]")
     assert "Click on each line" in page.inner_text("[data-testid=slider-instruction]")
     assert page.evaluate("document.documentElement.scrollWidth") <= viewport["width"]
+    assert page.evaluate("document.documentElement.scrollHeight") <= viewport["height"]  # nothing to scroll to
     robot = page.locator("#pepper").bounding_box()
     first = page.locator(".slider-input").first.bounding_box()
     if viewport is DESKTOP:
