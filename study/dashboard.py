@@ -8,7 +8,7 @@ from datetime import datetime
 from django.db.models import Count, Max
 from django.utils import timezone
 
-from study import lab_robot, quality
+from study import lab_robot, plan, quality
 from study.models import Participant, Study
 
 # A participant whose page has not been heard from for this long is shown as away (seconds);
@@ -65,6 +65,16 @@ def participant_row(participant: Participant, flags: list[quality.Flag], plays: 
     }
 
 
+def start_problem(study: Study) -> str:
+    """Why a participant of ``study`` pressing Start now would be refused (the stored library
+    cannot satisfy the study's counts), or "" when Start works."""
+    try:
+        plan.check_pool(plan.Pool.from_database(), study.protocol)
+    except plan.PlanError as exc:
+        return str(exc)
+    return ""
+
+
 def study_dashboard(study: Study) -> dict:
     """The whole dashboard of ``study``."""
     now = timezone.now()
@@ -78,6 +88,7 @@ def study_dashboard(study: Study) -> dict:
     return {
         "study": study.name,
         "now": now.isoformat(),
+        "cannot_start": start_problem(study),
         "counts": {**counts, "excluded": sum(p.excluded for p in participants), "flagged": sum(bool(r["flags"]) for r in rows)},
         "robot": lab_robot.robot_state(study),
         "participants": rows,

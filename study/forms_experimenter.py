@@ -4,31 +4,54 @@ from __future__ import annotations
 from django import forms
 from django.core.exceptions import ValidationError
 
-from study import protocol
+from study import plan, protocol
 from study.models import Participant, Study
 
 MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a denial of service
 
 
-class StudyForm(forms.ModelForm):
-    """A study: its name, robot (virtual or a NAOqi address), seed, counts and consent text."""
+# The counts of ``study.protocol.Protocol`` a study may set, with their labels on the form.
+COUNT_FIELDS = {
+    "godspeed_animations": ("Animations per Godspeed series", "Parts A and C: designed and as many generated animations in each series"),
+    "practice_trials": ("Practice trials", "before Part B"),
+    "trials_per_cell": ("Part B trials per condition", "per v_cond x a_cond cell: 9 cells"),
+}
 
-    counts = forms.JSONField(
-        required=False, initial=dict,
-        help_text=f"Overrides of the paper's counts as JSON, e.g. {{\"trials_per_cell\": 2}}; keys: "
-                  f"{', '.join(k for k in protocol.Protocol().as_dict() if k != 'version')}. Empty = the paper's.",
-    )
+
+class StudyForm(forms.ModelForm):
+    """A study: its name, robot (virtual or a NAOqi address), seed, counts and consent text.
+
+    The counts are one field each, defaulting to the paper's; together they are checked against
+    the stored stimulus library (``study.plan.count_errors``), so a study whose plans cannot be
+    drawn is never created. Only the counts that differ from the paper's are stored."""
 
     class Meta:
         model = Study
-        fields = ["name", "robot_address", "seed", "counts", "consent_text"]
+        fields = ["name", "robot_address", "seed", "consent_text"]
         widgets = {"consent_text": forms.Textarea(attrs={"rows": 6, "cols": 80})}
 
-    def clean_counts(self) -> dict:
-        counts = self.cleaned_data.get("counts") or {}
-        if not isinstance(counts, dict):
-            raise ValidationError("counts must be a JSON object such as {\"trials_per_cell\": 2}", code="counts")
-        return counts
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        paper = protocol.Protocol()
+        for name, (label, help_text) in COUNT_FIELDS.items():
+            self.fields[name] = forms.IntegerField(
+                label=label, min_value=1, initial=getattr(paper, name),
+                help_text=f"{help_text}; the paper's: {getattr(paper, name)}.")
+        # The counts first after the robot, as the protocol reads; the consent text last.
+        order = ["name", "robot_address", "seed", *COUNT_FIELDS, "consent_text"]
+        self.order_fields(order)
+
+    def clean(self) -> dict:
+        data = super().clean()
+        if any(name not in data for name in COUNT_FIELDS):
+            return data  # a count is missing or invalid: its own error says so
+        counts = {name: data[name] for name in COUNT_FIELDS}
+        errors = plan.count_errors(plan.Pool.from_database(), protocol.Protocol(**counts))
+        for name, message in errors.items():
+            self.add_error(name, ValidationError(message, code="library_limit"))
+        paper = protocol.Protocol()
+        self.instance.counts = {k: v for k, v in counts.items() if v != getattr(paper, k)}
+        return data
 
 
 class ParticipantBatchForm(forms.Form):

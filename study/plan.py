@@ -79,6 +79,59 @@ def check_pool(pool: Pool, protocol: proto.Protocol) -> None:
                         "(Part B, practice, Parts A and C, without overlap)")
 
 
+@dataclass(frozen=True)
+class CountLimits:
+    """The largest count of each kind a stimulus pool allows, the other counts as given (what
+    ``check_pool`` accepts): Parts A and C draw ``2 x godspeed_animations`` distinct designed
+    stimuli; Part B draws ``trials_per_cell`` from every v_cond x a_cond cell; Part B, the practice
+    and the generated series of A and C draw distinct generated stimuli."""
+
+    godspeed_animations: int
+    practice_trials: int
+    trials_per_cell: int
+    designed: int  # designed stimuli in the pool
+    generated: int  # generated stimuli in the pool
+    smallest_cell: tuple[str, str, int]  # (v_cond, a_cond, stimuli) of the cell with the fewest
+
+
+def count_limits(pool: Pool, protocol: proto.Protocol) -> CountLimits:
+    """How far each count can go with ``pool``, holding the other two at ``protocol``'s values."""
+    cells = len(proto.V_CONDS) * len(proto.A_CONDS)
+    n_generated = sum(len(ids) for ids in pool.generated.values())
+    cell, ids = min(pool.generated.items(), key=lambda item: (len(item[1]), item[0]))
+    g, p, t = protocol.godspeed_animations, protocol.practice_trials, protocol.trials_per_cell
+    return CountLimits(
+        godspeed_animations=min(len(pool.designed) // 2, (n_generated - cells * t - p) // 2),
+        practice_trials=n_generated - cells * t - 2 * g,
+        trials_per_cell=min(len(ids), (n_generated - p - 2 * g) // cells),
+        designed=len(pool.designed), generated=n_generated, smallest_cell=(*cell, len(ids)),
+    )
+
+
+def count_errors(pool: Pool, protocol: proto.Protocol) -> dict[str, str]:
+    """Per count of ``protocol`` that ``pool`` cannot satisfy, a message naming the limit and why
+    (empty when a plan can be drawn)."""
+    limits = count_limits(pool, protocol)
+    v, a, n_cell = limits.smallest_cell
+    why = {
+        "godspeed_animations": f"Parts A and C show 2 x this many distinct designed animations "
+                               f"({limits.designed} in the library), and their generated series share the "
+                               f"{limits.generated} generated ones with Part B and the practice",
+        "practice_trials": f"the practice, Part B and the generated series of Parts A and C draw distinct "
+                           f"animations from the library's {limits.generated} generated ones",
+        "trials_per_cell": f"Part B draws this many distinct generated animations from each of the 9 "
+                           f"v_cond x a_cond cells (the smallest, v_cond={v}, a_cond={a}, holds {n_cell}), "
+                           f"and all the parts share the {limits.generated} generated ones",
+    }
+    errors = {}
+    for name in ("godspeed_animations", "practice_trials", "trials_per_cell"):
+        value, limit = getattr(protocol, name), getattr(limits, name)
+        if value > limit:
+            most = f"at most {limit}" if limit >= 1 else "none possible"
+            errors[name] = f"{value} is too many for the stored library: {most} with the other counts as given ({why[name]})"
+    return errors
+
+
 def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order: dict[str, list[str]]) -> dict:
     """The plan of participant ``code`` in a study seeded ``seed``; ``order``: the set order per
     Godspeed part (from ``claim_order``). Same arguments, same plan."""

@@ -7,6 +7,7 @@ A form for an earlier step (a second click, an old tab) stores nothing and shows
 """
 from __future__ import annotations
 
+import logging
 from datetime import timedelta
 
 from django.contrib import messages
@@ -25,6 +26,7 @@ from study.ratelimit import limit_code_guesses
 from study.steps import HANDLERS, trial_of
 
 TEMPLATE_DIR = "study/participant/"
+logger = logging.getLogger("study")
 # A page load within this long of the last one heard (a submit's redirect, a quick refresh) does
 # not write ``last_seen_at`` again: the dashboard marks a page away after 60 s, and on SQLite
 # every write waits for the one writer lock.
@@ -157,7 +159,9 @@ def start(request: HttpRequest, code: str) -> HttpResponse:
     participant = get_participant(code)
     try:
         start_participant(participant)
-    except PlanError:
-        # The study is not ready (stimuli missing): the participant cannot fix that.
+    except PlanError as exc:
+        # The study is not ready (stimuli missing): the participant cannot fix that, the
+        # experimenter can, and is told in the log and on the study's dashboard.
+        logger.error("study %s: participant %s cannot start: %s", participant.study.name, participant.code, exc)
         return render(request, TEMPLATE_DIR + "unavailable.html", {"study": participant.study}, status=503)
     return redirect("study:participant", code=code)

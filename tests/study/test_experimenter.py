@@ -2,7 +2,6 @@
 participant detail with flags, exclusion with a reason."""
 from __future__ import annotations
 
-import json
 from datetime import timedelta
 
 import pytest
@@ -21,13 +20,20 @@ def stimuli():
     return create_stimuli(n_frames=50, n_designed=18, longitudes=range(2))
 
 
-def test_create_a_study_with_robot_seed_counts_and_consent():
+STUDY_FORM = {"name": "s1", "robot_address": "virtual", "seed": "1", "godspeed_animations": "9",
+              "practice_trials": "3", "trials_per_cell": "2", "consent_text": "ok"}
+
+
+def test_create_a_study_with_robot_seed_counts_and_consent(stimuli):
     """The form creates a study owned by the logged-in experimenter with its robot, seed, counts
-    and consent text, then shows its dashboard."""
+    (one field each; only those that differ from the paper's are stored) and consent text, then
+    shows its dashboard."""
     client = login_client("alice")
+    form = client.get("/experimenter/new/").content.decode()
+    assert 'name="trials_per_cell"' in form and 'value="2"' in form and 'name="counts"' not in form
     response = client.post("/experimenter/new/", {
-        "name": "lab-2026", "robot_address": "tcp://127.0.0.1:9559", "seed": "42",
-        "counts": json.dumps({"trials_per_cell": 1}), "consent_text": "You agree to watch a robot.",
+        **STUDY_FORM, "name": "lab-2026", "robot_address": "tcp://127.0.0.1:9559", "seed": "42",
+        "trials_per_cell": "1", "consent_text": "You agree to watch a robot.",
     })
     assert response.status_code == 302 and response["Location"] == "/experimenter/lab-2026/"
     study = Study.objects.get(name="lab-2026")
@@ -40,21 +46,45 @@ def test_create_a_study_with_robot_seed_counts_and_consent():
 
 @pytest.mark.parametrize("field, value, message", [
     ("robot_address", "ssh://pepper", "is not a robot address"),
-    ("counts", json.dumps({"trials": 2}), "unknown protocol count"),
-    ("counts", json.dumps({"practice_trials": 0}), "must be a whole number"),
-    ("counts", "[1, 2]", "must be a JSON object"),
+    ("practice_trials", "0", "greater than or equal to 1"),
+    ("trials_per_cell", "two", "Enter a whole number"),
     ("name", "has spaces", "Enter a valid"),
+    # The library of the fixture: 18 designed, 6 generated per cell (54).
+    ("trials_per_cell", "100000", "too many for the stored library: at most 3 with the other counts"),
+    ("godspeed_animations", "1000", "too many for the stored library: at most 9 with the other counts"),
+    ("practice_trials", "100000", "too many for the stored library: at most 18 with the other counts"),
+    ("godspeed_animations", "10", "(18 in the library)"),
 ])
-def test_bad_study_form_is_refused_with_a_message(field, value, message):
-    """A bad robot address, unknown or invalid counts, or a bad name store nothing and say what
-    was wrong."""
+def test_bad_study_form_is_refused_with_a_message(stimuli, field, value, message):
+    """A bad robot address, a count that is not a whole number >= 1 or that the stored library
+    cannot satisfy (the message names the limit), or a bad name: nothing is stored and the page
+    says what was wrong."""
     client = login_client("alice")
-    data = {"name": "s1", "robot_address": "virtual", "seed": "1", "counts": "{}", "consent_text": "ok"}
-    data[field] = value
-    response = client.post("/experimenter/new/", data)
+    response = client.post("/experimenter/new/", {**STUDY_FORM, field: value})
     assert response.status_code == 200
     assert message in response.content.decode()
     assert not Study.objects.exists()
+
+
+def test_study_form_without_a_library_says_to_import_it():
+    """With no stimuli stored, no study can run: the form says so for each count and stores nothing."""
+    response = login_client("alice").post("/experimenter/new/", STUDY_FORM)
+    assert response.status_code == 200 and "none possible" in response.content.decode()
+    assert not Study.objects.exists()
+
+
+def test_start_refused_by_the_library_is_logged_and_shown_on_the_dashboard(stimuli, caplog):
+    """A study whose counts the library cannot satisfy (e.g. after stimuli were removed) answers
+    Start with the "not open yet" page, logs why, and the dashboard names the shortfall."""
+    study = create_study(counts={"trials_per_cell": 7})  # more than the 6 per cell stored
+    p = create_participants(study, 1)[0]
+    response = login_client("x").post(f"/p/{p.code}/start/")
+    assert response.status_code == 503 and b"not open yet" in response.content
+    assert "cannot start" in caplog.text and "Part B needs 7 per cell" in caplog.text
+    client = login_client("experimenter")
+    assert "Part B needs 7 per cell" in client.get(f"/experimenter/{study.name}/dashboard.json").json()["cannot_start"]
+    assert "Part B needs 7 per cell" in client.get(f"/experimenter/{study.name}/").content.decode()
+    assert Participant.objects.get(pk=p.pk).status == "new"
 
 
 def test_participant_links_in_bulk_with_completion_codes():

@@ -216,3 +216,35 @@ def test_too_small_pool_names_the_shortfall():
     pool = Pool(designed=("a",) * 5, generated={("negative", "low"): ("x",)})
     with pytest.raises(PlanError, match="5 designed stimuli imported, the protocol needs 18"):
         check_pool(pool, protocol.Protocol())
+
+
+def test_count_limits_accept_exactly_the_counts_a_plan_can_be_drawn_for():
+    """``count_errors`` is empty exactly when ``check_pool`` accepts the counts (over random pools
+    and counts), each limit is reached (at the limit a plan is drawn, one more is refused) and the
+    message names the limit."""
+    import random
+
+    from study.plan import count_errors, count_limits
+
+    rng = random.Random(5)
+    cells = [(v, a) for v in protocol.V_CONDS for a in protocol.A_CONDS]
+    order = {"A": ["designed", "generated"], "C": ["generated", "designed"]}
+    for _ in range(300):
+        pool = Pool(tuple(f"d{i}" for i in range(rng.randint(0, 40))),
+                    {cell: tuple(f"g{j}_{k}" for k in range(rng.randint(0, 12))) for j, cell in enumerate(cells)})
+        counts = protocol.Protocol(rng.randint(1, 12), rng.randint(1, 20), rng.randint(1, 6))
+        errors = count_errors(pool, counts)
+        try:
+            check_pool(pool, counts)
+            accepted = True
+        except PlanError:
+            accepted = False
+        assert accepted == (not errors), (pool, counts, errors)
+        limits = count_limits(pool, counts)
+        for name in ("godspeed_animations", "practice_trials", "trials_per_cell"):
+            limit = getattr(limits, name)
+            if limit >= 1 and not errors:
+                at = protocol.Protocol(**{**counts.as_dict(), name: limit})
+                draw_plan(1, "c", pool, at, order)  # no PlanError at the limit
+                over = protocol.Protocol(**{**counts.as_dict(), name: limit + 1})
+                assert f"at most {limit} " in count_errors(pool, over)[name]
