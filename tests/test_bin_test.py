@@ -1,0 +1,58 @@
+"""bin/test, the README's test command: its PostgreSQL pass runs when a server answers, is
+skipped with a clear message when none does, and is required under CI."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+UNREACHABLE = "postgres://postgres@127.0.0.1:1/none"  # port 1: nothing listens there
+# A tiny selection for the first pass (this file's own quick test).
+SELECTION = ["tests/test_bin_test.py::test_pg_reachable_names_why_a_server_does_not_answer", "-q", "-p", "no:cacheprovider"]
+
+
+def run_bin_test(**env) -> subprocess.CompletedProcess:
+    return subprocess.run(["bash", "bin/test", *SELECTION], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "TEST_DATABASE_URL": UNREACHABLE, **env}, timeout=300)
+
+
+def test_pg_reachable_names_why_a_server_does_not_answer():
+    """bin/pg_reachable.py exits 1 and gives the reason for an address where no server listens."""
+    result = subprocess.run([sys.executable, "bin/pg_reachable.py", UNREACHABLE], cwd=ROOT,
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1 and f"PostgreSQL not reachable at {UNREACHABLE}" in result.stderr
+
+
+def test_without_postgresql_the_test_command_passes_and_says_the_pass_was_skipped():
+    """With no server at TEST_DATABASE_URL and CI unset, bin/test passes on the SQLite pass and
+    prints that the PostgreSQL pass was skipped."""
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    result = subprocess.run(["bash", "bin/test", *SELECTION], cwd=ROOT, capture_output=True, text=True,
+                            env={**env, "TEST_DATABASE_URL": UNREACHABLE}, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "1 passed" in result.stdout
+    assert "PostgreSQL pass SKIPPED" in result.stderr and UNREACHABLE in result.stderr
+
+
+def test_under_ci_the_postgresql_pass_is_required():
+    """With CI=true and no server, bin/test fails and says PostgreSQL is required."""
+    result = run_bin_test(CI="true")
+    assert result.returncode == 1
+    assert "PostgreSQL is required" in result.stderr and "SKIPPED" not in result.stderr
+
+
+def test_with_postgresql_the_second_pass_runs_on_it(tmp_path):
+    """When pg_reachable says a server answers, bin/test runs the study's tests with DATABASE_URL
+    set to TEST_DATABASE_URL (a stand-in python records the calls)."""
+    calls = tmp_path / "calls"
+    fake = tmp_path / "python"
+    fake.write_text(f'#!/usr/bin/env bash\necho "DATABASE_URL=${{DATABASE_URL:-}} $*" >> {calls}\n')
+    fake.chmod(0o755)
+    result = run_bin_test(PATH=f"{tmp_path}:{os.environ['PATH']}")
+    assert result.returncode == 0, result.stderr
+    lines = calls.read_text().splitlines()
+    assert lines[0].startswith("DATABASE_URL= -m pytest tests/test_bin_test.py")
+    assert lines[1] == f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}"
+    assert lines[2].startswith(f"DATABASE_URL={UNREACHABLE} -m pytest tests/study -m not browser")
