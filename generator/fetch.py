@@ -52,15 +52,24 @@ def verify_rebl(root: str | Path) -> dict[str, int]:
     return counts
 
 
-def _download(url: str, timeout: float) -> bytes:
+def _download(url: str, timeout: float, progress: bool = True) -> bytes:
+    """The body at ``url``, read in chunks behind a tqdm bar (bytes; the total when the server
+    sends a length)."""
     import requests
+    from tqdm import tqdm
 
     try:
-        response = requests.get(url, timeout=timeout)
-        response.raise_for_status()
+        with requests.get(url, timeout=timeout, stream=True) as response:
+            response.raise_for_status()
+            total = int(response.headers.get("content-length") or 0) or None
+            body = io.BytesIO()
+            with tqdm(total=total, unit="B", unit_scale=True, desc="REBL-Pepper", disable=not progress) as bar:
+                for chunk in response.iter_content(chunk_size=1 << 16):
+                    body.write(chunk)
+                    bar.update(len(chunk))
     except requests.RequestException as exc:
         raise FetchError(f"cannot download {url}: {exc}") from None
-    return response.content
+    return body.getvalue()
 
 
 def _install(staged: Path, dest: Path) -> Path:
@@ -70,9 +79,10 @@ def _install(staged: Path, dest: Path) -> Path:
 
 
 def fetch_rebl(dest: str | Path, source: str | Path | None = None, url: str = ZIP_URL,
-               timeout: float = 60.0) -> Path:
+               timeout: float = 60.0, progress: bool = True) -> Path:
     """Put a verified copy of REBL-Pepper at ``dest``: copied from ``source`` (a local copy) or
-    downloaded from GitHub as a zip. Returns ``dest``; raises :class:`FetchError`."""
+    downloaded from GitHub as a zip (with a progress bar unless ``progress`` is false). Returns
+    ``dest``; raises :class:`FetchError`."""
     dest = Path(dest).resolve()
     if dest.exists():
         raise FetchError(f"{dest}: already exists; remove it or choose another --dest")
@@ -87,7 +97,7 @@ def fetch_rebl(dest: str | Path, source: str | Path | None = None, url: str = ZI
             shutil.copytree(source, staged)
         else:
             try:
-                archive = zipfile.ZipFile(io.BytesIO(_download(url, timeout)))
+                archive = zipfile.ZipFile(io.BytesIO(_download(url, timeout, progress)))
                 archive.extractall(tmp)
             except zipfile.BadZipFile as exc:
                 raise FetchError(f"{url}: not a zip archive ({exc})") from None

@@ -1,13 +1,18 @@
 """Everything a new user needs to see the study run: database, stimuli, a demo study with links.
 
-``prepare_demo`` migrates, imports the designed animations from ``REBL_DATA`` and the generated
-library of the committed checkpoint (each only when missing), creates the experimenter account
-and the study ``demo`` (virtual robot) with a few unused participant links, and returns what to
-print. ``python manage.py quickstart`` then starts the development server.
+``prepare_demo`` migrates, imports the designed animations from ``REBL_DATA`` (downloading and
+verifying the dataset first when it is missing and the network allows) and the generated library
+of the committed checkpoint (each only when missing), creates the experimenter account (its
+password is set on the first run and kept after, unless asked for a new one) and the study
+``demo`` (virtual robot) with a few unused participant links, and returns what to print.
+``python manage.py quickstart`` checks first that the server's port is free, then starts the
+development server.
 """
 from __future__ import annotations
 
+import errno
 import secrets
+import socket
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +32,46 @@ N_DESIGNED, N_GENERATED = 36, 216
 
 
 class QuickstartError(Exception):
-    """Something the user has to provide first (the dataset, a checkpoint)."""
+    """Something the user has to provide first (the dataset, a checkpoint, a free port)."""
+
+
+def parse_addrport(addrport: str) -> tuple[str, int]:
+    """``"127.0.0.1:8000"``, ``"8000"`` or ``"[::1]:8000"`` as (host, port), as runserver reads it."""
+    host, sep, port = addrport.rpartition(":")
+    if not sep:
+        host, port = "127.0.0.1", addrport
+    if not port.isdigit() or not 0 < int(port) < 65536:
+        raise QuickstartError(f"--addrport {addrport!r}: expected PORT or HOST:PORT with a port 1-65535")
+    return (host.strip("[]") or "127.0.0.1"), int(port)
+
+
+def port_free(host: str, port: int) -> bool:
+    """True when a server could listen on (host, port) now."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as sock:
+        # As runserver binds (SO_REUSEADDR): a port left in TIME_WAIT counts as free.
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            sock.bind((host, port))
+        except OSError as exc:
+            if exc.errno in (errno.EADDRINUSE, errno.EACCES):
+                return False
+            raise QuickstartError(f"cannot serve on {host}:{port}: {exc.strerror}") from None
+    return True
+
+
+def check_port(addrport: str, tries: int = 20) -> None:
+    """QuickstartError, before anything is changed, when ``addrport`` is taken: names a free port
+    to use instead with ``--addrport``."""
+    host, port = parse_addrport(addrport)
+    if port_free(host, port):
+        return
+    free = next((p for p in range(port + 1, min(port + 1 + tries, 65536)) if port_free(host, p)), None)
+    suggestion = (f"python manage.py quickstart --addrport {host}:{free}" if free
+                  else "python manage.py quickstart --addrport HOST:PORT with a free port")
+    raise QuickstartError(
+        f"Port {port} on {host} is already in use (another server, perhaps an earlier quickstart: stop it "
+        f"with Ctrl+C in its terminal). Nothing was changed. To serve on a free port instead:\n    {suggestion}")
 
 
 @dataclass
@@ -39,20 +83,40 @@ class Demo:
     notes: list[str] = field(default_factory=list)
 
 
-def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None) -> list[str]:
-    """Import what is missing; returns notes on what was done. QuickstartError says how to get
-    the dataset or the checkpoint."""
+def fetch_dataset(data_dir: Path, download: bool = True, url: str | None = None) -> str:
+    """Download and verify the dataset into ``data_dir`` (``fetch_rebl``, with a progress bar);
+    QuickstartError with the ways to get it when ``download`` is off or the download fails."""
+    from generator.fetch import ZIP_URL, FetchError, fetch_rebl
+
+    how = ("Get it (CC BY 4.0, github.com/minamar/rebl-pepper-data) with\n"
+           "    python manage.py fetch_rebl            # downloads and verifies it\n"
+           "    python manage.py fetch_rebl --from DIR # or takes a local copy\n"
+           "or point REBL_DATA at your copy: REBL_DATA=/path/to/rebl-pepper-data python manage.py quickstart")
+    if not download:
+        raise QuickstartError(f"The REBL-Pepper dataset was not found at {data_dir}.\n{how}")
+    url = url or DATASET_URL or ZIP_URL
+    print(f"The REBL-Pepper dataset is not at {data_dir}: downloading it from {url}", flush=True)
+    try:
+        fetch_rebl(data_dir, url=url)
+    except FetchError as exc:
+        raise QuickstartError(f"The REBL-Pepper dataset was not found at {data_dir}, and downloading it "
+                              f"failed: {exc}\n{how}") from None
+    return f"REBL-Pepper dataset downloaded and verified at {data_dir}"
+
+
+# Where quickstart downloads the dataset from (None: generator.fetch.ZIP_URL); tests point it elsewhere.
+DATASET_URL: str | None = None
+
+
+def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None, download: bool = True) -> list[str]:
+    """Import what is missing (downloading the dataset first when it is missing and ``download``);
+    returns notes on what was done. QuickstartError says how to get the dataset or the checkpoint."""
     from generator.dataset import DatasetError
 
     notes = []
     if Stimulus.objects.filter(kind="designed").count() < N_DESIGNED:
         if not (Path(data_dir) / "original_animations" / "data_raw.csv").exists():
-            raise QuickstartError(
-                f"The REBL-Pepper dataset was not found at {data_dir}.\n"
-                "Get it (CC BY 4.0, github.com/minamar/rebl-pepper-data) with\n"
-                "    python manage.py fetch_rebl            # downloads and verifies it\n"
-                "    python manage.py fetch_rebl --from DIR # or takes a local copy\n"
-                "or point REBL_DATA at your copy: REBL_DATA=/path/to/rebl-pepper-data python manage.py quickstart")
+            notes.append(fetch_dataset(Path(data_dir), download))
         try:
             notes.append(f"designed animations from {data_dir}: {import_designed(data_dir)}")
         except DatasetError as exc:
@@ -69,16 +133,19 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None) -> list
     return notes
 
 
-def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = None, links: int = DEMO_LINKS) -> Demo:
-    """Migrate, import the stimuli, create the experimenter and the demo study with ``links`` unused links."""
+def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = None, links: int = DEMO_LINKS,
+                 new_password: bool = False, download: bool = True) -> Demo:
+    """Migrate, import the stimuli, create the experimenter and the demo study with ``links`` unused
+    links. The experimenter's password is made on the first run and kept after (``Demo.password``
+    is then ""), so a login that worked keeps working; ``new_password`` sets a new one."""
     call_command("migrate", verbosity=0, interactive=False)
-    notes = ensure_stimuli(Path(data_dir or settings.REBL_DATA), checkpoint)
-    user, _ = get_user_model().objects.get_or_create(username=DEMO_USER, defaults={"is_staff": True})
-    # A fresh password on every run: the one printed is always the one that works.
-    password = secrets.token_urlsafe(9)
-    user.set_password(password)
-    user.is_staff = True
-    user.save()
+    notes = ensure_stimuli(Path(data_dir or settings.REBL_DATA), checkpoint, download)
+    user, created = get_user_model().objects.get_or_create(username=DEMO_USER)
+    password = ""
+    if created or new_password or not user.has_usable_password():
+        password = secrets.token_urlsafe(9)
+        user.set_password(password)
+        user.save()
     study, _ = Study.objects.get_or_create(name=DEMO_STUDY, defaults={"owner": user, "seed": DEMO_SEED, "robot_address": "virtual"})
     unused = list(study.participants.filter(status=Participant.Status.NEW).order_by("created_at", "id"))
     if len(unused) < links:

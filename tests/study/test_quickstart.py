@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import pytest
-from django.contrib.auth import authenticate
+from django.contrib.auth import authenticate, get_user_model
 from django.core.management import CommandError, call_command
 
 from study.models import Participant, Stimulus, Study
@@ -53,7 +53,8 @@ def fake_imports(monkeypatch) -> list:
 
 def test_quickstart_creates_the_demo_study_links_and_login(rebl_dir, monkeypatch, capsys, settings):
     """quickstart --no-serve imports the stimuli from REBL_DATA, creates study `demo` with the
-    virtual robot and links, and prints links and a login that works."""
+    virtual robot and links, and prints links and a login that works; a second run keeps the
+    study, the links and the password (it says so), and --new-password replaces the password."""
     settings.REBL_DATA = rebl_dir
     settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]  # speed, not security
     asked = fake_imports(monkeypatch)
@@ -66,13 +67,83 @@ def test_quickstart_creates_the_demo_study_links_and_login(rebl_dir, monkeypatch
     assert len(codes) == 5 and all(f"/p/{c}/" in out for c in codes)
     password = out.split("password: ")[1].split()[0]
     assert authenticate(username="experimenter", password=password) is not None
-    call_command("quickstart", "--no-serve")  # a second run keeps the study and its links
+    call_command("quickstart", "--no-serve")  # a second run keeps the study, its links and the password
     assert Study.objects.count() == 1 and Participant.objects.count() == 5
+    assert "password: unchanged" in capsys.readouterr().out
+    assert authenticate(username="experimenter", password=password) is not None
+    call_command("quickstart", "--no-serve", "--new-password")
+    new = capsys.readouterr().out.split("password: ")[1].split()[0]
+    assert new != password and authenticate(username="experimenter", password=new) is not None
+    assert authenticate(username="experimenter", password=password) is None
 
 
-def test_quickstart_without_dataset_says_how_to_get_it(tmp_path, settings):
-    """Without the dataset, quickstart stops and names fetch_rebl and REBL_DATA."""
+def test_quickstart_without_dataset_and_download_says_how_to_get_it(tmp_path, settings):
+    """With --no-download and no dataset, quickstart stops and names fetch_rebl and REBL_DATA."""
     settings.REBL_DATA = tmp_path / "nowhere"
     with pytest.raises(CommandError, match="fetch_rebl") as info:
-        call_command("quickstart", "--no-serve")
+        call_command("quickstart", "--no-serve", "--no-download")
     assert "REBL_DATA" in str(info.value) and str(tmp_path / "nowhere") in str(info.value)
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_quickstart_falls_back_to_the_instructions_when_the_download_fails(tmp_path, settings, monkeypatch):
+    """Without the dataset quickstart tries to download it; when that fails (here: an address
+    where nothing listens) it stops with the reason and the ways to get the dataset, and leaves
+    nothing at REBL_DATA."""
+    settings.REBL_DATA = tmp_path / "nowhere"
+    monkeypatch.setattr("study.quickstart.DATASET_URL", "http://127.0.0.1:1/rebl-pepper-data.zip")
+    with pytest.raises(CommandError, match="downloading it failed: cannot download http://127.0.0.1:1/") as info:
+        call_command("quickstart", "--no-serve")
+    assert "fetch_rebl --from DIR" in str(info.value) and "REBL_DATA" in str(info.value)
+    assert not (tmp_path / "nowhere").exists() and not Study.objects.exists()
+
+
+def test_quickstart_fetches_a_missing_dataset_and_imports_it(rebl_dir, tmp_path, settings, monkeypatch, capsys):
+    """Without the dataset quickstart fetches it with fetch_rebl into REBL_DATA (here from the
+    shared copy instead of the network: fetch_rebl verifies either the same way), then imports it."""
+    import generator.fetch
+
+    real = generator.fetch.fetch_rebl
+    fetched = []
+
+    def fetch_rebl(dest, url=None, **kwargs):
+        fetched.append(url)
+        return real(dest, source=rebl_dir)
+    monkeypatch.setattr(generator.fetch, "fetch_rebl", fetch_rebl)
+    settings.REBL_DATA = tmp_path / "rebl"
+    settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]
+    asked = fake_imports(monkeypatch)
+    call_command("quickstart", "--no-serve")
+    assert fetched == [generator.fetch.ZIP_URL] and asked == [tmp_path / "rebl"]
+    assert (tmp_path / "rebl" / "original_animations" / "data_raw.csv").is_file()
+    assert "downloaded and verified" in capsys.readouterr().out
+
+
+def test_quickstart_on_a_taken_port_stops_first_and_suggests_a_free_one(settings, tmp_path):
+    """When the port is in use, quickstart stops before changing anything (no account, no study,
+    no password reset) and suggests --addrport with a free port."""
+    import socket
+
+    settings.REBL_DATA = tmp_path / "nowhere"  # would fail later: the port check must come first
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(CommandError, match=f"Port {port} on 127.0.0.1 is already in use") as info:
+            call_command("quickstart", "--addrport", f"127.0.0.1:{port}")
+    message = str(info.value)
+    assert "Nothing was changed" in message and "quickstart --addrport 127.0.0.1:" in message
+    suggested = int(message.rsplit(":", 1)[1])
+    assert suggested != port
+    assert not Study.objects.exists() and not get_user_model().objects.exists()
+
+
+def test_addrport_is_read_as_runserver_reads_it():
+    """--addrport takes PORT, HOST:PORT or [IPv6]:PORT; anything else is refused with the expected form."""
+    from study.quickstart import QuickstartError, parse_addrport
+
+    assert parse_addrport("8001") == ("127.0.0.1", 8001)
+    assert parse_addrport("0.0.0.0:8000") == ("0.0.0.0", 8000)
+    assert parse_addrport("[::1]:8000") == ("::1", 8000)
+    with pytest.raises(QuickstartError, match="expected PORT or HOST:PORT"):
+        parse_addrport("localhost:http")

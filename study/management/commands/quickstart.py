@@ -1,21 +1,30 @@
-"""python manage.py quickstart [--no-serve]"""
+"""python manage.py quickstart [--no-serve] [--addrport HOST:PORT] [--new-password] [--no-download]"""
 from django.core.management import call_command
 from django.core.management.base import BaseCommand, CommandError
 
-from study.quickstart import QuickstartError, prepare_demo
+from study.quickstart import QuickstartError, check_port, prepare_demo
 
 
 class Command(BaseCommand):
-    help = "Migrate, import the stimuli, create the demo study with participant links, and start the server."
+    help = ("Migrate, import the stimuli (downloading the dataset when it is missing), create the demo study "
+            "with participant links and the experimenter login, and start the development server.")
 
     def add_arguments(self, parser):
         parser.add_argument("--no-serve", action="store_true", help="Do everything but start the server.")
-        parser.add_argument("--addrport", default="127.0.0.1:8000", help="Address and port to serve on (default 127.0.0.1:8000).")
+        parser.add_argument("--addrport", default="127.0.0.1:8000",
+                            help="Address and port to serve on, as for runserver (default 127.0.0.1:8000).")
         parser.add_argument("--links", type=int, default=5, help="Number of unused participant links to show (default 5).")
+        parser.add_argument("--new-password", action="store_true",
+                            help="Give the experimenter account a new password (by default the first run's is kept).")
+        parser.add_argument("--no-download", action="store_true",
+                            help="Do not download the REBL-Pepper dataset when it is missing; say how to get it.")
 
     def handle(self, *args, **options):
         try:
-            demo = prepare_demo(links=options["links"])
+            if not options["no_serve"]:
+                check_port(options["addrport"])  # before anything changes
+            demo = prepare_demo(links=options["links"], new_password=options["new_password"],
+                                download=not options["no_download"])
         except QuickstartError as exc:
             raise CommandError(str(exc)) from None
         base = f"http://{options['addrport']}"
@@ -24,6 +33,9 @@ class Command(BaseCommand):
         self.stdout.write(f"\nStudy '{demo.study.name}' (virtual robot). Participant links:")
         for code in demo.codes:
             self.stdout.write(f"  {base}/p/{code}/")
-        self.stdout.write(f"\nExperimenter pages: {base}/experimenter/  login: {demo.username}  password: {demo.password}")
+        password = demo.password or "unchanged since it was first printed (--new-password sets a new one)"
+        self.stdout.write(f"\nExperimenter pages: {base}/experimenter/  login: {demo.username}  password: {password}")
         if not options["no_serve"]:
+            self.stdout.write("Stop the server with Ctrl+C; run quickstart again (or `python manage.py runserver "
+                              f"{options['addrport']}`) to start it again.")
             call_command("runserver", options["addrport"], use_reloader=False)
