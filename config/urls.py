@@ -1,10 +1,10 @@
 """URL routes: participants under /p/, experimenters under /experimenter/, the robot viewer
-under /robot/, and the admin."""
+under /robot/, the admin, and the landing page at /."""
 from django.contrib import admin
 from django.contrib.auth import views as auth_views
 from django.urls import include, path
 
-from study import beacon
+from study import beacon, views_site
 
 urlpatterns = [
     path("admin/", admin.site.urls),
@@ -13,5 +13,7 @@ urlpatterns = [
     path("experimenter/", include("study.urls_experimenter")),
     path("p/<str:code>/visibility/", beacon.visibility, name="visibility_beacon"),
     path("robot/", include("robot.urls")),
+    path("favicon.ico", views_site.favicon, name="favicon"),
+    path("", views_site.landing, name="landing"),
     path("", include("study.urls")),
 ]

@@ -4,8 +4,13 @@ Read-only where an edit would corrupt data: stimuli (their frames and hashes are
 participants saw), a study's seed, counts, protocol and consent once a participant has started
 (plans are drawn from them), participants' progress and demographics, and every answer, trial,
 presentation and play (answers are final; the admin cannot add, change or delete them).
-The exclusion of a participant, with its reason, stays editable. A staff user who is not a
-superuser sees only the studies they own, and their participants.
+The exclusion of a participant, with its reason, stays editable.
+
+The admin is for superusers only (``python manage.py createsuperuser``): it shows every
+experimenter's studies. Experimenters work on the experimenter pages, which show only their own
+studies and cover everything they need (studies, links, dashboard, each participant's plan and
+answers, exclusions, the export); a staff account that is not a superuser is refused here like
+an anonymous one.
 """
 from __future__ import annotations
 
@@ -14,14 +19,12 @@ from django.contrib import admin
 from study.models import GodspeedAnswer, Participant, Play, Presentation, RobotLock, Stimulus, Study, Trial
 
 
-class OwnedMixin:
-    """Restrict a non-superuser's admin to the studies they own; ``owner_path`` leads there."""
+def superusers_only(request) -> bool:
+    """The admin site's permission check: an active superuser."""
+    return request.user.is_active and request.user.is_superuser
 
-    owner_path = "study__owner"
 
-    def get_queryset(self, request):
-        qs = super().get_queryset(request)
-        return qs if request.user.is_superuser else qs.filter(**{self.owner_path: request.user})
+admin.site.has_permission = superusers_only
 
 
 class ReadOnlyAdmin(admin.ModelAdmin):
@@ -58,8 +61,7 @@ class StimulusAdmin(ReadOnlyAdmin):
 
 
 @admin.register(Study)
-class StudyAdmin(OwnedMixin, admin.ModelAdmin):
-    owner_path = "owner"
+class StudyAdmin(admin.ModelAdmin):
     list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "created_at"]
     search_fields = ["name"]
     # Plans are drawn from these: frozen once any participant has started.
@@ -83,7 +85,7 @@ class TrialInline(ReadOnlyInline):
 
 
 @admin.register(Participant)
-class ParticipantAdmin(OwnedMixin, admin.ModelAdmin):
+class ParticipantAdmin(admin.ModelAdmin):
     list_display = ["code", "study", "status", "step", "started_at", "completed_at", "excluded"]
     list_filter = [("study", admin.RelatedOnlyFieldListFilter), "status", "excluded"]
     search_fields = ["code", "completion_code"]
@@ -105,31 +107,27 @@ class ParticipantAdmin(OwnedMixin, admin.ModelAdmin):
 
 
 @admin.register(Trial)
-class TrialAdmin(OwnedMixin, ReadOnlyAdmin):
-    owner_path = "participant__study__owner"
+class TrialAdmin(ReadOnlyAdmin):
     list_display = ["participant", "part", "set", "position", "kind", "stimulus", "rated_at", "answered_at"]
     list_filter = ["part", "kind"]
     search_fields = ["participant__code"]
 
 
 @admin.register(GodspeedAnswer)
-class GodspeedAnswerAdmin(OwnedMixin, ReadOnlyAdmin):
-    owner_path = "trial__participant__study__owner"
+class GodspeedAnswerAdmin(ReadOnlyAdmin):
     list_display = ["trial", "scale", "item", "score", "answered_at"]
     list_filter = ["scale", "item"]
     search_fields = ["trial__participant__code"]
 
 
 @admin.register(Presentation)
-class PresentationAdmin(OwnedMixin, ReadOnlyAdmin):
-    owner_path = "participant__study__owner"
+class PresentationAdmin(ReadOnlyAdmin):
     list_display = ["participant", "part", "set", "position", "stimulus"]
     search_fields = ["participant__code"]
 
 
 @admin.register(Play)
-class PlayAdmin(OwnedMixin, ReadOnlyAdmin):
-    owner_path = "participant__study__owner"
+class PlayAdmin(ReadOnlyAdmin):
     list_display = ["participant", "trial", "phase", "stimulus", "robot", "started_at", "ended_at", "completed", "tab_hidden", "reason"]
     list_filter = ["completed", "tab_hidden", "robot", "phase"]
     search_fields = ["participant__code"]
@@ -139,5 +137,3 @@ class PlayAdmin(OwnedMixin, ReadOnlyAdmin):
 class RobotLockAdmin(ReadOnlyAdmin):
     list_display = ["robot", "play", "expires_at"]
 
-    def has_module_permission(self, request) -> bool:
-        return request.user.is_superuser

@@ -6,6 +6,7 @@ import io
 import json
 import os
 import sys
+import tempfile
 
 import django
 
@@ -23,6 +24,12 @@ try:
     out["check_deploy"] = "ok: " + buffer.getvalue().strip()
 except Exception as exc:  # SystemCheckError lists the issues
     out["check_deploy"] = f"failed: {exc}"
+
+# Pages name their static files by the manifest's hashed names, which collectstatic writes
+# (bin/serve runs it first): here into a scratch directory.
+static_root = tempfile.TemporaryDirectory(prefix="static-")  # removed when the probe exits
+django.conf.settings.STATIC_ROOT = static_root.name
+call_command("collectstatic", interactive=False, verbosity=0)
 
 client = Client()
 plain = client.get("/experimenter/login/")

@@ -189,20 +189,24 @@ def test_second_experimenter_cannot_read_or_change_the_first_ones_study(two_expe
     assert all(alice.get(url).status_code == 200 for url in _experimenter_urls(study, participant))
 
 
-def test_second_experimenter_sees_nothing_of_the_first_in_the_admin(two_experimenters):
-    """A staff account with view permissions sees only its own studies' rows in the admin."""
+def test_the_admin_is_for_superusers_only(two_experimenters):
+    """A staff account that is not a superuser, even with view permissions, gets no admin page
+    (it is sent to the admin's login): experimenters see only their own studies, on the
+    experimenter pages; the admin, which shows every study, is left to superusers."""
     study, participant = two_experimenters
     bob = get_user_model().objects.get(username="bob")
     bob.is_staff = True
     bob.save()
-    bob.user_permissions.set(Permission.objects.filter(codename__startswith="view_", content_type__app_label="study"))
+    bob.user_permissions.set(Permission.objects.filter(content_type__app_label="study"))
     client = Client()
     client.force_login(bob)
-    for url in ["/admin/study/participant/", "/admin/study/study/", "/admin/study/trial/", "/admin/study/godspeedanswer/"]:
+    for url in ["/admin/", "/admin/study/participant/", "/admin/study/study/", "/admin/study/trial/",
+                "/admin/study/godspeedanswer/", f"/admin/study/participant/{participant.pk}/change/"]:
         response = client.get(url)
-        assert response.status_code == 200, url
-        assert participant.code.encode() not in response.content and b"alice-study" not in response.content, url
-    assert client.get(f"/admin/study/participant/{participant.pk}/change/").status_code in (302, 404)
+        assert response.status_code == 302 and response["Location"].startswith("/admin/login/"), url
+    root = get_user_model().objects.create_superuser("root", "root@example.org", None)
+    client.force_login(root)
+    assert client.get("/admin/study/participant/").status_code == 200
 
 
 def test_experimenter_pages_need_the_login(two_experimenters):
