@@ -9,6 +9,7 @@ from django.db.models import Count, Max
 from django.utils import timezone
 
 from study import lab_robot, plan, quality
+from study import protocol as proto
 from study.models import Participant, Study
 
 # A participant whose page has not been heard from for this long is shown as away (seconds);
@@ -30,16 +31,49 @@ def _seconds(start: datetime | None, end: datetime | None) -> float | None:
     return None if start is None or end is None else round((end - start).total_seconds(), 1)
 
 
+# What the participant is doing at each kind of step, in the words of the participant's pages.
+STEP_WORDS = {
+    "consent": "consent", "demographics": "about you", "intro": "introduction", "watch": "watching",
+    "godspeed": "questionnaire", "rate": "sliders", "likert": "statements", "debrief": "debrief",
+}
+PART_NAMES = {"A": "Part A", "practice": "Practice", "B": "Part B", "C": "Part C"}
+
+
+def describe_step(step: dict, counts: proto.Protocol) -> str:
+    """A step as the participant's pages name it: "Part A · series 2 of 2 · questionnaire",
+    "Part B · trial 4 of 18 · sliders", "consent"."""
+    kind, part = step["kind"], step.get("part")
+    words = STEP_WORDS[kind]
+    if kind in ("watch", "godspeed"):
+        return f"{PART_NAMES[part]} · series {step['position']} of {len(proto.SETS)} · {words}"
+    if kind in ("rate", "likert"):
+        total = counts.practice_trials if part == "practice" else counts.rating_trials
+        return f"{PART_NAMES[part]} · trial {step['position']} of {total} · {words}"
+    if kind == "intro":
+        return f"{PART_NAMES[part]} · {words}"
+    return words
+
+
 def position(participant: Participant) -> dict:
-    """Where the participant is: the step's kind, part and trial position (1-based), and the
-    step's index out of all steps."""
+    """Where the participant is: the step's kind, part and trial position, the step's number out
+    of all steps (both counted from 1), and ``label``, the same in the participant's words
+    ("finished" once completed, "not started" before Start)."""
     step = participant.current_step or {}
+    n_steps = len(participant.steps)
+    if participant.status == Participant.Status.COMPLETED:
+        label = "finished"
+    elif not step:
+        label = "not started"
+    else:
+        counts = proto.Protocol(**participant.plan["protocol"]) if participant.plan else participant.study.protocol
+        label = describe_step(step, counts)
     return {
-        "kind": step.get("kind", "done" if participant.status == Participant.Status.COMPLETED else "not started"),
+        "kind": "finished" if participant.status == Participant.Status.COMPLETED else step.get("kind", "not started"),
         "part": step.get("part", ""),
         "trial": step.get("position"),
-        "step": participant.step,
-        "steps": len(participant.steps),
+        "step": participant.step + 1 if step else None,
+        "steps": n_steps,
+        "label": label,
     }
 
 
@@ -53,6 +87,7 @@ def participant_row(participant: Participant, flags: list[quality.Flag], plays: 
     return {
         "participant": participant.code,
         "status": participant.status,
+        "status_label": participant.get_status_display(),
         "position": position(participant),
         "plays": plays,
         "time_spent_s": _seconds(participant.started_at, end),
@@ -89,6 +124,7 @@ def study_dashboard(study: Study) -> dict:
         "study": study.name,
         "now": now.isoformat(),
         "cannot_start": start_problem(study),
+        "status_labels": {s.value: s.label for s in Participant.Status},
         "counts": {**counts, "excluded": sum(p.excluded for p in participants), "flagged": sum(bool(r["flags"]) for r in rows)},
         "robot": lab_robot.robot_state(study),
         "participants": rows,

@@ -9,6 +9,7 @@ urlpatterns = [
     path("new/", views.study_create, name="study_create"),
     path("<slug:name>/", views.study_detail, name="study_detail"),
     path("<slug:name>/dashboard.json", views.dashboard_json, name="dashboard_json"),
+    path("<slug:name>/plots/<slug:kind>.svg", views.dashboard_plot, name="dashboard_plot"),
     path("<slug:name>/participants/", views.participants_create, name="participants_create"),
     path("<slug:name>/links/", views.participant_links, name="participant_links"),
     path("<slug:name>/participant/<str:code>/", views.participant_detail, name="participant_detail"),

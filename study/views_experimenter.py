@@ -9,11 +9,11 @@ from __future__ import annotations
 from django.contrib import messages
 from django.contrib.auth.decorators import login_required
 from django.db import transaction
-from django.http import HttpRequest, HttpResponse, JsonResponse
+from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
-from study import dashboard, export_zip, lab_robot, plan, quality
+from study import dashboard, dashboard_plots, export_zip, lab_robot, participant_report, plan, protocol, quality
 from study.forms_experimenter import ExclusionForm, ParticipantBatchForm, StudyForm
 from study.models import Participant, Study
 
@@ -21,6 +21,17 @@ from study.models import Participant, Study
 def owned_study(request: HttpRequest, name: str) -> Study:
     """The study ``name`` if the logged-in experimenter owns it, else 404."""
     return get_object_or_404(Study, name=name, owner=request.user)
+
+
+PLOT_CAPTIONS = [("completion", "Participants started and completed over time"),
+                 ("part-times", "Median time per part"),
+                 ("interim", "Interim mean valence and arousal ratings per condition")]
+
+
+def dashboard_context(study: Study) -> dict:
+    """What the dashboard page shows besides its forms."""
+    return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(),
+            "plots": PLOT_CAPTIONS, "min_interim_n": dashboard_plots.MIN_INTERIM_N}
 
 
 @login_required
@@ -50,9 +61,20 @@ def study_detail(request: HttpRequest, name: str) -> HttpResponse:
     study = owned_study(request, name)
     return render(request, "study/experimenter/study_detail.html", {
         "study": study, "batch_form": ParticipantBatchForm(),
-        "dashboard": dashboard.study_dashboard(study),
-        "stimuli": lab_robot.test_play_choices(),
+        **dashboard_context(study),
     })
+
+
+@login_required
+@require_GET
+def dashboard_plot(request: HttpRequest, name: str, kind: str) -> HttpResponse:
+    """One of the dashboard's summary plots as SVG (``study.dashboard_plots.PLOTS``)."""
+    study = owned_study(request, name)
+    if kind not in dashboard_plots.PLOTS:
+        raise Http404(f"no plot {kind!r}: expected one of {sorted(dashboard_plots.PLOTS)}")
+    response = HttpResponse(dashboard_plots.PLOTS[kind](study), content_type="image/svg+xml; charset=utf-8")
+    response["Cache-Control"] = "no-store"
+    return response
 
 
 @login_required
@@ -69,9 +91,7 @@ def participants_create(request: HttpRequest, name: str) -> HttpResponse:
     form = ParticipantBatchForm(request.POST)
     if not form.is_valid():
         return render(request, "study/experimenter/study_detail.html", {
-            "study": study, "batch_form": form, "dashboard": dashboard.study_dashboard(study),
-            "stimuli": lab_robot.test_play_choices(),
-        }, status=400)
+            "study": study, "batch_form": form, **dashboard_context(study)}, status=400)
     with transaction.atomic():  # all the links or none
         # Codes and completion codes come from the model's defaults (``secrets``).
         created = plan.create_participants(study, form.cleaned_data["number"])
@@ -100,9 +120,14 @@ def participant_links(request: HttpRequest, name: str) -> HttpResponse:
 @login_required
 @require_http_methods(["GET", "POST"])
 def participant_detail(request: HttpRequest, name: str, code: str) -> HttpResponse:
-    """One participant: their plan, quality flags and the exclusion form."""
+    """One participant: position, plan (a table), every answer so far, quality flags and the
+    exclusion form; ``?format=csv`` downloads their answers (``participant_report.answers_csv``)."""
     study = owned_study(request, name)
     participant = get_object_or_404(Participant, study=study, code=code)
+    if request.method == "GET" and request.GET.get("format") == "csv":
+        response = HttpResponse(participant_report.answers_csv(participant), content_type="text/csv; charset=utf-8")
+        response["Content-Disposition"] = f'attachment; filename="{study.name}-{participant.code}.csv"'
+        return response
     form = ExclusionForm(request.POST or None, instance=participant)
     if request.method == "POST" and form.is_valid():
         form.save()
@@ -115,6 +140,11 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
         "row": dashboard.participant_row(participant, flags, plays=participant.plays.count(),
                                          last_play=tuple(Participant.objects.filter(pk=participant.pk)
                                                          .aggregate(**dashboard.LAST_PLAY).values())),
+        "plan_rows": participant_report.plan_rows(participant),
+        "godspeed": participant_report.godspeed_table(participant),
+        "ratings": participant_report.rating_rows(participant),
+        "sliders": protocol.SLIDERS, "likert_items": protocol.LIKERT_ITEMS,
+        "order": participant.plan.get("order", {}),
     })
 
 
