@@ -3,7 +3,9 @@
 ``export_responses(study, out_dir)`` writes participants.csv, ratings.csv, godspeed.csv,
 stimuli.csv and presentations.csv exactly as the format describes (with the columns it allows
 adding: ``excluded``, ``exclusion_reason`` and ``study`` in participants.csv, the sliders'
-first-touch columns in ratings.csv), and plays.csv, every play of every animation. Participants
+first-touch columns in ratings.csv), plays.csv, every play of every animation, and practice.csv,
+the practice trials' answers in ratings.csv's columns (outside the format; the analysis does not
+read it). Participants
 who never pressed Start are left out; ratings.csv holds the Part B trials answered to the end.
 Everything is read first and each file is written beside its name and renamed, so a failed
 export leaves no half-written file.
@@ -21,7 +23,8 @@ from django.db import transaction
 from study import protocol
 from study.models import GodspeedAnswer, Participant, Play, Presentation, Stimulus, Study, Trial
 
-FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv")
+FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv",
+         "practice.csv")
 SLIDER_EXTRA = [f"{name}_{suffix}" for name, _, _ in protocol.SLIDERS for suffix in ("touch_ms", "first")]
 HEADERS: dict[str, list[str]] = {
     "participants.csv": ["participant", "sex", "age", "robot_experience", "started_at", "completed_at", "completed",
@@ -36,6 +39,9 @@ HEADERS: dict[str, list[str]] = {
     "plays.csv": ["participant", "part", "set", "position", "trial", "phase", "index", "animation", "robot",
                   "started_at", "ended_at", "completed", "reason", "tab_hidden", "protocol_version"],
 }
+# The practice trials' answers, in ratings.csv's columns (not part of the data format: the
+# analysis does not read them).
+HEADERS["practice.csv"] = list(HEADERS["ratings.csv"])
 
 
 def cell(value) -> str:
@@ -66,11 +72,11 @@ def tables(study: Study) -> dict[str, list[list]]:
             out["participants.csv"].append([
                 p.code, p.sex, p.age, p.robot_experience, p.started_at, p.completed_at,
                 p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, study.name, version])
-        trials = (Trial.objects.filter(participant__in=codes, part="B", answered_at__isnull=False)
+        trials = (Trial.objects.filter(participant__in=codes, part__in=("B", "practice"), answered_at__isnull=False)
                   .select_related("stimulus").order_by("participant__started_at", "participant_id", "position"))
         for t in trials:
             s = t.stimulus
-            out["ratings.csv"].append([
+            out["ratings.csv" if t.part == "B" else "practice.csv"].append([
                 codes[t.participant_id], t.position, s.animation, s.v_cond, s.a_cond, t.valence, t.arousal,
                 t.dominance, t.attention, t.emotion, t.plays_rating, t.plays_likert, t.shown_at, t.rated_at,
                 t.answered_at, *[getattr(t, c) for c in SLIDER_EXTRA], version])

@@ -1,6 +1,8 @@
 """The experimenter's export: one zip with everything needed to analyse and to audit a study.
 
-- the CSVs of ``../shared/study-data-format.md``, written by ``study.export.export_responses``
+- the CSVs of ``../shared/study-data-format.md``, written by ``study.export.export_responses``,
+  with ``plays.csv`` (every play) and ``practice.csv`` (the practice trials' answers, in the
+  columns of ``ratings.csv``; documented in the codebook, not read by the analysis)
   (the same files ``python manage.py export_responses`` writes; exclusions are in
   ``participants.csv``: ``excluded`` and ``exclusion_reason``);
 - ``codebook.csv`` and ``codebook.md``: every column of every CSV (type, coding, meaning) and the
@@ -115,6 +117,13 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "tab_hidden": ("boolean", "true/false", "the participant's browser tab was hidden during the play"),
         "protocol_version": ("string", "", "protocol version"),
     },
+}
+
+
+# practice.csv: the practice trials, in ratings.csv's columns; the analysis does not read it.
+COLUMNS["practice.csv"] = {
+    **COLUMNS["ratings.csv"],
+    "trial": ("integer", "1-based", "position in the participant's practice trials (before Part B; not analysed)"),
 }
 
 

@@ -17,7 +17,8 @@ from tests.study.factories import create_stimuli, create_study
 
 pytestmark = pytest.mark.django_db
 
-CSVS = ["participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv"]
+CSVS = ["participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv",
+        "practice.csv"]
 
 
 @pytest.fixture
@@ -107,3 +108,24 @@ def test_plans_are_each_participants_stored_plan_and_rebuild(archive, study):
     assert doc["seed"] == 99 and set(doc["participants"]) == {p.code for p in started}
     for p in started:
         assert doc["participants"][p.code] == p.plan == rebuild_plan(p)
+
+
+def test_practice_answers_are_exported_documented_and_left_out_of_the_analysis(archive, study, tmp_path):
+    """practice.csv holds each started participant's practice trials (3 each) with the stored
+    sliders and Likert answers, the codebook describes each of its columns, ratings.csv has no
+    practice trial, and the analysis reads the export as before."""
+    from analysis.io import load_study_dir
+    from study.models import Trial
+
+    rows = _rows(archive, "practice.csv")
+    assert len(rows) == 2 * 3 and sorted({r["trial"] for r in rows}) == ["1", "2", "3"]
+    trial = Trial.objects.get(participant__code=rows[0]["participant"], part="practice", position=int(rows[0]["trial"]))
+    assert float(rows[0]["valence"]) == trial.valence and int(rows[0]["attention"]) == trial.attention
+    practice = set(Trial.objects.filter(part="practice").values_list("participant__code", "stimulus__animation"))
+    assert practice == {(r["participant"], r["animation"]) for r in rows}
+    assert not practice & {(r["participant"], r["animation"]) for r in _rows(archive, "ratings.csv")}
+    described = {r["column"] for r in _rows(archive, "codebook.csv") if r["file"] == "practice.csv"}
+    assert described == set(rows[0]) and "practice.csv" in archive.read("codebook.md").decode()
+    archive.extractall(tmp_path)
+    data = load_study_dir(tmp_path)
+    assert len(data.ratings) == 18  # the included participant's Part B only (the other is excluded)
