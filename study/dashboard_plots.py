@@ -22,7 +22,7 @@ from study.models import Study, Trial
 MIN_INTERIM_N = 5
 PARTS = (("A", "Part A"), ("practice", "Practice"), ("B", "Part B"), ("C", "Part C"))
 WIDTH, HEIGHT = 420, 220
-MARGIN = {"left": 46, "right": 12, "top": 26, "bottom": 40}
+MARGIN = {"left": 46, "right": 12, "top": 40, "bottom": 40}
 COLOURS = {"started": "#8aa4bf", "completed": "#1c6b2b", "bar": "#3d6fa3", "valence": "#b0562b", "arousal": "#3d6fa3"}
 
 
@@ -69,7 +69,7 @@ def _svg(title: str, body: list[str], note: str = "") -> str:
              f'<title>{escape(title)}</title>', f'<rect width="{WIDTH}" height="{HEIGHT}" fill="#fff"/>',
              f'<text x="{MARGIN["left"]}" y="16" font-size="12" font-weight="600">{escape(title)}</text>']
     if note:
-        parts.append(f'<text x="{WIDTH - MARGIN["right"]}" y="16" text-anchor="end" fill="#7a4200">{escape(note)}</text>')
+        parts.append(f'<text x="{MARGIN["left"]}" y="31" fill="#7a4200" font-weight="600">{escape(note)}</text>')
     return "\n".join(parts + body + ["</svg>"]) + "\n"
 
 

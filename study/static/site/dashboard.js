@@ -14,7 +14,8 @@
   function minutes(s) { return s === null ? "" : (s / 60).toFixed(1) + " min"; }
 
   function where(pos) {
-    return pos.step ? `${pos.label} (step ${pos.step} of ${pos.steps})` : pos.label;
+    // A finished participant is "finished", not "step 57 of 57"; steps count from 1.
+    return pos.step && pos.kind !== "finished" ? `${pos.label} (step ${pos.step} of ${pos.steps})` : pos.label;
   }
 
   function render(data, detailUrl) {
