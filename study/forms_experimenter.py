@@ -46,7 +46,13 @@ class StudyForm(forms.ModelForm):
         if any(name not in data for name in COUNT_FIELDS):
             return data  # a count is missing or invalid: its own error says so
         counts = {name: data[name] for name in COUNT_FIELDS}
-        errors = plan.count_errors(plan.Pool.from_database(), protocol.Protocol(**counts))
+        pool = plan.Pool.from_database()
+        if not pool.designed and not any(pool.generated.values()):
+            self.add_error(None, ValidationError(
+                "No stimuli are stored yet, so no study can run: import them first with "
+                "`python manage.py quickstart --no-serve` (the dataset's 36 designed animations and the "
+                "generated library).", code="no_library"))
+        errors = plan.count_errors(pool, protocol.Protocol(**counts))
         for name, message in errors.items():
             self.add_error(name, ValidationError(message, code="library_limit"))
         paper = protocol.Protocol()

@@ -66,10 +66,22 @@ def test_bad_study_form_is_refused_with_a_message(stimuli, field, value, message
     assert not Study.objects.exists()
 
 
+def test_counts_posted_as_json_are_refused(stimuli):
+    """The old JSON counts (``counts={"trials_per_cell": 100000}``) without the count fields store
+    nothing and name the missing fields."""
+    data = {k: v for k, v in STUDY_FORM.items() if k not in ("godspeed_animations", "practice_trials", "trials_per_cell")}
+    response = login_client("alice").post("/experimenter/new/", {**data, "counts": '{"trials_per_cell": 100000}'})
+    assert response.status_code == 200 and response.content.decode().count("This field is required.") == 3
+    assert not Study.objects.exists()
+
+
 def test_study_form_without_a_library_says_to_import_it():
-    """With no stimuli stored, no study can run: the form says so for each count and stores nothing."""
+    """With no stimuli stored, no study can run: the form says to import them, marks each count
+    (none possible) and stores nothing."""
     response = login_client("alice").post("/experimenter/new/", STUDY_FORM)
-    assert response.status_code == 200 and "none possible" in response.content.decode()
+    page = response.content.decode()
+    assert response.status_code == 200 and "No stimuli are stored yet" in page and "quickstart --no-serve" in page
+    assert page.count("none possible") == 3
     assert not Study.objects.exists()
 
 
