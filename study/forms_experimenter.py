@@ -53,7 +53,7 @@ class StudyForm(forms.ModelForm):
                 "`python manage.py quickstart --no-serve` (the dataset's 36 designed animations and the "
                 "generated library).", code="no_library"))
         errors = plan.count_errors(pool, protocol.Protocol(**counts))
-        for name, message in errors.items():
+        for name, message in errors.items():  # name None: the counts together
             self.add_error(name, ValidationError(message, code="library_limit"))
         paper = protocol.Protocol()
         self.instance.counts = {k: v for k, v in counts.items() if v != getattr(paper, k)}

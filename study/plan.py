@@ -73,7 +73,7 @@ def check_pool(pool: Pool, protocol: proto.Protocol) -> None:
             raise PlanError(f"{len(ids)} generated stimuli for v_cond={cell[0]}, a_cond={cell[1]}; "
                             f"Part B needs {protocol.trials_per_cell} per cell")
     n_generated = sum(len(ids) for ids in pool.generated.values())
-    need_generated = protocol.rating_trials + protocol.practice_trials + 2 * protocol.godspeed_animations
+    need_generated = generated_needed(protocol)
     if n_generated < need_generated:
         raise PlanError(f"{n_generated} generated stimuli imported, the protocol needs {need_generated} "
                         "(Part B, practice, Parts A and C, without overlap)")
@@ -81,10 +81,10 @@ def check_pool(pool: Pool, protocol: proto.Protocol) -> None:
 
 @dataclass(frozen=True)
 class CountLimits:
-    """The largest count of each kind a stimulus pool allows, the other counts as given (what
-    ``check_pool`` accepts): Parts A and C draw ``2 x godspeed_animations`` distinct designed
-    stimuli; Part B draws ``trials_per_cell`` from every v_cond x a_cond cell; Part B, the practice
-    and the generated series of A and C draw distinct generated stimuli."""
+    """The largest value of each count a stimulus pool allows with the other two at their
+    smallest (1), as ``check_pool`` checks: Parts A and C draw ``2 x godspeed_animations``
+    distinct designed stimuli; Part B draws ``trials_per_cell`` from every v_cond x a_cond cell;
+    Part B, the practice and the generated series of A and C draw distinct generated stimuli."""
 
     godspeed_animations: int
     practice_trials: int
@@ -94,41 +94,53 @@ class CountLimits:
     smallest_cell: tuple[str, str, int]  # (v_cond, a_cond, stimuli) of the cell with the fewest
 
 
-def count_limits(pool: Pool, protocol: proto.Protocol) -> CountLimits:
-    """How far each count can go with ``pool``, holding the other two at ``protocol``'s values."""
-    cells = len(proto.V_CONDS) * len(proto.A_CONDS)
+CELLS = len(proto.V_CONDS) * len(proto.A_CONDS)
+
+
+def generated_needed(protocol: proto.Protocol) -> int:
+    """Distinct generated stimuli a plan of ``protocol`` draws: Part B, practice, A's and C's series."""
+    return CELLS * protocol.trials_per_cell + protocol.practice_trials + 2 * protocol.godspeed_animations
+
+
+def count_limits(pool: Pool) -> CountLimits:
+    """How far each count can go with ``pool`` (the other two at 1)."""
     n_generated = sum(len(ids) for ids in pool.generated.values())
     cell, ids = min(pool.generated.items(), key=lambda item: (len(item[1]), item[0]))
-    g, p, t = protocol.godspeed_animations, protocol.practice_trials, protocol.trials_per_cell
     return CountLimits(
-        godspeed_animations=min(len(pool.designed) // 2, (n_generated - cells * t - p) // 2),
-        practice_trials=n_generated - cells * t - 2 * g,
-        trials_per_cell=min(len(ids), (n_generated - p - 2 * g) // cells),
+        godspeed_animations=min(len(pool.designed) // 2, (n_generated - CELLS - 1) // 2),
+        practice_trials=n_generated - CELLS - 2,
+        trials_per_cell=min(len(ids), (n_generated - 1 - 2) // CELLS),
         designed=len(pool.designed), generated=n_generated, smallest_cell=(*cell, len(ids)),
     )
 
 
-def count_errors(pool: Pool, protocol: proto.Protocol) -> dict[str, str]:
-    """Per count of ``protocol`` that ``pool`` cannot satisfy, a message naming the limit and why
-    (empty when a plan can be drawn)."""
-    limits = count_limits(pool, protocol)
+def count_errors(pool: Pool, protocol: proto.Protocol) -> dict[str | None, str]:
+    """What ``pool`` cannot satisfy of ``protocol``: per count beyond its own limit, a message
+    naming the limit and why; under ``None``, counts each possible alone but not together.
+    Empty exactly when a plan can be drawn (``check_pool`` passes)."""
+    limits = count_limits(pool)
     v, a, n_cell = limits.smallest_cell
     why = {
         "godspeed_animations": f"Parts A and C show 2 x this many distinct designed animations "
-                               f"({limits.designed} in the library), and their generated series share the "
+                               f"({limits.designed} in the library), and their generated series draw from the "
                                f"{limits.generated} generated ones with Part B and the practice",
         "practice_trials": f"the practice, Part B and the generated series of Parts A and C draw distinct "
                            f"animations from the library's {limits.generated} generated ones",
-        "trials_per_cell": f"Part B draws this many distinct generated animations from each of the 9 "
-                           f"v_cond x a_cond cells (the smallest, v_cond={v}, a_cond={a}, holds {n_cell}), "
-                           f"and all the parts share the {limits.generated} generated ones",
+        "trials_per_cell": f"Part B draws this many distinct generated animations from each of the {CELLS} "
+                           f"v_cond x a_cond cells; the smallest, v_cond={v}, a_cond={a}, holds {n_cell}",
     }
-    errors = {}
+    errors: dict[str | None, str] = {}
     for name in ("godspeed_animations", "practice_trials", "trials_per_cell"):
         value, limit = getattr(protocol, name), getattr(limits, name)
         if value > limit:
             most = f"at most {limit}" if limit >= 1 else "none possible"
-            errors[name] = f"{value} is too many for the stored library: {most} with the other counts as given ({why[name]})"
+            errors[name] = f"{value} is too many for the stored library: {most} ({why[name]})"
+    needed = generated_needed(protocol)
+    if not errors and needed > limits.generated:
+        errors[None] = (f"Together these counts need {needed} distinct generated animations (Part B "
+                        f"{CELLS} x {protocol.trials_per_cell}, practice {protocol.practice_trials}, Parts A "
+                        f"and C 2 x {protocol.godspeed_animations}); the library holds {limits.generated}: "
+                        "lower one of them.")
     return errors
 
 

@@ -50,10 +50,12 @@ def test_create_a_study_with_robot_seed_counts_and_consent(stimuli):
     ("trials_per_cell", "two", "Enter a whole number"),
     ("name", "has spaces", "Enter a valid"),
     # The library of the fixture: 18 designed, 6 generated per cell (54).
-    ("trials_per_cell", "100000", "too many for the stored library: at most 3 with the other counts"),
-    ("godspeed_animations", "1000", "too many for the stored library: at most 9 with the other counts"),
-    ("practice_trials", "100000", "too many for the stored library: at most 18 with the other counts"),
+    ("trials_per_cell", "100000", "100000 is too many for the stored library: at most 5 (Part B draws"),
+    ("godspeed_animations", "1000", "1000 is too many for the stored library: at most 9 (Parts A and C"),
+    ("practice_trials", "100000", "100000 is too many for the stored library: at most 43 (the practice"),
     ("godspeed_animations", "10", "(18 in the library)"),
+    # Each possible alone, not together: 9 x 5 + 3 + 2 x 9 = 66 generated needed, 54 stored.
+    ("trials_per_cell", "5", "Together these counts need 66 distinct generated animations"),
 ])
 def test_bad_study_form_is_refused_with_a_message(stimuli, field, value, message):
     """A bad robot address, a count that is not a whole number >= 1 or that the stored library

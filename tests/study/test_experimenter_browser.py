@@ -128,3 +128,27 @@ def test_viewer_table_fits_at_1366_px(browser, live_server, artifacts_dir, djang
     assert layout["clipped"] == 0, layout
     assert page.problems == [], page.problems
     context.close()
+
+
+def test_new_study_form_names_the_library_limit(browser, live_server, artifacts_dir, django_user_model):
+    """The new-study page has one field per count (the paper's by default); counts the library
+    cannot satisfy are refused next to the field with the limit, and no study is made."""
+    from study.models import Study
+
+    create_stimuli(n_frames=3, n_designed=18, longitudes=range(2))
+    user = django_user_model.objects.create_user("alice")
+    context, page = open_page(browser, live_server, {"width": 1280, "height": 800}, user)
+    page.goto(f"{live_server.url}/experimenter/new/")
+    assert page.input_value("#id_trials_per_cell") == "2" and page.input_value("#id_godspeed_animations") == "9"
+    page.fill("#id_name", "too-big")
+    page.fill("#id_trials_per_cell", "100000")
+    page.get_by_role("button", name="Create study").click()
+    page.wait_for_selector(".errorlist")
+    page.screenshot(path=str(artifacts_dir / "experimenter-new-study-refused.png"), full_page=True)
+    errors = page.locator(".errorlist").all_text_contents()
+    assert errors == ["100000 is too many for the stored library: at most 5 (Part B draws this many distinct "
+                      "generated animations from each of the 9 v_cond x a_cond cells; the smallest, "
+                      "v_cond=negative, a_cond=high, holds 6)"], errors
+    assert not Study.objects.exists()
+    assert page.problems == [], page.problems
+    context.close()

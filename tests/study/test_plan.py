@@ -220,8 +220,8 @@ def test_too_small_pool_names_the_shortfall():
 
 def test_count_limits_accept_exactly_the_counts_a_plan_can_be_drawn_for():
     """``count_errors`` is empty exactly when ``check_pool`` accepts the counts (over random pools
-    and counts), each limit is reached (at the limit a plan is drawn, one more is refused) and the
-    message names the limit."""
+    and counts); each count's limit is reached (at the limit, the others at 1, a plan is drawn;
+    one more is refused with a message naming the limit)."""
     import random
 
     from study.plan import count_errors, count_limits
@@ -229,6 +229,7 @@ def test_count_limits_accept_exactly_the_counts_a_plan_can_be_drawn_for():
     rng = random.Random(5)
     cells = [(v, a) for v in protocol.V_CONDS for a in protocol.A_CONDS]
     order = {"A": ["designed", "generated"], "C": ["generated", "designed"]}
+    names = ("godspeed_animations", "practice_trials", "trials_per_cell")
     for _ in range(300):
         pool = Pool(tuple(f"d{i}" for i in range(rng.randint(0, 40))),
                     {cell: tuple(f"g{j}_{k}" for k in range(rng.randint(0, 12))) for j, cell in enumerate(cells)})
@@ -240,11 +241,10 @@ def test_count_limits_accept_exactly_the_counts_a_plan_can_be_drawn_for():
         except PlanError:
             accepted = False
         assert accepted == (not errors), (pool, counts, errors)
-        limits = count_limits(pool, counts)
-        for name in ("godspeed_animations", "practice_trials", "trials_per_cell"):
+        limits = count_limits(pool)
+        for name in names:
             limit = getattr(limits, name)
-            if limit >= 1 and not errors:
-                at = protocol.Protocol(**{**counts.as_dict(), name: limit})
-                draw_plan(1, "c", pool, at, order)  # no PlanError at the limit
-                over = protocol.Protocol(**{**counts.as_dict(), name: limit + 1})
-                assert f"at most {limit} " in count_errors(pool, over)[name]
+            ones = {n: 1 for n in names}
+            if limit >= 1 and not count_errors(pool, protocol.Protocol(**ones)):
+                draw_plan(1, "c", pool, protocol.Protocol(**{**ones, name: limit}), order)  # no PlanError
+                assert f"at most {limit} " in count_errors(pool, protocol.Protocol(**{**ones, name: limit + 1}))[name]
