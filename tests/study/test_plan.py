@@ -248,3 +248,18 @@ def test_count_limits_accept_exactly_the_counts_a_plan_can_be_drawn_for():
             if limit >= 1 and not count_errors(pool, protocol.Protocol(**ones)):
                 draw_plan(1, "c", pool, protocol.Protocol(**{**ones, name: limit}), order)  # no PlanError
                 assert f"at most {limit} " in count_errors(pool, protocol.Protocol(**{**ones, name: limit + 1}))[name]
+
+
+def test_count_limits_of_a_full_library():
+    """With the paper's library layout (36 designed, 24 generated per cell), the limits are what
+    the protocol's arithmetic gives: 18 per Godspeed series (36 designed / 2), 205 practice trials
+    (216 - 9 - 2), 23 trials per cell ((216 - 3) // 9 = 23, fewer than the 24 a cell holds)."""
+    from study.plan import count_errors, count_limits
+
+    cells = [(v, a) for v in protocol.V_CONDS for a in protocol.A_CONDS]
+    pool = Pool(tuple(f"d{i}" for i in range(36)), {cell: tuple(f"g{j}_{k}" for k in range(24)) for j, cell in enumerate(cells)})
+    limits = count_limits(pool)
+    assert (limits.godspeed_animations, limits.practice_trials, limits.trials_per_cell) == (18, 205, 23)
+    assert "at most 23 " in count_errors(pool, protocol.Protocol(1, 1, 24))["trials_per_cell"]
+    assert count_errors(pool, protocol.Protocol()) == {}
+    assert "Together these counts need 228" in count_errors(pool, protocol.Protocol(9, 3, 23))[None]
