@@ -12,6 +12,11 @@
     return el;
   }
   function minutes(s) { return s === null ? "" : (s / 60).toFixed(1) + " min"; }
+  function ago(s) {
+    if (s === null) return "";
+    if (s < 120) return s.toFixed(0) + " s ago";
+    return s < 7200 ? (s / 60).toFixed(0) + " min ago" : (s / 3600).toFixed(1) + " h ago";
+  }
 
   function where(pos) {
     // A finished participant is "finished", not "step 57 of 57"; steps count from 1.
@@ -43,7 +48,7 @@
       for (const f of p.flags) flags.append(text("span", `${f.label} (${f.count})`, "flag"));
       tr.append(who, text("td", p.status_label), text("td", where(p.position)),
                 text("td", p.plays, "num"), text("td", minutes(p.time_spent_s), "num"),
-                text("td", p.heartbeat_age_s === null ? "" : p.heartbeat_age_s + " s ago", p.away ? "bad" : ""), flags);
+                text("td", ago(p.heartbeat_age_s), p.away ? "bad" : ""), flags);
       body.append(tr);
     }
     document.getElementById("updated").textContent = "Last update " + data.now;
