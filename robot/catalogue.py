@@ -1,8 +1,10 @@
 """Where the robot layer finds animations: the study's stimuli, the REBL-Pepper designed
 animations, or a CSV/JSON file in the generator's formats.
 
-The study's ``Stimulus`` table (``study.models``) is the catalogue once stimuli are imported;
-before that, the 36 designed animations are read from the dataset (``settings.REBL_DATA``).
+The study's ``Stimulus`` table (``study.models``) is the catalogue once stimuli are imported: the
+designed stimuli and one library version's generated ones (``library``, a ``LibraryVersion`` pk;
+default: the version a new study gets), since generated ids repeat in every version; before
+that, the 36 designed animations are read from the dataset (``settings.REBL_DATA``).
 Django is imported lazily, so plain-Python users of ``robot`` never need it.
 """
 from __future__ import annotations
@@ -19,18 +21,32 @@ class CatalogueError(LookupError):
     """No animation of that name or file."""
 
 
-def _stimuli():
-    """The Stimulus model's manager, or None when the study app or its table is not there."""
+def _stimuli(library: int | None = None):
+    """The stimuli of the designed set and of ``library`` (default: the version a new study
+    gets), or None when the study app or its tables are not there."""
     try:
         from django.db import DatabaseError
-        from study.models import Stimulus
+        from study.models import LibraryVersion, Stimulus
     except Exception:  # no Django settings or no study app: plain-Python use of the robot layer
         return None
     try:
         Stimulus.objects.exists()  # raises when the table does not exist yet
+        return Stimulus.of_library(library if library is not None else LibraryVersion.objects.for_new_study())
     except DatabaseError:
         return None
-    return Stimulus.objects
+
+
+def library_choices() -> list[tuple[int, str]]:
+    """(pk, label) of every library version, newest first; empty without the study app."""
+    try:
+        from django.db import DatabaseError
+        from study.models import LibraryVersion
+    except Exception:
+        return []
+    try:
+        return list(LibraryVersion.objects.values_list("pk", "label"))
+    except DatabaseError:
+        return []
 
 
 def _designed() -> list[Animation]:
@@ -40,11 +56,12 @@ def _designed() -> list[Animation]:
     return designed_animations(settings.REBL_DATA)
 
 
-def list_animations(**filters: str) -> list[dict[str, Any]]:
+def list_animations(library: int | None = None, **filters: str) -> list[dict[str, Any]]:
     """Catalogue rows (``animation``, ``kind``, ``v_cond``, ``a_cond``, ``axis``, ``n_frames``,
-    ``duration``), filtered by equality on any of :data:`FILTERS` (empty values ignored)."""
+    ``duration``) of ``library``'s catalogue, filtered by equality on any of :data:`FILTERS`
+    (empty values ignored)."""
     wanted = {k: v for k, v in filters.items() if k in FILTERS and v}
-    stimuli = _stimuli()
+    stimuli = _stimuli(library)
     if stimuli is not None and stimuli.exists():
         rows = [{"animation": s.animation, "kind": s.kind, "v_cond": s.v_cond, "a_cond": s.a_cond,
                  "axis": s.axis, "n_frames": s.n_frames, "duration": s.duration}
@@ -55,19 +72,20 @@ def list_animations(**filters: str) -> list[dict[str, Any]]:
     return [r for r in rows if all(r[k] == v for k, v in wanted.items())]
 
 
-def filter_choices() -> dict[str, list[str]]:
-    """The values each filter can take in the current catalogue."""
-    rows = list_animations()
+def filter_choices(library: int | None = None) -> dict[str, list[str]]:
+    """The values each filter can take in the catalogue of ``library``."""
+    rows = list_animations(library)
     return {k: sorted({r[k] for r in rows if r[k]}) for k in FILTERS}
 
 
-def find_animation(ref: str) -> Animation:
-    """The animation named ``ref``: a ``.json``/``.csv`` file, else a stimulus id (once stimuli
-    are imported), else a designed animation of the dataset. Raises :class:`CatalogueError` or ``AnimationError``."""
+def find_animation(ref: str, library: int | None = None) -> Animation:
+    """The animation named ``ref``: a ``.json``/``.csv`` file, else a stimulus id of ``library``'s
+    catalogue (once stimuli are imported), else a designed animation of the dataset. Raises
+    :class:`CatalogueError` or ``AnimationError``."""
     path = Path(ref)
     if path.suffix.lower() in {".json", ".csv"}:
         return load_animation(path)  # AnimationError names the file and what is wrong
-    stimuli = _stimuli()
+    stimuli = _stimuli(library)
     if stimuli is not None and stimuli.exists():  # imported stimuli are the whole catalogue
         row = stimuli.filter(animation=ref).first()
         if row is None:

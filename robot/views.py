@@ -14,7 +14,7 @@ from django.views.decorators.cache import never_cache
 from generator.animation import AnimationError
 from robot import connect
 from robot.base import Robot, RobotError
-from robot.catalogue import FILTERS, CatalogueError, filter_choices, find_animation, list_animations
+from robot.catalogue import FILTERS, CatalogueError, filter_choices, find_animation, library_choices, list_animations
 
 TWIN_TIMEOUT = 1.0  # seconds: the twin view polls often, a slow robot must not hold a worker
 _twins: dict[str, Robot] = {}
@@ -30,15 +30,28 @@ def virtual(request: HttpRequest) -> HttpResponse:
     return render(request, "robot/virtual.html", {"view": view, "animation_url": url})
 
 
+def _library(request: HttpRequest) -> int | None:
+    """``?library=PK``: the library version whose generated animations to show (default: the newest)."""
+    value = request.GET.get("library", "")
+    if not value:
+        return None
+    if not value.isdigit():
+        raise Http404(f"library {value!r}: expected a library version number")
+    return int(value)
+
+
 @login_required
 def viewer(request: HttpRequest) -> HttpResponse:
     """The experimenter's viewer: the catalogue filtered by kind, v_cond, a_cond and axis."""
     selected = {k: request.GET.get(k, "") for k in FILTERS}
-    choices = filter_choices()
+    library = _library(request)
+    choices = filter_choices(library)
+    json_url = reverse("robot:animation_json", args=["ID"])
     return render(request, "robot/viewer.html", {
-        "animations": list_animations(**selected),
+        "animations": list_animations(library, **selected),
         "filters": [(k, choices[k], selected[k]) for k in FILTERS],
-        "json_url": reverse("robot:animation_json", args=["ID"]),
+        "libraries": library_choices(), "library": library,
+        "json_url": json_url + (f"?library={library}" if library is not None else ""),
     })
 
 
@@ -46,7 +59,7 @@ def viewer(request: HttpRequest) -> HttpResponse:
 def animation_json(request: HttpRequest, animation_id: str) -> JsonResponse:
     """One animation in the generator's JSON format (what VirtualPepper.load takes)."""
     try:
-        return JsonResponse(find_animation(animation_id).to_dict())
+        return JsonResponse(find_animation(animation_id, _library(request)).to_dict())
     except (CatalogueError, AnimationError) as exc:
         raise Http404(str(exc)) from None
 

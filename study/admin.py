@@ -1,7 +1,8 @@
 """The Django admin for what the experimenter pages do not cover: stimuli, studies, participants.
 
-Read-only where an edit would corrupt data: stimuli (their frames and hashes are what
-participants saw), a study's seed, counts, protocol and consent once a participant has started
+Read-only where an edit would corrupt data: stimuli and library versions (their frames and hashes
+are what participants saw), a study's seed, counts, protocol, consent and library version once a
+participant has started
 (plans are drawn from them), participants' progress and demographics, and every answer, trial,
 presentation and play (answers are final; the admin cannot add, change or delete them).
 The exclusion of a participant, with its reason, stays editable. A staff user who is not a
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 from django.contrib import admin
 
-from study.models import GodspeedAnswer, Participant, Play, Presentation, RobotLock, Stimulus, Study, Trial
+from study.models import GodspeedAnswer, LibraryVersion, Participant, Play, Presentation, RobotLock, Stimulus, Study, Trial
 
 
 class OwnedMixin:
@@ -49,10 +50,15 @@ class ReadOnlyInline(admin.TabularInline):
         return False
 
 
+@admin.register(LibraryVersion)
+class LibraryVersionAdmin(ReadOnlyAdmin):
+    list_display = ["label", "checkpoint", "sampling", "imported_at"]
+
+
 @admin.register(Stimulus)
 class StimulusAdmin(ReadOnlyAdmin):
-    list_display = ["animation", "kind", "source", "v_cond", "a_cond", "radius", "axis", "longitude", "n_frames"]
-    list_filter = ["kind", "v_cond", "a_cond", "axis"]
+    list_display = ["animation", "kind", "library", "source", "v_cond", "a_cond", "radius", "axis", "longitude", "n_frames"]
+    list_filter = ["kind", "library", "v_cond", "a_cond", "axis"]
     search_fields = ["animation", "source"]
     exclude = ["animation_json"]  # the frames: long, and shown by the robot viewer instead
 
@@ -60,10 +66,10 @@ class StimulusAdmin(ReadOnlyAdmin):
 @admin.register(Study)
 class StudyAdmin(OwnedMixin, admin.ModelAdmin):
     owner_path = "owner"
-    list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "created_at"]
+    list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "library", "created_at"]
     search_fields = ["name"]
     # Plans are drawn from these: frozen once any participant has started.
-    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text"]
+    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "library"]
 
     def get_readonly_fields(self, request, obj=None):
         fields = ["created_at"]

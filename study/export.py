@@ -3,7 +3,8 @@
 ``export_responses(study, out_dir)`` writes participants.csv, ratings.csv, godspeed.csv,
 stimuli.csv and presentations.csv exactly as the format describes (with the columns it allows
 adding: ``excluded``, ``exclusion_reason`` and ``study`` in participants.csv, the sliders'
-first-touch columns in ratings.csv), and plays.csv, every play of every animation. Participants
+first-touch columns in ratings.csv, ``library`` and ``steps`` in stimuli.csv: the study's library
+version and its sampling), and plays.csv, every play of every animation. Participants
 who never pressed Start are left out; ratings.csv holds the Part B trials answered to the end.
 Everything is read first and each file is written beside its name and renamed, so a failed
 export leaves no half-written file.
@@ -31,7 +32,7 @@ HEADERS: dict[str, list[str]] = {
                     *SLIDER_EXTRA, "protocol_version"],
     "godspeed.csv": ["participant", "part", "set", "scale", "item", "score", "answered_at", "protocol_version"],
     "stimuli.csv": ["animation", "kind", "source", "v_cond", "a_cond", "c", "radius", "axis", "longitude",
-                    "n_frames", "fps", "checkpoint", "sha256", "protocol_version"],
+                    "n_frames", "fps", "checkpoint", "sha256", "library", "steps", "protocol_version"],
     "presentations.csv": ["participant", "part", "set", "position", "animation", "protocol_version"],
     "plays.csv": ["participant", "part", "set", "position", "trial", "phase", "index", "animation", "robot",
                   "started_at", "ended_at", "completed", "reason", "tab_hidden", "protocol_version"],
@@ -79,10 +80,14 @@ def tables(study: Study) -> dict[str, list[list]]:
         for a in answers:
             out["godspeed.csv"].append([codes[a.trial.participant_id], a.trial.part, a.trial.set, a.scale, a.item,
                                         a.score, a.answered_at, version])
-        for s in Stimulus.objects.order_by("kind", "animation"):
+        # The stimuli the study's participants could be shown: the designed ones and its library version's.
+        library = study.library
+        for s in Stimulus.of_library(library).defer("animation_json").order_by("kind", "animation"):
+            generated = s.library_id is not None
             out["stimuli.csv"].append([
                 s.animation, s.kind, s.source, s.v_cond, s.a_cond, s.c, s.radius, s.axis, s.longitude,
-                s.n_frames, _fps(s.fps), s.checkpoint, s.sha256, version])
+                s.n_frames, _fps(s.fps), s.checkpoint, s.sha256, library.label if generated else "",
+                library.steps if generated else "", version])
         presentations = (Presentation.objects.filter(participant__in=codes).select_related("stimulus")
                          .order_by("participant__started_at", "participant_id", "id"))
         for pr in presentations:

@@ -5,7 +5,7 @@
   ``participants.csv``: ``excluded`` and ``exclusion_reason``);
 - ``codebook.csv`` and ``codebook.md``: every column of every CSV (type, coding, meaning) and the
   wording and coding of every questionnaire item, slider and Likert item, from ``study.protocol``;
-- ``protocol.json``: the protocol version, the study's counts, seed, robot and consent text;
+- ``protocol.json``: the protocol version, the study's counts, seed, robot, library version and consent text;
 - ``plans.json``: each participant's randomisation plan as stored (drawn from the study seed and
   the participant code, so it can be rebuilt and checked).
 """
@@ -88,6 +88,9 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "fps": ("integer", "frames per second", "frame rate"),
         "checkpoint": ("string", "hex", "generated only: SHA-256 of the generator checkpoint"),
         "sha256": ("string", "hex", "SHA-256 of the animation's frames as played"),
+        "library": ("string", "", "generated only: the study's library version (checkpoint, sampling, import date)"),
+        "steps": ("string", "radius or constant", "generated only: interpolation steps per segment: by radius "
+                  "(15/20/25 for radius 3/4/5, the paper's) or the same at every radius"),
         "protocol_version": ("string", "", "protocol version"),
     },
     "presentations.csv": {
@@ -174,6 +177,7 @@ def protocol_document(study: Study) -> dict:
         "counts": study.protocol.as_dict(),
         "seed": study.seed,
         "robot": study.robot_address,
+        "library": library_document(study),
         "consent_text": study.consent_text,
         "flow": list(protocol.FLOW),
         "godspeed": {s: [list(i) for i in items] for s, items in protocol.GODSPEED_SCALES.items()},
@@ -183,6 +187,15 @@ def protocol_document(study: Study) -> dict:
         "likert_items": [list(i) for i in protocol.LIKERT_ITEMS],
         "likert_choices": [list(c) for c in protocol.LIKERT_CHOICES],
     }
+
+
+def library_document(study: Study) -> dict | None:
+    """The study's library version: what generated its stimuli; None before one is set."""
+    v = study.library
+    if v is None:
+        return None
+    return {"label": v.label, "checkpoint": v.checkpoint, "sampling": v.sampling_settings,
+            "imported_at": v.imported_at.isoformat(), "n_generated": v.stimuli.count()}
 
 
 def plans_document(study: Study) -> dict:

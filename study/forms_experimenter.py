@@ -5,13 +5,14 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
-from study.models import Participant, Study
+from study.models import LibraryVersion, Participant, Study
 
 MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a denial of service
 
 
 class StudyForm(forms.ModelForm):
-    """A study: its name, robot (virtual or a NAOqi address), seed, counts and consent text."""
+    """A study: its name, robot (virtual or a NAOqi address), seed, counts, consent text and the
+    library version of its generated stimuli (kept for the study's life)."""
 
     counts = forms.JSONField(
         required=False, initial=dict,
@@ -21,8 +22,17 @@ class StudyForm(forms.ModelForm):
 
     class Meta:
         model = Study
-        fields = ["name", "robot_address", "seed", "counts", "consent_text"]
+        fields = ["name", "robot_address", "seed", "counts", "consent_text", "library"]
         widgets = {"consent_text": forms.Textarea(attrs={"rows": 6, "cols": 80})}
+        labels = {"library": "Stimulus library"}
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        field = self.fields["library"]
+        default = LibraryVersion.objects.for_new_study()
+        field.empty_label = f"the default: {default.label}" if default else "the default (none imported yet)"
+        field.help_text = ("The generated animations' library version (checkpoint, sampling steps, import date). "
+                           "The study keeps it: a library imported later never changes its stimuli.")
 
     def clean_counts(self) -> dict:
         counts = self.cleaned_data.get("counts") or {}

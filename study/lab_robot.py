@@ -118,7 +118,8 @@ def test_play(study: Study, animation: str) -> dict:
     through the robot lock. Returns ``ok``, ``reason``, ``busy``, ``duration_s``, ``calls``."""
     if not study.uses_server_robot:
         return {"ok": False, "busy": False, "reason": "this study uses the virtual Pepper in the participant's browser"}
-    stimulus = Stimulus.objects.filter(animation=animation).first() if animation else None
+    # The study's own stimuli: generated ids repeat in every library version.
+    stimulus = Stimulus.of_library(study.library_id).filter(animation=animation).first() if animation else None
     if stimulus is None:
         choices = test_play_choices()
         if animation or not choices:

@@ -15,6 +15,9 @@ and questionnaires"):
 The draw is ``draw_plan(seed, code, pool, protocol, order)``; it is a pure function, so a stored
 plan can be rebuilt and checked (``rebuild_plan``). ``start_participant`` draws and stores it,
 and creates the participant's presentations and trials, in one transaction.
+
+The generated animations come from the study's library version (``Study.library``) only, so a
+library imported later never enters a study's plans.
 """
 from __future__ import annotations
 
@@ -28,7 +31,7 @@ from django.db.models import F
 from django.utils import timezone
 
 from study import protocol as proto
-from study.models import Participant, Presentation, SetOrderCount, Stimulus, Study, Trial
+from study.models import LibraryVersion, Participant, Presentation, SetOrderCount, Stimulus, Study, Trial
 
 PLAN_VERSION = 1
 ORDERS = [list(p) for p in itertools.permutations(proto.SETS)]  # designed first / generated first
@@ -46,10 +49,15 @@ class Pool:
     generated: dict[tuple[str, str], tuple[str, ...]]
 
     @classmethod
-    def from_database(cls) -> "Pool":
+    def from_database(cls, library: LibraryVersion | int | None = None) -> "Pool":
+        """The designed stimuli and the generated ones of ``library`` (a version or its pk; None:
+        the version a new study would get)."""
+        if library is None:
+            library = LibraryVersion.objects.for_new_study()
         designed = tuple(Stimulus.objects.filter(kind="designed").order_by("animation").values_list("animation", flat=True))
         generated: dict[tuple[str, str], list[str]] = {(v, a): [] for v in proto.V_CONDS for a in proto.A_CONDS}
-        rows = Stimulus.objects.filter(kind="generated").order_by("animation").values_list("animation", "v_cond", "a_cond")
+        rows = (Stimulus.objects.filter(kind="generated", library=library).order_by("animation")
+                .values_list("animation", "v_cond", "a_cond")) if library is not None else []
         for animation, v_cond, a_cond in rows:
             if (v_cond, a_cond) not in generated:
                 raise PlanError(f"stimulus {animation}: unknown condition v_cond={v_cond!r}, a_cond={a_cond!r}")
@@ -154,7 +162,8 @@ def rebuild_plan(participant: Participant, pool: Pool | None = None) -> dict:
     """Draw the participant's plan again from the study seed, the code and the stored order."""
     stored = participant.plan
     protocol = proto.Protocol(**stored["protocol"]) if stored else participant.study.protocol
-    return draw_plan(participant.study.seed, participant.code, pool or Pool.from_database(), protocol, stored["order"])
+    study = participant.study
+    return draw_plan(study.seed, participant.code, pool or Pool.from_database(study.library_id), protocol, stored["order"])
 
 
 def presentations_of(plan: dict) -> list[tuple[str, str, int, str]]:
@@ -168,11 +177,24 @@ def presentations_of(plan: dict) -> list[tuple[str, str, int, str]]:
     return rows
 
 
+def study_library(study_pk: int) -> Study:
+    """The study, with its library version fixed: a study created before any library was imported
+    takes the one a new study would get now, at its first start (nobody has seen its stimuli yet)."""
+    study = Study.objects.get(pk=study_pk)
+    if study.library_id is None:
+        default = LibraryVersion.objects.for_new_study()
+        if default is not None:
+            # Conditional: of two first starts at once, both keep the one that was set first.
+            Study.objects.filter(pk=study_pk, library__isnull=True).update(library=default)
+            study = Study.objects.get(pk=study_pk)
+    return study
+
+
 def start_participant(participant: Participant) -> Participant:
     """Draw and store the plan, create the presentations and trials, mark the participant started.
     Idempotent: a participant already started is returned unchanged."""
-    study = Study.objects.get(pk=participant.study_id)
-    pool = Pool.from_database()
+    study = study_library(participant.study_id)
+    pool = Pool.from_database(study.library_id)
     with transaction.atomic():
         # Lock the participant's row only (a double click on Start waits here and finds it started).
         participant = Participant.objects.select_for_update().get(pk=participant.pk)
@@ -181,7 +203,7 @@ def start_participant(participant: Participant) -> Participant:
         check_pool(pool, study.protocol)  # before a combination is counted
         plan = draw_plan(study.seed, participant.code, pool, study.protocol, claim_order(study, participant.code))
         # Ids only: the frames of ~60 animations would be ~20 MB read for nothing (issue 6's load target).
-        stimuli = {s.animation: s for s in Stimulus.objects.only("pk", "animation")
+        stimuli = {s.animation: s for s in Stimulus.of_library(study.library_id).only("pk", "animation")
                    .filter(animation__in=[r[3] for r in presentations_of(plan)])}
         Presentation.objects.bulk_create(
             Presentation(participant=participant, part=part, set=set_, position=pos, stimulus=stimuli[a])

@@ -1,7 +1,9 @@
 """Everything a new user needs to see the study run: database, stimuli, a demo study with links.
 
 ``prepare_demo`` migrates, imports the designed animations from ``REBL_DATA`` and the generated
-library of the committed checkpoint (each only when missing), creates the experimenter account
+library of the committed checkpoint (each only when missing: on an existing database a new
+checkpoint's library is imported once, as a new library version that new studies get, while
+existing studies, ``demo`` too, keep theirs), creates the experimenter account
 and the study ``demo`` (virtual robot) with a few unused participant links, and returns what to
 print. ``python manage.py quickstart`` then starts the development server.
 """
@@ -17,7 +19,7 @@ from django.core.management import call_command
 
 from study.models import Participant, Stimulus, Study
 from study.plan import create_participants
-from study.stimuli import import_designed, import_generated
+from study.stimuli import StimulusError, import_designed, import_generated, library_imported
 
 DEMO_STUDY = "demo"
 DEMO_SEED = 20210412
@@ -57,7 +59,12 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None) -> list
             notes.append(f"designed animations from {data_dir}: {import_designed(data_dir)}")
         except DatasetError as exc:
             raise QuickstartError(f"The dataset at {data_dir} is not valid: {exc}") from None
-    if Stimulus.objects.filter(kind="generated").count() < N_GENERATED:
+    try:
+        imported = library_imported(checkpoint)
+    except StimulusError as exc:
+        raise QuickstartError(f"Cannot build the stimulus library: {exc}\n"
+                              "Train the generator first: python manage.py train_cvae (see README).") from None
+    if imported is None:
         from generator.checkpoint import DEFAULT_CHECKPOINT, CheckpointError  # imports torch: only when needed
 
         try:

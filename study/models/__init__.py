@@ -2,14 +2,14 @@
 
 - ``study``: a study and its participants (who, where in the flow, demographics, exclusion),
   and the counters that balance the participants' set orders.
-- ``stimulus``: the animations any participant could be shown, with their provenance, and each
-  one as the participant's page gets it.
+- ``stimulus``: the animations any participant could be shown, with their provenance, the
+  library versions the generated ones belong to, and each one as the participant's page gets it.
 - ``trial``: what each participant was shown and answered (presentations, trials, Godspeed answers).
 - ``play``: every play of an animation, and the lock row that lets one robot play one at a time.
 """
 from study.models.play import Play, RobotLock
-from study.models.stimulus import ServedAnimation, Stimulus
+from study.models.stimulus import LibraryVersion, ServedAnimation, Stimulus
 from study.models.study import Participant, SetOrderCount, Study
 from study.models.trial import GodspeedAnswer, Presentation, Trial
 
-__all__ = ["GodspeedAnswer", "Participant", "Play", "Presentation", "RobotLock", "ServedAnimation", "SetOrderCount", "Stimulus", "Study", "Trial"]
+__all__ = ["GodspeedAnswer", "LibraryVersion", "Participant", "Play", "Presentation", "RobotLock", "ServedAnimation", "SetOrderCount", "Stimulus", "Study", "Trial"]

@@ -1,13 +1,83 @@
-"""The animations a participant could be shown, with their provenance (hidden from participants)."""
+"""The animations a participant could be shown, with their provenance (hidden from participants),
+and the library versions the generated ones belong to."""
 from __future__ import annotations
 
+import json
+
 from django.db import models
+from django.utils import timezone
 
 from generator.animation import Animation
 
 
+STEPS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
+DEFAULT_SAMPLING = {"steps": "radius"}  # the paper's: 15/20/25 interpolation steps for radius 3/4/5
+
+
+def full_sampling(sampling: dict | None = None) -> dict:
+    """The sampling settings with the defaults filled in, so {} and {"steps": "radius"} are one key."""
+    return {**DEFAULT_SAMPLING, **(sampling or {})}
+
+
+def library_key(checkpoint: str, sampling: dict | None = None) -> str:
+    """What identifies a library version: the checkpoint's SHA-256 and the sampling settings."""
+    return f"{checkpoint}/{json.dumps(full_sampling(sampling), sort_keys=True, separators=(',', ':'))}"
+
+
+def library_label(checkpoint: str, sampling: dict | None, imported_at) -> str:
+    """E.g. "CVAE 3f2a9c1b… · steps by radius · imported 2026-12-15"."""
+    sampling = full_sampling(sampling)
+    words = [f"CVAE {checkpoint[:8]}…", STEPS.get(sampling["steps"], f"steps {sampling['steps']}")]
+    words += [f"{k} {v}" for k, v in sorted(sampling.items()) if k != "steps"]
+    return " · ".join([*words, f"imported {imported_at:%Y-%m-%d}"])
+
+
+class LibraryVersionQuerySet(models.QuerySet):
+    def for_new_study(self) -> "LibraryVersion | None":
+        """The version a new study gets unless the experimenter picks one: the newest with the
+        paper's sampling (a variant such as constant steps is an option, never the default),
+        else the newest of any."""
+        versions = list(self.order_by("-imported_at", "-pk"))
+        paper = [v for v in versions if v.sampling_settings == DEFAULT_SAMPLING]
+        return (paper or versions or [None])[0]
+
+
+class LibraryVersion(models.Model):
+    """One import of the generated library: the 216 animations decoded from one checkpoint with one
+    set of sampling settings. A study keeps the version it was created with, so importing a new
+    checkpoint never changes a running study's stimuli; designed stimuli belong to no version."""
+
+    key = models.CharField(max_length=300, unique=True, editable=False, help_text="library_key(checkpoint, sampling).")
+    checkpoint = models.CharField(max_length=64, help_text="SHA-256 of the generator checkpoint.")
+    sampling = models.JSONField(default=dict, help_text='Sampling settings, e.g. {"steps": "radius"}.')
+    label = models.CharField(max_length=200, help_text="What the experimenter reads when choosing a version.")
+    checkpoint_file = models.CharField(max_length=500, blank=True, help_text="The checkpoint's path at import.")
+    imported_at = models.DateTimeField(default=timezone.now)
+
+    objects = LibraryVersionQuerySet.as_manager()
+
+    class Meta:
+        ordering = ["-imported_at", "-pk"]
+
+    def __str__(self) -> str:
+        return self.label
+
+    @property
+    def sampling_settings(self) -> dict:
+        return full_sampling(self.sampling)
+
+    @property
+    def steps(self) -> str:
+        return self.sampling_settings["steps"]
+
+    def save(self, *args, **kwargs):
+        self.key = library_key(self.checkpoint, self.sampling)
+        self.label = self.label or library_label(self.checkpoint, self.sampling, self.imported_at)
+        super().save(*args, **kwargs)
+
+
 class Stimulus(models.Model):
-    """One animation: a designed one from the dataset, or a generated one from the library.
+    """One animation: a designed one from the dataset, or a generated one from a library version.
 
     Columns follow ``stimuli.csv`` of the study data format; ``animation_json`` holds the frames
     as the players read them (generator JSON, full precision, so ``sha256`` can be re-checked).
@@ -17,8 +87,11 @@ class Stimulus(models.Model):
         DESIGNED = "designed"
         GENERATED = "generated"
 
-    animation = models.CharField(max_length=100, unique=True, help_text="Stimulus id, e.g. Happy_4 or gen_neutral_high_LD3_5.")
+    # Generated ids repeat in every library version: unique per version (designed ones: once).
+    animation = models.CharField(max_length=100, help_text="Stimulus id, e.g. Happy_4 or gen_neutral_high_LD3_5.")
     kind = models.CharField(max_length=10, choices=Kind.choices)
+    library = models.ForeignKey(LibraryVersion, on_delete=models.PROTECT, null=True, blank=True, related_name="stimuli",
+                                help_text="Generated: the library version it belongs to; designed: none.")
     source = models.CharField(max_length=100, blank=True, help_text="Designed: the dataset's animation id.")
     v_cond = models.CharField(max_length=10, blank=True)
     a_cond = models.CharField(max_length=10, blank=True)
@@ -37,9 +110,26 @@ class Stimulus(models.Model):
         ordering = ["kind", "animation"]
         verbose_name_plural = "stimuli"
         indexes = [models.Index(fields=["kind", "v_cond", "a_cond"])]
+        constraints = [
+            models.UniqueConstraint(fields=["library", "animation"], name="stimulus_once_per_library"),
+            models.UniqueConstraint(fields=["animation"], condition=models.Q(library__isnull=True),
+                                    name="designed_stimulus_once"),
+            models.CheckConstraint(condition=models.Q(kind="designed", library__isnull=True)
+                                   | models.Q(kind="generated", library__isnull=False),
+                                   name="generated_stimulus_in_a_library"),
+        ]
 
     def __str__(self) -> str:
         return self.animation
+
+    @classmethod
+    def of_library(cls, library: "LibraryVersion | int | None") -> models.QuerySet:
+        """The stimuli a study with ``library`` (a version or its pk) can show: every designed one and
+        the version's generated ones (none without a version)."""
+        wanted = models.Q(library__isnull=True)
+        if library is not None:
+            wanted |= models.Q(library=library)
+        return cls.objects.filter(wanted)
 
     @property
     def duration(self) -> float:

@@ -9,6 +9,7 @@ from django.core.exceptions import ValidationError
 from django.db import models
 
 from study import protocol
+from study.models.stimulus import LibraryVersion
 
 # Unambiguous lower-case letters and digits: codes are read aloud and typed from paper.
 CODE_ALPHABET = "abcdefghjkmnpqrstuvwxyz23456789"
@@ -61,6 +62,11 @@ class Study(models.Model):
     )
     consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT)
     protocol_version = models.CharField(max_length=50, default=protocol.PROTOCOL_VERSION)
+    library = models.ForeignKey(
+        LibraryVersion, on_delete=models.PROTECT, null=True, blank=True, related_name="studies",
+        help_text="The generated stimuli's library version, kept for the study's life; empty: the newest "
+                  "with the paper's sampling when the study is created (or, if none was imported yet, at its first start).",
+    )
     created_at = models.DateTimeField(auto_now_add=True)
 
     class Meta:
@@ -69,6 +75,11 @@ class Study(models.Model):
 
     def __str__(self) -> str:
         return self.name
+
+    def save(self, *args, **kwargs):
+        if self._state.adding and self.library_id is None:
+            self.library = LibraryVersion.objects.for_new_study()
+        super().save(*args, **kwargs)
 
     @property
     def protocol(self) -> protocol.Protocol:

@@ -11,7 +11,8 @@ from django.contrib.auth import get_user_model
 from generator.animation import Animation
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
 from study import protocol
-from study.models import Stimulus, Study
+from study.models import LibraryVersion, Stimulus, Study
+from study.models.stimulus import library_key
 
 AXES = ("LD1", "LD2", "LD3")
 LONGITUDES = range(8)
@@ -27,14 +28,28 @@ def make_animation(animation_id: str, n_frames: int = 5, fps: float = 25.0, seed
     return Animation(animation_id, stand + wave, leds, fps)
 
 
-def create_stimuli(n_frames: int = 5, fps: float = 25.0, n_designed: int = 36, longitudes=LONGITUDES) -> list[Stimulus]:
+TEST_CHECKPOINT = "0" * 64
+
+
+def test_library(checkpoint: str = TEST_CHECKPOINT, steps: str = "radius") -> LibraryVersion:
+    """The library version of a (pretend) checkpoint, made on first use."""
+    version = LibraryVersion.objects.filter(key=library_key(checkpoint, {"steps": steps})).first()
+    return version or LibraryVersion.objects.create(checkpoint=checkpoint, sampling={"steps": steps})
+
+
+def create_stimuli(n_frames: int = 5, fps: float = 25.0, n_designed: int = 36, longitudes=LONGITUDES,
+                   library: LibraryVersion | None = None, seed: int = 1000) -> list[Stimulus]:
     """``n_designed`` designed stimuli and the generated library's layout (3 axes x ``longitudes`` per
-    v_cond x a_cond cell: 216 with the default), each ``n_frames`` long."""
+    v_cond x a_cond cell: 216 with the default) in ``library`` (default: ``test_library()``), each
+    ``n_frames`` long; ``seed`` varies the generated frames."""
     rows = []
+    longitudes = list(longitudes)
+    if longitudes and library is None:
+        library = test_library()
     for i in range(n_designed):
         anim = make_animation(f"Designed_{i}", n_frames, fps, seed=i)
         rows.append(Stimulus.from_animation(anim, "designed", source=anim.id))
-    k = 1000
+    k = seed
     for v_cond, c in protocol.V_CONDS.items():
         for a_cond, radius in protocol.A_CONDS.items():
             for axis in AXES:
@@ -43,7 +58,7 @@ def create_stimuli(n_frames: int = 5, fps: float = 25.0, n_designed: int = 36, l
                     anim = make_animation(f"gen_{v_cond}_{a_cond}_{axis}_{longitude}", n_frames, fps, seed=k)
                     rows.append(Stimulus.from_animation(
                         anim, "generated", v_cond=v_cond, a_cond=a_cond, c=c, radius=radius, axis=axis,
-                        longitude=longitude, checkpoint="0" * 64))
+                        longitude=longitude, checkpoint=library.checkpoint, library=library))
     return Stimulus.objects.bulk_create(rows)
 
 

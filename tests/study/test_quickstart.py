@@ -27,14 +27,16 @@ def test_changed_frames_of_a_shown_stimulus_are_refused(participant):
     """Re-importing a stimulus a participant has seen, with other frames, stops the import."""
     shown = participant.presentations.first().stimulus
     with pytest.raises(StimulusError, match=f"stimulus {shown.animation}: its frames differ"):
-        save_stimuli([(make_animation(shown.animation, n_frames=9, seed=99), shown.kind, {})], progress=False)
+        save_stimuli([(make_animation(shown.animation, n_frames=9, seed=99), shown.kind, {})], progress=False,
+                     library=shown.library)
     assert Stimulus.objects.get(pk=shown.pk).n_frames == 3
 
 
 def fake_imports(monkeypatch) -> list:
     """The imports themselves are tested above and in tests/generator; here tiny stand-ins with the
     real ids (36 designed, 216 generated). Returns the dataset directories asked for."""
-    from tests.study.factories import create_stimuli
+    from study.stimuli import checkpoint_sha256
+    from tests.study.factories import create_stimuli, test_library
 
     asked = []
 
@@ -43,8 +45,8 @@ def fake_imports(monkeypatch) -> list:
         create_stimuli(n_frames=2, n_designed=36, longitudes=[])
         return "36 new"
 
-    def import_generated(checkpoint=None, progress=True):
-        create_stimuli(n_frames=2, n_designed=0)
+    def import_generated(checkpoint=None, progress=True, *, steps="radius"):
+        create_stimuli(n_frames=2, n_designed=0, library=test_library(checkpoint_sha256(checkpoint), steps))
         return "216 new"
     monkeypatch.setattr("study.quickstart.import_designed", import_designed)
     monkeypatch.setattr("study.quickstart.import_generated", import_generated)
