@@ -38,10 +38,6 @@ def first_version(apps, schema_editor):
         # update(), not save(): Stimulus.imported_at (auto_now) keeps its value.
         generated.update(library=version)
         Study.objects.update(library=version)
-    if schema_editor.connection.vendor == "postgresql":
-        # Check the deferred foreign keys now: PostgreSQL refuses to alter a table with pending
-        # trigger events, and the constraints below alter the stimulus table.
-        schema_editor.execute("SET CONSTRAINTS ALL IMMEDIATE")
 
 
 def refuse_several_versions(apps, schema_editor):
