@@ -24,12 +24,14 @@ def experimenter(client, django_user_model):
 @pytest.fixture
 def stimuli():
     from study.models import Stimulus
+    from tests.study.factories import test_library
 
+    library = test_library()
     rows = [
         Stimulus.from_animation(wave_animation(30, id="Happy_4"), "designed", source="Happy_4"),
-        Stimulus.from_animation(wave_animation(40, id="gen_negative_low_LD1_0"), "generated",
+        Stimulus.from_animation(wave_animation(40, id="gen_negative_low_LD1_0"), "generated", library=library,
                                 v_cond="negative", a_cond="low", axis="LD1", radius=3, longitude=0, c=0.0),
-        Stimulus.from_animation(wave_animation(50, id="gen_positive_high_LD3_5"), "generated",
+        Stimulus.from_animation(wave_animation(50, id="gen_positive_high_LD3_5"), "generated", library=library,
                                 v_cond="positive", a_cond="high", axis="LD3", radius=5, longitude=5, c=1.0),
     ]
     for r in rows:

@@ -156,10 +156,12 @@ def test_viewer_plays_two_animations_side_by_side(logged_in_page, live_server, a
     """In the viewer, an experimenter loads a generated animation into A and another into B and
     plays both together; each ends on its own."""
     from study.models import Stimulus
+    from tests.study.factories import test_library
 
-    Stimulus.from_animation(wave_animation(20, id="gen_negative_low_LD1_0"), "generated",
+    library = test_library()
+    Stimulus.from_animation(wave_animation(20, id="gen_negative_low_LD1_0"), "generated", library=library,
                             v_cond="negative", a_cond="low", axis="LD1").save()
-    Stimulus.from_animation(wave_animation(30, amplitude=1.0, id="gen_positive_high_LD2_3"), "generated",
+    Stimulus.from_animation(wave_animation(30, amplitude=1.0, id="gen_positive_high_LD2_3"), "generated", library=library,
                             v_cond="positive", a_cond="high", axis="LD2").save()
     page = logged_in_page
     page.goto(f"{live_server.url}/robot/viewer/")
