@@ -358,3 +358,20 @@ def test_the_migration_moves_stored_stimuli_into_a_first_version_and_changes_not
     finally:
         executor = MigrationExecutor(connection)
         executor.migrate(executor.loader.graph.leaf_nodes())
+
+
+def test_the_viewer_shows_the_version_asked_for(designed, fake_library, checkpoints):
+    """/robot/viewer/?library=PK lists that version and offers every version by label; the JSON it
+    loads is that version's frames; a library that is not a number is 404."""
+    from tests.study.experimenter_helpers import login_client
+
+    old = import_generated(checkpoints[0], progress=False).library
+    new = import_generated(checkpoints[1], progress=False).library
+    client = login_client("alice")
+    page = client.get(f"/robot/viewer/?library={old.pk}").content.decode()
+    assert old.label in page and new.label in page and f"?library={old.pk}" in page
+    ref = "gen_negative_low_LD1_0"
+    frames = {v: json.loads(v.stimuli.get(animation=ref).animation_json)["frames"] for v in (old, new)}
+    assert client.get(f"/robot/animations/{ref}.json?library={old.pk}").json()["frames"] == frames[old]
+    assert client.get(f"/robot/animations/{ref}.json").json()["frames"] == frames[new]
+    assert client.get(f"/robot/animations/{ref}.json?library=x").status_code == 404
