@@ -39,28 +39,34 @@ def fresh_worker():
     participant_cache._fixed.cache_clear()
 
 
+def tiny_library(checkpoint, steps: str = "radius") -> list:
+    """What build_library returns (items with ``.animation`` and ``.row``), 4 frames each, frames
+    depending on the checkpoint file's bytes and the steps."""
+    sha = checkpoint_sha256(checkpoint)
+    items, k = [], int(sha[:6], 16) + (7 if steps == "constant" else 0)
+    for v_cond, c in protocol.V_CONDS.items():
+        for a_cond, radius in protocol.A_CONDS.items():
+            for axis in AXES:
+                for longitude in LONGITUDES:
+                    k += 1
+                    animation = make_animation(f"gen_{v_cond}_{a_cond}_{axis}_{longitude}", n_frames=4, seed=k)
+                    items.append(SimpleNamespace(animation=animation, row={
+                        "v_cond": v_cond, "a_cond": a_cond, "c": c, "radius": radius, "axis": axis,
+                        "longitude": longitude, "checkpoint": sha}))
+    return items
+
+
 @pytest.fixture
 def fake_library(monkeypatch):
-    """generator.library.build_library with tiny animations whose frames depend on the checkpoint
-    file's bytes and the steps; records each call's keyword arguments."""
+    """generator.library.build_library as issue 12 makes it (a ``steps`` option), returning
+    tiny_library; records each call's keyword arguments."""
     import generator.library
 
-    calls = []
+    calls, unset = [], object()
 
-    def build_library(checkpoint=None, *, steps="radius"):
-        calls.append({"checkpoint": checkpoint, "steps": steps})
-        sha = checkpoint_sha256(checkpoint)
-        items, k = [], int(sha[:6], 16) + (7 if steps == "constant" else 0)
-        for v_cond, c in protocol.V_CONDS.items():
-            for a_cond, radius in protocol.A_CONDS.items():
-                for axis in AXES:
-                    for longitude in LONGITUDES:
-                        k += 1
-                        animation = make_animation(f"gen_{v_cond}_{a_cond}_{axis}_{longitude}", n_frames=4, seed=k)
-                        items.append(SimpleNamespace(animation=animation, row={
-                            "v_cond": v_cond, "a_cond": a_cond, "c": c, "radius": radius, "axis": axis,
-                            "longitude": longitude, "checkpoint": sha}))
-        return items
+    def build_library(checkpoint=None, *, steps=unset):
+        calls.append({} if steps is unset else {"steps": steps})
+        return tiny_library(checkpoint, "radius" if steps is unset else steps)
 
     monkeypatch.setattr(generator.library, "build_library", build_library)
     return calls
@@ -156,7 +162,7 @@ def test_the_constant_steps_variant_is_labelled_and_never_the_default(designed, 
     the paper's sampling unless the experimenter picks the variant."""
     paper = import_generated(checkpoints[0], progress=False).library
     variant = import_generated(checkpoints[0], progress=False, steps="constant").library
-    assert [c["steps"] for c in fake_library] == ["radius", "constant"]
+    assert fake_library == [{}, {"steps": "constant"}]  # the paper's steps: no keyword at all
     assert variant != paper and variant.checkpoint == paper.checkpoint
     assert "constant steps" in variant.label and "steps by radius" in paper.label
     assert variant.label.startswith(f"CVAE {paper.checkpoint[:8]}")
@@ -164,20 +170,19 @@ def test_the_constant_steps_variant_is_labelled_and_never_the_default(designed, 
     assert create_study(name="variant", counts=SMALL, library=variant).library == variant
 
 
-def test_import_generated_calls_build_library_without_steps_for_the_paper_default(designed, monkeypatch, checkpoints):
-    """With a generator that has no steps option, the default import works and --steps constant
-    is refused with a message naming it, storing nothing."""
+def test_a_generator_without_the_steps_option_imports_the_default_and_refuses_constant(designed, monkeypatch, checkpoints):
+    """With build_library as it was before issue 12's steps option, the default import works (it
+    passes no steps keyword) and --steps constant is refused with a message naming it, storing
+    nothing; an unknown steps value is refused before anything is built."""
     import generator.library
 
-    def build_library(checkpoint=None):  # the generator before issue 12's steps option
-        return []
-
-    monkeypatch.setattr(generator.library, "build_library", build_library)
+    monkeypatch.setattr(generator.library, "build_library", lambda checkpoint=None: tiny_library(checkpoint))
     with pytest.raises(StimulusError, match="steps 'constant'"):
         import_generated(checkpoints[0], progress=False, steps="constant")
     with pytest.raises(StimulusError, match="steps 'sideways': expected one of radius, constant"):
         import_generated(checkpoints[0], progress=False, steps="sideways")
     assert not LibraryVersion.objects.exists()
+    assert import_generated(checkpoints[0], progress=False).created == 216
 
 
 def test_a_second_import_of_the_same_version_changes_nothing(designed, fake_library, checkpoints):
