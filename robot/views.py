@@ -31,7 +31,8 @@ def virtual(request: HttpRequest) -> HttpResponse:
 
 
 def _library(request: HttpRequest) -> int | None:
-    """``?library=PK``: the library version whose generated animations to show (default: the newest)."""
+    """``?library=PK``: the library version whose generated animations to show (default: the one a
+    new study gets)."""
     value = request.GET.get("library", "")
     if not value:
         return None

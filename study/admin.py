@@ -2,10 +2,9 @@
 
 Read-only where an edit would corrupt data: stimuli and library versions (their frames and hashes
 are what participants saw), a study's seed, counts, protocol, consent and library version once a
-participant has started
-(plans are drawn from them), participants' progress and demographics, and every answer, trial,
-presentation and play (answers are final; the admin cannot add, change or delete them).
-The exclusion of a participant, with its reason, stays editable. A staff user who is not a
+participant has started (plans are drawn from them), participants' progress and demographics,
+and every answer, trial, presentation and play (answers are final; the admin cannot add, change
+or delete them). The exclusion of a participant, with its reason, stays editable. A staff user who is not a
 superuser sees only the studies they own, and their participants.
 """
 from __future__ import annotations

@@ -156,6 +156,20 @@ def test_a_new_study_gets_the_newest_version_and_an_old_study_keeps_its_own(desi
         assert libraries == {version.pk}
 
 
+def test_a_study_created_before_any_import_takes_the_default_at_its_first_start(designed, fake_library, checkpoints):
+    """A study made before any library was imported has none; its first Start fixes the version a
+    new study would get then, and a later import does not move it."""
+    study = create_study(counts=SMALL)
+    assert study.library is None
+    first = import_generated(checkpoints[0], progress=False).library
+    start_participant(create_participants(study, 1)[0])
+    import_generated(checkpoints[1], progress=False)
+    start_participant(create_participants(study, 1)[0])
+    assert Study.objects.get(pk=study.pk).library == first
+    assert set(Stimulus.objects.filter(presentations__participant__study=study, kind="generated")
+               .values_list("library", flat=True)) == {first.pk}
+
+
 def test_the_constant_steps_variant_is_labelled_and_never_the_default(designed, fake_library, checkpoints):
     """--steps constant asks build_library for it (the default asks with no steps argument); its
     version is labelled, is a separate version of the same checkpoint, and a new study still gets
