@@ -4,8 +4,10 @@ designed animations, or a CSV/JSON file in the generator's formats.
 The robot layer imports nothing from the study app. An app that keeps stimuli registers them with
 :func:`use_stimuli` (the study app does so in ``StudyConfig.ready``, with
 ``study.catalogue.StimulusCatalogue``); once its catalogue has stimuli it is the whole catalogue.
-Without one, or before stimuli are imported, the 36 designed animations are read from the
-dataset (``settings.REBL_DATA``).
+A catalogue may hold several library versions (generated ids repeat in every version): ``library``
+(a version's key, e.g. the study's ``LibraryVersion`` pk; None: the version a new study gets)
+picks one. Without a catalogue, or before stimuli are imported, the 36 designed animations are
+read from the dataset (``settings.REBL_DATA``).
 """
 from __future__ import annotations
 
@@ -27,12 +29,15 @@ class StimulusSource(Protocol):
     def available(self) -> bool:
         """True once it holds stimuli (then it is the whole catalogue)."""
 
-    def rows(self, filters: dict[str, str]) -> list[dict[str, Any]]:
-        """Rows with ``animation``, ``kind``, ``v_cond``, ``a_cond``, ``axis``, ``n_frames``,
-        ``duration``, equal to ``filters`` on those keys."""
+    def rows(self, filters: dict[str, str], library: int | None = None) -> list[dict[str, Any]]:
+        """Rows of ``library`` with ``animation``, ``kind``, ``v_cond``, ``a_cond``, ``axis``,
+        ``n_frames``, ``duration``, equal to ``filters`` on those keys."""
 
-    def get(self, ref: str) -> Animation | None:
-        """The stimulus ``ref``, or None."""
+    def get(self, ref: str, library: int | None = None) -> Animation | None:
+        """The stimulus ``ref`` of ``library``, or None."""
+
+    def libraries(self) -> list[tuple[int, str]]:
+        """(key, label) of every library version, newest first."""
 
 
 _source: StimulusSource | None = None
@@ -49,6 +54,11 @@ def _stimuli() -> StimulusSource | None:
     return _source if _source is not None and _source.available() else None
 
 
+def library_choices() -> list[tuple[int, str]]:
+    """(key, label) of every library version, newest first; empty without a catalogue."""
+    return _source.libraries() if _source is not None and _source.available() else []
+
+
 def _designed() -> list[Animation]:
     from django.conf import settings
     from generator.designed import designed_animations
@@ -56,33 +66,35 @@ def _designed() -> list[Animation]:
     return designed_animations(settings.REBL_DATA)
 
 
-def list_animations(**filters: str) -> list[dict[str, Any]]:
+def list_animations(library: int | None = None, **filters: str) -> list[dict[str, Any]]:
     """Catalogue rows (``animation``, ``kind``, ``v_cond``, ``a_cond``, ``axis``, ``n_frames``,
-    ``duration``), filtered by equality on any of :data:`FILTERS` (empty values ignored)."""
+    ``duration``) of ``library``'s catalogue, filtered by equality on any of :data:`FILTERS`
+    (empty values ignored)."""
     wanted = {k: v for k, v in filters.items() if k in FILTERS and v}
     stimuli = _stimuli()
     if stimuli is not None:
-        return stimuli.rows(wanted)
+        return stimuli.rows(wanted, library)
     rows = [{"animation": a.id, "kind": "designed", "v_cond": "", "a_cond": "", "axis": "",
              "n_frames": a.n_frames, "duration": a.duration} for a in _designed()]
     return [r for r in rows if all(r[k] == v for k, v in wanted.items())]
 
 
-def filter_choices() -> dict[str, list[str]]:
-    """The values each filter can take in the current catalogue."""
-    rows = list_animations()
+def filter_choices(library: int | None = None) -> dict[str, list[str]]:
+    """The values each filter can take in the catalogue of ``library``."""
+    rows = list_animations(library)
     return {k: sorted({r[k] for r in rows if r[k]}) for k in FILTERS}
 
 
-def find_animation(ref: str) -> Animation:
-    """The animation named ``ref``: a ``.json``/``.csv`` file, else a stimulus id (once stimuli
-    are imported), else a designed animation of the dataset. Raises :class:`CatalogueError` or ``AnimationError``."""
+def find_animation(ref: str, library: int | None = None) -> Animation:
+    """The animation named ``ref``: a ``.json``/``.csv`` file, else a stimulus id of ``library``'s
+    catalogue (once stimuli are imported), else a designed animation of the dataset. Raises
+    :class:`CatalogueError` or ``AnimationError``."""
     path = Path(ref)
     if path.suffix.lower() in {".json", ".csv"}:
         return load_animation(path)  # AnimationError names the file and what is wrong
     stimuli = _stimuli()
     if stimuli is not None:  # imported stimuli are the whole catalogue
-        animation = stimuli.get(ref)
+        animation = stimuli.get(ref, library)
         if animation is None:
             raise CatalogueError(f"no stimulus, designed animation or .json/.csv file named {ref!r}")
         return animation

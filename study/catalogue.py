@@ -10,7 +10,7 @@ from typing import Any
 from django.db import DatabaseError
 
 from generator.animation import Animation
-from study.models import Stimulus
+from study.models import LibraryVersion, Stimulus
 
 
 class StimulusCatalogue:
@@ -22,11 +22,18 @@ class StimulusCatalogue:
         except DatabaseError:  # the table does not exist yet (before migrate)
             return False
 
-    def rows(self, filters: dict[str, str]) -> list[dict[str, Any]]:
+    def _of(self, library: int | None):
+        """The designed stimuli and ``library``'s generated ones (default: a new study's version)."""
+        return Stimulus.of_library(library if library is not None else LibraryVersion.objects.for_new_study())
+
+    def rows(self, filters: dict[str, str], library: int | None = None) -> list[dict[str, Any]]:
         return [{"animation": s.animation, "kind": s.kind, "v_cond": s.v_cond, "a_cond": s.a_cond,
                  "axis": s.axis, "n_frames": s.n_frames, "duration": s.duration}
-                for s in Stimulus.objects.filter(**filters).defer("animation_json").order_by("kind", "animation")]
+                for s in self._of(library).filter(**filters).defer("animation_json").order_by("kind", "animation")]
 
-    def get(self, ref: str) -> Animation | None:
-        row = Stimulus.objects.filter(animation=ref).first()
+    def get(self, ref: str, library: int | None = None) -> Animation | None:
+        row = self._of(library).filter(animation=ref).first()
         return row.to_animation() if row is not None else None
+
+    def libraries(self) -> list[tuple[int, str]]:
+        return list(LibraryVersion.objects.values_list("pk", "label"))

@@ -5,7 +5,7 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import plan, protocol
-from study.models import Participant, Study
+from study.models import LibraryVersion, Participant, Study
 
 MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a denial of service
 
@@ -19,16 +19,18 @@ COUNT_FIELDS = {
 
 
 class StudyForm(forms.ModelForm):
-    """A study: its name, robot (virtual or a NAOqi address), seed, counts and consent text.
+    """A study: its name, robot (virtual or a NAOqi address), seed, counts, consent text and the
+    library version of its generated stimuli (kept for the study's life).
 
     The counts are one field each, defaulting to the paper's; together they are checked against
-    the stored stimulus library (``study.plan.count_errors``), so a study whose plans cannot be
+    the chosen stimulus library (``study.plan.count_errors``), so a study whose plans cannot be
     drawn is never created. Only the counts that differ from the paper's are stored."""
 
     class Meta:
         model = Study
-        fields = ["name", "robot_address", "seed", "consent_text"]
+        fields = ["name", "robot_address", "seed", "consent_text", "library"]
         widgets = {"consent_text": forms.Textarea(attrs={"rows": 6, "cols": 80})}
+        labels = {"library": "Stimulus library"}
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -38,15 +40,20 @@ class StudyForm(forms.ModelForm):
                 label=label, min_value=1, initial=getattr(paper, name),
                 help_text=f"{help_text}; the paper's: {getattr(paper, name)}.")
         # The counts first after the robot, as the protocol reads; the consent text last.
-        order = ["name", "robot_address", "seed", *COUNT_FIELDS, "consent_text"]
+        order = ["name", "robot_address", "seed", *COUNT_FIELDS, "library", "consent_text"]
         self.order_fields(order)
+        field = self.fields["library"]
+        default = LibraryVersion.objects.for_new_study()
+        field.empty_label = f"the default: {default.label}" if default else "the default (none imported yet)"
+        field.help_text = ("The generated animations' library version (checkpoint, sampling steps, import date). "
+                           "The study keeps it: a library imported later never changes its stimuli.")
 
     def clean(self) -> dict:
         data = super().clean()
         if any(name not in data for name in COUNT_FIELDS):
             return data  # a count is missing or invalid: its own error says so
         counts = {name: data[name] for name in COUNT_FIELDS}
-        pool = plan.Pool.from_database()
+        pool = plan.Pool.from_database(data.get("library"))  # None: the default version
         if not pool.designed and not any(pool.generated.values()):
             self.add_error(None, ValidationError(
                 "No stimuli are stored yet, so no study can run: import them first with "

@@ -53,16 +53,21 @@ def forget_robot(address: str) -> None:
         _robots.pop(address, None)
 
 
-def configured_robot(study: str | None = None) -> str:
-    """The study's robot address (``Study.robot_address``): the named study, else the most
-    recently created one; ``"virtual"`` when there is no study (``manage.py play``'s default)."""
+def configured_study(study: str | None = None) -> Study | None:
+    """The named study, else the most recently created one; None when there is none."""
     studies = Study.objects.order_by("-created_at")
     if study:
         row = studies.filter(name=study).first()
         if row is None:
             raise LookupError(f"no study named {study!r}")
-        return row.robot_address
-    row = studies.first()
+        return row
+    return studies.first()
+
+
+def configured_robot(study: str | None = None) -> str:
+    """The study's robot address (``Study.robot_address``): the named study, else the most
+    recently created one; ``"virtual"`` when there is no study (``manage.py play``'s default)."""
+    row = configured_study(study)
     return row.robot_address if row else "virtual"
 
 

@@ -4,9 +4,9 @@ from django.core.management.base import BaseCommand, CommandError
 
 from generator.animation import AnimationError
 from robot.base import RobotError
-from robot.catalogue import CatalogueError
+from robot.catalogue import CatalogueError, find_animation
 from robot.player import PlayInterrupted, play_animation
-from study.robot_play import configured_robot
+from study.robot_play import configured_study
 
 
 class Command(BaseCommand):
@@ -17,11 +17,16 @@ class Command(BaseCommand):
         parser.add_argument("animation", help="a stimulus id (e.g. Happy_4, gen_neutral_high_LD3_5) or a .json/.csv animation file")
         parser.add_argument("--robot", default=None,
                             help="'virtual' or tcp://HOST:PORT (NAOqi, a real Pepper listens on 9559); default: the study's robot")
-        parser.add_argument("--study", default=None, help="take the robot of this study (default: the most recent study)")
+        parser.add_argument("--study", default=None, help="take the robot and library version of this study (default: the most recent study)")
 
     def handle(self, *args, **options):
         try:
-            report = play_animation(options["animation"], options["robot"] or configured_robot(options["study"]))
+            # The study is looked up only when it is asked for or gives the robot (a bare
+            # --robot plays a file or a designed animation without touching the database).
+            study = configured_study(options["study"]) if options["study"] or not options["robot"] else None
+            # A generated id names an animation of the study's own library version.
+            animation = find_animation(options["animation"], study.library_id if study else None)
+            report = play_animation(animation, options["robot"] or (study.robot_address if study else "virtual"))
         except PlayInterrupted as exc:
             raise CommandError(str(exc), returncode=exc.exit_code) from None
         except (AnimationError, CatalogueError, LookupError, RobotError) as exc:
