@@ -111,6 +111,12 @@ LOGIN_REDIRECT_URL = "/experimenter/"
 # Where the REBL-Pepper dataset lives (see README: fetch_rebl). Default: the shared copy beside
 # the project, as in development and CI.
 REBL_DATA = Path(os.environ.get("REBL_DATA", BASE_DIR.parent / "shared" / "rebl-pepper-data"))
+# Robot addresses (tcp://HOST:PORT) the server may connect to: comma-separated CIDRs. The
+# default serves a lab LAN (the private IPv4 ranges); loopback and link-local are refused unless
+# listed, e.g. ROBOT_ALLOWED_NETWORKS=192.168.0.0/16,127.0.0.1/32 for fake_pepper on this machine
+# (study.robot_address).
+ROBOT_ALLOWED_NETWORKS = [n.strip() for n in os.environ.get(
+    "ROBOT_ALLOWED_NETWORKS", "10.0.0.0/8,172.16.0.0/12,192.168.0.0/16").split(",") if n.strip()]
 # Generated stimulus library and other runtime files.
 VAR_DIR = Path(os.environ.get("VAR_DIR", BASE_DIR / "var"))
 

@@ -12,6 +12,7 @@ urlpatterns = [
     path("experimenter/logout/", auth_views.LogoutView.as_view(next_page="login"), name="logout"),
     path("experimenter/", include("study.urls_experimenter")),
     path("p/<str:code>/visibility/", beacon.visibility, name="visibility_beacon"),
+    path("robot/", include("study.urls_robot")),  # the twin view: it needs the experimenter's studies
     path("robot/", include("robot.urls")),
     path("", include("study.urls")),
 ]

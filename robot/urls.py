@@ -1,4 +1,5 @@
-"""Routes of the robot layer's pages (the virtual Pepper, the viewer, the twin view)."""
+"""Routes of the robot layer's pages (the virtual Pepper, the viewer); the twin view, which needs
+studies, is routed by ``study.urls_robot``."""
 from django.urls import path
 
 from robot import views
@@ -8,6 +9,4 @@ urlpatterns = [
     path("virtual/", views.virtual, name="virtual"),
     path("viewer/", views.viewer, name="viewer"),
     path("animations/<str:animation_id>.json", views.animation_json, name="animation_json"),
-    path("twin/", views.twin, name="twin"),
-    path("twin/state.json", views.twin_state, name="twin_state"),
 ]

@@ -16,11 +16,17 @@ from django.db.models import Q
 from django.utils import timezone
 
 from study.models import Play, RobotLock, Stimulus, Trial
+from study.robot_address import RobotAddressRefused, resolve_robot_address
 
 logger = logging.getLogger("study.robot")
 LOCK_MARGIN_S = 30.0  # the robot's ramp to the first frame and back to StandInit, and the network
+# What the web pages say of any failure to reach a robot. One text for every cause (refused,
+# reset, timed out, no NAOqi there): differing texts would make the dashboard a port scanner
+# (issue 13). The cause goes to the server log.
+UNREACHABLE = "the robot did not answer (the server log has the cause)"
+REFUSED = "the robot address is outside the networks this server may connect to (ROBOT_ALLOWED_NETWORKS)"
 
-_robots: dict = {}
+_robots: dict = {}  # address -> (the checked address dialled, the robot)
 _robots_lock = threading.Lock()
 
 
@@ -28,16 +34,34 @@ class RobotBusy(Exception):
     """Another animation is playing on this robot."""
 
 
+class _Unreachable(Exception):
+    """robot_for failed; the message is the text the pages may show."""
+
+
 def robot_for(address: str):
-    """A connected, prepared robot for ``address``, one per process (reconnected after a failure)."""
+    """A connected, prepared robot for ``address``, one per process (reconnected after a failure).
+    The address is checked against ROBOT_ALLOWED_NETWORKS before every use (RobotAddressRefused)."""
     import robot  # the robot layer; imported here so pages without a lab robot never load it
 
+    target = resolve_robot_address(address)
     with _robots_lock:
-        if address not in _robots:
-            r = robot.connect(address)
+        if address not in _robots or _robots[address][0] != target:
+            r = robot.connect(target)
             r.prepare()
-            _robots[address] = r
-        return _robots[address]
+            _robots[address] = (target, r)
+        return _robots[address][1]
+
+
+def failure_reason(exc: BaseException | None = None, report=None) -> str:
+    """The reason a page may show for a failed play or status query: the report's own reason once
+    the robot had answered, else one text for every way of not reaching it."""
+    if isinstance(exc, RobotAddressRefused):
+        return REFUSED
+    if exc is not None:
+        return UNREACHABLE
+    if report is not None and getattr(report, "calls", 0) == 0:
+        return UNREACHABLE  # it failed before any call reached a robot: reconnecting failed
+    return str(getattr(report, "reason", "") or "")
 
 
 def forget_robot(address: str) -> None:
@@ -71,15 +95,22 @@ def play_on_robot(trial: Trial, stimulus: Stimulus, phase: str, index: int, addr
             transaction.set_rollback(True)
             raise RobotBusy(f"robot {address} is playing another animation")
     try:
-        report = robot_for(address).play(stimulus.to_animation())
+        try:
+            robot = robot_for(address)
+        except Exception as exc:  # not reached (or refused): one text, whatever the network said
+            raise _Unreachable(failure_reason(exc)) from exc
+        report = robot.play(stimulus.to_animation())
         play.started_at = _as_datetime(getattr(report, "started_at", None), play.started_at)
         play.ended_at = _as_datetime(getattr(report, "ended_at", None), timezone.now())
         play.completed = bool(report.completed)
-        play.reason = str(getattr(report, "reason", "") or "")
+        play.reason = "" if play.completed else failure_reason(report=report)
+        if not play.completed:
+            logger.warning("play of %s on %s failed: %s", stimulus.animation, address, report.reason)
     except Exception as exc:  # any failure of the robot or its connection ends this play, not the trial
         logger.exception("play of %s on %s failed", stimulus.animation, address)
         forget_robot(address)
-        play.ended_at, play.completed, play.reason = timezone.now(), False, f"{type(exc).__name__}: {exc}"
+        reason = str(exc) if isinstance(exc, _Unreachable) else f"{type(exc).__name__}: {exc}"
+        play.ended_at, play.completed, play.reason = timezone.now(), False, reason
     finally:
         RobotLock.objects.filter(robot=address, play=play).update(play=None, expires_at=None)
     play.save(update_fields=["started_at", "ended_at", "completed", "reason"])

@@ -52,6 +52,17 @@ def browser():
             os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = previous
 
 
+LOOPBACK_ROBOTS = "127.0.0.0/8"  # where the tests' simulated Peppers listen
+
+
+@pytest.fixture(autouse=True)
+def robots_on_loopback(settings):
+    """The study server connects only to robots in ROBOT_ALLOWED_NETWORKS (loopback is not in
+    its default); the tests' simulated Peppers listen on loopback, so the tests allow it.
+    tests/study/test_security.py takes it away again to check the refusal."""
+    settings.ROBOT_ALLOWED_NETWORKS = [*settings.ROBOT_ALLOWED_NETWORKS, LOOPBACK_ROBOTS]
+
+
 FAKE_PEPPER_SPEED = 20.0  # the fake Pepper's timeline runs 20x faster than real time in tests
 
 

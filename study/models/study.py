@@ -31,11 +31,18 @@ def new_seed() -> int:
 
 
 def validate_robot_address(value: str) -> None:
+    """'virtual', or tcp://HOST:PORT inside settings.ROBOT_ALLOWED_NETWORKS (study.robot_address)."""
+    from study.robot_address import RobotAddressRefused, resolve_robot_address
+
     if not ROBOT_ADDRESS_RE.match(value or ""):
         raise ValidationError(
             "%(value)r is not a robot address: expected 'virtual' or 'tcp://HOST:PORT'",
             code="robot_address", params={"value": value},
         )
+    try:
+        resolve_robot_address(value)
+    except RobotAddressRefused as exc:
+        raise ValidationError("%(reason)s", code="robot_address_refused", params={"reason": str(exc)}) from None
 
 
 def validate_counts(value: dict) -> None:

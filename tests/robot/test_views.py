@@ -1,4 +1,5 @@
-"""The robot pages: viewer (login, filters, animation JSON), twin state, the play command."""
+"""The robot pages: viewer (login, filters, animation JSON) and the play command (the twin view,
+which needs studies, is tested in tests/study/test_robot_twin.py)."""
 from __future__ import annotations
 
 import json
@@ -7,7 +8,7 @@ import pytest
 from django.core.management import CommandError, call_command
 from django.urls import reverse
 
-from robot.pepper import JOINT_NAMES, STAND_INIT
+from robot.pepper import JOINT_NAMES
 
 from .conftest import wave_animation
 
@@ -63,30 +64,6 @@ def test_animation_json_is_the_generator_format(client, experimenter, stimuli):
     assert client.get(reverse("robot:animation_json", args=["nope"])).status_code == 404
     client.logout()
     assert client.get(reverse("robot:animation_json", args=["Happy_4"])).status_code == 302
-
-
-def test_twin_state_of_the_virtual_robot(client, experimenter, tmp_path, settings):
-    """The twin state of the virtual robot is its posture (StandInit when idle)."""
-    settings.VAR_DIR = tmp_path
-    state = client.get(reverse("robot:twin_state"), {"robot": "virtual"}).json()
-    assert state["connected"] is True
-    assert state["posture"]["HeadPitch"] == pytest.approx(STAND_INIT["HeadPitch"])
-    assert client.get(reverse("robot:twin"), {"robot": "virtual"}).status_code == 200
-
-
-def test_twin_state_of_a_fake_lab_robot(client, experimenter, fake_pepper):
-    """A study's NAOqi robot is mirrored: the twin state carries the fake Pepper's posture and
-    LEDs; addresses no study uses are refused."""
-    from study.models import Study
-
-    Study.objects.create(name="lab", owner=experimenter, robot_address=fake_pepper.endpoint)
-    fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = 0.4
-    fake_pepper.leds[0] = 1.0
-    state = client.get(reverse("robot:twin_state"), {"robot": fake_pepper.endpoint}).json()
-    assert state["connected"] is True
-    assert state["posture"]["HeadYaw"] == pytest.approx(0.4)
-    assert state["leds"][0] == 1.0
-    assert client.get(reverse("robot:twin_state"), {"robot": "tcp://10.0.0.1:9559"}).status_code == 404
 
 
 def test_play_command_plays_a_file_on_the_fake_pepper(fake_pepper, tmp_path, capsys):

@@ -182,7 +182,7 @@ def test_twin_view_mirrors_the_fake_pepper(logged_in_page, live_server, fake_pep
     turns the virtual one's."""
     from study.models import Study
 
-    owner = django_user_model.objects.create_user("lab-owner")
+    owner = django_user_model.objects.get(username="viewer-exp")  # the twin shows one's own robots only
     Study.objects.create(name="lab", owner=owner, robot_address=fake_pepper.endpoint)
     fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = 0.5
     page = logged_in_page

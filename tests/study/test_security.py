@@ -229,3 +229,220 @@ def test_login_through_the_form_then_logout(two_experimenters, settings):
     assert client.get("/experimenter/alice-study/").status_code == 200
     client.post("/experimenter/logout/")
     assert client.get("/experimenter/alice-study/").status_code == 302
+
+
+# --- issue 13, item 1: a robot shared by two experimenters leaks nothing of one to the other --------
+
+def _robot_play(client: Client, participant: Participant) -> dict:
+    """Press Play on the lab robot at the participant's first Part B rating trial."""
+    from study.steps import trial_of
+
+    client.post(f"/p/{participant.code}/start/")
+    participant.refresh_from_db()
+    participant.step = next(i for i, s in enumerate(participant.steps) if s["kind"] == "rate" and s["part"] == "B")
+    participant.save()
+    trial = trial_of(participant, participant.current_step)
+    return client.post(f"/p/{participant.code}/play/", json.dumps({"event": "robot", "trial": trial.pk, "index": 0}),
+                       content_type="application/json").json()
+
+
+@pytest.fixture
+def shared_robot(db):
+    """Alice's study on a robot address whose play failed for her participant; then Bob creates a
+    study with the same address through the form."""
+    from study import robot_play
+
+    create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
+    address = "tcp://127.0.0.1:1"  # nothing listens: the play fails at once
+    alice_study = create_study("alice-lab", owner_name="alice", robot_address=address,
+                               counts={"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1})
+    participant = create_participants(alice_study, 1)[0]
+    assert _robot_play(Client(), participant)["completed"] is False
+    bob = login_client("bob")
+    response = bob.post("/experimenter/new/", {"name": "bob-lab", "robot_address": address, "seed": "1",
+                                               "counts": "{}", "consent_text": "x"})
+    assert response.status_code == 302, response.content.decode()[:2000]
+    yield address, participant, bob
+    for a in list(robot_play._robots):
+        robot_play.forget_robot(a)
+
+
+def test_shared_robot_dashboard_shows_no_other_experimenters_participant(shared_robot):
+    """Bob's dashboard for his study on Alice's robot address shows no failure of hers and nowhere
+    her participant's code; Alice's own dashboard still shows her participant's failure."""
+    address, participant, bob = shared_robot
+    response = bob.get("/experimenter/bob-lab/dashboard.json")
+    assert response.status_code == 200
+    assert response.json()["robot"]["last_failure"] is None
+    assert participant.code not in response.content.decode()
+    assert participant.code.encode() not in bob.get("/experimenter/bob-lab/").content
+    alice = login_client("alice").get("/experimenter/alice-lab/dashboard.json").json()
+    assert alice["robot"]["last_failure"]["participant"] == participant.code
+
+
+def test_shared_robot_busy_text_says_only_in_use_by_another_study(shared_robot):
+    """While Alice's participant's play holds the shared robot, Bob's dashboard and his refused test
+    play say only "in use by another study"; Alice's dashboard names her animation and participant."""
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    from study.models import Play, RobotLock
+
+    address, participant, bob = shared_robot
+    play = Play.objects.filter(participant=participant).first()
+    RobotLock.objects.filter(robot=address).update(play=play, expires_at=timezone.now() + timedelta(seconds=60))
+    busy = bob.get("/experimenter/bob-lab/dashboard.json").json()["robot"]["busy"]
+    assert busy == "in use by another study"
+    refused = bob.post("/experimenter/bob-lab/robot/test-play/", {"animation": ""})
+    assert refused.status_code == 409 and participant.code not in refused.content.decode()
+    assert "in use by another study" in refused.json()["reason"]
+    mine = login_client("alice").get("/experimenter/alice-lab/dashboard.json").json()["robot"]["busy"]
+    assert mine.endswith(participant.code)
+
+
+def test_shared_robot_test_play_waits_for_another_experimenters_session(shared_robot):
+    """Bob cannot test-play the shared robot while Alice's participant is in a session on it (heard
+    from within ACTIVE_SESSION_S): the robot would move between her trials. Once her participant has
+    gone quiet, his test play is allowed through to the robot (which here does not answer)."""
+    from datetime import timedelta
+
+    from django.utils import timezone
+
+    from study.lab_robot import ACTIVE_SESSION_S
+
+    address, participant, bob = shared_robot
+    Participant.objects.filter(pk=participant.pk).update(last_seen_at=timezone.now())
+    refused = bob.post("/experimenter/bob-lab/robot/test-play/", {"animation": ""})
+    assert refused.status_code == 409 and refused.json()["reason"] == "the robot is busy: in use by another study"
+    Participant.objects.filter(pk=participant.pk).update(
+        last_seen_at=timezone.now() - timedelta(seconds=ACTIVE_SESSION_S + 1))
+    tried = bob.post("/experimenter/bob-lab/robot/test-play/", {"animation": ""})
+    assert tried.status_code == 502 and not tried.json()["busy"]
+    # Bob's failed test play is on his dashboard only.
+    alice = login_client("alice").get("/experimenter/alice-lab/dashboard.json").json()["robot"]
+    assert alice["last_failure"]["participant"] == participant.code
+    assert bob.get("/experimenter/bob-lab/dashboard.json").json()["robot"]["last_failure"]["participant"] == "(test play)"
+
+
+# --- issue 13, item 2: robot addresses are confined to ROBOT_ALLOWED_NETWORKS ------------------------
+
+def _study_form(client: Client, name: str, address: str):
+    return client.post("/experimenter/new/", {"name": name, "robot_address": address, "seed": "1", "counts": "{}",
+                                              "consent_text": "x"})
+
+
+@pytest.mark.django_db
+def test_robot_addresses_outside_the_allowed_networks_are_refused(settings):
+    """Under the default ROBOT_ALLOWED_NETWORKS (private ranges) the new-study form refuses a
+    link-local metadata address, loopback by name and by number, and a public address, naming the
+    setting; a lab LAN address and "virtual" are accepted; loopback is accepted once listed."""
+    from study.robot_address import DEFAULT_ROBOT_ALLOWED_NETWORKS
+
+    settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
+    client = login_client("alice")
+    for i, address in enumerate(["tcp://169.254.169.254:80", "tcp://localhost:22", "tcp://127.0.0.1:9559",
+                                 "tcp://127.1:9559", "tcp://0.0.0.0:9559", "tcp://8.8.8.8:9559", "tcp://192.168.1.10:0"]):
+        response = _study_form(client, f"refused-{i}", address)
+        assert response.status_code == 200, address
+        assert "robot_address" in response.context["form"].errors, address
+        if not address.endswith(":0"):
+            assert "ROBOT_ALLOWED_NETWORKS" in response.content.decode(), address
+    assert not get_user_model().objects.get(username="alice").studies.exists()
+    for i, address in enumerate(["tcp://192.168.1.10:9559", "tcp://10.0.0.7:9559", "virtual"]):
+        assert _study_form(client, f"lan-{i}", address).status_code == 302, address
+    settings.ROBOT_ALLOWED_NETWORKS = [*DEFAULT_ROBOT_ALLOWED_NETWORKS, "127.0.0.1/32"]
+    assert _study_form(client, "loopback", "tcp://localhost:9559").status_code == 302
+
+
+class _Listener:
+    """A TCP port on loopback that counts the connections made to it (and closes each at once)."""
+
+    def __init__(self) -> None:
+        import socket
+        import threading
+
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(8)
+        self.sock.settimeout(0.2)
+        self.port = self.sock.getsockname()[1]
+        self.accepted = 0
+        self.running = True
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        import socket
+
+        while self.running:
+            try:
+                conn, _ = self.sock.accept()
+            except (socket.timeout, OSError):
+                continue
+            self.accepted += 1
+            conn.close()
+
+    def close(self) -> None:
+        self.running = False
+        self.thread.join(2)
+        self.sock.close()
+
+
+@pytest.fixture
+def listener():
+    server = _Listener()
+    yield server
+    server.close()
+
+
+@pytest.mark.django_db
+def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings, listener):
+    """A study whose address was stored before the setting refused it (loopback here): the dashboard
+    poll, the test play, a participant's play and the twin view open no connection to it and say
+    it is outside ROBOT_ALLOWED_NETWORKS."""
+    from study import robot_play
+    from study.robot_address import DEFAULT_ROBOT_ALLOWED_NETWORKS
+
+    settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
+    create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
+    address = f"tcp://127.0.0.1:{listener.port}"
+    study = create_study("old", owner_name="alice", robot_address=address,
+                         counts={"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1})
+    alice = login_client("alice")
+    robot = alice.get("/experimenter/old/dashboard.json").json()["robot"]
+    assert robot["ok"] is False and "ROBOT_ALLOWED_NETWORKS" in robot["detail"]
+    played = alice.post("/experimenter/old/robot/test-play/", {"animation": ""}).json()
+    assert not played["ok"] and "ROBOT_ALLOWED_NETWORKS" in played["reason"]
+    assert _robot_play(Client(), create_participants(study, 1)[0])["completed"] is False
+    twin = alice.get("/robot/twin/state.json", {"robot": address}).json()
+    assert twin["connected"] is False and "ROBOT_ALLOWED_NETWORKS" in twin["detail"]
+    assert listener.accepted == 0
+    assert address not in robot_play._robots
+
+
+@pytest.mark.django_db
+def test_robot_connection_failures_give_one_generic_message(listener):
+    """A port where nothing listens and a port that accepts and hangs up (no NAOqi there) look the
+    same on the dashboard, in the test play's answer and in the twin view: one generic text with no
+    network error in it, so the server cannot be used to scan ports."""
+    from study import robot_play, views_robot
+    from study.robot_play import UNREACHABLE
+
+    create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
+    closed = "tcp://127.0.0.1:1"
+    open_port = f"tcp://127.0.0.1:{listener.port}"
+    create_study("closed", owner_name="alice", robot_address=closed)
+    create_study("open", owner_name="alice", robot_address=open_port)
+    alice = login_client("alice")
+    seen = {}
+    for name, address in (("closed", closed), ("open", open_port)):
+        robot = alice.get(f"/experimenter/{name}/dashboard.json").json()["robot"]
+        played = alice.post(f"/experimenter/{name}/robot/test-play/", {"animation": ""}).json()
+        twin = alice.get("/robot/twin/state.json", {"robot": address}).json()
+        seen[name] = (robot["ok"], robot["detail"], played["reason"], twin["connected"], twin["detail"])
+    assert listener.accepted >= 1  # the open port was really dialled
+    assert seen["closed"] == seen["open"] == (False, UNREACHABLE, UNREACHABLE, False, UNREACHABLE)
+    for a in list(robot_play._robots):
+        robot_play.forget_robot(a)
+    views_robot._twins.clear()
