@@ -2,8 +2,6 @@
 here on the server whatever the page allowed."""
 from __future__ import annotations
 
-import math
-
 from django import forms
 from django.core.exceptions import ValidationError
 
@@ -72,16 +70,27 @@ class GodspeedForm(StepForm):
 
 
 class SliderField(forms.FloatField):
-    """A slider value in [0, 1] on the grid of SLIDER_STEPS steps."""
+    """A slider value in [0, 1] on the grid of SLIDER_STEPS steps, stored as the grid point
+    (k / SLIDER_STEPS): a value within 1e-6 of a step (a browser's float arithmetic) is snapped to
+    it, anything further off is refused."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__(min_value=0.0, max_value=1.0, widget=forms.HiddenInput, **kwargs)
 
     def validate(self, value) -> None:
-        super().validate(value)
-        if value is not None and (not math.isfinite(value) or abs(value * protocol.SLIDER_STEPS - round(value * protocol.SLIDER_STEPS)) > 1e-6):
+        super().validate(value)  # required, finite
+        # Out of range: the min/max validators refuse it, with their message. The grid is checked
+        # only within range: 1e308 * SLIDER_STEPS overflows to inf, and round(inf) raises (issue 13).
+        if value is None or not 0.0 <= value <= 1.0:
+            return
+        steps = value * protocol.SLIDER_STEPS
+        if abs(steps - round(steps)) > 1e-6:
             raise ValidationError("A slider value must be one of its %(n)d steps.", code="slider_step",
                                   params={"n": protocol.SLIDER_STEPS})
+
+    def clean(self, value):
+        value = super().clean(value)
+        return None if value is None else round(value * protocol.SLIDER_STEPS) / protocol.SLIDER_STEPS
 
 
 class RatingForm(StepForm):

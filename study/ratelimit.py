@@ -1,9 +1,11 @@
 """Participant codes cannot be enumerated: unknown codes are counted per client IP and refused.
 
 A participant link carries an unguessable code (``secrets``), but a guesser could still try many.
-``limit_code_guesses`` wraps every view that looks a participant up by its code: each lookup that
-finds no participant (the view raises ``Http404`` or answers 404) counts against the client's IP
-in Django's cache; once an IP has ``CODE_GUESS_LIMIT`` misses within ``CODE_GUESS_WINDOW`` seconds,
+``limit_code_guesses`` wraps every view that looks a participant up by its code: each lookup of a
+code that does not exist (the view raises ``Http404`` or answers 404, and no participant has the
+code) counts against the client's IP in Django's cache. A real participant's own 404s (an old
+tab asking for a previous trial's animation) do not count: a lab behind one NAT address must not
+be locked out by its own participants (issue 13); once an IP has ``CODE_GUESS_LIMIT`` misses within ``CODE_GUESS_WINDOW`` seconds,
 its further requests to these views get 429 until the window ends, whatever code they carry.
 Every miss and every refusal is logged (logger ``study.security``) with the IP and the code tried.
 
@@ -60,6 +62,16 @@ def record_miss(ip: str) -> int:
         return 1
 
 
+def _count_if_unknown(ip: str, code: str) -> None:
+    """After a 404: count and log it if no participant has ``code`` (one query, on 404s only)."""
+    from study.models import Participant
+
+    if Participant.objects.filter(code=code).exists():
+        return
+    count = record_miss(ip)
+    logger.warning("participant code guessing: unknown code %r from %s (%d in window)", code, ip, count)
+
+
 def limit_code_guesses(view: Callable[..., HttpResponse]) -> Callable[..., HttpResponse]:
     """Decorate a view whose URL carries a participant ``code``: count its 404s per IP, refuse
     with 429 (and a ``Retry-After``) once the IP is over the limit."""
@@ -80,12 +92,10 @@ def limit_code_guesses(view: Callable[..., HttpResponse]) -> Callable[..., HttpR
         try:
             response = view(request, *args, **kwargs)
         except Http404:
-            count = record_miss(ip)
-            logger.warning("participant code guessing: unknown code %r from %s (%d in window)", code, ip, count)
+            _count_if_unknown(ip, code)
             raise
         if response.status_code == 404:
-            count = record_miss(ip)
-            logger.warning("participant code guessing: unknown code %r from %s (%d in window)", code, ip, count)
+            _count_if_unknown(ip, code)
         return response
 
     return wrapped

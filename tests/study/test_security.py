@@ -446,3 +446,69 @@ def test_robot_connection_failures_give_one_generic_message(listener):
     for a in list(robot_play._robots):
         robot_play.forget_robot(a)
     views_robot._twins.clear()
+
+
+# --- issue 13, item 3: a real participant's own 404s do not count as code guesses ---------------------
+
+@pytest.mark.django_db
+def test_a_real_participants_own_404s_do_not_count_as_guesses(settings, stimuli):
+    """Far more than CODE_GUESS_LIMIT requests for a previous trial's animation (404: not the
+    current trial) from one address leave that participant's page, and another's behind the same
+    NAT address, answering 200; unknown codes from it are still counted and refused."""
+    from study.plan import start_participant
+
+    settings.CODE_GUESS_LIMIT = 5
+    study = create_study("nat", owner_name="alice", counts={"godspeed_animations": 2, "practice_trials": 1,
+                                                              "trials_per_cell": 1})
+    real, neighbour = (start_participant(p) for p in create_participants(study, 2))
+    old_trial = real.trials.order_by("id").last().pk  # not the current trial: 404
+    lab = Client(REMOTE_ADDR="192.0.2.50")
+    for _ in range(3 * 5):
+        assert lab.get(f"/p/{real.code}/trial/{old_trial}/animation/0.json").status_code == 404
+    assert lab.get(f"/p/{real.code}/").status_code == 200
+    assert lab.get(f"/p/{neighbour.code}/").status_code == 200
+    for i in range(5):
+        assert lab.get(f"/p/guess{i:04d}/").status_code == 404
+    assert lab.get(f"/p/{real.code}/").status_code == 429
+
+
+# --- issue 13, item 6: huge or off-grid slider values ------------------------------------------------
+
+@pytest.mark.django_db
+@pytest.mark.parametrize("field, value, message", [
+    ("valence", "1e308", b"less than or equal to 1"),
+    ("valence", "-1e308", b"greater than or equal to 0"),
+    ("arousal", "1e307", b"less than or equal to 1"),
+    ("valence_first", "1e308", b"less than or equal to 1"),
+    ("dominance", "1e309", b"Enter a number"),  # inf
+])
+def test_huge_slider_values_are_a_clear_400(participant, field, value, message):
+    """A slider value of +-1e308 (whose grid check overflowed to a 500) is refused with 400 and
+    the range it must lie in; nothing is stored."""
+    from study.models import Trial
+    from tests.study.helpers import answers_for, run_to, url
+
+    client = Client()
+    run_to(client, participant, "rate")
+    participant.refresh_from_db()
+    response = client.post(url(participant), {**answers_for(participant), field: value})
+    assert response.status_code == 400 and message in response.content
+    assert not Trial.objects.filter(participant=participant, rated_at__isnull=False).exists()
+
+
+@pytest.mark.django_db
+def test_an_almost_on_grid_slider_value_is_stored_on_the_grid(participant):
+    """0.1000000001 (float noise around a step) is stored as the step itself, 0.1, as are the
+    first-touch values; a value between steps is still refused."""
+    from study.models import Trial
+    from tests.study.helpers import answers_for, run_to, url
+
+    client = Client()
+    run_to(client, participant, "rate")
+    participant.refresh_from_db()
+    assert client.post(url(participant), {**answers_for(participant), "valence": "0.105"}).status_code == 400
+    response = client.post(url(participant), {**answers_for(participant), "valence": "0.1000000001",
+                                              "arousal_first": "0.69999999999"})
+    assert response.status_code == 302
+    trial = Trial.objects.filter(participant=participant, rated_at__isnull=False).get()
+    assert trial.valence == 0.1 and trial.arousal_first == 0.7
