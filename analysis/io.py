@@ -115,6 +115,9 @@ KEYS = {  # what identifies a row: a second row with the same key is a duplicate
     "presentations.csv": ("participant", "part", "set", "position"),
 }
 _INT_RE = re.compile(r"^[+-]?\d+$")
+# Text cells that a spreadsheet would run as a formula are written with a leading "'" (OWASP's
+# CSV-injection advice; study.export does the same), as is text that starts with "'".
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r", "'")
 
 
 class _Problems:
@@ -149,6 +152,9 @@ def _convert(fname: str, df: pd.DataFrame, column: str, col: Col, problems: _Pro
         problems.rows(fname, df, empty, column, "a value (the cell is empty)")
     present = ~empty
     if col.kind in ("str",):
+        # The study's export puts a "'" before a text cell that a spreadsheet would run as a formula
+        # (and before one starting with "'"): one leading "'" is dropped, giving the text as entered.
+        raw = raw.where(~raw.str.startswith("'"), raw.str[1:])
         return raw.where(present, None) if col.optional else raw
     if col.kind == "level":
         bad = present & ~raw.isin(col.levels).to_numpy()
@@ -371,6 +377,8 @@ def _format_cell(value: object) -> str:
         return value.tz_convert("UTC").strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"
     if isinstance(value, (float, np.floating)):
         return repr(float(value))
+    if isinstance(value, str) and value.startswith(FORMULA_START):
+        return "'" + value  # as the study's export writes it: safe in a spreadsheet, undone by _convert
     return str(value)
 
 

@@ -38,8 +38,22 @@ HEADERS: dict[str, list[str]] = {
 }
 
 
+# A text cell starting with one of these is read as a formula by spreadsheets (CSV injection,
+# OWASP): such cells get a leading "'". A cell that starts with "'" gets one more, so the rule can be
+# undone exactly: analysis.io drops one leading "'" of every text column it reads.
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r", "'")
+
+
+def neutralise(text: str) -> str:
+    """``text`` safe to open in a spreadsheet: a leading "'" before = + - @ tab CR (and ')."""
+    return "'" + text if text.startswith(FORMULA_START) else text
+
+
 def cell(value) -> str:
-    """A value as the format writes it: ISO 8601 UTC, true/false, empty for None."""
+    """A value as the format writes it: ISO 8601 UTC, true/false, empty for None; text neutralised
+    against formula injection (free text from participants and experimenters lands here)."""
+    if isinstance(value, str):
+        return neutralise(value)
     if value is None:
         return ""
     if isinstance(value, bool):

@@ -512,3 +512,56 @@ def test_an_almost_on_grid_slider_value_is_stored_on_the_grid(participant):
     assert response.status_code == 302
     trial = Trial.objects.filter(participant=participant, rated_at__isnull=False).get()
     assert trial.valence == 0.1 and trial.arousal_first == 0.7
+
+
+# --- issue 13, item 5: CSV formula injection ------------------------------------------------------------
+
+FORMULA = '=HYPERLINK("http://evil.example","x")'
+
+
+@pytest.mark.django_db
+def test_free_text_is_neutralised_in_the_export_and_read_back_unchanged(tmp_path):
+    """A participant's play-end reason that is a spreadsheet formula, and exclusion reasons starting
+    with + - @ tab and "'", land in the export's CSVs with a leading "'" (OWASP), so no spreadsheet
+    runs them; the analysis reads the exclusion reasons back exactly as entered."""
+    import csv
+    import io
+    import zipfile
+
+    from analysis.io import load_study_dir
+    from study.models import Play
+
+    create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
+    study = create_study("csv", owner_name="alice")
+    reasons = ["+1+2", "-2", "@SUM(A1)", "\tx", "'quoted'", "plain - text"]
+    people = [answered_participant(study) for _ in reasons]
+    answered_participant(study)  # one left to analyse
+    for p, reason in zip(people, reasons):
+        Participant.objects.filter(pk=p.pk).update(excluded=True, exclusion_reason=reason)
+    p = people[0]
+    Participant.objects.filter(pk=p.pk).update(status="started", step=next(
+        i for i, s in enumerate(Participant.objects.get(pk=p.pk).steps) if s["kind"] == "rate"))
+    start = Client().post(f"/p/{p.code}/play/", json.dumps({"event": "start", "trial": _current_trial(p), "index": 0}),
+                          content_type="application/json")
+    play_id = start.json()["play"]
+    end = Client().post(f"/p/{p.code}/play/", json.dumps({"event": "end", "play": play_id, "completed": False,
+                                                           "reason": FORMULA}), content_type="application/json")
+    assert end.status_code == 200 and Play.objects.get(pk=play_id).reason == FORMULA
+    archive = zipfile.ZipFile(io.BytesIO(login_client("alice").get("/experimenter/csv/export.zip").content))
+    plays = list(csv.DictReader(io.StringIO(archive.read("plays.csv").decode())))
+    assert [r["reason"] for r in plays if r["reason"].endswith('"x")')] == ["'" + FORMULA]
+    exported = {r["participant"]: r["exclusion_reason"]
+                for r in csv.DictReader(io.StringIO(archive.read("participants.csv").decode()))}
+    assert [exported[q.code] for q in people] == ["'+1+2", "'-2", "'@SUM(A1)", "'\tx", "''quoted'", "plain - text"]
+    for name in ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv"):
+        (tmp_path / name).write_bytes(archive.read(name))
+    notes = load_study_dir(tmp_path).notes  # the analysis states each exclusion with its reason
+    for q, reason in zip(people, reasons):
+        assert f"excluded {q.code}: marked excluded by the experimenter: {reason}" in notes
+
+
+def _current_trial(participant: Participant) -> int:
+    from study.steps import trial_of
+
+    participant = Participant.objects.get(pk=participant.pk)
+    return trial_of(participant, participant.current_step).pk
