@@ -8,6 +8,7 @@ REBL-Pepper dataset. Production hardening is in ``config.settings_production``.
 from __future__ import annotations
 
 import os
+from datetime import timedelta
 from pathlib import Path
 
 import dj_database_url
@@ -34,6 +35,7 @@ INSTALLED_APPS = [
     "django.contrib.sessions",
     "django.contrib.messages",
     "django.contrib.staticfiles",
+    "axes",
     "generator",
     "robot",
     "analysis",
@@ -49,6 +51,8 @@ MIDDLEWARE = [
     "django.contrib.auth.middleware.AuthenticationMiddleware",
     "django.contrib.messages.middleware.MessageMiddleware",
     "django.middleware.clickjacking.XFrameOptionsMiddleware",
+    # Last, as django-axes asks: it turns a locked-out login into the lockout page.
+    "axes.middleware.AxesMiddleware",
 ]
 
 ROOT_URLCONF = "config.urls"
@@ -105,6 +109,19 @@ STORAGES = {
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
 }
 
+# Login throttling (django-axes, study.login_throttle): failures counted per account and per
+# client address; LOGIN_FAILURE_LIMIT of either locks that account or address out of
+# /experimenter/login/ and /admin/login/ for LOGIN_LOCKOUT_MINUTES (429, even with the right password).
+AUTHENTICATION_BACKENDS = ["study.login_throttle.LoginThrottleBackend", "django.contrib.auth.backends.ModelBackend"]
+AXES_FAILURE_LIMIT = int(os.environ.get("LOGIN_FAILURE_LIMIT", "10"))
+AXES_COOLOFF_TIME = timedelta(minutes=float(os.environ.get("LOGIN_LOCKOUT_MINUTES", "15")))
+AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]  # either one alone locks out
+AXES_RESET_ON_SUCCESS = True
+AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
+AXES_ENABLE_RETRY_AFTER_HEADER = True
+AXES_CLIENT_IP_CALLABLE = "study.ratelimit.client_ip"  # the proxy's header only when configured
+AXES_VERBOSE = False  # study.login_throttle logs each lockout
+
 LOGIN_URL = "login"
 LOGIN_REDIRECT_URL = "/experimenter/"
 
@@ -127,6 +144,7 @@ LOGGING = {
     "loggers": {
         "study": {"handlers": ["console"], "level": os.environ.get("STUDY_LOG_LEVEL", "INFO")},
         "robot": {"handlers": ["console"], "level": "INFO"},
+        "axes": {"handlers": ["console"], "level": "WARNING"},
         # A server error's traceback goes to stderr (gunicorn's error log) also when DEBUG is off,
         # where Django's default would only mail it to ADMINS.
         "django.request": {"handlers": ["console"], "level": "ERROR"},

@@ -565,3 +565,71 @@ def _current_trial(participant: Participant) -> int:
 
     participant = Participant.objects.get(pk=participant.pk)
     return trial_of(participant, participant.current_step).pk
+
+
+# --- issue 13, item 4: login throttling -----------------------------------------------------------------
+
+@pytest.fixture
+def fast_hasher(settings):
+    settings.PASSWORD_HASHERS = ["django.contrib.auth.hashers.MD5PasswordHasher"]  # fast; same flow
+
+
+def _account(name: str, password: str, **flags):
+    user = get_user_model().objects.create_user(name, password=password, **flags)
+    return user
+
+
+def _login(client: Client, url: str, username: str, password: str):
+    return client.post(url, {"username": username, "password": password})
+
+
+@pytest.mark.django_db
+@pytest.mark.parametrize("url", ["/experimenter/login/", "/admin/login/"])
+def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url, fast_hasher, settings, caplog):
+    """After LOGIN_FAILURE_LIMIT wrong passwords for one account, that login page answers 429 with
+    the lockout message, also for the right password and from another address (per account), and
+    a line naming the account and address is logged; the limit is not reached one failure earlier."""
+    _account("experimenter", "the right password 42", is_staff=True)
+    limit = settings.AXES_FAILURE_LIMIT
+    attacker = Client(REMOTE_ADDR="203.0.113.9")
+    with caplog.at_level(logging.WARNING, logger="study.security"):
+        for _ in range(limit - 1):
+            assert _login(attacker, url, "experimenter", "wrong").status_code == 200
+        locked = _login(attacker, url, "experimenter", "wrong")
+    assert locked.status_code == 429 and b"Too many failed logins" in locked.content
+    assert any("login locked out" in r.getMessage() and "'experimenter'" in r.getMessage() and "203.0.113.9" in r.getMessage()
+               for r in caplog.records)
+    assert _login(attacker, url, "experimenter", "the right password 42").status_code == 429
+    elsewhere = _login(Client(REMOTE_ADDR="198.51.100.20"), url, "experimenter", "the right password 42")
+    assert elsewhere.status_code == 429 and "_auth_user_id" not in elsewhere.client.session
+
+
+@pytest.mark.django_db
+def test_wrong_passwords_from_one_address_lock_that_address_out(fast_hasher, settings):
+    """Failures spread over many account names from one address lock out that address (per IP),
+    even for a real account's right password; another address logs in to that account. A forged
+    X-Forwarded-For does not get round it, since no trusted proxy is configured."""
+    _account("alice", "alice's password 42")
+    attacker = Client(REMOTE_ADDR="203.0.113.10")
+    for i in range(settings.AXES_FAILURE_LIMIT):
+        _login(attacker, "/experimenter/login/", f"user{i}", "wrong")
+    forged = Client(REMOTE_ADDR="203.0.113.10", HTTP_X_FORWARDED_FOR=f"192.0.2.{secrets.randbelow(250)}")
+    assert _login(forged, "/experimenter/login/", "alice", "alice's password 42").status_code == 429
+    ok = _login(Client(REMOTE_ADDR="198.51.100.21"), "/experimenter/login/", "alice", "alice's password 42")
+    assert ok.status_code == 302 and ok["Location"] == "/experimenter/"
+
+
+@pytest.mark.django_db
+def test_a_successful_login_clears_the_failures(fast_hasher, settings):
+    """An experimenter who mistypes a few times and then logs in starts again from zero: as many
+    failures again as were left before the limit do not lock the account."""
+    _account("bob", "bob's password 4242")
+    limit = settings.AXES_FAILURE_LIMIT
+    client = Client(REMOTE_ADDR="192.0.2.77")
+    for _ in range(limit - 1):
+        _login(client, "/experimenter/login/", "bob", "typo")
+    assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
+    client.post("/experimenter/logout/")
+    for _ in range(limit - 1):
+        assert _login(client, "/experimenter/login/", "bob", "typo").status_code == 200
+    assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
