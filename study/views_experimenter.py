@@ -11,6 +11,7 @@ from django.contrib.auth.decorators import login_required
 from django.db import transaction
 from django.http import HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
+from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from study import dashboard, export_zip, lab_robot, plan, quality
@@ -43,6 +44,7 @@ def study_create(request: HttpRequest) -> HttpResponse:
     return render(request, "study/experimenter/study_form.html", {"form": form})
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def study_detail(request: HttpRequest, name: str) -> HttpResponse:
@@ -55,6 +57,7 @@ def study_detail(request: HttpRequest, name: str) -> HttpResponse:
     })
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def dashboard_json(request: HttpRequest, name: str) -> JsonResponse:
@@ -79,6 +82,7 @@ def participants_create(request: HttpRequest, name: str) -> HttpResponse:
     return redirect("experimenter:participant_links", name=study.name)
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def participant_links(request: HttpRequest, name: str) -> HttpResponse:
@@ -118,6 +122,7 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
     })
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def export(request: HttpRequest, name: str) -> HttpResponse:

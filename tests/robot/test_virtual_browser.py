@@ -166,11 +166,11 @@ def test_viewer_plays_two_animations_side_by_side(logged_in_page, live_server, a
     page.wait_for_selector("body[data-ready='1']", timeout=30000)
     page.click("button[data-load='A'][data-animation='gen_negative_low_LD1_0']")
     page.click("button[data-load='B'][data-animation='gen_positive_high_LD2_3']")
-    page.wait_for_function("document.querySelectorAll('.stage .state')[1].textContent === 'loaded'"
+    page.wait_for_function("() => document.querySelectorAll('.stage .state')[1].textContent === 'loaded'"
                            " && document.querySelectorAll('.stage .state')[0].textContent === 'loaded'", timeout=10000)
     page.evaluate("Promise.all([stages.A.pepper.ready, stages.B.pepper.ready])")
     page.click("#play-both")
-    page.wait_for_function("[...document.querySelectorAll('.stage .state')].every(s => s.textContent.startsWith('ended'))",
+    page.wait_for_function("() => [...document.querySelectorAll('.stage .state')].every(s => s.textContent.startsWith('ended'))",
                            timeout=15000)
     page.screenshot(path=str(artifacts_dir / "robot_viewer_side_by_side.png"))
     assert page.locator(".stage .name").all_text_contents() == ["gen_negative_low_LD1_0", "gen_positive_high_LD2_3"]
@@ -187,6 +187,6 @@ def test_twin_view_mirrors_the_fake_pepper(logged_in_page, live_server, fake_pep
     fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = 0.5
     page = logged_in_page
     page.goto(f"{live_server.url}/robot/twin/?robot={fake_pepper.endpoint}")
-    page.wait_for_function("window.pepper && Math.abs(window.pepper.angles.HeadYaw - 0.5) < 1e-6", timeout=15000)
+    page.wait_for_function("() => window.pepper && Math.abs(window.pepper.angles.HeadYaw - 0.5) < 1e-6", timeout=15000)
     fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = -0.3
-    page.wait_for_function("Math.abs(window.pepper.angles.HeadYaw + 0.3) < 1e-6", timeout=10000)
+    page.wait_for_function("() => Math.abs(window.pepper.angles.HeadYaw + 0.3) < 1e-6", timeout=10000)

@@ -633,3 +633,40 @@ def test_a_successful_login_clears_the_failures(fast_hasher, settings):
     for _ in range(limit - 1):
         assert _login(client, "/experimenter/login/", "bob", "typo").status_code == 200
     assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
+
+
+# --- issue 13, item 9: headers -----------------------------------------------------------------------------
+
+def test_pages_with_every_code_are_not_stored_by_any_cache(two_experimenters):
+    """The export zip, the links page and CSV (every code and completion code), the dashboard and
+    its JSON answer with Cache-Control no-store."""
+    study, participant = two_experimenters
+    alice = login_client("alice")
+    base = f"/experimenter/{study.name}/"
+    for url in [base + "export.zip", base + "links/", base + "links/?format=csv", base + "dashboard.json", base]:
+        response = alice.get(url)
+        assert response.status_code == 200 and "no-store" in response["Cache-Control"], url
+
+
+def test_every_page_carries_a_content_security_policy_with_a_fresh_nonce(two_experimenters):
+    """Participant, experimenter, robot and admin pages carry the policy (scripts from the server
+    or with this response's nonce, no plugins, no framing); the page's inline scripts carry that
+    nonce, and two responses never share one."""
+    import re
+
+    study, participant = two_experimenters
+    alice = login_client("alice")
+    nonces = []
+    for client, url in [(Client(), f"/p/{participant.code}/"), (alice, f"/experimenter/{study.name}/"),
+                        (alice, "/robot/virtual/"), (alice, "/robot/viewer/"), (Client(), "/admin/login/"),
+                        (alice, f"/experimenter/{study.name}/")]:
+        response = client.get(url)
+        policy = response["Content-Security-Policy"]
+        nonce = re.search(r"'nonce-([^']+)'", policy).group(1)
+        assert "default-src 'self'" in policy and "object-src 'none'" in policy and "frame-ancestors 'none'" in policy
+        assert "'unsafe-inline'" not in policy.split("script-src")[1].split(";")[0], url
+        html = response.content.decode()
+        inline = re.findall(r"<script(?![^>]*\bsrc=)(?![^>]*application/json)[^>]*>", html)
+        assert all(f'nonce="{nonce}"' in tag for tag in inline), (url, inline)
+        nonces.append(nonce)
+    assert len(set(nonces)) == len(nonces)
