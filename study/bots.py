@@ -119,11 +119,28 @@ def _grid(x: float) -> float:
 
 
 class _Bot:
-    def __init__(self, base_url: str, code: str, answers: Answers, speed: float | None, timeout: float) -> None:
+    """One participant. ``behind_proxy``: talk to a production server over plain HTTP as its
+    TLS-terminating proxy does (``X-Forwarded-Proto: https``; the page's origin and the Referer
+    are https; the Secure cookies are sent on this loopback hop, as a browser sends them over
+    HTTPS); ``host``: the Host header the proxy passes on (one of the server's ALLOWED_HOSTS)."""
+
+    def __init__(self, base_url: str, code: str, answers: Answers, speed: float | None, timeout: float,
+                 behind_proxy: bool = False, host: str | None = None) -> None:
         self.base = base_url.rstrip("/")
         self.url = f"{self.base}/p/{code}/"
         self.answers, self.speed, self.timeout = answers, speed, timeout
         self.session = requests.Session()
+        self.referer = self.url  # the page a browser's request comes from
+        if behind_proxy or host:
+            netloc = host or self.base.split("://", 1)[1]
+            scheme = "https" if behind_proxy else self.base.split("://", 1)[0]
+            self.referer = f"{scheme}://{netloc}/p/{code}/"
+            self.session.headers.update({"Origin": f"{scheme}://{netloc}"})
+            if host:
+                self.session.headers["Host"] = host
+        if behind_proxy:
+            self.session.headers["X-Forwarded-Proto"] = "https"
+        self.behind_proxy = behind_proxy
         self.result = BotResult(code)
 
     def wait(self, seconds: float) -> None:
@@ -134,6 +151,11 @@ class _Bot:
         t0 = time.perf_counter()
         response = self.session.request(method, url, timeout=self.timeout, allow_redirects=False, **kwargs)
         self.result.latencies.append((label, time.perf_counter() - t0))
+        if self.behind_proxy:
+            # The proxy's hop is plain HTTP, where requests withholds Secure cookies: the bot, being
+            # the browser and the proxy at once, keeps them as cookies to send on this hop.
+            for cookie in self.session.cookies:
+                cookie.secure = False
         return response
 
     def expect(self, condition: bool, message: str) -> None:
@@ -142,6 +164,10 @@ class _Bot:
 
     def page(self) -> _Page:
         response = self.request("page", "GET", self.url)
+        if response.is_redirect and response.headers.get("Location", "").startswith("https://"):
+            raise BotError(f"GET {self.url} answered {response.status_code}, a redirect to "
+                           f"{response.headers['Location']}: a production server behind a TLS proxy; "
+                           "run the bots as that proxy (run_bots --behind-proxy)")
         self.expect(response.status_code == 200, f"GET {self.url} answered {response.status_code}")
         page = _Page(response.text)
         kind = page.main.get("data-kind")
@@ -156,7 +182,7 @@ class _Bot:
         return response.json()
 
     def post_json(self, label: str, url: str, body: dict, csrf: str) -> dict:
-        response = self.request(label, "POST", url, json=body, headers={"X-CSRFToken": csrf, "Referer": self.url})
+        response = self.request(label, "POST", url, json=body, headers={"X-CSRFToken": csrf, "Referer": self.referer})
         self.expect(response.status_code == 200, f"{label} {body} answered {response.status_code}: {response.text[:200]}")
         return response.json()
 
@@ -213,7 +239,7 @@ class _Bot:
         self.expect(page.main.get("data-kind") == "welcome", "a new link must open on the welcome page")
         csrf = page.value("csrfmiddlewaretoken")
         response = self.request("start", "POST", self.url + "start/", data={"csrfmiddlewaretoken": csrf},
-                                headers={"Referer": self.url})
+                                headers={"Referer": self.referer})
         self.expect(response.status_code == 302, f"Start answered {response.status_code}")
         previous = -1
         while True:
@@ -233,16 +259,19 @@ class _Bot:
                 self.play(page, csrf)
             self.wait(HUMAN_SECONDS.get(kind, 5))
             data = {"csrfmiddlewaretoken": csrf, "step": step, "trial": trial or "", **self.fields(kind, page, trial)}
-            response = self.request(f"submit {kind}", "POST", self.url, data=data, headers={"Referer": self.url})
+            response = self.request(f"submit {kind}", "POST", self.url, data=data, headers={"Referer": self.referer})
             self.expect(response.status_code == 302, f"{kind} submit answered {response.status_code}: "
                         + " ".join(re.findall(r'<div class="error-box"[^>]*>(.*?)</div>', response.text, re.S))[:300])
 
 
 def run_bot(base_url: str, code: str, seed: int = 0, speed: float | None = None,
-            answers: Answers | None = None, timeout: float = 60.0) -> BotResult:
+            answers: Answers | None = None, timeout: float = 60.0, behind_proxy: bool = False,
+            host: str | None = None) -> BotResult:
     """Take participant ``code`` through the study at ``base_url``; raises BotError on a page that
-    is wrong, with the participant and what was wrong."""
-    bot = _Bot(base_url, code, answers or Answers(random.Random(f"{seed}/{code}")), speed, timeout)
+    is wrong, with the participant and what was wrong. ``behind_proxy`` and ``host``: see ``_Bot``
+    (a production server reached on loopback, behind where its TLS proxy would be)."""
+    bot = _Bot(base_url, code, answers or Answers(random.Random(f"{seed}/{code}")), speed, timeout,
+               behind_proxy=behind_proxy, host=host)
     return bot.run()
 
 
@@ -284,9 +313,10 @@ def conditions_from_database(trial_id: int) -> tuple[str, str]:
 
 
 def run_study_bots(study, n: int, seed: int = 0, base_url: str | None = None, speed: float | None = None,
-                   progress: bool = True) -> list[BotResult]:
+                   progress: bool = True, behind_proxy: bool = False, host: str | None = None) -> list[BotResult]:
     """Create ``n`` participant links in ``study`` and play each through ``base_url`` (default: this
-    project served in a background thread), one after the other."""
+    project served in a background thread), one after the other; ``behind_proxy``/``host`` as
+    :func:`run_bot` (a smoke test of a deployment: ``bin/serve`` on loopback)."""
     from tqdm import tqdm
 
     from study.plan import create_participants
@@ -299,7 +329,8 @@ def run_study_bots(study, n: int, seed: int = 0, base_url: str | None = None, sp
         results = []
         for p in tqdm(participants, desc="bot participants", unit="participant", disable=not progress):
             rng = random.Random(f"{seed}/{p.code}")
-            results.append(run_bot(base_url, p.code, speed=speed, answers=ConditionedAnswers(rng, conditions_from_database)))
+            results.append(run_bot(base_url, p.code, speed=speed, answers=ConditionedAnswers(rng, conditions_from_database),
+                                   behind_proxy=behind_proxy, host=host))
         return results
     finally:
         if stop:

@@ -1,6 +1,7 @@
-"""python manage.py run_bots --study S --participants N [--seed K] [--base-url URL]"""
+"""python manage.py run_bots --study S --participants N [--seed K] [--base-url URL [--behind-proxy] [--host H]]"""
 import statistics
 
+import requests
 from django.core.management.base import BaseCommand, CommandError
 
 from study.bots import BotError, run_study_bots
@@ -19,6 +20,13 @@ class Command(BaseCommand):
                             help="Server to use, e.g. http://127.0.0.1:8000 (default: serve this project in-process).")
         parser.add_argument("--speed", type=float, default=None,
                             help="Pace as a multiple of human speed, e.g. 10 (default: no waiting).")
+        parser.add_argument("--behind-proxy", action="store_true",
+                            help="Talk to --base-url as its TLS-terminating proxy does (X-Forwarded-Proto: https, "
+                                 "Secure cookies over the plain-HTTP hop): a production bin/serve with "
+                                 "BEHIND_PROXY=true, reached on loopback.")
+        parser.add_argument("--host", default=None,
+                            help="Host header to send, as the proxy passes it on (one of the server's ALLOWED_HOSTS, "
+                                 "e.g. study.example.org); default: the host of --base-url.")
 
     def handle(self, *args, **options):
         try:
@@ -27,10 +35,15 @@ class Command(BaseCommand):
             raise CommandError(f"no study named {options['study']!r}") from None
         if options["participants"] < 1:
             raise CommandError("--participants must be at least 1")
+        if (options["behind_proxy"] or options["host"]) and not options["base_url"]:
+            raise CommandError("--behind-proxy and --host need --base-url (the server to test)")
         try:
-            results = run_study_bots(study, options["participants"], options["seed"], options["base_url"], options["speed"])
+            results = run_study_bots(study, options["participants"], options["seed"], options["base_url"], options["speed"],
+                                     behind_proxy=options["behind_proxy"], host=options["host"])
         except (BotError, PlanError) as exc:
             raise CommandError(str(exc)) from None
+        except requests.RequestException as exc:
+            raise CommandError(f"cannot reach {options['base_url']}: {exc}") from None
         latencies = sorted(t for r in results for _, t in r.latencies)
         p50 = statistics.median(latencies) * 1000
         self.stdout.write(f"{sum(r.completed for r in results)} of {len(results)} bot participants completed "
