@@ -24,6 +24,15 @@ class StudyForm(forms.ModelForm):
         fields = ["name", "robot_address", "seed", "counts", "consent_text"]
         widgets = {"consent_text": forms.Textarea(attrs={"rows": 6, "cols": 80})}
 
+    def clean_name(self) -> str:
+        # Only the experimenter's own studies are compared (the view sets the instance's owner):
+        # another experimenter's names are neither refused nor revealed (issue 13).
+        name = self.cleaned_data["name"]
+        if Study.objects.filter(owner_id=self.instance.owner_id, name=name).exclude(pk=self.instance.pk).exists():
+            raise ValidationError("You have a study named %(name)s already: choose another name.",
+                                  code="duplicate_name", params={"name": name})
+        return name
+
     def clean_counts(self) -> dict:
         counts = self.cleaned_data.get("counts") or {}
         if not isinstance(counts, dict):

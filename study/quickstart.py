@@ -79,7 +79,7 @@ def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = N
     user.set_password(password)
     user.is_staff = True
     user.save()
-    study, _ = Study.objects.get_or_create(name=DEMO_STUDY, defaults={"owner": user, "seed": DEMO_SEED, "robot_address": "virtual"})
+    study, _ = Study.objects.get_or_create(name=DEMO_STUDY, owner=user, defaults={"seed": DEMO_SEED, "robot_address": "virtual"})
     unused = list(study.participants.filter(status=Participant.Status.NEW).order_by("created_at", "id"))
     if len(unused) < links:
         unused += create_participants(study, links - len(unused))

@@ -34,11 +34,10 @@ def study_list(request: HttpRequest) -> HttpResponse:
 @login_required
 @require_http_methods(["GET", "POST"])
 def study_create(request: HttpRequest) -> HttpResponse:
-    form = StudyForm(request.POST or None)
+    # The owner first: the form compares the name with the owner's own studies only.
+    form = StudyForm(request.POST or None, instance=Study(owner=request.user))
     if request.method == "POST" and form.is_valid():
-        study = form.save(commit=False)
-        study.owner = request.user
-        study.save()
+        study = form.save()
         messages.success(request, f"Study {study.name} created. Add participant links below.")
         return redirect("experimenter:study_detail", name=study.name)
     return render(request, "study/experimenter/study_form.html", {"form": form})

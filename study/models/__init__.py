@@ -9,7 +9,7 @@
 """
 from study.models.play import Play, RobotLock
 from study.models.stimulus import ServedAnimation, Stimulus
-from study.models.study import Participant, SetOrderCount, Study
+from study.models.study import Participant, SetOrderCount, Study, find_study
 from study.models.trial import GodspeedAnswer, Presentation, Trial
 
-__all__ = ["GodspeedAnswer", "Participant", "Play", "Presentation", "RobotLock", "ServedAnimation", "SetOrderCount", "Stimulus", "Study", "Trial"]
+__all__ = ["GodspeedAnswer", "Participant", "Play", "Presentation", "RobotLock", "ServedAnimation", "SetOrderCount", "Stimulus", "Study", "Trial", "find_study"]

@@ -55,7 +55,9 @@ def validate_counts(value: dict) -> None:
 class Study(models.Model):
     """One run of the protocol: its seed, robot, counts and consent text."""
 
-    name = models.SlugField(max_length=100, unique=True)
+    # Unique per experimenter, not across them: a name taken by another experimenter must not be
+    # refused, or the form would tell who has which study (issue 13).
+    name = models.SlugField(max_length=100)
     owner = models.ForeignKey(settings.AUTH_USER_MODEL, on_delete=models.PROTECT, related_name="studies")
     seed = models.BigIntegerField(default=new_seed, help_text="Seed of every participant's randomisation plan.")
     robot_address = models.CharField(
@@ -73,6 +75,7 @@ class Study(models.Model):
     class Meta:
         ordering = ["name"]
         verbose_name_plural = "studies"
+        constraints = [models.UniqueConstraint(fields=["owner", "name"], name="study_name_once_per_owner")]
 
     def __str__(self) -> str:
         return self.name
@@ -152,3 +155,19 @@ class SetOrderCount(models.Model):
 
     def __str__(self) -> str:
         return f"{self.study}: A {self.order_a}, C {self.order_c}: {self.started}"
+
+
+def find_study(name: str, owner: str | None = None) -> Study:
+    """The study ``name`` (of the experimenter ``owner``, a username, when given): what the
+    management commands' ``--study``/``--owner`` name. LookupError says what is missing or which
+    owners to choose from when several experimenters have a study of that name."""
+    rows = list(Study.objects.filter(name=name, **({"owner__username": owner} if owner else {}))
+                .select_related("owner"))
+    if len(rows) == 1:
+        return rows[0]
+    if not rows:
+        whose = f" owned by {owner!r}" if owner else ""
+        names = ", ".join(sorted(set(Study.objects.values_list("name", flat=True)))) or "none"
+        raise LookupError(f"no study named {name!r}{whose} (studies: {names})")
+    owners = ", ".join(sorted(r.owner.username for r in rows))
+    raise LookupError(f"{len(rows)} studies are named {name!r} (owners: {owners}): give the owner (--owner)")

@@ -670,3 +670,23 @@ def test_every_page_carries_a_content_security_policy_with_a_fresh_nonce(two_exp
         assert all(f'nonce="{nonce}"' in tag for tag in inline), (url, inline)
         nonces.append(nonce)
     assert len(set(nonces)) == len(nonces)
+
+
+@pytest.mark.django_db
+def test_a_study_name_taken_by_another_experimenter_is_not_revealed():
+    """Bob can create a study of the name Alice's study has (the form refuses nothing that would
+    tell him it exists), and each sees only their own; a second study of one of his own names is
+    refused with a message about his own study. Commands then ask for the owner."""
+    from django.core.management import CommandError, call_command
+
+    create_study("pilot", owner_name="alice")
+    bob = login_client("bob")
+    form = {"robot_address": "virtual", "seed": "1", "counts": "{}", "consent_text": "x"}
+    assert bob.post("/experimenter/new/", {"name": "pilot", **form}).status_code == 302
+    again = bob.post("/experimenter/new/", {"name": "pilot", **form})
+    assert again.status_code == 200 and b"You have a study named pilot already" in again.content
+    assert get_user_model().objects.get(username="bob").studies.count() == 1
+    assert login_client("alice").get("/experimenter/pilot/").context["study"].owner.username == "alice"
+    assert bob.get("/experimenter/pilot/").context["study"].owner.username == "bob"
+    with pytest.raises(CommandError, match=r"2 studies are named 'pilot' \(owners: alice, bob\): give the owner"):
+        call_command("export_responses", study="pilot", out="/nonexistent")

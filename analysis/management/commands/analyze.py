@@ -33,10 +33,10 @@ class Command(BaseCommand):
 
     def _export(self, name: str, directory: str) -> str:
         from study.export import export_responses  # the only Django the analysis touches
-        from study.models import Study
+        from study.models import find_study
         try:
-            study = Study.objects.get(name=name)
-        except Study.DoesNotExist:
-            raise CommandError(f"no study named {name!r}") from None
+            study = find_study(name)
+        except LookupError as exc:  # none, or several experimenters' studies of that name
+            raise CommandError(str(exc)) from None
         export_responses(study, directory)
         return directory

@@ -1,8 +1,8 @@
-"""python manage.py export_responses --study NAME --out DIR"""
+"""python manage.py export_responses --study NAME [--owner USER] --out DIR"""
 from django.core.management.base import BaseCommand, CommandError
 
 from study.export import export_responses
-from study.models import Study
+from study.models import find_study
 
 
 class Command(BaseCommand):
@@ -10,14 +10,15 @@ class Command(BaseCommand):
 
     def add_arguments(self, parser):
         parser.add_argument("--study", required=True, help="Name of the study to export.")
+        parser.add_argument("--owner", default=None,
+                            help="Username of the study's experimenter, when several have a study of that name.")
         parser.add_argument("--out", required=True, help="Directory to write the CSV files to (created if needed).")
 
     def handle(self, *args, **options):
         try:
-            study = Study.objects.get(name=options["study"])
-        except Study.DoesNotExist:
-            names = ", ".join(Study.objects.values_list("name", flat=True)) or "none"
-            raise CommandError(f"no study named {options['study']!r} (studies: {names})") from None
+            study = find_study(options["study"], options["owner"])
+        except LookupError as exc:
+            raise CommandError(str(exc)) from None
         try:
             written = export_responses(study, options["out"])
         except OSError as exc:

@@ -5,7 +5,7 @@ import requests
 from django.core.management.base import BaseCommand, CommandError
 
 from study.bots import BotError, run_study_bots
-from study.models import Study
+from study.models import find_study
 from study.plan import PlanError
 
 
@@ -14,6 +14,8 @@ class Command(BaseCommand):
 
     def add_arguments(self, parser):
         parser.add_argument("--study", required=True, help="Name of the study the bots take part in.")
+        parser.add_argument("--owner", default=None,
+                            help="Username of the study's experimenter, when several have a study of that name.")
         parser.add_argument("--participants", type=int, required=True, help="Number of bot participants (new links).")
         parser.add_argument("--seed", type=int, default=0, help="Seed of the bots' answers (default 0).")
         parser.add_argument("--base-url", default=None,
@@ -30,9 +32,9 @@ class Command(BaseCommand):
 
     def handle(self, *args, **options):
         try:
-            study = Study.objects.get(name=options["study"])
-        except Study.DoesNotExist:
-            raise CommandError(f"no study named {options['study']!r}") from None
+            study = find_study(options["study"], options["owner"])
+        except LookupError as exc:
+            raise CommandError(str(exc)) from None
         if options["participants"] < 1:
             raise CommandError("--participants must be at least 1")
         if (options["behind_proxy"] or options["host"]) and not options["base_url"]:
