@@ -121,7 +121,7 @@ AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]  # either one alone locks o
 AXES_RESET_ON_SUCCESS = True
 AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
 AXES_ENABLE_RETRY_AFTER_HEADER = True
-AXES_CLIENT_IP_CALLABLE = "study.ratelimit.client_ip"  # the proxy's header only when configured
+AXES_CLIENT_IP_CALLABLE = "study.login_throttle.client_address"  # the proxy's header only when configured
 AXES_VERBOSE = False  # study.login_throttle logs each lockout
 
 LOGIN_URL = "login"

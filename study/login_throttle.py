@@ -6,18 +6,32 @@ the right password, until ``LOGIN_LOCKOUT_MINUTES`` have passed (or ``manage.py 
 successful login clears that account's and address's count. Each lockout is logged on
 ``study.security`` with the address and the username tried.
 
-The client's address is ``study.ratelimit.client_ip``: ``REMOTE_ADDR``, or the proxy's
+The client's address is ``study.ratelimit.client_ip`` (``client_address``): ``REMOTE_ADDR``, or the proxy's
 ``X-Forwarded-For`` entry only when ``CODE_GUESS_PROXY_HOPS`` says how many trusted proxies set it.
 """
 from __future__ import annotations
 
+import ipaddress
 import logging
 
 from axes.backends import AxesStandaloneBackend
 from axes.signals import user_locked_out
 from django.dispatch import receiver
 
+from study.ratelimit import client_ip
+
 logger = logging.getLogger("study.security")
+
+
+def client_address(request) -> str | None:
+    """The client's IP address as ``study.ratelimit.client_ip`` finds it, or None when that is not
+    an IP address (no REMOTE_ADDR, as in a test's ``force_login``): axes stores it in an IP column,
+    which PostgreSQL checks."""
+    ip = client_ip(request)
+    try:
+        return str(ipaddress.ip_address(ip))
+    except ValueError:
+        return None
 
 
 class LoginThrottleBackend(AxesStandaloneBackend):
