@@ -15,8 +15,9 @@ pytestmark = pytest.mark.django_db
 
 
 def without_csrf(html: bytes) -> bytes:
-    """The page without its CSRF tokens (masked afresh on every render)."""
-    return re.sub(rb'(name="csrfmiddlewaretoken" value="|data-csrf=")[^"]+', rb"\1", html)
+    """The page without its CSRF tokens (masked afresh on every render) and its scripts' CSP nonces
+    (fresh on every response)."""
+    return re.sub(rb'(name="csrfmiddlewaretoken" value="|data-csrf="|nonce=")[^"]+', rb"\1", html)
 
 
 def test_opening_a_link_does_not_start_it(study):
