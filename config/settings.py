@@ -8,6 +8,7 @@ REBL-Pepper dataset. Production hardening is in ``config.settings_production``.
 from __future__ import annotations
 
 import os
+from datetime import timedelta
 from pathlib import Path
 
 import dj_database_url
@@ -34,6 +35,7 @@ INSTALLED_APPS = [
     "django.contrib.sessions",
     "django.contrib.messages",
     "django.contrib.staticfiles",
+    "axes",
     "generator",
     "robot",
     "analysis",
@@ -42,6 +44,7 @@ INSTALLED_APPS = [
 
 MIDDLEWARE = [
     "django.middleware.security.SecurityMiddleware",
+    "study.csp.ContentSecurityPolicyMiddleware",  # before WhiteNoise: static files carry it too (the worker's)
     "whitenoise.middleware.WhiteNoiseMiddleware",
     "django.contrib.sessions.middleware.SessionMiddleware",
     "django.middleware.common.CommonMiddleware",
@@ -49,6 +52,8 @@ MIDDLEWARE = [
     "django.contrib.auth.middleware.AuthenticationMiddleware",
     "django.contrib.messages.middleware.MessageMiddleware",
     "django.middleware.clickjacking.XFrameOptionsMiddleware",
+    # Last, as django-axes asks: it turns a locked-out login into the lockout page.
+    "axes.middleware.AxesMiddleware",
 ]
 
 ROOT_URLCONF = "config.urls"
@@ -64,6 +69,7 @@ TEMPLATES = [
                 "django.template.context_processors.request",
                 "django.contrib.auth.context_processors.auth",
                 "django.contrib.messages.context_processors.messages",
+                "study.csp.nonce",
             ],
         },
     },
@@ -105,12 +111,31 @@ STORAGES = {
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
 }
 
+# Login throttling (django-axes, study.login_throttle): failures counted per account and per
+# client address; LOGIN_FAILURE_LIMIT of either locks that account or address out of
+# /experimenter/login/ and /admin/login/ for LOGIN_LOCKOUT_MINUTES (429, even with the right password).
+AUTHENTICATION_BACKENDS = ["study.login_throttle.LoginThrottleBackend", "django.contrib.auth.backends.ModelBackend"]
+AXES_FAILURE_LIMIT = int(os.environ.get("LOGIN_FAILURE_LIMIT", "10"))
+AXES_COOLOFF_TIME = timedelta(minutes=float(os.environ.get("LOGIN_LOCKOUT_MINUTES", "15")))
+AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]  # either one alone locks out
+AXES_RESET_ON_SUCCESS = True
+AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
+AXES_ENABLE_RETRY_AFTER_HEADER = True
+AXES_CLIENT_IP_CALLABLE = "study.login_throttle.client_address"  # the proxy's header only when configured
+AXES_VERBOSE = False  # study.login_throttle logs each lockout
+
 LOGIN_URL = "login"
 LOGIN_REDIRECT_URL = "/experimenter/"
 
 # Where the REBL-Pepper dataset lives (see README: fetch_rebl). Default: the shared copy beside
 # the project, as in development and CI.
 REBL_DATA = Path(os.environ.get("REBL_DATA", BASE_DIR.parent / "shared" / "rebl-pepper-data"))
+# Robot addresses (tcp://HOST:PORT) the server may connect to: comma-separated CIDRs. The
+# default serves a lab LAN (the private IPv4 ranges); loopback and link-local are refused unless
+# listed, e.g. ROBOT_ALLOWED_NETWORKS=192.168.0.0/16,127.0.0.1/32 for fake_pepper on this machine
+# (study.robot_address).
+ROBOT_ALLOWED_NETWORKS = [n.strip() for n in os.environ.get(
+    "ROBOT_ALLOWED_NETWORKS", "10.0.0.0/8,172.16.0.0/12,192.168.0.0/16").split(",") if n.strip()]
 # Generated stimulus library and other runtime files.
 VAR_DIR = Path(os.environ.get("VAR_DIR", BASE_DIR / "var"))
 
@@ -121,6 +146,7 @@ LOGGING = {
     "loggers": {
         "study": {"handlers": ["console"], "level": os.environ.get("STUDY_LOG_LEVEL", "INFO")},
         "robot": {"handlers": ["console"], "level": "INFO"},
+        "axes": {"handlers": ["console"], "level": "WARNING"},
         # A server error's traceback goes to stderr (gunicorn's error log) also when DEBUG is off,
         # where Django's default would only mail it to ADMINS.
         "django.request": {"handlers": ["console"], "level": "ERROR"},

@@ -48,6 +48,15 @@ class StudyForm(forms.ModelForm):
         field.help_text = ("The generated animations' library version (checkpoint, sampling steps, import date). "
                            "The study keeps it: a library imported later never changes its stimuli.")
 
+    def clean_name(self) -> str:
+        # Only the experimenter's own studies are compared (the view sets the instance's owner):
+        # another experimenter's names are neither refused nor revealed (issue 13).
+        name = self.cleaned_data["name"]
+        if Study.objects.filter(owner_id=self.instance.owner_id, name=name).exclude(pk=self.instance.pk).exists():
+            raise ValidationError("You have a study named %(name)s already: choose another name.",
+                                  code="duplicate_name", params={"name": name})
+        return name
+
     def clean(self) -> dict:
         data = super().clean()
         if any(name not in data for name in COUNT_FIELDS):

@@ -152,7 +152,7 @@ def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = N
         password = secrets.token_urlsafe(9)
         user.set_password(password)
         user.save()
-    study, _ = Study.objects.get_or_create(name=DEMO_STUDY, defaults={"owner": user, "seed": DEMO_SEED, "robot_address": "virtual"})
+    study, _ = Study.objects.get_or_create(name=DEMO_STUDY, owner=user, defaults={"seed": DEMO_SEED, "robot_address": "virtual"})
     unused = list(study.participants.filter(status=Participant.Status.NEW).order_by("created_at", "id"))
     if len(unused) < links:
         unused += create_participants(study, links - len(unused))

@@ -11,6 +11,7 @@ from django.contrib.auth.decorators import login_required
 from django.db import transaction
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
+from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from study import dashboard, dashboard_plots, export_zip, lab_robot, participant_report, plan, protocol, quality
@@ -44,16 +45,16 @@ def study_list(request: HttpRequest) -> HttpResponse:
 @login_required
 @require_http_methods(["GET", "POST"])
 def study_create(request: HttpRequest) -> HttpResponse:
-    form = StudyForm(request.POST or None)
+    # The owner first: the form compares the name with the owner's own studies only.
+    form = StudyForm(request.POST or None, instance=Study(owner=request.user))
     if request.method == "POST" and form.is_valid():
-        study = form.save(commit=False)
-        study.owner = request.user
-        study.save()
+        study = form.save()
         messages.success(request, f"Study {study.name} created. Add participant links below.")
         return redirect("experimenter:study_detail", name=study.name)
     return render(request, "study/experimenter/study_form.html", {"form": form})
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def study_detail(request: HttpRequest, name: str) -> HttpResponse:
@@ -65,6 +66,7 @@ def study_detail(request: HttpRequest, name: str) -> HttpResponse:
     })
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def dashboard_plot(request: HttpRequest, name: str, kind: str) -> HttpResponse:
@@ -77,6 +79,7 @@ def dashboard_plot(request: HttpRequest, name: str, kind: str) -> HttpResponse:
     return response
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def dashboard_json(request: HttpRequest, name: str) -> JsonResponse:
@@ -99,6 +102,7 @@ def participants_create(request: HttpRequest, name: str) -> HttpResponse:
     return redirect("experimenter:participant_links", name=study.name)
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def participant_links(request: HttpRequest, name: str) -> HttpResponse:
@@ -117,6 +121,7 @@ def participant_links(request: HttpRequest, name: str) -> HttpResponse:
     })
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_http_methods(["GET", "POST"])
 def participant_detail(request: HttpRequest, name: str, code: str) -> HttpResponse:
@@ -148,6 +153,7 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
     })
 
 
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def export(request: HttpRequest, name: str) -> HttpResponse:

@@ -32,11 +32,18 @@ def new_seed() -> int:
 
 
 def validate_robot_address(value: str) -> None:
+    """'virtual', or tcp://HOST:PORT inside settings.ROBOT_ALLOWED_NETWORKS (study.robot_address)."""
+    from study.robot_address import RobotAddressRefused, resolve_robot_address
+
     if not ROBOT_ADDRESS_RE.match(value or ""):
         raise ValidationError(
             "%(value)r is not a robot address: expected 'virtual' or 'tcp://HOST:PORT'",
             code="robot_address", params={"value": value},
         )
+    try:
+        resolve_robot_address(value)
+    except RobotAddressRefused as exc:
+        raise ValidationError("%(reason)s", code="robot_address_refused", params={"reason": str(exc)}) from None
 
 
 def validate_counts(value: dict) -> None:
@@ -49,7 +56,9 @@ def validate_counts(value: dict) -> None:
 class Study(models.Model):
     """One run of the protocol: its seed, robot, counts and consent text."""
 
-    name = models.SlugField(max_length=100, unique=True)
+    # Unique per experimenter, not across them: a name taken by another experimenter must not be
+    # refused, or the form would tell who has which study (issue 13).
+    name = models.SlugField(max_length=100)
     owner = models.ForeignKey(settings.AUTH_USER_MODEL, on_delete=models.PROTECT, related_name="studies")
     seed = models.BigIntegerField(default=new_seed, help_text="Seed of every participant's randomisation plan.")
     robot_address = models.CharField(
@@ -72,6 +81,7 @@ class Study(models.Model):
     class Meta:
         ordering = ["name"]
         verbose_name_plural = "studies"
+        constraints = [models.UniqueConstraint(fields=["owner", "name"], name="study_name_once_per_owner")]
 
     def __str__(self) -> str:
         return self.name
@@ -156,3 +166,19 @@ class SetOrderCount(models.Model):
 
     def __str__(self) -> str:
         return f"{self.study}: A {self.order_a}, C {self.order_c}: {self.started}"
+
+
+def find_study(name: str, owner: str | None = None) -> Study:
+    """The study ``name`` (of the experimenter ``owner``, a username, when given): what the
+    management commands' ``--study``/``--owner`` name. LookupError says what is missing or which
+    owners to choose from when several experimenters have a study of that name."""
+    rows = list(Study.objects.filter(name=name, **({"owner__username": owner} if owner else {}))
+                .select_related("owner"))
+    if len(rows) == 1:
+        return rows[0]
+    if not rows:
+        whose = f" owned by {owner!r}" if owner else ""
+        names = ", ".join(sorted(set(Study.objects.values_list("name", flat=True)))) or "none"
+        raise LookupError(f"no study named {name!r}{whose} (studies: {names})")
+    owners = ", ".join(sorted(r.owner.username for r in rows))
+    raise LookupError(f"{len(rows)} studies are named {name!r} (owners: {owners}): give the owner (--owner)")

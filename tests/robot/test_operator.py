@@ -181,12 +181,9 @@ def test_the_virtual_robot_ends_plays_with_neutral_eyes_and_rests(tmp_path):
 
 def test_the_robot_layer_imports_nothing_from_the_study_app():
     """No module of robot/ imports study (the study app registers its catalogue with the robot
-    layer instead). robot/views.py is left out: its study-dependent views are being moved into
-    study/ separately; drop the exception once they are."""
+    layer instead, and the views that need studies live in study/)."""
     offenders = []
     for path in sorted((ROOT / "robot").rglob("*.py")):
-        if path.relative_to(ROOT).as_posix() == "robot/views.py":
-            continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])

@@ -18,12 +18,13 @@ class Command(BaseCommand):
         parser.add_argument("--robot", default=None,
                             help="'virtual' or tcp://HOST:PORT (NAOqi, a real Pepper listens on 9559); default: the study's robot")
         parser.add_argument("--study", default=None, help="take the robot and library version of this study (default: the most recent study)")
+        parser.add_argument("--owner", default=None, help="the study's experimenter (username), when several have a study of that name")
 
     def handle(self, *args, **options):
         try:
             # The study is looked up only when it is asked for or gives the robot (a bare
             # --robot plays a file or a designed animation without touching the database).
-            study = configured_study(options["study"]) if options["study"] or not options["robot"] else None
+            study = configured_study(options["study"], options["owner"]) if options["study"] or not options["robot"] else None
             # A generated id names an animation of the study's own library version.
             animation = find_animation(options["animation"], study.library_id if study else None)
             report = play_animation(animation, options["robot"] or (study.robot_address if study else "virtual"))
