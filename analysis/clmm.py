@@ -30,17 +30,21 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, sparse, special, stats
 
-from .ordinal import (Design, OrdinalFitError, _cell_probs, _fmt, _response_codes, clm,
+from .threads import one_blas_thread
+from .ordinal import (Design, OrdinalFitError, _fmt, _response_codes, clm,
                       emmeans_table, make_design)
 
 SINGULAR_SD = 1e-4   # a random-intercept SD below this (logit units) is a singular fit
 
 
-def _dens(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The logistic density f and its first two derivatives at x (0 at +-inf)."""
-    F = special.expit(x)
-    f = F * (1 - F)
-    return f, f * (1 - 2 * F), f * (1 - 6 * F + 6 * F * F)
+def _logistic(u: np.ndarray, l: np.ndarray):
+    """Cell probability P = F(u) - F(l), accurate in both tails, and the logistic density f
+    with its first two derivatives at u and at l (0 at +-inf): (P, (f, f', f'') at u, at l)."""
+    Fu, Fl = special.expit(u), special.expit(l)
+    Su, Sl = special.expit(-u), special.expit(-l)          # 1 - F, without cancellation
+    P = np.where(l > 0, Sl - Su, Fu - Fl)
+    fu, fl = Fu * Su, Fl * Sl
+    return P, (fu, fu * (Su - Fu), fu * (1 - 6 * Fu * Su)), (fl, fl * (Sl - Fl), fl * (1 - 6 * Fl * Sl))
 
 
 @dataclass
@@ -81,9 +85,7 @@ class _Likelihood:
         if v_rows.ndim == 2:                               # (n, K): rows at every node
             up, lo = up[:, None], lo[:, None]
         u, l = up - shift, lo - shift
-        P = _cell_probs(u, l)
-        fu, f1u, f2u = _dens(u)
-        fl, f1l, f2l = _dens(l)
+        P, (fu, f1u, f2u), (fl, f1l, f2l) = _logistic(u, l)
         P1, P2 = fu - fl, f1u - f1l
         G1 = P1 / P
         G2 = P2 / P - G1 * G1
@@ -231,6 +233,7 @@ def _hessian(lik: _Likelihood, psi: np.ndarray, step: float = 1e-5) -> np.ndarra
     return (H + H.T) / 2
 
 
+@one_blas_thread
 def clmm(df: pd.DataFrame, response: str, terms: list[str], group: str = "participant", *,
          levels: dict | None = None, response_levels: list | None = None, nagq: int = 1) -> ClmmFit:
     """Fit ``clmm(response ~ terms + (1 | group), link = "logit", nAGQ = nagq)``.
@@ -256,10 +259,11 @@ def clmm(df: pd.DataFrame, response: str, terms: list[str], group: str = "partic
     psi = res.x
     singular = np.exp(psi[-1]) < SINGULAR_SD
     free = slice(None) if not singular else slice(0, len(psi) - 1)
-    H = None
-    for _ in range(6):   # Newton polish: clmm's own convergence is to |gradient| < 1e-6
+    # Newton polish on one numerical Hessian (clmm's own convergence: |gradient| < 1e-6); the
+    # steps are ~1e-6, too small to change the Hessian the SEs come from
+    H = _hessian(lik, psi)
+    for _ in range(5):
         val, g = lik.value_grad(psi)
-        H = _hessian(lik, psi)
         if np.max(np.abs(g[free])) < 1e-9:
             break
         try:
@@ -275,7 +279,6 @@ def clmm(df: pd.DataFrame, response: str, terms: list[str], group: str = "partic
     if not np.isfinite(val) or np.max(np.abs(g[free])) > 1e-4:
         raise OrdinalFitError(f"mixed ordinal model: no convergence (max |gradient| "
                               f"{np.max(np.abs(g[free])):.3g}): estimates may be infinite (separation)")
-    H = _hessian(lik, psi)
     p_fixed = data.n_cuts + data.X.shape[1]
     block = H[:p_fixed, :p_fixed] if singular else H
     try:

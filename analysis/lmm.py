@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 from scipy import linalg, optimize, stats
 
+from .threads import one_blas_thread
 from .ordinal import make_design
 
 SINGULAR_THETA = 1e-4   # a relative SD below this is a boundary (singular) fit
@@ -123,6 +124,40 @@ def _beta_vcov(cr: _Cross, theta: np.ndarray, sigma: float | None = None):
     return beta, (s2 if sigma is None else sigma ** 2) * inv, s2
 
 
+def _polish(cr: _Cross, theta: np.ndarray, h: float = 1e-5) -> np.ndarray:
+    """Newton steps on the profiled criterion (finite-difference derivatives) over the
+    components off the boundary, from the L-BFGS-B optimum: lme4's bobyqa converges to ~1e-7
+    in theta, L-BFGS-B on numerical gradients stops earlier."""
+    theta = theta.copy()
+    for _ in range(10):
+        free = np.flatnonzero(theta > 1e-6)
+        if not len(free):
+            break
+        f0 = reml_deviance(cr, theta)
+        g, H = np.zeros(len(free)), np.zeros((len(free), len(free)))
+        for a, i in enumerate(free):
+            ei = np.zeros_like(theta)
+            ei[i] = h
+            fp, fm = reml_deviance(cr, theta + ei), reml_deviance(cr, theta - ei)
+            g[a], H[a, a] = (fp - fm) / (2 * h), (fp - 2 * f0 + fm) / h ** 2
+            for b in range(a):
+                ej = np.zeros_like(theta)
+                ej[free[b]] = h
+                H[a, b] = H[b, a] = (reml_deviance(cr, theta + ei + ej) - reml_deviance(cr, theta + ei - ej)
+                                     - reml_deviance(cr, theta - ei + ej) + reml_deviance(cr, theta - ei - ej)) / (4 * h * h)
+        if np.any(np.linalg.eigvalsh(H) <= 0):
+            break
+        step = np.linalg.solve(H, g)
+        cand = theta.copy()
+        cand[free] = np.maximum(theta[free] - step, 0.0)
+        if reml_deviance(cr, cand) > f0:
+            break
+        theta = cand
+        if np.max(np.abs(step)) < 1e-9:
+            break
+    return theta
+
+
 @dataclass
 class LmmFit:
     """A fitted LMM: fixed effects, their covariance, variance components, REML criterion."""
@@ -179,6 +214,7 @@ class LmmFit:
         return float(L @ self.beta), float(np.sqrt(v)), float(2 * v * v / (g @ A @ g))
 
 
+@one_blas_thread
 def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *,
          levels: dict | None = None, interaction: tuple[str, str] | None = None) -> LmmFit:
     """Fit ``lmer(response ~ terms [+ a:b] + (1 | g1) + (1 | g2), REML = TRUE)``.
@@ -232,11 +268,7 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
                                 bounds=[(0, None)] * k, options={"ftol": 1e-15, "gtol": 1e-11, "eps": 1e-8})
         if best is None or res.fun < best.fun:
             best = res
-    theta = np.clip(best.x, 0, None)
-    res = optimize.minimize(lambda t: reml_deviance(cr, t), theta, method="Nelder-Mead",
-                            options={"xatol": 1e-10, "fatol": 1e-13, "maxiter": 2000})
-    if res.fun < best.fun:
-        theta = np.abs(res.x)
+    theta = _polish(cr, np.clip(best.x, 0, None))
     theta[theta < 1e-7] = 0.0
     beta, vcov, s2 = _beta_vcov(cr, theta)
     if s2 <= 0:
@@ -245,9 +277,10 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
     for pos, i in enumerate(order):
         theta_out[i] = theta[pos]
     return LmmFit(names, beta, vcov, theta_out, float(np.sqrt(s2)), list(groups), n_levels,
-                  reml_deviance(cr, theta), len(y), cr, order, {"evaluations": int(best.nfev + res.nfev)})
+                  reml_deviance(cr, theta), len(y), cr, order, {"evaluations": int(best.nfev)})
 
 
+@one_blas_thread
 def lmm_report(df: pd.DataFrame, response: str, *, levels: dict, groups: list[str],
                interaction: tuple[str, str]) -> dict:
     """The report of ``lmer(response ~ a * b + (1 | g1) + (1 | g2))``: fixed effects (estimate,
