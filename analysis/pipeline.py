@@ -17,12 +17,15 @@ as lists of records); ``docs/results-schema.md`` documents it. Top-level keys:
 - ``likert``: keyed item ("attention", "emotion") then factor ("v_cond", "a_cond"): an ordinal
   model report with naive and participant-clustered SEs; ``likert_distribution``: counts and
   percent of each response per item, factor and level.
+- ``mixed_models``: the repeated-measures models beside the paper's (:mod:`analysis.mixed`):
+  CLMMs, LMMs, the two-way RM ANOVA, the TOST equivalence test; H3's verdict rests on its CLMM.
 - ``log``: the assumption/decision log, a list of ``{check, target, result, decision}``.
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
 from .anova import rm_anova_matrix
@@ -30,11 +33,13 @@ from .data import RATINGS, StudyData
 from .godspeed import run_godspeed
 from .hypotheses import h3, vad_hypotheses
 from .likert import run_likert
+from .equivalence import DEFAULT_BOUND
+from .mixed import h3_mixed, run_mixed
 from .normality import shapiro_columns
 from .outliers import boxplot_flags
 from .posthoc import paired_t_matrix, posthoc_decision
 
-SCHEMA_VERSION = "1.0"
+SCHEMA_VERSION = "2.0"
 MIN_PARTICIPANTS = 3
 
 
@@ -138,12 +143,19 @@ def run_vad(ratings: pd.DataFrame) -> dict:
             "log": log}
 
 
-def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
+def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
+                 equivalence_bound: float = DEFAULT_BOUND, progress: bool = False) -> dict:
     """Every statistic of the paper's analysis on ``data`` (see the module docstring for the
     keys). ``ci`` chooses the ordinal models' 95 % intervals: ``"profile"`` (likelihood, as
-    ``confint(clm)``) or ``"wald"``."""
+    ``confint(clm)``) or ``"wald"``; ``nagq`` the mixed ordinal models' quadrature nodes (1 =
+    Laplace, R's default); ``equivalence_bound`` H3's TOST bound in scale points;
+    ``progress`` shows a bar over the mixed models."""
     if ci not in ("profile", "wald"):
         raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
+    if isinstance(nagq, bool) or not isinstance(nagq, (int, np.integer)) or nagq < 1:
+        raise ValueError(f"nAGQ must be a positive integer (1 = Laplace), got {nagq!r}")
+    if not (isinstance(equivalence_bound, (int, float)) and equivalence_bound > 0):
+        raise ValueError(f"equivalence bound must be a positive number of scale points, got {equivalence_bound!r}")
     ratings = data.ratings
     for name, frame in (("participants", data.participants), ("ratings", ratings),
                         ("godspeed", data.godspeed)):
@@ -161,9 +173,21 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         means += m.to_dict("records")
     godspeed = run_godspeed(data.godspeed, data.participants, ci=ci)
     likert = run_likert(ratings, ci=ci)
-    log = list(vad["log"]) + godspeed.pop("log") + likert["log"]
+    with tqdm(total=8, desc="mixed models", disable=not progress, leave=False) as bar:
+        def step(label: str) -> None:
+            bar.set_postfix_str(label)
+            bar.update(1)
+        mixed = run_mixed(ratings, pd.DataFrame(godspeed["medians"]), nagq=nagq,
+                          equivalence_bound=equivalence_bound, progress=step)
+    log = list(vad["log"]) + godspeed.pop("log") + likert["log"] + mixed.pop("log")
     hypotheses = dict(vad["hypotheses"])
-    hypotheses["H3"] = h3(godspeed["models"])
+    hypotheses["H3"] = h3_mixed(mixed, godspeed["models"])
+    hypotheses["H3"]["naive_only"] = h3(godspeed["models"])
+    log.append({"check": "H3 basis", "target": "H3",
+                "result": f"mixed model: {hypotheses['H3']['verdict']}; naive ordinal logit (the paper's): "
+                          f"{hypotheses['H3']['naive_only']['verdict']}; equivalence (TOST, "
+                          f"±{equivalence_bound:g}): {mixed['equivalence']['verdict']}",
+                "decision": "the verdict uses the cumulative link mixed model: " + hypotheses["H3"]["why"]})
     log.append({"check": "hypotheses", "target": "H1, H2, H3",
                 "result": "; ".join(f"{k}: {v['verdict']}" for k, v in hypotheses.items()),
                 "decision": "stated in the report contrast by contrast"})
@@ -181,6 +205,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         "godspeed": godspeed,
         "likert": likert["models"],
         "likert_distribution": likert["distribution"],
+        "mixed_models": mixed,
         "log": log,
     }
     return _jsonable(result)

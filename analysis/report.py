@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from analysis.data import StudyData
+from analysis.equivalence import DEFAULT_BOUND
 from analysis.figures import all_figures
 from analysis.io import load_study_dir
 from analysis.pipeline import run_analysis
@@ -118,7 +119,7 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
                 b.append(("figure", name))
         for t in ("godspeed_olr", "godspeed_fit", "godspeed_contrasts"):
             b.append(("table", t))
-        b.append(("p", r["hypotheses"]["H3"]["statement"]))
+        b += _h3_blocks(r)
         for name in figures:
             if name.startswith("prob_godspeed"):
                 b.append(("figure", name))
@@ -136,6 +137,7 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
         for name in figures:
             if name.startswith("prob_attention") or name.startswith("prob_emotion"):
                 b.append(("figure", name))
+    b += _mixed_blocks(r)
     b.append(("h2", "Estimated marginal means and thresholds"))
     b.append(("table", "ordinal_emmeans"))
     b.append(("table", "ordinal_thresholds"))
@@ -148,6 +150,37 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
     b.append(("p", "Every number in this report is in results.json at full precision; tables/ holds "
                    "each table as CSV and as a LaTeX booktabs table, figures/ each figure as PNG."))
     return [x for x in b if x[0] != "table" or x[1] in tables]
+
+
+def _h3_blocks(r: dict) -> list[tuple]:
+    """H3 as the mixed model states it, with the naive and clustered contrasts beside it and the
+    equivalence test (issue 15)."""
+    h = r["hypotheses"]["H3"]
+    b = [("p", h["statement"])]
+    if "mixed_models" in r:
+        b.append(("p", "The H3 verdict uses the cumulative link mixed model (why: " + h["why"] + "); "
+                       "the paper's naive ordinal logit and its participant-clustered version are "
+                       "shown beside it (verdict on the naive model alone: "
+                       f"{h['naive_only']['verdict']})."))
+        b.append(("table", "h3_equivalence"))
+    return b
+
+
+def _mixed_blocks(r: dict) -> list[tuple]:
+    """The repeated-measures models, beside the paper's procedure (issue 15)."""
+    if "mixed_models" not in r:
+        return []
+    mm = r["mixed_models"]
+    b = [("h2", "Repeated measures: mixed models"),
+         ("p", f"The paper's models treat each participant's trials and questionnaires as "
+               f"independent. These models do not: cumulative link mixed models with a participant "
+               f"random intercept (Likert items at trial level, Godspeed medians), linear mixed models "
+               f"of the sliders with crossed participant and animation intercepts, and the two-way "
+               f"v_cond x a_cond repeated-measures ANOVA. {mm['settings']['n_participants']} "
+               f"participants.")]
+    for t in ("mixed_clmm", "mixed_contrasts", "mixed_lmm", "mixed_variance", "vad_anova2"):
+        b.append(("table", t))
+    return b
 
 
 def _markdown(blocks: list[tuple], tables: dict[str, Table]) -> str:
@@ -262,12 +295,15 @@ def write_report(data: StudyData, results: dict, out: str | os.PathLike, *, jobs
 
 
 def analyze(source: str | os.PathLike | StudyData, out: str | os.PathLike, *, ci: str = "profile",
-            jobs: int = 2, progress: bool = True) -> dict[str, Path]:
+            jobs: int = 2, progress: bool = True, nagq: int = 1,
+            equivalence_bound: float = DEFAULT_BOUND) -> dict[str, Path]:
     """Load (a directory in the export format) or take ``source``, analyse it and write the
-    report into ``out``. Raises ``StudyDataError`` / ``ValueError`` on bad input."""
+    report into ``out``. ``nagq``: quadrature nodes of the mixed ordinal models (1 = Laplace);
+    ``equivalence_bound``: H3's TOST bound in scale points. Raises ``StudyDataError`` /
+    ``ValueError`` on bad input."""
     started = time.perf_counter()
     data = source if isinstance(source, StudyData) else load_study_dir(source)
-    results = run_analysis(data, ci=ci)
+    results = run_analysis(data, ci=ci, nagq=nagq, equivalence_bound=equivalence_bound, progress=progress)
     paths = write_report(data, results, out, jobs=jobs, progress=progress)
     paths["elapsed_s"] = time.perf_counter() - started
     return paths

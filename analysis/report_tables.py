@@ -329,4 +329,6 @@ def all_tables(r: dict) -> dict[str, Table]:
     for build in builders:
         t = build(r)
         tables[t.name] = t
+    from analysis.report_mixed import mixed_tables   # the repeated-measures models (issue 15)
+    tables.update(mixed_tables(r))
     return tables

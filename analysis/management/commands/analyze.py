@@ -3,6 +3,7 @@ import tempfile
 
 from django.core.management.base import BaseCommand, CommandError
 
+from analysis.equivalence import DEFAULT_BOUND
 from analysis.io import StudyDataError
 from analysis.report import DEMO_STUDY, analyze
 
@@ -20,12 +21,19 @@ class Command(BaseCommand):
         parser.add_argument("--ci", choices=("profile", "wald"), default="profile",
                             help="95 %% intervals of the ordinal models: profile likelihood (default) or Wald")
         parser.add_argument("--jobs", type=int, default=2, help="processes drawing the figures (default 2)")
+        parser.add_argument("--nagq", type=int, default=1,
+                            help="quadrature nodes of the mixed ordinal models: 1 = Laplace (R's default), "
+                                 "more = adaptive Gauss-Hermite (default 1)")
+        parser.add_argument("--equivalence-bound", type=float, default=DEFAULT_BOUND,
+                            help=f"H3's equivalence bound in Godspeed scale points, for the TOST "
+                                 f"(default {DEFAULT_BOUND:g})")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
-                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"])
+                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"],
+                                equivalence_bound=o["equivalence_bound"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "

@@ -1,0 +1,161 @@
+"""The repeated-measures models of issue 15, beside the paper's procedure.
+
+Each participant gives 18 trials and 4 Godspeed medians; the paper's models treat them as
+independent. Here:
+
+- cumulative link mixed models with a participant random intercept (:mod:`analysis.clmm`) for
+  the Likert items at trial level (``v_cond + a_cond``) and the Godspeed medians (``group``);
+- linear mixed models for the three sliders at trial level, crossed participant and animation
+  intercepts, REML, Satterthwaite df (:mod:`analysis.lmm`);
+- the two-way (v_cond x a_cond) repeated-measures ANOVA on participant cell means
+  (:mod:`analysis.anova2`);
+- H3 from the Godspeed CLMM, with the naive and participant-clustered ordinal-logit results
+  beside it, and a TOST equivalence test (:mod:`analysis.equivalence`).
+
+``run_mixed`` returns the ``mixed_models`` block of ``results.json`` (docs/results-schema.md)
+and the log entries; ``h3_mixed`` the H3 record.
+"""
+from __future__ import annotations
+
+import pandas as pd
+from scipy import stats
+
+from .anova2 import rm_anova2
+from .clmm import clmm_report
+from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
+from .equivalence import DEFAULT_BOUND, h3_equivalence
+from .lmm import lmm_report
+
+ALPHA = 0.05
+MIN_CLUSTERS = 20   # below this, random-effect variances (and clustered SEs) are poorly estimated
+LEVELS = {"v_cond": list(V_LEVELS), "a_cond": list(A_LEVELS)}
+H3_PAIRS = ({"designed_pre", "generated_pre"}, {"designed_post", "generated_post"})
+
+
+def _fit_log(log: list, check: str, target: str, rep: dict) -> None:
+    if rep.get("error"):
+        log.append({"check": check, "target": target, "result": rep["error"], "decision": "model not reported"})
+    elif rep.get("warning"):
+        log.append({"check": check, "target": target, "result": rep["warning"],
+                    "decision": "reported with this warning"})
+
+
+def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, *, nagq: int = 1,
+              equivalence_bound: float = DEFAULT_BOUND, progress=None) -> dict:
+    """The ``mixed_models`` block: ``{"settings", "clmm": {"likert", "godspeed"}, "lmm",
+    "anova2", "equivalence", "log"}``. ``ratings`` one row per trial (participant, animation,
+    v_cond, a_cond, the sliders and Likert items), ``medians`` one row per participant, scale
+    and group (:func:`analysis.godspeed.medians`). ``progress`` (optional) is called with a
+    label before each model."""
+    step = progress or (lambda label: None)
+    log: list[dict] = []
+    ratings = ratings.assign(participant=ratings["participant"].astype(str))
+    n_part = ratings["participant"].nunique()
+    if n_part < MIN_CLUSTERS:
+        log.append({"check": "number of clusters", "target": "mixed models",
+                    "result": f"{n_part} participants (fewer than {MIN_CLUSTERS})",
+                    "decision": "WARNING: random-effect variances and clustered SEs rest on few "
+                                "clusters; read the mixed models with care"})
+    clmm_likert = {}
+    for item in LIKERT_ITEMS:
+        step(f"CLMM {item}")
+        rep = clmm_report(ratings, item, ["v_cond", "a_cond"], "participant", levels=LEVELS,
+                          response_levels=[1, 2, 3, 4, 5], nagq=nagq)
+        clmm_likert[item] = rep
+        _fit_log(log, "mixed ordinal model fit (clmm)", rep["formula"], rep)
+    clmm_godspeed = {}
+    for scale in SCALES:
+        step(f"CLMM {scale}")
+        rows = medians[medians["scale"] == scale]
+        rep = clmm_report(rows, "median", ["group"], "participant", levels={"group": list(GROUPS)},
+                          response_levels=sorted(rows["median"].unique()), nagq=nagq)
+        clmm_godspeed[scale] = rep
+        _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
+    lmm, anova2 = {}, {}
+    for dv in RATINGS:
+        step(f"LMM {dv}")
+        rep = lmm_report(ratings, dv, levels=LEVELS, groups=["participant", "animation"],
+                         interaction=("v_cond", "a_cond"))
+        lmm[dv] = rep
+        _fit_log(log, "linear mixed model fit (lmer, REML)", rep["formula"], rep)
+        res = rm_anova2(ratings, dv, levels_a=LEVELS["v_cond"], levels_b=LEVELS["a_cond"])
+        anova2[dv] = res
+        for d in res["dropped"]:
+            log.append({"check": "complete cases", "target": f"{dv} ~ v_cond * a_cond (two-way RM ANOVA)",
+                        "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
+        if res.get("error"):
+            log.append({"check": "two-way RM ANOVA", "target": f"{dv} ~ v_cond * a_cond",
+                        "result": res["error"], "decision": "not reported"})
+            continue
+        for e in res["effects"]:
+            if e["mauchly_p"] is not None:
+                log.append({"check": "two-way RM ANOVA: sphericity (Mauchly)", "target": f"{dv}: {e['effect']}",
+                            "result": f"W = {e['mauchly_W']:.4g}, p = {e['mauchly_p']:.4g}",
+                            "decision": f"Greenhouse-Geisser correction (epsilon = {e['gg_epsilon']:.4g})"
+                            if e["correction"] == "GG" else "no correction"})
+    step("equivalence (TOST)")
+    equivalence = h3_equivalence(medians, bound=equivalence_bound)
+    for d in equivalence["dropped"]:
+        log.append({"check": "complete pairs", "target": f"TOST {d['scale']} {d['phase']}",
+                    "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
+    return {"settings": {"nagq": int(nagq), "equivalence_bound": float(equivalence_bound),
+                         "lmm_df": "Satterthwaite", "n_participants": int(n_part)},
+            "clmm": {"likert": clmm_likert, "godspeed": clmm_godspeed}, "lmm": lmm, "anova2": anova2,
+            "equivalence": equivalence, "log": log}
+
+
+def _pairs(contrasts: list[dict]) -> dict:
+    return {frozenset((c["level1"], c["level2"])): c for c in contrasts}
+
+
+def h3_mixed(mixed: dict, godspeed_models: dict) -> dict:
+    """H3 from the Godspeed CLMMs (Tukey-adjusted designed - generated contrasts within each
+    phase), with the paper's naive ordinal logit and its participant-clustered SEs beside each
+    contrast, labelled, and the TOST equivalence result. The verdict uses the mixed model."""
+    checks = []
+    for scale in SCALES:
+        mm = mixed["clmm"]["godspeed"].get(scale, {})
+        naive = (godspeed_models.get(scale) or {}).get("group") or {}
+        mixed_c = _pairs(mm.get("emmeans", {}).get("group", {}).get("contrasts", [])) if not mm.get("error") else {}
+        naive_c = _pairs(naive.get("contrasts", [])) if not naive.get("error") else {}
+        clus_c = _pairs(naive.get("clustered", {}).get("contrasts", [])) if not naive.get("error") else {}
+        for pair in H3_PAIRS:
+            key = frozenset(pair)
+            rec = {"scale": scale}
+            m = mixed_c.get(key)
+            if m is None:
+                rec.update(contrast=None, verdict="not tested",
+                           reason=mm.get("error", "no mixed group model"))
+            else:
+                rec.update(contrast=m["contrast"], estimate=m["estimate"], se=m["se"], z=m["z"],
+                           p_adj=m["p_adj"], p_unadjusted=float(2 * stats.norm.sf(abs(m["z"]))),
+                           verdict="difference detected" if m["p_adj"] < ALPHA else "no difference detected")
+            for label, src in (("naive", naive_c), ("clustered", clus_c)):
+                c = src.get(key)
+                rec[label] = None if c is None else {"estimate": c["estimate"], "se": c["se"], "z": c["z"],
+                                                     "p_adj": c["p_adj"],
+                                                     "verdict": "difference detected" if c["p_adj"] < ALPHA
+                                                     else "no difference detected"}
+            checks.append(rec)
+    tested = [c for c in checks if c["verdict"] != "not tested"]
+    if not tested:
+        verdict = "not tested"
+    elif any(c["verdict"] == "difference detected" for c in tested):
+        verdict = "not supported"
+    else:
+        verdict = "consistent"
+    detail = "; ".join(
+        f"{c['scale']} {c['contrast']}: {c['verdict']}"
+        + (f" (mixed z = {c['z']:.3f}, Tukey p = {c['p_adj']:.4g}" if c.get("z") is not None else f" ({c['reason']}")
+        + "".join(f"; {lab} z = {c[lab]['z']:.3f}, p = {c[lab]['p_adj']:.4g}" for lab in ("naive", "clustered")
+                  if c.get(lab)) + ")"
+        for c in checks)
+    eq = mixed["equivalence"]
+    statement = (f"H3 {verdict} (cumulative link mixed model, participant random intercept): {detail}. "
+                 "A non-significant contrast does not show equivalence; the equivalence test does: "
+                 + eq["statement"])
+    return {"basis": "clmm", "contrasts": checks, "verdict": verdict, "statement": statement,
+            "equivalence": {"bound": eq["bound"], "verdict": eq["verdict"]},
+            "why": "the mixed model accounts for the four Godspeed medians of each participant "
+                   "being correlated (a participant random intercept), which the naive model "
+                   "ignores and the clustered SEs only patch (and poorly with few clusters)"}

@@ -1,0 +1,185 @@
+"""The report's tables of the repeated-measures models (``results["mixed_models"]``), built from
+the results dict only, as :mod:`analysis.report_tables`. A model that could not be estimated
+gets one row saying so."""
+from __future__ import annotations
+
+from analysis.tables import Table, fmt_num, fmt_p, stars
+
+MIXED_NOTE = ("Cumulative link mixed models (logit link) with a participant random intercept, "
+              "fitted by {method}; as ordinal::clmm. Coefficients in log odds; reference levels "
+              "negative, low, designed_pre.")
+
+
+def _method(r: dict) -> str:
+    q = r["mixed_models"]["settings"]["nagq"]
+    return "the Laplace approximation (nAGQ = 1)" if q == 1 else f"adaptive Gauss-Hermite quadrature (nAGQ = {q})"
+
+
+def _clmm_models(r: dict):
+    mm = r["mixed_models"]["clmm"]
+    for item, rep in mm["likert"].items():
+        yield item.capitalize(), rep
+    for scale, rep in mm["godspeed"].items():
+        yield scale.capitalize(), rep
+
+
+def mixed_clmm(r: dict) -> Table:
+    rows, raw = [], []
+    for dv, rep in _clmm_models(r):
+        if rep.get("error"):
+            rows.append([dv, rep["formula"], rep["error"], "", "", "", ""])
+            raw.append({"dv": dv, "formula": rep["formula"], "error": rep["error"]})
+            continue
+        for k, c in enumerate(rep["coefficients"]):
+            rows.append([dv if k == 0 else "", rep["formula"] if k == 0 else "", f"{c['term']}: {c['level']}",
+                         fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p"]) + stars(c["p"])])
+            raw.append({"dv": dv, "formula": rep["formula"], **c})
+        rows.append(["", "", "participant SD (random intercept)", fmt_num(rep["random_intercept_sd"]), "", "", ""])
+        raw.append({"dv": dv, "formula": rep["formula"], "name": "sd(participant)",
+                    "estimate": rep["random_intercept_sd"], "loglik": rep["loglik"]})
+    return Table("mixed_clmm", "Cumulative link mixed models (repeated measures)",
+                 ["DV", "Model", "Term", "Coef.", "SE", "z", "p"], rows, raw,
+                 note=MIXED_NOTE.format(method=_method(r)) + " SE from the observed information; "
+                      "z = Wald z.")
+
+
+def _naive_lookup(r: dict, dv: str, factor: str) -> tuple[dict, dict]:
+    """The paper's single-factor ordinal logit of ``dv`` on ``factor``: naive and clustered
+    contrasts keyed by the pair of levels."""
+    if dv in r.get("likert", {}):
+        m = r["likert"][dv].get(factor) or {}
+    else:
+        m = (r.get("godspeed", {}).get("models", {}).get(dv) or {}).get(factor) or {}
+    if m.get("error"):
+        return {}, {}
+    key = lambda c: frozenset((c["level1"], c["level2"]))  # noqa: E731
+    return ({key(c): c for c in m.get("contrasts", [])},
+            {key(c): c for c in m.get("clustered", {}).get("contrasts", [])})
+
+
+def mixed_contrasts(r: dict) -> Table:
+    """Tukey-adjusted EMM contrasts of every CLMM, with the paper's naive ordinal logit and its
+    participant-clustered version beside each (labelled): the Godspeed table H3 rests on."""
+    rows, raw = [], []
+    mm = r["mixed_models"]["clmm"]
+    sources = [(item, rep, f) for item, rep in mm["likert"].items() for f in ("v_cond", "a_cond")]
+    sources += [(scale, rep, "group") for scale, rep in mm["godspeed"].items()]
+    for dv, rep, factor in sources:
+        if rep.get("error"):
+            rows.append([dv.capitalize(), factor, rep["error"]] + [""] * 9)
+            raw.append({"dv": dv, "factor": factor, "error": rep["error"]})
+            continue
+        naive, clus = _naive_lookup(r, dv, factor)
+        for k, c in enumerate(rep["emmeans"][factor]["contrasts"]):
+            key = frozenset((c["level1"], c["level2"]))
+            n, cl = naive.get(key, {}), clus.get(key, {})
+            rows.append([dv.capitalize() if k == 0 else "", factor if k == 0 else "", c["level1"], c["level2"],
+                         fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"]) + stars(c["p_adj"]),
+                         fmt_num(n.get("z")), fmt_p(n.get("p_adj")), fmt_num(cl.get("z")), fmt_p(cl.get("p_adj"))])
+            raw.append({"dv": dv, "factor": factor, **c, "naive_estimate": n.get("estimate"),
+                        "naive_se": n.get("se"), "naive_z": n.get("z"), "naive_p_adj": n.get("p_adj"),
+                        "clustered_se": cl.get("se"), "clustered_z": cl.get("z"), "clustered_p_adj": cl.get("p_adj")})
+    return Table("mixed_contrasts", "Pairwise contrasts: mixed model, naive and clustered",
+                 ["DV", "IV", "Group 1", "Group 2", "Estimate (mixed)", "SE (mixed)", "z (mixed)",
+                  "p (mixed, Tukey)", "z (naive)", "p (naive, Tukey)", "z (clustered)", "p (clustered, Tukey)"],
+                 rows, raw,
+                 note="mixed: the CLMM's estimated marginal means (latent scale; Likert contrasts "
+                      "averaged over the other factor), as emmeans(m, pairwise ~ x, adjust = \"tukey\"); "
+                      "naive: the paper's ordinal logit on the one factor; clustered: the same with "
+                      "participant-clustered sandwich SEs. H3 and its verdict use the mixed model.")
+
+
+def mixed_lmm(r: dict) -> Table:
+    rows, raw = [], []
+    for dv, rep in r["mixed_models"]["lmm"].items():
+        if rep.get("error"):
+            rows.append([dv, rep["error"], "", "", "", "", ""])
+            raw.append({"dv": dv, "formula": rep["formula"], "error": rep["error"]})
+            continue
+        for k, f in enumerate(rep["fixed_effects"]):
+            rows.append([dv if k == 0 else "", f["name"], fmt_num(f["estimate"], 3), fmt_num(f["se"], 3),
+                         fmt_num(f["df"], 1), fmt_num(f["t"]), fmt_p(f["p"]) + stars(f["p"])])
+            raw.append({"dv": dv, "formula": rep["formula"], **f})
+    return Table("mixed_lmm", "Linear mixed models of the slider ratings (trial level)",
+                 ["DV", "Term", "Estimate", "SE", "df", "t", "p"], rows, raw,
+                 note="rating ~ v_cond * a_cond + (1 | participant) + (1 | animation), REML, as "
+                      "lme4::lmer; df by Satterthwaite's method (as lmerTest).")
+
+
+def mixed_variance(r: dict) -> Table:
+    rows, raw = [], []
+    for dv, rep in r["mixed_models"]["lmm"].items():
+        if rep.get("error"):
+            rows.append([dv, rep["error"], "", "", ""])
+            raw.append({"dv": dv, "error": rep["error"]})
+            continue
+        for k, c in enumerate(rep["variance_components"]):
+            rows.append([dv if k == 0 else "", c["group"], fmt_num(c["variance"], 5), fmt_num(c["sd"], 4),
+                         fmt_num(c["icc"], 3)])
+            raw.append({"dv": dv, **c, "remlcrit": rep["remlcrit"], "singular": rep["singular"]})
+        if rep.get("warning"):
+            rows.append(["", rep["warning"], "", "", ""])
+    for dv, rep in _clmm_models(r):
+        if not rep.get("error"):
+            rows.append([dv, "participant (latent logit scale)", fmt_num(rep["random_intercept_sd"] ** 2, 4),
+                         fmt_num(rep["random_intercept_sd"], 4), ""])
+            raw.append({"dv": dv, "group": "participant", "variance": rep["random_intercept_sd"] ** 2,
+                        "sd": rep["random_intercept_sd"], "loglik": rep["loglik"]})
+    return Table("mixed_variance", "Variance components and intraclass correlations",
+                 ["DV", "Random effect", "Variance", "SD", "ICC"], rows, raw,
+                 note="ICC: the random effect's share of the total variance (participant + "
+                      "animation + residual) of the linear mixed model. The CLMMs' participant "
+                      "variance is on the latent logit scale (residual variance pi^2 / 3).")
+
+
+def vad_anova2(r: dict) -> Table:
+    rows, raw = [], []
+    for dv, res in r["mixed_models"]["anova2"].items():
+        if res.get("error"):
+            rows.append([dv, res["error"], "", "", "", "", "", ""])
+            raw.append({"rating": dv, "error": res["error"]})
+            continue
+        for k, e in enumerate(res["effects"]):
+            corrected = e["correction"] != "none"
+            dfs = (f"{e['df1_used']:.2f}, {e['df2_used']:.2f}" if corrected
+                   else f"{e['df1_used']:.0f}, {e['df2_used']:.0f}")
+            rows.append([dv if k == 0 else "", e["effect"], f"F({dfs}) = {fmt_num(e['F'])}",
+                         fmt_p(e["p_used"]) + stars(e["p_used"]), fmt_num(e["ges"], 3),
+                         f"{fmt_num(e['mauchly_W'], 3)} ({fmt_p(e['mauchly_p'])})", fmt_num(e["gg_epsilon"], 3),
+                         e["correction"]])
+            raw.append({"rating": dv, "n": res["n"], **e})
+    return Table("vad_anova2", "Two-way repeated-measures ANOVAs (v_cond x a_cond)",
+                 ["DV", "Effect", "F(df1, df2)", "p", "η²G", "Mauchly W (p)", "GG ε", "Correction"], rows, raw,
+                 note="On each participant's mean per cell, as rstatix::anova_test(within = c(v_cond, "
+                      "a_cond)); Greenhouse-Geisser per effect when Mauchly's p <= .05.")
+
+
+def h3_equivalence(r: dict) -> Table:
+    eq = r["mixed_models"]["equivalence"]
+    rows, raw = [], []
+    for t in eq["tests"]:
+        if t.get("error"):
+            rows.append([t["scale"], t["phase"], t["contrast"], str(t.get("n", "")), t["error"], "", "", "", ""])
+        else:
+            dt = t["difference_test"]
+            rows.append([t["scale"], t["phase"], t["contrast"], str(t["n"]), fmt_num(t["mean_difference"], 3),
+                         f"({fmt_num(t['conf_low'], 3)}, {fmt_num(t['conf_high'], 3)})", fmt_p(t["p_tost"]),
+                         "yes" if t["equivalent"] else "no", f"t({dt['df']:.0f}) = {fmt_num(dt['t'])}, p = {fmt_p(dt['p'])}"])
+        raw.append(t)
+    return Table("h3_equivalence", "H3: equivalence of generated and designed animations (TOST)",
+                 ["Scale", "Phase", "Difference", "n", "Mean", "90 % CI", "TOST p", "Equivalent",
+                  "Difference test"], rows, raw,
+                 note=f"Two one-sided paired t-tests on the participants' median scores, equivalence "
+                      f"bound ±{eq['bound']:g} scale points (a study setting: analyze "
+                      "--equivalence-bound); equivalent when the 90 % CI lies inside the bounds. "
+                      "Difference test: the two-sided paired t-test.")
+
+
+BUILDERS = [mixed_clmm, mixed_contrasts, mixed_lmm, mixed_variance, vad_anova2, h3_equivalence]
+
+
+def mixed_tables(r: dict) -> dict[str, Table]:
+    """Every table of the repeated-measures models, by name (none without ``mixed_models``)."""
+    if "mixed_models" not in r:
+        return {}
+    return {t.name: t for t in (build(r) for build in BUILDERS)}
