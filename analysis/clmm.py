@@ -31,7 +31,7 @@ import pandas as pd
 from scipy import optimize, sparse, special, stats
 
 from .threads import one_blas_thread
-from .ordinal import (Design, OrdinalFitError, _fmt, _response_codes, clm,
+from .ordinal import (BOUNDARY, Design, OrdinalFitError, _fmt, _response_codes, clm,
                       emmeans_table, make_design)
 
 SINGULAR_SD = 1e-4   # a random-intercept SD below this (logit units) is a singular fit
@@ -280,6 +280,9 @@ def clmm(df: pd.DataFrame, response: str, terms: list[str], group: str = "partic
         raise OrdinalFitError(f"mixed ordinal model: no convergence (max |gradient| "
                               f"{np.max(np.abs(g[free])):.3g}): estimates may be infinite (separation)")
     p_fixed = data.n_cuts + data.X.shape[1]
+    if np.max(np.abs(psi[:p_fixed])) > BOUNDARY or np.exp(psi[-1]) > BOUNDARY:
+        raise OrdinalFitError("separation: an estimate is effectively infinite (|log odds| > "
+                              f"{BOUNDARY:g}; a response level never or always occurs in some cells)")
     block = H[:p_fixed, :p_fixed] if singular else H
     try:
         vcov = np.linalg.inv(block)[:p_fixed, :p_fixed]

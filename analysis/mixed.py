@@ -72,10 +72,15 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, *, nagq: int = 1,
         clmm_godspeed[scale] = rep
         _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
     lmm, anova2 = {}, {}
+    groups = ["participant", "animation"]
+    if "animation" not in ratings.columns:
+        groups = ["participant"]
+        log.append({"check": "random effects", "target": "linear mixed models",
+                    "result": "the ratings have no animation column",
+                    "decision": "participant random intercept only (no crossed animation intercept)"})
     for dv in RATINGS:
         step(f"LMM {dv}")
-        rep = lmm_report(ratings, dv, levels=LEVELS, groups=["participant", "animation"],
-                         interaction=("v_cond", "a_cond"))
+        rep = lmm_report(ratings, dv, levels=LEVELS, groups=groups, interaction=("v_cond", "a_cond"))
         lmm[dv] = rep
         _fit_log(log, "linear mixed model fit (lmer, REML)", rep["formula"], rep)
         res = rm_anova2(ratings, dv, levels_a=LEVELS["v_cond"], levels_b=LEVELS["a_cond"])

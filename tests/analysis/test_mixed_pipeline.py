@@ -1,0 +1,136 @@
+"""The mixed models inside analyze: results.json's mixed_models block, H3 resting on the CLMM,
+the equivalence bound as a setting, the report's tables, the command's options."""
+from __future__ import annotations
+
+import json
+
+import pytest
+from django.core.management import CommandError, call_command
+
+from analysis.clmm import clmm_report
+from analysis.godspeed import medians as godspeed_medians
+from analysis.mixed import MIN_CLUSTERS, run_mixed
+from analysis.pipeline import SCHEMA_VERSION, run_analysis
+from analysis.report_mixed import mixed_tables
+from analysis.simulate import simulate_study, write_simulated_study
+from analysis.tables import fmt_num
+
+
+@pytest.fixture(scope="module")
+def study():
+    return simulate_study(24, seed=5)
+
+
+@pytest.fixture(scope="module")
+def results(study):
+    return run_analysis(study, ci="wald")
+
+
+def test_results_hold_the_mixed_models(results):
+    """results.json (schema 2.0) holds the CLMMs of both Likert items and both Godspeed scales,
+    the LMMs and two-way ANOVAs of the three sliders, and the TOST per scale and phase."""
+    assert SCHEMA_VERSION == "2.0" and results["schema_version"] == "2.0"
+    mm = results["mixed_models"]
+    assert mm["settings"] == {"nagq": 1, "equivalence_bound": 0.5, "lmm_df": "Satterthwaite",
+                              "n_participants": 24}
+    assert set(mm["clmm"]["likert"]) == {"attention", "emotion"}
+    assert set(mm["clmm"]["godspeed"]) == {"anthropomorphism", "animacy"}
+    for rep in list(mm["clmm"]["likert"].values()) + list(mm["clmm"]["godspeed"].values()):
+        assert rep["random_intercept_sd"] > 0 and rep["loglik"] < 0 and rep["nagq"] == 1
+    assert set(mm["lmm"]) == set(mm["anova2"]) == {"valence", "arousal", "dominance"}
+    assert all(len(r["fixed_effects"]) == 9 for r in mm["lmm"].values())
+    assert all([e["effect"] for e in r["effects"]] == ["v_cond", "a_cond", "v_cond:a_cond"]
+               for r in mm["anova2"].values())
+    assert len(mm["equivalence"]["tests"]) == 4
+    json.dumps(results, allow_nan=False)
+
+
+def test_h3_verdict_rests_on_the_mixed_model(results):
+    """H3's contrasts are the CLMM's designed - generated contrasts within each phase, its
+    verdict follows their Tukey p, the naive and clustered results sit beside each (labelled),
+    and the log says which one the verdict uses and why."""
+    h3 = results["hypotheses"]["H3"]
+    assert h3["basis"] == "clmm"
+    mixed = {(s, c["contrast"]): c for s, rep in results["mixed_models"]["clmm"]["godspeed"].items()
+             for c in rep["emmeans"]["group"]["contrasts"]}
+    naive = {(s, c["contrast"]): c for s, m in results["godspeed"]["models"].items()
+             for c in m["group"]["contrasts"]}
+    assert len(h3["contrasts"]) == 4
+    for c in h3["contrasts"]:
+        m = mixed[(c["scale"], c["contrast"])]
+        assert c["p_adj"] == m["p_adj"] and c["z"] == m["z"]
+        assert c["verdict"] == ("difference detected" if m["p_adj"] < 0.05 else "no difference detected")
+        assert c["naive"]["z"] == naive[(c["scale"], c["contrast"])]["z"]
+        assert c["clustered"]["se"] != c["naive"]["se"]
+    detected = any(c["verdict"] == "difference detected" for c in h3["contrasts"])
+    assert h3["verdict"] == ("not supported" if detected else "consistent")
+    assert "naive z" in h3["statement"] and "clustered z" in h3["statement"] and "mixed z" in h3["statement"]
+    basis = [e for e in results["log"] if e["check"] == "H3 basis"]
+    assert len(basis) == 1 and basis[0]["decision"].startswith("the verdict uses the cumulative link mixed model")
+
+
+def test_equivalence_bound_is_a_setting(study):
+    """run_analysis(equivalence_bound=...) reaches every TOST and the settings; a bound that is
+    not positive, or nAGQ < 1, is refused before any work."""
+    res = run_analysis(study, ci="wald", equivalence_bound=1.5, nagq=3)
+    assert res["mixed_models"]["settings"]["equivalence_bound"] == 1.5
+    assert all(t["bound"] == 1.5 for t in res["mixed_models"]["equivalence"]["tests"])
+    assert res["mixed_models"]["clmm"]["likert"]["attention"]["nagq"] == 3
+    with pytest.raises(ValueError, match="equivalence bound"):
+        run_analysis(study, equivalence_bound=0)
+    with pytest.raises(ValueError, match="nAGQ"):
+        run_analysis(study, nagq=0)
+
+
+def test_mixed_tables_show_results_json(results):
+    """The report's mixed-model tables are formatted from results.json: the CLMM coefficients
+    cell by cell, the contrast table with the naive and clustered columns, one row per TOST."""
+    tables = mixed_tables(results)
+    assert set(tables) == {"mixed_clmm", "mixed_contrasts", "mixed_lmm", "mixed_variance", "vad_anova2",
+                           "h3_equivalence"}
+    rep = results["mixed_models"]["clmm"]["likert"]["attention"]
+    rows = tables["mixed_clmm"].rows
+    for k, c in enumerate(rep["coefficients"]):
+        assert rows[k][3:6] == [fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"])]
+    assert "z (naive)" in tables["mixed_contrasts"].header and "z (clustered)" in tables["mixed_contrasts"].header
+    assert len(tables["h3_equivalence"].rows) == 4
+
+
+def test_few_clusters_warned_and_unestimable_models_said(study):
+    """Fewer than 20 participants: the log warns; a constant slider makes its LMM and two-way
+    ANOVA "not estimable" while the other models are still fitted."""
+    ratings = study.ratings[study.ratings["participant"].isin(sorted(study.ratings["participant"].unique())[:8])]
+    med = godspeed_medians(study.godspeed)
+    med = med[med["participant"].isin(ratings["participant"].unique())]
+    out = run_mixed(ratings.assign(dominance=0.5), med)
+    assert any(e["check"] == "number of clusters" and str(MIN_CLUSTERS) in e["result"] for e in out["log"])
+    assert out["lmm"]["dominance"]["error"].startswith("not estimable: zero variance")
+    assert out["anova2"]["dominance"]["error"].startswith("not estimable: zero variance")
+    assert "error" not in out["lmm"]["valence"] and "error" not in out["clmm"]["likert"]["attention"]
+    table = mixed_tables({"mixed_models": out, "likert": {}, "godspeed": {}})["mixed_lmm"]
+    assert any(row[1].startswith("not estimable") for row in table.rows)
+
+
+def test_clmm_separation_not_estimable(study):
+    """A response that separates perfectly by a factor level has no finite estimate: the CLMM
+    report says "not estimable" (no traceback)."""
+    r = study.ratings.copy()
+    r["attention"] = (r["v_cond"] == "positive").map({True: 5, False: 1})
+    rep = clmm_report(r, "attention", ["v_cond", "a_cond"], levels={"v_cond": ["negative", "neutral", "positive"],
+                                                                     "a_cond": ["low", "medium", "high"]})
+    assert rep["error"].startswith("not estimable")
+
+
+def test_analyze_command_options(tmp_path):
+    """analyze --nagq and --equivalence-bound reach results.json; a bad value is a CommandError."""
+    src = write_simulated_study(20, seed=9, out=tmp_path / "study")
+    call_command("analyze", "--input", str(src), "--out", str(tmp_path / "out"), "--ci", "wald",
+                 "--nagq", "5", "--equivalence-bound", "0.75", "--jobs", "1")
+    res = json.loads((tmp_path / "out" / "results.json").read_text(encoding="utf-8"))
+    assert res["mixed_models"]["settings"]["nagq"] == 5
+    assert res["mixed_models"]["settings"]["equivalence_bound"] == 0.75
+    assert "h3_equivalence" in res["report"]["tables"]
+    md = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")
+    assert "Repeated measures: mixed models" in md and "±0.75 scale points" in md
+    with pytest.raises(CommandError, match="equivalence bound"):
+        call_command("analyze", "--input", str(src), "--out", str(tmp_path / "bad"), "--equivalence-bound", "-1")
