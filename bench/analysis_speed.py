@@ -1,10 +1,14 @@
-"""Speed of the analysis: the report of 20 participants, the statistics of 2,000, the power run.
+"""Speed of the analysis: the report of 20 participants, the statistics of 2,000, the power run,
+and ``analyze`` of 2,000 participants with the mixed models.
 
-    python bench/analysis_speed.py [--reps 500] [--jobs 2]
+    python bench/analysis_speed.py [--reps 500] [--jobs 2] [--no-power] [--mixedlm-participants 40]
 
 Targets (this 2-core machine): report for 20 participants < 10 s; statistics for 2,000 simulated
-participants < 60 s; ``power --participants 10,20,40,80 --reps 500`` < 5 minutes. Prints each
-figure with its target, and the load average, since the machine may be shared.
+participants < 60 s; ``power --participants 10,20,40,80 --reps 500`` < 5 minutes; ``analyze`` of
+2,000 participants, mixed models included, < 60 s. Prints each figure with its target, and the
+load average, since the machine may be shared. The mixed models are also timed alone, against
+the paper's procedure in the same process, and the crossed LMM against statsmodels' ``MixedLM``
+(crossed intercepts as variance components of one group) on a small study, same data.
 """
 from __future__ import annotations
 
@@ -14,11 +18,22 @@ import resource
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from analysis.pipeline import run_analysis  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis.anova2 import rm_anova2  # noqa: E402
+from analysis.clmm import clmm_report  # noqa: E402
+from analysis.data import GROUPS  # noqa: E402
+from analysis.godspeed import run_godspeed  # noqa: E402
+from analysis.likert import run_likert  # noqa: E402
+from analysis.lmm import lmm_report  # noqa: E402
+from analysis.mixed import LEVELS  # noqa: E402
+from analysis.pipeline import run_analysis, run_vad  # noqa: E402
 from analysis.power import run_power, unresolved_statement  # noqa: E402
 from analysis.report import DEMO_STUDY, analyze  # noqa: E402
 from analysis.simulate import simulate_study  # noqa: E402
@@ -36,10 +51,73 @@ def line(label: str, seconds: float, cpu_seconds: float, target: float) -> None:
           f"{verdict}; load average now {os.getloadavg()[0]:.1f})", flush=True)
 
 
+def mixed_models(big, args) -> None:
+    """analyze of 2,000 participants (mixed models included), the mixed models alone against the
+    paper's procedure, and the crossed LMM against statsmodels' MixedLM."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t, c = time.perf_counter(), cpu()
+        analyze(big, Path(tmp) / "big", jobs=args.jobs, progress=False)
+        line("analyze of 2,000 participants (mixed models, report, figures)", time.perf_counter() - t,
+             cpu() - c, 60)
+    t, c = time.perf_counter(), cpu()
+    run_vad(big.ratings)
+    g = run_godspeed(big.godspeed, big.participants, ci="profile")
+    run_likert(big.ratings, ci="profile")
+    paper = time.perf_counter() - t
+    t = time.perf_counter()
+    parts = {}
+    for label, fn in (("CLMMs (2 Likert at trial level, 2 Godspeed)", lambda: [
+            clmm_report(big.ratings, item, ["v_cond", "a_cond"], levels=LEVELS) for item in ("attention", "emotion")]
+            + [clmm_report(m, "median", ["group"], levels={"group": list(GROUPS)},
+                           response_levels=sorted(m["median"].unique()))
+               for m in (pd.DataFrame(g["medians"]).query("scale == @s") for s in ("anthropomorphism", "animacy"))]),
+                      ("LMMs (3 sliders, crossed intercepts)", lambda: [
+            lmm_report(big.ratings, dv, levels=LEVELS, groups=["participant", "animation"],
+                       interaction=("v_cond", "a_cond")) for dv in ("valence", "arousal", "dominance")]),
+                      ("two-way RM ANOVAs (3 sliders)", lambda: [
+            rm_anova2(big.ratings, dv, levels_a=LEVELS["v_cond"], levels_b=LEVELS["a_cond"])
+            for dv in ("valence", "arousal", "dominance")])):
+        t0 = time.perf_counter()
+        fn()
+        parts[label] = time.perf_counter() - t0
+    mixed = time.perf_counter() - t
+    print(f"  the paper's statistics of 2,000 participants: {paper:.1f} s; the mixed models: {mixed:.1f} s "
+          f"({mixed / paper:.2f}x the paper's)", flush=True)
+    for label, sec in parts.items():
+        print(f"    {label:<48} {sec:6.1f} s", flush=True)
+    for nagq in (10,):
+        t0 = time.perf_counter()
+        clmm_report(big.ratings, "attention", ["v_cond", "a_cond"], levels=LEVELS, nagq=nagq)
+        print(f"    CLMM attention at nAGQ = {nagq}: {time.perf_counter() - t0:.1f} s", flush=True)
+    n = args.mixedlm_participants
+    if n:
+        small = simulate_study(n, seed=2).ratings
+        t0 = time.perf_counter()
+        ours = lmm_report(small, "valence", levels=LEVELS, groups=["participant", "animation"],
+                          interaction=("v_cond", "a_cond"))
+        t_ours = time.perf_counter() - t0
+        import statsmodels.formula.api as smf
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")    # its convergence warnings: reported below
+            sm = smf.mixedlm("valence ~ C(v_cond, Treatment('negative')) * C(a_cond, Treatment('low'))",
+                             small.assign(one=1), groups="one", re_formula="0",
+                             vc_formula={"participant": "0 + C(participant)", "animation": "0 + C(animation)"}
+                             ).fit(reml=True)
+        t_sm = time.perf_counter() - t0
+        diff = float(np.max(np.abs(np.asarray(sm.fe_params) - [f["estimate"] for f in ours["fixed_effects"]])))
+        print(f"  crossed LMM, {n} participants ({len(small)} trials): analysis.lmm {t_ours:.2f} s (with "
+              f"Satterthwaite df), statsmodels MixedLM {t_sm:.2f} s ({t_sm / t_ours:.0f}x; converged: "
+              f"{sm.converged}); max |fixed-effect difference| {diff:.2g}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--reps", type=int, default=500, help="power replicates per N (default 500)")
     parser.add_argument("--jobs", type=int, default=2, help="processes (default 2)")
+    parser.add_argument("--no-power", action="store_true", help="skip the power run")
+    parser.add_argument("--mixedlm-participants", type=int, default=40,
+                        help="participants of the LMM comparison with statsmodels MixedLM (default 40; 0 skips)")
     args = parser.parse_args()
     print(f"load average at start: {', '.join(f'{x:.2f}' for x in os.getloadavg())} "
           f"({os.cpu_count()} cores)", flush=True)
@@ -57,10 +135,13 @@ def main() -> None:
     run_analysis(big)
     line("statistics of 2,000 simulated participants", time.perf_counter() - t, cpu() - c, 60)
 
-    t, c = time.perf_counter(), cpu()
-    result = run_power([10, 20, 40, 80], args.reps, jobs=args.jobs)
-    line(f"power: N = 10, 20, 40, 80 x {args.reps} studies", time.perf_counter() - t, cpu() - c, 300)
-    print(unresolved_statement(result))
+    mixed_models(big, args)
+
+    if not args.no_power:
+        t, c = time.perf_counter(), cpu()
+        result = run_power([10, 20, 40, 80], args.reps, jobs=args.jobs)
+        line(f"power: N = 10, 20, 40, 80 x {args.reps} studies", time.perf_counter() - t, cpu() - c, 300)
+        print(unresolved_statement(result))
     print(f"load average at end: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
