@@ -40,13 +40,14 @@ def _fit_log(log: list, check: str, target: str, rep: dict) -> None:
                     "decision": "reported with this warning"})
 
 
-def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, *, nagq: int = 1,
-              equivalence_bound: float = DEFAULT_BOUND, progress=None) -> dict:
+def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.DataFrame | None = None, *,
+              nagq: int = 1, equivalence_bound: float = DEFAULT_BOUND, progress=None) -> dict:
     """The ``mixed_models`` block: ``{"settings", "clmm": {"likert", "godspeed"}, "lmm",
     "anova2", "equivalence", "log"}``. ``ratings`` one row per trial (participant, animation,
     v_cond, a_cond, the sliders and Likert items), ``medians`` one row per participant, scale
-    and group (:func:`analysis.godspeed.medians`). ``progress`` (optional) is called with a
-    label before each model."""
+    and group (:func:`analysis.godspeed.medians`); with ``participants`` (participant, sex) also
+    the between-subject sex effect, ``median ~ sex + (1 | participant)``, per scale
+    (``clmm.godspeed_sex``). ``progress`` (optional) is called with a label before each model."""
     step = progress or (lambda label: None)
     log: list[dict] = []
     ratings = ratings.assign(participant=ratings["participant"].astype(str))
@@ -71,6 +72,18 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, *, nagq: int = 1,
                           response_levels=sorted(rows["median"].unique()), nagq=nagq)
         clmm_godspeed[scale] = rep
         _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
+    clmm_sex = {}
+    if participants is not None:
+        sex = medians.merge(participants[["participant", "sex"]].astype({"participant": str}),
+                            on="participant", how="inner")
+        for scale in SCALES:
+            step(f"CLMM {scale} ~ sex")
+            rows = sex[sex["scale"] == scale]
+            levels = [s for s in ("F", "M", "X") if (rows["sex"] == s).any()]
+            rep = clmm_report(rows, "median", ["sex"], "participant", levels={"sex": levels},
+                              response_levels=sorted(rows["median"].unique()), nagq=nagq)
+            clmm_sex[scale] = rep
+            _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
     lmm, anova2 = {}, {}
     groups = ["participant", "animation"]
     if "animation" not in ratings.columns:
@@ -105,7 +118,8 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, *, nagq: int = 1,
                     "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
     return {"settings": {"nagq": int(nagq), "equivalence_bound": float(equivalence_bound),
                          "lmm_df": "Satterthwaite", "n_participants": int(n_part)},
-            "clmm": {"likert": clmm_likert, "godspeed": clmm_godspeed}, "lmm": lmm, "anova2": anova2,
+            "clmm": {"likert": clmm_likert, "godspeed": clmm_godspeed, "godspeed_sex": clmm_sex},
+            "lmm": lmm, "anova2": anova2,
             "equivalence": equivalence, "log": log}
 
 

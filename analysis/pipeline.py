@@ -173,11 +173,11 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
         means += m.to_dict("records")
     godspeed = run_godspeed(data.godspeed, data.participants, ci=ci)
     likert = run_likert(ratings, ci=ci)
-    with tqdm(total=8, desc="mixed models", disable=not progress, leave=False) as bar:
+    with tqdm(total=10, desc="mixed models", disable=not progress, leave=False) as bar:
         def step(label: str) -> None:
             bar.set_postfix_str(label)
             bar.update(1)
-        mixed = run_mixed(ratings, pd.DataFrame(godspeed["medians"]), nagq=nagq,
+        mixed = run_mixed(ratings, pd.DataFrame(godspeed["medians"]), data.participants, nagq=nagq,
                           equivalence_bound=equivalence_bound, progress=step)
     log = list(vad["log"]) + godspeed.pop("log") + likert["log"] + mixed.pop("log")
     hypotheses = dict(vad["hypotheses"])

@@ -162,6 +162,7 @@ def _h3_blocks(r: dict) -> list[tuple]:
                        "the paper's naive ordinal logit and its participant-clustered version are "
                        "shown beside it (verdict on the naive model alone: "
                        f"{h['naive_only']['verdict']})."))
+        b.append(("table", "godspeed_mixed_contrasts"))
         b.append(("table", "h3_equivalence"))
     return b
 

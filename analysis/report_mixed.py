@@ -21,6 +21,8 @@ def _clmm_models(r: dict):
         yield item.capitalize(), rep
     for scale, rep in mm["godspeed"].items():
         yield scale.capitalize(), rep
+    for scale, rep in mm.get("godspeed_sex", {}).items():
+        yield scale.capitalize(), rep
 
 
 def mixed_clmm(r: dict) -> Table:
@@ -57,13 +59,8 @@ def _naive_lookup(r: dict, dv: str, factor: str) -> tuple[dict, dict]:
             {key(c): c for c in m.get("clustered", {}).get("contrasts", [])})
 
 
-def mixed_contrasts(r: dict) -> Table:
-    """Tukey-adjusted EMM contrasts of every CLMM, with the paper's naive ordinal logit and its
-    participant-clustered version beside each (labelled): the Godspeed table H3 rests on."""
+def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
     rows, raw = [], []
-    mm = r["mixed_models"]["clmm"]
-    sources = [(item, rep, f) for item, rep in mm["likert"].items() for f in ("v_cond", "a_cond")]
-    sources += [(scale, rep, "group") for scale, rep in mm["godspeed"].items()]
     for dv, rep, factor in sources:
         if rep.get("error"):
             rows.append([dv.capitalize(), factor, rep["error"]] + [""] * 9)
@@ -79,7 +76,7 @@ def mixed_contrasts(r: dict) -> Table:
             raw.append({"dv": dv, "factor": factor, **c, "naive_estimate": n.get("estimate"),
                         "naive_se": n.get("se"), "naive_z": n.get("z"), "naive_p_adj": n.get("p_adj"),
                         "clustered_se": cl.get("se"), "clustered_z": cl.get("z"), "clustered_p_adj": cl.get("p_adj")})
-    return Table("mixed_contrasts", "Pairwise contrasts: mixed model, naive and clustered",
+    return Table(name, title,
                  ["DV", "IV", "Group 1", "Group 2", "Estimate (mixed)", "SE (mixed)", "z (mixed)",
                   "p (mixed, Tukey)", "z (naive)", "p (naive, Tukey)", "z (clustered)", "p (clustered, Tukey)"],
                  rows, raw,
@@ -87,6 +84,25 @@ def mixed_contrasts(r: dict) -> Table:
                       "averaged over the other factor), as emmeans(m, pairwise ~ x, adjust = \"tukey\"); "
                       "naive: the paper's ordinal logit on the one factor; clustered: the same with "
                       "participant-clustered sandwich SEs. H3 and its verdict use the mixed model.")
+
+
+def mixed_contrasts(r: dict) -> Table:
+    """Tukey-adjusted EMM contrasts of the Likert CLMMs, with the paper's naive ordinal logit
+    and its participant-clustered version beside each (labelled)."""
+    mm = r["mixed_models"]["clmm"]
+    return _contrast_table(r, "mixed_contrasts", "Attention and Emotion: contrasts of the mixed "
+                           "model, the naive and the clustered models",
+                           [(item, rep, f) for item, rep in mm["likert"].items() for f in ("v_cond", "a_cond")])
+
+
+def godspeed_mixed_contrasts(r: dict) -> Table:
+    """The Godspeed group contrasts H3 rests on: the CLMM's, with the naive and clustered
+    ordinal logit beside each (labelled)."""
+    mm = r["mixed_models"]["clmm"]
+    return _contrast_table(r, "godspeed_mixed_contrasts", "Godspeed: contrasts of the mixed model "
+                           "(H3), the naive and the clustered models",
+                           [(scale, rep, "group") for scale, rep in mm["godspeed"].items()]
+                           + [(scale, rep, "sex") for scale, rep in mm.get("godspeed_sex", {}).items()])
 
 
 def mixed_lmm(r: dict) -> Table:
@@ -119,6 +135,7 @@ def mixed_variance(r: dict) -> Table:
             raw.append({"dv": dv, **c, "remlcrit": rep["remlcrit"], "singular": rep["singular"]})
         if rep.get("warning"):
             rows.append(["", rep["warning"], "", "", ""])
+            raw.append({"dv": dv, "warning": rep["warning"]})
     for dv, rep in _clmm_models(r):
         if not rep.get("error"):
             rows.append([dv, "participant (latent logit scale)", fmt_num(rep["random_intercept_sd"] ** 2, 4),
@@ -175,7 +192,7 @@ def h3_equivalence(r: dict) -> Table:
                       "Difference test: the two-sided paired t-test.")
 
 
-BUILDERS = [mixed_clmm, mixed_contrasts, mixed_lmm, mixed_variance, vad_anova2, h3_equivalence]
+BUILDERS = [mixed_clmm, mixed_contrasts, godspeed_mixed_contrasts, mixed_lmm, mixed_variance, vad_anova2, h3_equivalence]
 
 
 def mixed_tables(r: dict) -> dict[str, Table]:

@@ -34,7 +34,8 @@ def test_results_hold_the_mixed_models(results):
     assert mm["settings"] == {"nagq": 1, "equivalence_bound": 0.5, "lmm_df": "Satterthwaite",
                               "n_participants": 24}
     assert set(mm["clmm"]["likert"]) == {"attention", "emotion"}
-    assert set(mm["clmm"]["godspeed"]) == {"anthropomorphism", "animacy"}
+    assert set(mm["clmm"]["godspeed"]) == set(mm["clmm"]["godspeed_sex"]) == {"anthropomorphism", "animacy"}
+    assert mm["clmm"]["godspeed_sex"]["animacy"]["coefficients"][0]["term"] == "sex"
     for rep in list(mm["clmm"]["likert"].values()) + list(mm["clmm"]["godspeed"].values()):
         assert rep["random_intercept_sd"] > 0 and rep["loglik"] < 0 and rep["nagq"] == 1
     assert set(mm["lmm"]) == set(mm["anova2"]) == {"valence", "arousal", "dominance"}
@@ -86,13 +87,26 @@ def test_mixed_tables_show_results_json(results):
     """The report's mixed-model tables are formatted from results.json: the CLMM coefficients
     cell by cell, the contrast table with the naive and clustered columns, one row per TOST."""
     tables = mixed_tables(results)
-    assert set(tables) == {"mixed_clmm", "mixed_contrasts", "mixed_lmm", "mixed_variance", "vad_anova2",
-                           "h3_equivalence"}
+    assert set(tables) == {"mixed_clmm", "mixed_contrasts", "godspeed_mixed_contrasts", "mixed_lmm",
+                           "mixed_variance", "vad_anova2", "h3_equivalence"}
     rep = results["mixed_models"]["clmm"]["likert"]["attention"]
     rows = tables["mixed_clmm"].rows
     for k, c in enumerate(rep["coefficients"]):
         assert rows[k][3:6] == [fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"])]
     assert "z (naive)" in tables["mixed_contrasts"].header and "z (clustered)" in tables["mixed_contrasts"].header
+    # the Godspeed table H3 rests on: one row per group contrast of each scale, mixed p first
+    g = tables["godspeed_mixed_contrasts"]
+    assert sum(raw.get("factor") == "group" for raw in g.raw) == 12
+    # the between-subject sex effect too, its naive and clustered z beside the mixed one
+    sex = [raw for raw in g.raw if raw.get("factor") == "sex"]
+    naive = {c["contrast"]: c for c in results["godspeed"]["models"]["animacy"]["sex"]["contrasts"]}
+    assert sex and all(raw["naive_z"] == naive[raw["contrast"]]["z"] for raw in sex if raw["dv"] == "animacy")
+    h3 = {(c["scale"], c["contrast"]): c for c in results["hypotheses"]["H3"]["contrasts"]}
+    for raw in g.raw:
+        c = h3.get((raw["dv"], raw["contrast"]))
+        if c is not None:
+            assert raw["p_adj"] == c["p_adj"] and raw["naive_z"] == c["naive"]["z"]
+            assert raw["clustered_z"] == c["clustered"]["z"]
     assert len(tables["h3_equivalence"].rows) == 4
 
 
