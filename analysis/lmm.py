@@ -185,33 +185,41 @@ class LmmFit:
     def singular(self) -> bool:
         return bool(np.any(self.theta < SINGULAR_THETA))
 
-    def satterthwaite(self, L: np.ndarray, step: float = 1e-4) -> tuple[float, float, float]:
-        """(estimate, SE, Satterthwaite df) of the contrast L beta (L of length p)."""
+    def satterthwaite(self, L: np.ndarray, step: float = 1e-4) -> list[tuple[float, float, float]]:
+        """(estimate, SE, Satterthwaite df) of each contrast L_r beta (L: (r, p), or one row).
+
+        A = 2 H^-1 of the unprofiled REML deviance and the Jacobian of vcov(beta) in (theta,
+        sigma), both by central differences, computed once for all rows."""
+        L = np.atleast_2d(L)
         varpar = np.concatenate([self.theta[self.order], [self.sigma]])
         k = len(varpar)
         h = step * np.maximum(np.abs(varpar), 0.1)
+        eye = np.eye(k) * h
 
         def dev(v):   # even in each theta: steps across the boundary 0 are fine
             return _deviance_full(self.cross, v)
 
-        def lvl(v):
-            return float(L @ _beta_vcov(self.cross, np.abs(v[:-1]), v[-1])[1] @ L)
-
         H = np.zeros((k, k))
-        f0 = _deviance_full(self.cross, varpar)
+        f0 = dev(varpar)
         for i in range(k):
             for j in range(i, k):
-                ei, ej = np.eye(k)[i] * h[i], np.eye(k)[j] * h[j]
+                ei, ej = eye[i], eye[j]
                 if i == j:
                     H[i, i] = (dev(varpar + ei) - 2 * f0 + dev(varpar - ei)) / h[i] ** 2
                 else:
                     H[i, j] = H[j, i] = (dev(varpar + ei + ej) - dev(varpar + ei - ej)
                                          - dev(varpar - ei + ej) + dev(varpar - ei - ej)) / (4 * h[i] * h[j])
         A = 2 * np.linalg.pinv(H)
-        g = np.array([(lvl(varpar + np.eye(k)[i] * h[i]) - lvl(varpar - np.eye(k)[i] * h[i])) / (2 * h[i])
-                      for i in range(k)])
-        v = float(L @ self.vcov @ L)
-        return float(L @ self.beta), float(np.sqrt(v)), float(2 * v * v / (g @ A @ g))
+        # d vcov(beta) / d varpar_i, (k, p, p)
+        dV = np.array([(_beta_vcov(self.cross, np.abs(varpar[:-1] + eye[i][:-1]), varpar[-1] + eye[i][-1])[1]
+                        - _beta_vcov(self.cross, np.abs(varpar[:-1] - eye[i][:-1]), varpar[-1] - eye[i][-1])[1])
+                       / (2 * h[i]) for i in range(k)])
+        out = []
+        for row in L:
+            g = np.einsum("p,kpq,q->k", row, dV, row)
+            v = float(row @ self.vcov @ row)
+            out.append((float(row @ self.beta), float(np.sqrt(v)), float(2 * v * v / (g @ A @ g))))
+        return out
 
 
 @one_blas_thread
@@ -295,8 +303,7 @@ def lmm_report(df: pd.DataFrame, response: str, *, levels: dict, groups: list[st
         msg = str(exc)
         return {"formula": formula, "error": msg if msg.startswith("not estimable") else f"not estimable: {msg}"}
     fixed = []
-    for k, name in enumerate(fit.names):
-        est, se, ddf = fit.satterthwaite(np.eye(len(fit.beta))[k])
+    for name, (est, se, ddf) in zip(fit.names, fit.satterthwaite(np.eye(len(fit.beta)))):
         t = est / se
         fixed.append({"name": name, "estimate": est, "se": se, "df": ddf, "t": t,
                       "p": float(2 * stats.t.sf(abs(t), ddf))})
