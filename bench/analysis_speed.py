@@ -89,26 +89,35 @@ def mixed_models(big, args) -> None:
         t0 = time.perf_counter()
         clmm_report(big.ratings, "attention", ["v_cond", "a_cond"], levels=LEVELS, nagq=nagq)
         print(f"    CLMM attention at nAGQ = {nagq}: {time.perf_counter() - t0:.1f} s", flush=True)
-    n = args.mixedlm_participants
-    if n:
-        small = simulate_study(n, seed=2).ratings
-        t0 = time.perf_counter()
-        ours = lmm_report(small, "valence", levels=LEVELS, groups=["participant", "animation"],
-                          interaction=("v_cond", "a_cond"))
-        t_ours = time.perf_counter() - t0
-        import statsmodels.formula.api as smf
-        t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")    # its convergence warnings: reported below
-            sm = smf.mixedlm("valence ~ C(v_cond, Treatment('negative')) * C(a_cond, Treatment('low'))",
-                             small.assign(one=1), groups="one", re_formula="0",
-                             vc_formula={"participant": "0 + C(participant)", "animation": "0 + C(animation)"}
-                             ).fit(reml=True)
-        t_sm = time.perf_counter() - t0
-        diff = float(np.max(np.abs(np.asarray(sm.fe_params) - [f["estimate"] for f in ours["fixed_effects"]])))
-        print(f"  crossed LMM, {n} participants ({len(small)} trials): analysis.lmm {t_ours:.2f} s (with "
-              f"Satterthwaite df), statsmodels MixedLM {t_sm:.2f} s ({t_sm / t_ours:.0f}x; converged: "
-              f"{sm.converged}); max |fixed-effect difference| {diff:.2g}", flush=True)
+    if args.mixedlm_participants:
+        mixedlm_comparison(args.mixedlm_participants)
+
+
+def mixedlm_comparison(n: int) -> None:
+    """The crossed LMM of valence on n simulated participants: analysis.lmm against statsmodels'
+    MixedLM (crossed intercepts as variance components of one group), same data."""
+    small = simulate_study(n, seed=2).ratings
+    # categories in the paper's order, so that patsy's treatment coding has lme4's columns
+    small = small.assign(one=1, **{f: pd.Categorical(small[f], categories=LEVELS[f]) for f in LEVELS})
+    t0 = time.perf_counter()
+    ours = lmm_report(small, "valence", levels=LEVELS, groups=["participant", "animation"],
+                      interaction=("v_cond", "a_cond"))
+    t_ours = time.perf_counter() - t0
+    import statsmodels.formula.api as smf
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")    # its convergence warnings: reported below
+        sm = smf.mixedlm("valence ~ v_cond * a_cond", small, groups="one", re_formula="0",
+                         vc_formula={"participant": "0 + C(participant)", "animation": "0 + C(animation)"}
+                         ).fit(reml=True)
+    t_sm = time.perf_counter() - t0
+    diff = float(np.max(np.abs(np.asarray(sm.fe_params) - [f["estimate"] for f in ours["fixed_effects"]])))
+    var = {c["group"]: c["variance"] for c in ours["variance_components"]}
+    print(f"  crossed LMM, {n} participants ({len(small)} trials): analysis.lmm {t_ours:.2f} s (with "
+          f"Satterthwaite df), statsmodels MixedLM {t_sm:.2f} s ({t_sm / t_ours:.0f}x; converged: "
+          f"{sm.converged}); max |fixed-effect difference| {diff:.2g}; variances (participant, "
+          f"animation, residual): ours {var['participant']:.5g}, {var['animation']:.3g}, {var['Residual']:.5g}; "
+          f"MixedLM {sm.vcomp[1]:.5g}, {sm.vcomp[0]:.3g}, {sm.scale:.5g}", flush=True)
 
 
 def main() -> None:
