@@ -15,6 +15,21 @@ import pandas as pd
 from scipy import special
 
 ALPHA = 0.05
+ZERO_VARIANCE = "zero variance"
+ZERO_RESIDUAL = "zero residual variance"
+SINGULAR_COV = "singular covariance"
+RESULT_KEYS = ("df1", "df2", "SS_effect", "SS_subjects", "SS_error", "F", "p", "ges", "gg_epsilon",
+               "gg_df1", "gg_df2", "gg_p", "W", "mauchly_chi2", "mauchly_df", "mauchly_p",
+               "df1_used", "df2_used", "p_used")
+
+
+def not_estimable(n: int, k: int, reason: str, detail: str) -> dict:
+    """An ANOVA that cannot be computed: ``estimable`` False, the ``reason`` ("zero
+    variance"), and every statistic None, so the report can say so and go on."""
+    out = {"n": int(n), "k": int(k), "estimable": False, "reason": reason,
+           "error": f"not estimable: {reason} ({detail})", **{key: None for key in RESULT_KEYS}}
+    out.update(sphericity_violated=False, correction="none", significant=False)
+    return out
 
 
 def complete_cases(df: pd.DataFrame, dv: str, within: str, subject: str,
@@ -58,12 +73,22 @@ def rm_anova_matrix(x: np.ndarray) -> dict:
         raise ValueError(f"repeated-measures ANOVA needs at least 2 levels, got {k}")
     if n < 3:
         raise ValueError(f"repeated-measures ANOVA needs at least 3 complete participants, got {n}")
+    if not np.isfinite(x).all():
+        raise ValueError("repeated-measures ANOVA: the matrix holds a missing or infinite value")
     grand = x.mean()
     ss_effect = n * ((x.mean(axis=0) - grand) ** 2).sum()
     ss_subjects = k * ((x.mean(axis=1) - grand) ** 2).sum()
     ss_error = ((x - grand) ** 2).sum() - ss_effect - ss_subjects
     df1, df2 = k - 1, (k - 1) * (n - 1)
-    f = (ss_effect / df1) / (ss_error / df2) if ss_error > 0 else np.inf
+    ss_total = ss_effect + ss_subjects + ss_error
+    # rounding leaves ~1e-16 of "error" in data with none: compare with the data's scale
+    tiny = 1e-12 * max(1.0, float(np.abs(x).max()) ** 2) * x.size
+    if ss_total <= tiny:
+        return not_estimable(n, k, ZERO_VARIANCE, "every value is identical")
+    if ss_error <= tiny:
+        return not_estimable(n, k, ZERO_RESIDUAL, "each participant's values differ between levels "
+                                                  "by the same amounts: F is infinite")
+    f = (ss_effect / df1) / (ss_error / df2)
     p = float(special.fdtrc(df1, df2, f))
     ges = ss_effect / (ss_effect + ss_subjects + ss_error)
     # Sphericity on the orthonormal contrasts (Helmert basis, any orthonormal basis gives the same)
@@ -76,8 +101,12 @@ def rm_anova_matrix(x: np.ndarray) -> dict:
            "SS_error": float(ss_error), "F": float(f), "p": p, "ges": float(ges),
            "gg_epsilon": eps, "gg_df1": df1 * eps, "gg_df2": df2 * eps,
            "gg_p": float(special.fdtrc(df1 * eps, df2 * eps, f))}
-    if k > 2 and n > pdim:
-        w = float(np.linalg.det(t) / (np.trace(t) / pdim) ** pdim)
+    w = float(np.linalg.det(t) / (np.trace(t) / pdim) ** pdim) if k > 2 and n > pdim else None
+    if w is not None and not w > 1e-12:
+        # the level differences lie on a line (rank-deficient covariance): Mauchly's W = 0
+        out.update(W=None, mauchly_chi2=None, mauchly_df=None, mauchly_p=None,
+                   mauchly_estimable=False, mauchly_reason=SINGULAR_COV)
+    elif w is not None:
         # R's stats:::mauchly.test.SSD (also car's): chi-square with its second-order term w2;
         # R has the number of conditions k (not k - 1) in one term of w2, and so do we
         rho = 1 - (2 * pdim ** 2 + pdim + 2) / (6 * pdim * (n - 1))
@@ -90,7 +119,10 @@ def rm_anova_matrix(x: np.ndarray) -> dict:
                    mauchly_p=float(pr1 + w2 * (pr2 - pr1)))
     else:
         out.update(W=None, mauchly_chi2=None, mauchly_df=None, mauchly_p=None)
-    violated = out["mauchly_p"] is not None and out["mauchly_p"] <= ALPHA
+    out["estimable"] = True
+    # a singular covariance is the extreme of non-sphericity (R: W = 0, p = 0): correct it
+    violated = (out["mauchly_p"] is not None and out["mauchly_p"] <= ALPHA) or \
+        out.get("mauchly_estimable") is False
     out["sphericity_violated"] = bool(violated)
     out["correction"] = "GG" if violated else "none"
     out["df1_used"] = out["gg_df1"] if violated else out["df1"]

@@ -24,7 +24,7 @@ from matplotlib.colors import LinearSegmentedColormap  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from analysis.data import GODSPEED_ITEMS, GROUPS, LIKERT_ITEMS  # noqa: E402
-from analysis.tables import fmt_p, stars  # noqa: E402
+from analysis.tables import apa_p, stars  # noqa: E402
 
 plt.rcParams.update({"font.size": 9, "axes.spines.top": False, "axes.spines.right": False,
                      "axes.titlesize": 10, "figure.dpi": 100})
@@ -32,6 +32,9 @@ plt.rcParams.update({"font.size": 9, "axes.spines.top": False, "axes.spines.righ
 DIVERGING = LinearSegmentedColormap.from_list("brbg", ["#a6611a", "#dfc27d", "#e8e8e8", "#80cdc1", "#018571"])
 LEVEL_COLOURS = ["#4c72b0", "#dd8452", "#55a868", "#c44e52"]
 MIDPOINT = 3.0  # the neutral answer of a 5-point item
+LINE_THRESHOLD = 150  # participants above which a boxplot draws a sample of their lines
+DPI = 300             # PNG resolution (print); SVG and PDF are written beside it
+SCREEN_DPI = 130      # the on-screen size of the HTML report's images: inches x 130 px
 ITEM_LABELS = {  # semantic differentials: left word / right word
     "fake_natural": "Fake / Natural", "machinelike_humanlike": "Machinelike / Humanlike",
     "unconscious_conscious": "Unconscious / Conscious", "artificial_lifelike": "Artificial / Lifelike",
@@ -143,57 +146,102 @@ def _wide(analysis: dict, means: list[dict]) -> pd.DataFrame:
 
 
 def anova_label(anova: dict) -> str:
-    """F(df1, df2) = F, p, generalised eta squared, as the paper writes them."""
+    """F(df1, df2) = F, p (APA), generalised eta squared, as the paper writes them; or why
+    the ANOVA is not estimable."""
+    if not anova.get("estimable", True):
+        return f"ANOVA not estimable: {anova['reason']}"
     df1, df2 = anova["df1_used"], anova["df2_used"]
     dfs = f"{df1:.0f}, {df2:.0f}" if anova["correction"] == "none" else f"{df1:.2f}, {df2:.2f}"
-    p = fmt_p(anova["p_used"])
     gg = ", GG-corrected" if anova["correction"] != "none" else ""
-    return (f"F({dfs}) = {anova['F']:.2f}, p {p.replace('<', '< ') if p.startswith('<') else '= ' + p}, "
-            f"η²G = {anova['ges']:.2f}{gg}")
+    return f"F({dfs}) = {anova['F']:.2f}, {apa_p(anova['p_used'])}, η²G = {anova['ges']:.2f}{gg}"
 
 
-def anova_boxplot(analysis: dict, means: list[dict]) -> plt.Figure:
-    """Box and points per level, a line per participant, brackets for the post hoc pairs."""
+def bracket_levels(pairs: list[tuple[int, int]]) -> list[int]:
+    """The stacking level of each bracket: the short ones lowest, each at the lowest level
+    where it overlaps no other (brackets of neighbouring pairs share a level, inset so that
+    they do not touch), so no bracket's line runs through the label of one below it."""
+    order = sorted(range(len(pairs)), key=lambda k: (pairs[k][1] - pairs[k][0], pairs[k][0]))
+    taken: dict[int, list[tuple[float, float]]] = {}
+    out = [0] * len(pairs)
+    for k in order:
+        lo, hi = sorted(pairs[k])
+        level = 0
+        while any(lo < b and a < hi for a, b in taken.get(level, [])):
+            level += 1
+        taken.setdefault(level, []).append((lo, hi))
+        out[k] = level
+    return out
+
+
+def line_sample(ids: list[str], threshold: int = LINE_THRESHOLD, seed: int = 0) -> np.ndarray:
+    """Rows whose per-participant line and points a boxplot draws: all of them up to
+    ``threshold`` participants, above it a seeded random sample of ``threshold`` (a grey mass of
+    2,000 lines shows nothing); sorted row indices."""
+    n = len(ids)
+    if n <= threshold:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(seed).choice(n, threshold, replace=False))
+
+
+def sample_note(n: int, threshold: int = LINE_THRESHOLD) -> str:
+    """What the boxplot's lines and points show, for its caption."""
+    if n <= threshold:
+        return f"lines and points: all {n} participants"
+    return (f"lines and points: a random sample of {threshold} of the {n:,} participants (seed 0); "
+            f"boxes: all {n:,}")
+
+
+def anova_boxplot(analysis: dict, means: list[dict], threshold: int = LINE_THRESHOLD) -> plt.Figure:
+    """Box and points per level, a line per participant (a sample above ``threshold``
+    participants), brackets for the post hoc pairs."""
     wide = _wide(analysis, means)
     levels = analysis["levels"]
     x = wide.to_numpy(dtype=float)
+    shown = line_sample(list(wide.index), threshold)
+    xs = x[shown]
     fig, ax = plt.subplots(figsize=(4.6, 4.2))
     pos = np.arange(len(levels))
-    for row in x:
+    for row in xs:
         ax.plot(pos, row, color="0.75", lw=0.6, zorder=1)
     ax.boxplot([c[~np.isnan(c)] for c in x.T], positions=pos, widths=0.5, showfliers=False,
                patch_artist=True, zorder=2, medianprops={"color": "black"},
                boxprops={"facecolor": "none", "edgecolor": "0.2"})
     rng = np.random.default_rng(0)  # fixed jitter: the figure is reproducible
     flagged = {(o["participant"], o["level"]): o["is_extreme"] for o in analysis["outliers"]}
+    shown_ids = [wide.index[i] for i in shown]
     for j, lv in enumerate(levels):
-        jitter = rng.uniform(-0.08, 0.08, len(x))
-        ax.scatter(pos[j] + jitter, x[:, j], s=16, color=LEVEL_COLOURS[j], alpha=0.85, zorder=3,
+        jitter = rng.uniform(-0.08, 0.08, len(xs))
+        ax.scatter(pos[j] + jitter, xs[:, j], s=16, color=LEVEL_COLOURS[j], alpha=0.85, zorder=3,
                    edgecolor="white", linewidth=0.4)
-        for i, pid in enumerate(wide.index):
+        for i, pid in enumerate(shown_ids):
             if (pid, lv) in flagged:
-                ax.scatter(pos[j] + jitter[i], x[i, j], s=60, facecolor="none", zorder=4,
+                ax.scatter(pos[j] + jitter[i], xs[i, j], s=60, facecolor="none", zorder=4,
                            edgecolor="red" if flagged[pid, lv] else "0.3", linewidth=0.9)
     top = np.nanmax(x) if x.size else 1.0
     span = max(np.nanmax(x) - np.nanmin(x), 0.1) if x.size else 1.0
+    height = 0.45
     if analysis["posthoc_run"]:
-        for k, t in enumerate(analysis["posthoc"]):
-            i, j = levels.index(t["group1"]), levels.index(t["group2"])
-            h = top + span * (0.08 + 0.11 * k)
-            ax.plot([i, i, j, j], [h - span * 0.025, h, h, h - span * 0.025], color="0.2", lw=0.8)
-            label = f"p = {fmt_p(t['p_adj'])}" if t["p_adj"] >= 0.001 else "p < 0.001"
-            ax.text((i + j) / 2, h + span * 0.01, f"{label} {stars(t['p_adj']) or 'ns'}",
-                    ha="center", va="bottom", fontsize=7.5)
+        pairs = [(levels.index(t["group1"]), levels.index(t["group2"])) for t in analysis["posthoc"]]
+        stack = bracket_levels(pairs)
+        for t, (i, j), level in zip(analysis["posthoc"], pairs, stack):
+            h = top + span * (0.08 + 0.13 * level)
+            a, b = i + 0.04, j - 0.04           # inset: neighbouring brackets do not touch
+            ax.plot([a, a, b, b], [h - span * 0.025, h, h, h - span * 0.025], color="0.2", lw=0.8,
+                    gid="bracket")
+            ax.text((i + j) / 2, h + span * 0.01, f"{apa_p(t['p_adj'])} {stars(t['p_adj']) or 'ns'}",
+                    ha="center", va="bottom", fontsize=7.5, gid="bracket-label")
+        height = max(height, 0.08 + 0.13 * (max(stack, default=0) + 1) + 0.05)
         note = "brackets: Bonferroni-adjusted paired t-tests"
     else:
         note = "no post hoc tests: " + analysis["posthoc_reason"].split(":")[0]
-    ax.set_ylim(min(0, np.nanmin(x) - 0.05) if x.size else 0, top + span * 0.45)
+    ax.set_ylim(min(0, np.nanmin(x) - 0.05) if x.size else 0, top + span * height)
     ax.set_xticks(pos, [lv.capitalize() for lv in levels])
     ax.set_xlabel(analysis["factor"])
     ax.set_ylabel(f"{analysis['rating']} (each participant's mean)")
     ax.set_title(f"{analysis['rating'].capitalize()} by {analysis['factor']}\n"
                  f"{anova_label(analysis['anova'])}", fontsize=9)
-    ax.text(0.0, -0.16, textwrap.fill(note, 70) + "\ncircles: boxplot outliers (red: extreme)",
+    ax.text(0.0, -0.16, textwrap.fill(note, 70) + "\ncircles: boxplot outliers (red: extreme)"
+            + ("; " + sample_note(len(x), threshold) if len(x) > threshold else ""),
             transform=ax.transAxes, fontsize=7, color="0.35", va="top")
     fig.tight_layout()
     return fig
@@ -215,7 +263,7 @@ def qq_plot(analysis: dict, means: list[dict]) -> plt.Figure:
         xs = np.array([theo.min(), theo.max()])
         ax.plot(xs, q[0] + slope * (xs - z[0]), color="0.3", lw=0.9)
         s = shapiro.get(lv, {})
-        txt = (f"Shapiro-Wilk W = {s['W']:.3f}, p = {fmt_p(s['p'])}" if s.get("W") is not None
+        txt = (f"Shapiro-Wilk W = {s['W']:.3f}, {apa_p(s['p'])}" if s.get("W") is not None
                else s.get("note", ""))
         ax.set_title(f"{lv}\n{txt}", fontsize=8, color="black" if s.get("normal", True) else "#b2182b")
         ax.set_xlabel("theoretical quantile")
@@ -262,10 +310,20 @@ def probabilities_plot(panels: list[tuple[dict, str]], title: str) -> plt.Figure
     return fig
 
 
-def save(fig: plt.Figure, path: Path, dpi: int = 130) -> Path:
-    fig.savefig(path, dpi=dpi)
+FORMATS = ("png", "svg", "pdf")
+
+
+def save(fig: plt.Figure, path: Path, dpi: int = DPI) -> Path:
+    """Write ``fig`` as a ``dpi`` PNG at ``path`` and as SVG and PDF beside it (same stem)."""
+    path = Path(path)
+    for fmt in FORMATS:
+        fig.savefig(path.with_suffix(f".{fmt}"), dpi=dpi, metadata=_METADATA[fmt])
     plt.close(fig)
     return path
+
+
+# no creation dates in the files: the same analysis writes the same bytes
+_METADATA = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}
 
 
 def _render(task: tuple) -> tuple[str, Path]:

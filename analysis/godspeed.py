@@ -10,7 +10,7 @@ import pandas as pd
 
 from .aggregate import response_distribution
 from .data import GODSPEED_ITEMS, GROUPS, SCALES
-from .ordinal import fit_report
+from .ordinal import MIN_CLUSTERS, fit_report
 from .reliability import scale_reliability
 
 PHASES = ("pre", "post")
@@ -121,11 +121,16 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
         for name, rep in models[scale].items():
             if rep.get("error"):
                 log.append({"check": "ordinal model fit", "target": f"{scale}: {rep['formula']}",
-                            "result": rep["error"], "decision": "model not reported"})
+                            "result": rep["error"], "decision": f"not estimable: {rep['reason']}; "
+                                                                    "the table says so and the rest of the analysis goes on"})
                 continue
             if rep.get("warning"):
                 log.append({"check": "ordinal model fit", "target": f"{scale}: {rep['formula']}",
                             "result": rep["warning"], "decision": "reported with this warning"})
+            if rep["clustered"]["warning"]:
+                log.append({"check": "clusters for the clustered SEs", "target": f"{scale}: {rep['formula']}",
+                            "result": f"{rep['clustered']['n_clusters']} participants (fewer than {MIN_CLUSTERS})",
+                            "decision": "WARNING: " + rep["clustered"]["warning"]})
             nt = [r for r in rep["nominal_test"] if r["term"] != "<none>"]
             for r in nt:
                 log.append({"check": "proportional odds (nominal_test LRT)",

@@ -7,7 +7,7 @@ import pandas as pd
 
 from .aggregate import FACTORS, check_levels, response_distribution
 from .data import LIKERT_ITEMS
-from .ordinal import fit_report
+from .ordinal import MIN_CLUSTERS, fit_report
 
 RESPONSES = [1, 2, 3, 4, 5]
 
@@ -38,7 +38,8 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
                      for r in response_distribution(df, item, factor, list(levels), RESPONSES)]
             if rep.get("error"):
                 log.append({"check": "ordinal model fit", "target": rep["formula"],
-                            "result": rep["error"], "decision": "model not reported"})
+                            "result": rep["error"], "decision": f"not estimable: {rep['reason']}; "
+                                                                    "the table says so and the rest of the analysis goes on"})
                 continue
             unused = [r for r in RESPONSES if str(r) not in rep["response_levels"]]
             if unused:
@@ -59,4 +60,8 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
             log.append({"check": "independence of trials", "target": rep["formula"],
                         "result": f"{rep['clustered']['n_clusters']} participants x trials",
                         "decision": "naive SEs (as the paper) and participant-clustered SEs both reported"})
+            if rep["clustered"]["warning"]:
+                log.append({"check": "clusters for the clustered SEs", "target": rep["formula"],
+                            "result": f"{rep['clustered']['n_clusters']} participants (fewer than {MIN_CLUSTERS})",
+                            "decision": "WARNING: " + rep["clustered"]["warning"]})
     return {"models": out, "distribution": dist, "log": log}

@@ -39,8 +39,20 @@ Z95 = float(stats.norm.ppf(0.975))
 BOUNDARY = 20.0   # |parameter| beyond which a logit-scale estimate is effectively infinite
 
 
+MIN_CLUSTERS = 20  # below this many clusters the sandwich SEs are too variable to trust
+MAX_ITER = 200    # Newton-Raphson iterations before a fit is declared not converged
+# Why a model is not estimable, as results.json and the report say it ("not estimable: ...").
+ONE_RESPONSE_LEVEL, ONE_PREDICTOR_LEVEL = "one response level", "one predictor level"
+SEPARATION, SINGULAR, NO_CONVERGENCE = "separation", "singular fit", "no convergence"
+
+
 class OrdinalFitError(ValueError):
-    """The model cannot be fitted (too few levels, no convergence, singular Hessian)."""
+    """The model cannot be fitted (too few levels, no convergence, singular Hessian).
+    ``reason`` is the short cause the report prints ("not estimable: <reason>")."""
+
+    def __init__(self, message: str, reason: str = SINGULAR) -> None:
+        super().__init__(message)
+        self.reason = reason
 
 
 # ---------------------------------------------------------------- likelihood (by hand) ----
@@ -92,9 +104,10 @@ def _loglik_parts(psi: np.ndarray, y: np.ndarray, X: np.ndarray, N: np.ndarray,
     return ll, G, H
 
 
-def _newton(psi: np.ndarray, y, X, N, offset, n_cuts, w, max_iter: int = 200, tol: float = 1e-10):
+def _newton(psi: np.ndarray, y, X, N, offset, n_cuts, w, max_iter: int | None = None, tol: float = 1e-10):
     """Maximise the log-likelihood from ``psi`` by Newton-Raphson with step halving (and a
     Levenberg shift when the Hessian is not negative definite). Returns (psi, ll, G, H, info)."""
+    max_iter = MAX_ITER if max_iter is None else max_iter
     ll, G, H = _loglik_parts(psi, y, X, N, offset, n_cuts, w)
     if not np.isfinite(ll):
         raise OrdinalFitError("starting values give a zero-probability observation")
@@ -113,7 +126,7 @@ def _newton(psi: np.ndarray, y, X, N, offset, n_cuts, w, max_iter: int = 200, to
                 shift = max(1e-8, shift * 10)
                 if shift > 1e12:
                     raise OrdinalFitError("the Hessian cannot be made definite: the model is "
-                                          "not identifiable") from None
+                                          "not identifiable", SINGULAR) from None
         decrement = float(grad @ step)   # ~ twice the log-likelihood still to gain
         if decrement < 1e-15:            # below what a double can resolve in the log-likelihood
             return psi, ll, G, H, {"iterations": it - 1, "max_abs_gradient": float(np.max(np.abs(grad)))}
@@ -141,7 +154,8 @@ def _newton(psi: np.ndarray, y, X, N, offset, n_cuts, w, max_iter: int = 200, to
     # log-likelihood by 1e-9 any more (the gradient of a 36,000-row likelihood is rounding noise)
     if info["max_abs_gradient"] > 1e-6 and not 0 <= decrement < 1e-9:
         raise OrdinalFitError(f"no convergence (max |gradient| {info['max_abs_gradient']:.3g} "
-                              f"after {it} iterations): estimates may be infinite (separation)")
+                              f"after {it} iterations): estimates may be infinite (separation)",
+                              NO_CONVERGENCE)
     return psi, ll, G, H, info
 
 
@@ -212,7 +226,8 @@ def make_design(df: pd.DataFrame, terms: list[str], levels: dict[str, list[str]]
                              f"expected one of {lv}")
         present = [x for x in lv if (col.astype(str) == x).any()]
         if len(present) < 2:
-            raise OrdinalFitError(f"ordinal model: {term!r} has fewer than 2 observed levels")
+            raise OrdinalFitError(f"ordinal model: {term!r} has fewer than 2 observed levels "
+                                 f"({present or 'none'})", ONE_PREDICTOR_LEVEL)
         design.levels[term] = present
         for lvl in present[1:]:
             design.columns.append(f"{term}{lvl}")
@@ -286,7 +301,8 @@ def _response_codes(values: pd.Series, levels: list | None) -> tuple[np.ndarray,
         raise ValueError(f"ordinal model: response value(s) {unknown} not among the levels {list(levels)}")
     observed = [lv for lv in levels if (values == lv).any()]
     if len(observed) < 2:
-        raise OrdinalFitError(f"ordinal model: the response has {len(observed)} observed level(s); needs 2")
+        raise OrdinalFitError(f"ordinal model: the response has {len(observed)} observed level(s) "
+                              f"({[_fmt(v) for v in observed]}); needs 2", ONE_RESPONSE_LEVEL)
     lookup = {lv: i for i, lv in enumerate(observed)}
     return values.map(lookup).to_numpy(dtype=int), observed
 
@@ -315,7 +331,8 @@ def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | Non
     try:
         vcov = np.linalg.inv(-H)
     except np.linalg.LinAlgError as exc:
-        raise OrdinalFitError("the Hessian is singular: some parameters are not identifiable") from exc
+        raise OrdinalFitError("the Hessian is singular: some parameters are not identifiable",
+                              SINGULAR) from exc
     info["condition_hessian"] = float(np.linalg.cond(-H))
     return OrdinalFit(observed, design, psi[:n_cuts], psi[n_cuts:], vcov, ll, len(df), info,
                       G[inverse], H, y, X, w, X_obs)
@@ -386,6 +403,10 @@ def coefficient_table(fit: OrdinalFit, *, ci: str = "profile", vcov: np.ndarray 
             rec.update(conf_low=lo, conf_high=hi, ci_method="profile")
         else:
             rec.update(conf_low=est - Z95 * se, conf_high=est + Z95 * se, ci_method="wald")
+        # odds ratios: exp of the log-odds and of its interval's limits (an infinite limit: None)
+        rec.update(odds_ratio=float(np.exp(est)),
+                   or_conf_low=None if rec["conf_low"] is None else float(np.exp(rec["conf_low"])),
+                   or_conf_high=None if rec["conf_high"] is None else float(np.exp(rec["conf_high"])))
         out.append(rec)
     return out
 
@@ -525,30 +546,58 @@ def nominal_test(df: pd.DataFrame, response: str, terms: list[str], *, levels: d
     return out
 
 
+def not_estimable(formula: str, n: int, exc: OrdinalFitError) -> dict:
+    """The report of a model that cannot be estimated: ``{"formula", "n", "estimable": False,
+    "reason" (short: "separation", ...), "error" (the full message)}``."""
+    return {"formula": formula, "n": int(n), "estimable": False, "reason": exc.reason,
+            "error": f"not estimable: {exc.reason} ({exc})"}
+
+
+def omnibus_test(fit: OrdinalFit) -> dict:
+    """The likelihood-ratio test of every predictor at once, against the thresholds-only model,
+    as ``anova(clm(y ~ 1), clm(y ~ x))``. The null model's maximum is closed-form: the
+    thresholds reproduce the observed cumulative proportions, so l0 = sum n_j log(n_j / n)."""
+    counts = np.bincount(fit.y, weights=fit.w, minlength=len(fit.response_levels))
+    counts = counts[counts > 0]
+    ll0 = float((counts * np.log(counts / counts.sum())).sum())
+    df = len(fit.beta)
+    lrt = max(0.0, 2 * (fit.loglik - ll0))
+    return {"loglik_null": ll0, "lrt": lrt, "df": int(df), "p": float(stats.chi2.sf(lrt, df)),
+            "significant": bool(stats.chi2.sf(lrt, df) < 0.05)}
+
+
 def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] | None = None,
                response_levels: list | None = None, ci: str = "profile",
                cluster: str | None = None) -> dict:
-    """Everything the paper reports for ``clm(response ~ term)``: coefficients (with ``ci``),
-    thresholds, logLik, AIC, emmeans and Tukey contrasts, nominal test, predicted probabilities;
-    with ``cluster`` (a column, e.g. participant) also the clustered SEs, z, p, Wald CIs and
-    contrasts. A model that cannot be fitted gives ``{"error": message}``."""
+    """Everything the paper reports for ``clm(response ~ term)``: coefficients (with ``ci``, and
+    odds ratios), thresholds, logLik, AIC, the omnibus LRT, emmeans and Tukey contrasts, nominal
+    test, predicted probabilities; with ``cluster`` (a column, e.g. participant) also the
+    clustered SEs, z, p, Wald CIs and contrasts. A model that cannot be estimated (one response
+    level, one predictor level, separation, a singular Hessian, no convergence) gives
+    :func:`not_estimable`'s dict; every other report has ``estimable: True``."""
+    formula = f"{response} ~ {term}"
     lv = {term: levels} if levels is not None else None
     try:
         fit = clm(df, response, [term], levels=lv, response_levels=response_levels)
+        if fit.info["condition_hessian"] >= 1e10 or np.max(np.abs(fit.beta), initial=0) >= BOUNDARY:
+            # a level whose responses all sit at one end: its effect runs off to +-inf; clm
+            # "converges" there with a huge SE, which no test or CI can be read from
+            big = [n for n, b in zip(fit.design.columns, fit.beta) if abs(b) >= BOUNDARY]
+            raise OrdinalFitError(f"an estimate is effectively infinite ({', '.join(big) or 'ill-conditioned Hessian'}; "
+                                  f"condition number {fit.info['condition_hessian']:.3g})", SEPARATION)
     except OrdinalFitError as exc:
-        return {"formula": f"{response} ~ {term}", "error": str(exc)}
+        return not_estimable(formula, len(df), exc)
     means, contrasts = emmeans_table(fit, term)
     report = {
-        "formula": f"{response} ~ {term}", "n": fit.n, "reference": fit.design.levels[term][0],
+        "formula": formula, "estimable": True, "n": fit.n, "reference": fit.design.levels[term][0],
         "levels": fit.design.levels[term], "response_levels": [_fmt(v) for v in fit.response_levels],
         "coefficients": coefficient_table(fit, ci=ci), "thresholds": threshold_table(fit),
         "loglik": fit.loglik, "aic": fit.aic, "n_params": fit.n_params,
+        "omnibus": omnibus_test(fit),
         "converged": True, "iterations": fit.info["iterations"],
         "max_abs_gradient": fit.info["max_abs_gradient"],
         "condition_hessian": fit.info["condition_hessian"],
-        "warning": None if fit.info["condition_hessian"] < 1e10 and np.max(np.abs(fit.beta), initial=0) < BOUNDARY
-        else "the Hessian is ill-conditioned or an estimate is effectively infinite (separation): "
-             "SEs and tests of this model are unreliable",
+        "warning": None,
         "emmeans": means, "contrasts": contrasts,
         "nominal_test": nominal_test(df, response, [term], fit=fit),
         "probabilities": probabilities_table(fit, term),
@@ -556,8 +605,13 @@ def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] 
     if cluster is not None:
         V = fit.cluster_vcov(df[cluster].to_numpy())
         c_means, c_contrasts = emmeans_table(fit, term, vcov=V)
-        report["clustered"] = {"cluster": cluster, "n_clusters": int(df[cluster].nunique()),
+        report["n_participants"] = int(df[cluster].nunique())
+        g = int(df[cluster].nunique())
+        report["clustered"] = {"cluster": cluster, "n_clusters": g,
                                "adjustment": "G/(G-1)",
+                               "warning": None if g >= MIN_CLUSTERS else
+                               f"only {g} clusters (fewer than {MIN_CLUSTERS}): the clustered SEs "
+                               "rest on too few clusters to be trusted",
                                "coefficients": coefficient_table(fit, vcov=V),
                                "emmeans": c_means, "contrasts": c_contrasts}
     return report

@@ -23,10 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
 from .anova import rm_anova_matrix
 from .data import RATINGS, StudyData
+from .effect_sizes import DEFAULT_DRAWS, ges_bootstrap_ci
 from .godspeed import run_godspeed
 from .hypotheses import h3, vad_hypotheses
 from .likert import run_likert
@@ -34,7 +36,7 @@ from .normality import shapiro_columns
 from .outliers import boxplot_flags
 from .posthoc import paired_t_matrix, posthoc_decision
 
-SCHEMA_VERSION = "1.0"
+SCHEMA_VERSION = "2.0"
 MIN_PARTICIPANTS = 3
 
 
@@ -65,7 +67,15 @@ def _wide_means(ratings: pd.DataFrame, factor: str) -> tuple[dict[str, pd.DataFr
     return out, dropped
 
 
-def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict]) -> dict:
+def _anova_text(anova: dict) -> str:
+    if not anova["estimable"]:
+        return anova["error"]
+    return (f"F({anova['df1_used']:.4g}, {anova['df2_used']:.4g}) = {anova['F']:.4g}, "
+            f"p = {anova['p_used']:.4g}")
+
+
+def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
+                  effect_sizes: bool = False, boot_draws: int = DEFAULT_DRAWS, seed: int = 0) -> dict:
     target = f"{dv} ~ {factor}"
     levels = [str(c) for c in wide.columns]
     x = wide.to_numpy(dtype=float)
@@ -91,27 +101,45 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict]) -> 
                 "decision": "ANOVA run (robust); no post hoc tests" if bad else "proceed"})
     anova = rm_anova_matrix(x)
     anova["levels"] = levels
-    if anova["mauchly_p"] is not None:
+    if not anova["estimable"]:
+        log.append({"check": "repeated-measures ANOVA", "target": target, "result": anova["error"],
+                    "decision": "not estimable: ANOVA, post hoc tests and effect sizes not reported; "
+                                "the rest of the analysis goes on"})
+    elif anova.get("mauchly_estimable") is False:
+        log.append({"check": "sphericity (Mauchly)", "target": target,
+                    "result": f"not estimable: {anova['mauchly_reason']} (Mauchly's W = 0)",
+                    "decision": f"Greenhouse-Geisser correction (epsilon = {anova['gg_epsilon']:.4g}), "
+                                "as for the most extreme violation"})
+    elif anova["mauchly_p"] is not None:
         log.append({"check": "sphericity (Mauchly)", "target": target,
                     "result": f"W = {anova['W']:.4g}, p = {anova['mauchly_p']:.4g}",
                     "decision": f"Greenhouse-Geisser correction (epsilon = {anova['gg_epsilon']:.4g})"
                     if anova["sphericity_violated"] else "no correction"})
+    if anova["estimable"] and effect_sizes:
+        # one seed per analysis, derived from the study seed: reproducible, not shared draws
+        key = list(RATINGS).index(dv) * len(FACTORS) + list(FACTORS).index(factor)
+        anova["ges_ci"] = ges_bootstrap_ci(x, draws=boot_draws, seed=[seed, key])
     run, reason = posthoc_decision(anova, normality)
     log.append({"check": "post hoc rule (significant ANOVA, normality not violated)", "target": target,
-                "result": f"F({anova['df1_used']:.4g}, {anova['df2_used']:.4g}) = {anova['F']:.4g}, "
-                          f"p = {anova['p_used']:.4g}", "decision": reason})
-    return {"rating": dv, "factor": factor, "levels": levels, "participants": ids,
+                "result": _anova_text(anova), "decision": reason})
+    # every pair is tested (results.json lists them all, flagged by the omnibus test); the
+    # report shows them only where the paper's rule ran them
+    every = paired_t_matrix(x, levels, with_dz=effect_sizes) if anova["estimable"] else []
+    return {"rating": dv, "factor": factor, "levels": levels, "participants": ids, "n": len(ids),
             "outliers": outliers, "normality": normality, "anova": anova,
             "posthoc_run": run, "posthoc_reason": reason,
-            "posthoc": paired_t_matrix(x, levels) if run else []}
+            "posthoc": every if run else [], "pairwise": every}
 
 
-def run_vad(ratings: pd.DataFrame) -> dict:
+def run_vad(ratings: pd.DataFrame, *, effect_sizes: bool = False, boot_draws: int = DEFAULT_DRAWS,
+            seed: int = 0) -> dict:
     """Part B: for each of the six rating x factor pairs, outliers, Shapiro-Wilk, Mauchly, the
     repeated-measures ANOVA (GG when needed) and the rule-based post hoc tests; then H1 and H2.
 
     Returns ``{"analyses": {"valence~v_cond": {...}, ...}, "hypotheses": {"H1", "H2"},
-    "dropped": [...], "log": [...]}``. This is the power engine's fast path (no summary tables).
+    "dropped": [...], "log": [...]}``. This is the power engine's fast path (no summary tables);
+    ``effect_sizes`` adds the d_z intervals and the bootstrap interval of eta squared
+    (``boot_draws`` resamples, ``seed``).
     """
     missing = [c for c in ("participant", *FACTORS, *RATINGS) if c not in ratings.columns]
     if missing:
@@ -130,7 +158,8 @@ def run_vad(ratings: pd.DataFrame) -> dict:
         wides, gone = _wide_means(ratings, factor)
         dropped += gone
         for dv in RATINGS:
-            analyses[f"{dv}~{factor}"] = _analyse_pair(wides[dv], dv, factor, log)
+            analyses[f"{dv}~{factor}"] = _analyse_pair(wides[dv], dv, factor, log, effect_sizes=effect_sizes,
+                                                       boot_draws=boot_draws, seed=seed)
     for d in dropped:
         log.append({"check": "complete cases", "target": f"{d['rating']} ~ {d['factor']}",
                     "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
@@ -138,12 +167,89 @@ def run_vad(ratings: pd.DataFrame) -> dict:
             "log": log}
 
 
-def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
+def completeness(data: StudyData) -> tuple[dict, list[dict]]:
+    """Who has which data: the counts each analysis rests on, and a log entry naming every
+    participant with missing trials, no Part B ratings, or a missing Godspeed questionnaire
+    (which analyses leave them out, and why)."""
+    listed = [str(p) for p in data.participants["participant"]]
+    ratings, godspeed = data.ratings, data.godspeed
+    trials = ratings.groupby(ratings["participant"].astype(str)).size()
+    expected = int(trials.max()) if len(trials) else 0
+    log = []
+    for pid in listed:
+        if pid not in trials.index:
+            log.append({"check": "complete data (Part B)", "target": f"participant {pid}",
+                        "result": "no Part B ratings",
+                        "decision": "dropped from every Part B analysis (valence, arousal, dominance "
+                                    "ANOVAs, Attention, Emotion); kept in the demographics and Godspeed"})
+        elif trials[pid] < expected:
+            log.append({"check": "complete data (Part B)", "target": f"participant {pid}",
+                        "result": f"{trials[pid]} of {expected} trials",
+                        "decision": "analysed on the trials answered (each level's mean over its "
+                                    "trials; a level with none drops the participant from that ANOVA)"})
+    groups = godspeed.assign(participant=godspeed["participant"].astype(str),
+                             group=godspeed["set"].astype(str) + "_" + godspeed["part"].map({"A": "pre", "C": "post"}))
+    have = groups.groupby("participant")["group"].agg(set) if len(groups) else pd.Series(dtype=object)
+    from .data import GROUPS
+    n_questionnaires = 0
+    for pid in listed:
+        got = have.get(pid, set())
+        n_questionnaires += len(got)
+        missing = [g for g in GROUPS if g not in got]
+        if missing:
+            parts = sorted({"Part A" if g.endswith("_pre") else "Part C" for g in missing})
+            log.append({"check": "complete data (Godspeed)", "target": f"participant {pid}",
+                        "result": f"no Godspeed answers for {', '.join(missing)} ({', '.join(parts)})",
+                        "decision": "left out of the Godspeed reliability, medians and models for "
+                                    "those groups; kept for the others"})
+    counts = {"participants": len(listed), "part_b": int(len(trials)),
+              "godspeed": int(have.size), "godspeed_questionnaires": n_questionnaires,
+              "godspeed_questionnaires_expected": len(listed) * 4, "trials_expected": expected}
+    return counts, log
+
+
+def posthoc_listing(vad: dict, godspeed: dict | None, likert: dict | None) -> list[dict]:
+    """Every pairwise post hoc comparison of the analysis, each flagged by whether its omnibus
+    test (the ANOVA, or the ordinal model's likelihood-ratio test against the thresholds-only
+    model) was significant and whether the paper's procedure reports it."""
+    out = []
+    for key, a in vad["analyses"].items():
+        an = a["anova"]
+        for t in a["pairwise"]:
+            out.append({"family": "vad", "analysis": key, "omnibus": "repeated-measures ANOVA",
+                        "omnibus_estimable": an["estimable"], "omnibus_p": an["p_used"],
+                        "omnibus_significant": an["significant"], "reported": a["posthoc_run"],
+                        "group1": t["group1"], "group2": t["group2"], "estimate": t["estimate"],
+                        "statistic": "t", "value": t["t"], "df": t["df"], "p": t["p"],
+                        "p_adj": t["p_adj"], "adjust": "bonferroni", "d_z": t.get("d_z")})
+    models = [(f"{scale}: {m['formula']}", "godspeed", m) for scale, ms in (godspeed or {}).items()
+              for m in ms.values()]
+    models += [(m["formula"], "likert", m) for ms in (likert or {}).values() for m in ms.values()]
+    for key, family, m in models:
+        if not m.get("estimable", True):
+            continue
+        om = m["omnibus"]
+        for c in m["contrasts"]:
+            out.append({"family": family, "analysis": key, "omnibus": "likelihood-ratio test vs y ~ 1",
+                        "omnibus_estimable": True, "omnibus_p": om["p"],
+                        "omnibus_significant": om["significant"], "reported": True,
+                        "group1": c["level1"], "group2": c["level2"], "estimate": c["estimate"],
+                        "statistic": "z", "value": c["z"], "df": None,
+                        "p": float(2 * stats.norm.sf(abs(c["z"]))), "p_adj": c["p_adj"],
+                        "adjust": "tukey", "d_z": None})
+    return out
+
+
+def run_analysis(data: StudyData, *, ci: str = "profile", boot_draws: int = DEFAULT_DRAWS,
+                 seed: int = 0) -> dict:
     """Every statistic of the paper's analysis on ``data`` (see the module docstring for the
     keys). ``ci`` chooses the ordinal models' 95 % intervals: ``"profile"`` (likelihood, as
-    ``confint(clm)``) or ``"wald"``."""
+    ``confint(clm)``) or ``"wald"``; ``boot_draws`` and ``seed`` set the bootstrap of the eta
+    squared intervals."""
     if ci not in ("profile", "wald"):
         raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
+    if int(boot_draws) < 1:
+        raise ValueError(f"boot_draws must be at least 1, got {boot_draws}")
     ratings = data.ratings
     for name, frame in (("participants", data.participants), ("ratings", ratings),
                         ("godspeed", data.godspeed)):
@@ -153,7 +259,8 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
     n = ratings["participant"].nunique() if "participant" in ratings else 0
     if n < MIN_PARTICIPANTS:
         raise ValueError(f"ratings: {n} participant(s); the analysis needs at least {MIN_PARTICIPANTS}")
-    vad = run_vad(ratings)
+    counts, completeness_log = completeness(data)
+    vad = run_vad(ratings, effect_sizes=True, boot_draws=int(boot_draws), seed=int(seed))
     means = []
     for factor in FACTORS:
         m = participant_means(ratings, factor)
@@ -161,7 +268,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         means += m.to_dict("records")
     godspeed = run_godspeed(data.godspeed, data.participants, ci=ci)
     likert = run_likert(ratings, ci=ci)
-    log = list(vad["log"]) + godspeed.pop("log") + likert["log"]
+    log = completeness_log + list(vad["log"]) + godspeed.pop("log") + likert["log"]
     hypotheses = dict(vad["hypotheses"])
     hypotheses["H3"] = h3(godspeed["models"])
     log.append({"check": "hypotheses", "target": "H1, H2, H3",
@@ -171,9 +278,11 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         "schema_version": SCHEMA_VERSION,
         "simulated": bool(data.simulated),
         "protocol_version": data.protocol_version,
-        "n_participants": int(n),
+        "n_participants": counts["participants"],
+        "counts": counts,
         "notes": list(data.notes),
         "ci_method": ci,
+        "settings": {"ci": ci, "boot_draws": int(boot_draws), "seed": int(seed)},
         "participants": participant_profile(data.participants),
         "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],
                 "dropped": vad["dropped"]},
@@ -181,6 +290,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile") -> dict:
         "godspeed": godspeed,
         "likert": likert["models"],
         "likert_distribution": likert["distribution"],
+        "posthoc_comparisons": posthoc_listing(vad, godspeed["models"], likert["models"]),
         "log": log,
     }
     return _jsonable(result)

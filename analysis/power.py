@@ -58,7 +58,7 @@ def _replicate(task: tuple[int, int, int]) -> tuple[int, list[str]]:
         size = (pcode.max() + 1) * len(levels)
         wide = (np.bincount(cell, ratings[dv].to_numpy(), size) / np.bincount(cell, minlength=size))
         tests = {(r["group1"], r["group2"]): r
-                 for r in paired_t_matrix(wide.reshape(-1, len(levels)), levels)}
+                 for r in paired_t_matrix(wide.reshape(-1, len(levels)), levels, with_dz=False)}
         t = tests[(lo, hi)]
         verdicts.append("supported" if t["p_adj"] < 0.05 and t["estimate"] < 0 else "not")
     return n, verdicts

@@ -9,6 +9,15 @@ import pingouin as pg
 from scipy import stats
 
 THRESHOLD = 0.7   # the paper: alpha > 0.7 permits collapsing a scale's items
+ZERO_VARIANCE = "zero variance"
+
+
+class NotEstimable(ValueError):
+    """Alpha cannot be computed from these responses; ``reason`` is the short cause."""
+
+    def __init__(self, reason: str, detail: str) -> None:
+        super().__init__(f"not estimable: {reason} ({detail})")
+        self.reason = reason
 
 
 def cronbach_alpha(items: pd.DataFrame, ci: float = 0.95) -> dict:
@@ -23,13 +32,17 @@ def cronbach_alpha(items: pd.DataFrame, ci: float = 0.95) -> dict:
         raise ValueError(f"Cronbach's alpha needs at least 2 items, got {k}")
     if n < 3:
         raise ValueError(f"Cronbach's alpha needs at least 3 complete responses, got {n}")
+    values = complete.to_numpy(dtype=float)
+    if values.sum(axis=1).var() == 0 or (values.var(axis=0) == 0).all():
+        # alpha = k/(k-1) (1 - sum var_i / var_total) is 0/0: no consistency to measure
+        raise NotEstimable(ZERO_VARIANCE, f"the {n} responses give every item the same score")
     alpha, _ = pg.cronbach_alpha(data=complete.astype(float), ci=ci)
     df1, df2 = n - 1, (n - 1) * (k - 1)
     tail = (1 - ci) / 2
     return {"alpha": float(alpha), "n": int(n), "k": int(k), "ci_level": ci, "ci_method": "Feldt",
             "conf_low": float(1 - (1 - alpha) * stats.f.isf(tail, df1, df2)),
             "conf_high": float(1 - (1 - alpha) * stats.f.isf(1 - tail, df1, df2)),
-            "acceptable": bool(alpha > THRESHOLD)}
+            "acceptable": bool(alpha > THRESHOLD), "estimable": True}
 
 
 def scale_items(godspeed: pd.DataFrame, scale: str, by: list[str]) -> pd.DataFrame:
@@ -53,8 +66,14 @@ def scale_reliability(godspeed: pd.DataFrame, scales: tuple[str, ...]) -> list[d
             rec = {"scale": scale, "group": str(group)}
             try:
                 rec.update(cronbach_alpha(table))
+            except NotEstimable as exc:
+                rec.update(alpha=None, n=int(len(table.dropna())), k=int(table.shape[1]),
+                           estimable=False, reason=exc.reason, note=str(exc), acceptable=False)
+                out.append(rec)
+                continue
             except ValueError as exc:
-                rec.update(alpha=None, note=str(exc))
+                rec.update(alpha=None, estimable=False, reason=str(exc), note=str(exc),
+                           acceptable=False)
                 out.append(rec)
                 continue
             if not rec["acceptable"]:

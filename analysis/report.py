@@ -13,12 +13,13 @@ import html
 import json
 import os
 import shutil
+import struct
 import tempfile
 import time
 from pathlib import Path
 
 from analysis.data import StudyData
-from analysis.figures import all_figures
+from analysis.figures import DPI, SCREEN_DPI, all_figures, sample_note
 from analysis.io import load_study_dir
 from analysis.pipeline import run_analysis
 from analysis.report_tables import all_tables, demographics
@@ -45,11 +46,15 @@ CAPTIONS = {
 }
 
 
-def _caption(name: str) -> str:
+def _caption(name: str, results: dict | None = None) -> str:
     parts = name.split("_")
     if parts[0] in ("box", "qq"):
         dv, iv = parts[1], "_".join(parts[3:])
-        return CAPTIONS[parts[0]].format(dv=dv, iv=iv)
+        text = CAPTIONS[parts[0]].format(dv=dv, iv=iv)
+        analysis = (results or {}).get("vad", {}).get("analyses", {}).get(f"{dv}~{iv}")
+        if parts[0] == "box" and analysis:
+            text += f" n = {analysis['n']}; {sample_note(analysis['n'])}."
+        return text
     if name.startswith("bars_godspeed_"):
         return CAPTIONS["bars_godspeed"].format(scale=parts[2].capitalize())
     if name.startswith("bars_"):
@@ -68,7 +73,12 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
         b.append(("warn", SIMULATED_BANNER))
     b.append(("h1", "Emotional body language of a Pepper robot: analysis of the user study"))
     d = r.get("demographics", {})
-    b.append(("p", f"{r['n_participants']} participants analysed (protocol version "
+    c = r.get("counts", {})
+    detail = ""
+    if c and (c["part_b"] != c["participants"] or c["godspeed"] != c["participants"]):
+        detail = (f": {c['part_b']} with Part B ratings, {c['godspeed']} with Godspeed answers; "
+                  "the log below names each participant left out of an analysis and why")
+    b.append(("p", f"{r['n_participants']} participants analysed{detail} (protocol version "
                    f"{r['protocol_version']}; results schema {r['schema_version']}; "
                    f"95 % confidence intervals of the ordinal models by {r['ci_method']}"
                    f"{' likelihood' if r['ci_method'] == 'profile' else ''})."))
@@ -77,6 +87,20 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
     if r["notes"]:
         b.append(("p", "Stated exclusions and notes on loading:"))
         b.append(("list", list(r["notes"])))
+    gaps = [f"{x['target']}: {x['result']} ({x['decision']})" for x in r["log"]
+            if x["check"].startswith("complete data")]
+    if gaps:
+        b.append(("p", "Incomplete data, participant by participant:"))
+        b.append(("list", gaps))
+    unestimable = [f"{x['target']}: {x['result']}" for x in r["log"]
+                   if "not estimable" in x["result"] and not x["check"].startswith("proportional")]
+    if unestimable:
+        b.append(("warn", "Some models are not estimable on these data; the tables say so and the "
+                          "rest of the analysis goes on: " + "; ".join(unestimable)))
+    few = sorted({x["target"] for x in r["log"] if x["check"] == "clusters for the clustered SEs"})
+    if few:
+        b.append(("warn", f"Participant-clustered SEs rest on fewer than 20 participants "
+                          f"({', '.join(few)}): read them with caution."))
 
     b.append(("h2", "Valence, arousal and dominance ratings (Part B)"))
     b.append(("p", "Each participant's ratings were averaged within each level of v_cond and, "
@@ -107,6 +131,11 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
         b.append(("h2", "Designed and generated animations: Godspeed (Parts A and C)"))
         low = [x for x in g["reliability"] if x["group"] == "all" and not x["acceptable"]]
         for x in low:
+            if x.get("alpha") is None:
+                b.append(("warn", f"Cronbach's alpha of {x['scale']} is not estimable: "
+                                  f"{x.get('reason')}; the medians below rest on items whose "
+                                  "consistency could not be measured."))
+                continue
             b.append(("warn", f"Cronbach's alpha of {x['scale']} is {x['alpha']:.3f} (below 0.7): "
                               "the items are not consistent enough to be collapsed into one score "
                               "with confidence; the medians below should be read with care."))
@@ -145,12 +174,15 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
             b.append(("figure", name))
     b.append(("h2", "Assumption checks and decisions"))
     b.append(("table", "log"))
-    b.append(("p", "Every number in this report is in results.json at full precision; tables/ holds "
-                   "each table as CSV and as a LaTeX booktabs table, figures/ each figure as PNG."))
+    b.append(("p", "Every number in this report is in results.json at full precision (with every "
+                   "pairwise post hoc comparison, flagged by its omnibus test, under "
+                   "posthoc_comparisons); tables/ holds each table as CSV and as a LaTeX booktabs "
+                   "longtable, figures/ each figure as 300-dpi PNG, SVG and PDF. p values are "
+                   "written APA style; stars appear only in the figures."))
     return [x for x in b if x[0] != "table" or x[1] in tables]
 
 
-def _markdown(blocks: list[tuple], tables: dict[str, Table]) -> str:
+def _markdown(blocks: list[tuple], tables: dict[str, Table], results: dict | None = None) -> str:
     out = []
     for kind, *rest in blocks:
         if kind == "warn":
@@ -166,7 +198,8 @@ def _markdown(blocks: list[tuple], tables: dict[str, Table]) -> str:
         elif kind == "table":
             out.append(tables[rest[0]].to_markdown())
         elif kind == "figure":
-            out.append(f"![{_caption(rest[0])}](figures/{rest[0]}.png)\n\n*{_caption(rest[0])}*\n")
+            cap = _caption(rest[0], results)
+            out.append(f"![{cap}](figures/{rest[0]}.png)\n\n*{cap}*\n")
     return "\n".join(out)
 
 
@@ -193,7 +226,15 @@ nav{font-family:sans-serif;font-size:.85em}nav a{margin-right:1em}
 """
 
 
-def _html(blocks: list[tuple], tables: dict[str, Table], figures: dict[str, Path], simulated: bool) -> str:
+def _screen_size(png: bytes) -> tuple[int, int]:
+    """The on-screen size (CSS px) of a figure saved at ``figures.DPI``: as it was when the
+    report embedded 130-dpi PNGs (width and height read from the PNG header)."""
+    width, height = struct.unpack(">II", png[16:24])
+    return round(width * SCREEN_DPI / DPI), round(height * SCREEN_DPI / DPI)
+
+
+def _html(blocks: list[tuple], tables: dict[str, Table], figures: dict[str, Path], simulated: bool,
+          results: dict | None = None) -> str:
     title = "Analysis report" + (" (SIMULATED DATA)" if simulated else "")
     body, toc = [], []
     for kind, *rest in blocks:
@@ -213,10 +254,13 @@ def _html(blocks: list[tuple], tables: dict[str, Table], figures: dict[str, Path
         elif kind == "table":
             body.append(tables[rest[0]].to_html())
         elif kind == "figure":
-            data = base64.b64encode(Path(figures[rest[0]]).read_bytes()).decode("ascii")
-            cap = html.escape(_caption(rest[0]))
+            png = Path(figures[rest[0]]).read_bytes()
+            data = base64.b64encode(png).decode("ascii")
+            width, height = _screen_size(png)
+            cap = html.escape(_caption(rest[0], results))
             half = " half" if rest[0].startswith("box_") else ""
             body.append(f'<figure class="fig{half}" id="fig-{rest[0]}"><img alt="{cap}" '
+                        f'width="{width}" height="{height}" style="height:auto" '
                         f'src="data:image/png;base64,{data}"><figcaption>{cap}</figcaption></figure>')
     # The first visible line is the simulated-data banner when there is one, then the contents.
     first = 1 if simulated else 0
@@ -247,8 +291,8 @@ def write_report(data: StudyData, results: dict, out: str | os.PathLike, *, jobs
         blocks = _blocks(results, tables, figures)
         (tmp / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False) + "\n",
                                           encoding="utf-8")
-        (tmp / "report.md").write_text(_markdown(blocks, tables), encoding="utf-8")
-        (tmp / "report.html").write_text(_html(blocks, tables, figures, results["simulated"]),
+        (tmp / "report.md").write_text(_markdown(blocks, tables, results), encoding="utf-8")
+        (tmp / "report.html").write_text(_html(blocks, tables, figures, results["simulated"], results),
                                          encoding="utf-8")
         for item in ("figures", "tables", "results.json", "report.md", "report.html"):
             target = out / item

@@ -6,11 +6,14 @@ from __future__ import annotations
 import pandas as pd
 
 from analysis.data import A_LEVELS, V_LEVELS
-from analysis.tables import Table, fmt_num, fmt_p, stars
+from analysis.tables import Table, fmt_num, fmt_p
+
+NOT_ESTIMABLE = "not estimable"
 
 OLR_NOTE = ("DV = dependent variable, IV = independent variable, Coef. = coefficient of the "
             "ordered logistic regression (log odds; reference level first in the model), SE = "
-            "standard error, z = Wald z statistic, p = p value, CI = 95 % confidence interval")
+            "standard error, z = Wald z statistic, p = p value, CI = 95 % confidence interval, "
+            "OR = odds ratio (exp of the coefficient and of its CI's limits)")
 
 
 def demographics(participants: pd.DataFrame) -> dict:
@@ -29,8 +32,8 @@ def _cap(level: str) -> str:
     return level.capitalize() if level in V_LEVELS + A_LEVELS else level
 
 
-def _ci(lo: float | None, hi: float | None) -> str:
-    return f"({fmt_num(lo)}, {fmt_num(hi)})"
+def _ci(lo: float | None, hi: float | None, digits: int = 2, brackets: str = "()") -> str:
+    return f"{brackets[0]}{fmt_num(lo, digits)}, {fmt_num(hi, digits)}{brackets[1]}"
 
 
 def demographics_table(d: dict) -> Table:
@@ -71,16 +74,17 @@ def vad_assumptions(r: dict) -> Table:
         n_out = len(a["outliers"])
         n_ext = sum(o["is_extreme"] for o in a["outliers"])
         shapiro = " / ".join(f"{n['level']} {fmt_p(n['p'])}" for n in a["normality"])
-        rows.append([a["rating"], a["factor"], f"{n_out} ({n_ext})", shapiro,
-                     f"{fmt_num(an['W'], 3)} ({fmt_p(an['mauchly_p'])})",
+        mauchly = (f"{NOT_ESTIMABLE}: {an['mauchly_reason']}" if an.get("mauchly_estimable") is False
+                   else f"{fmt_num(an['W'], 3)} ({fmt_p(an['mauchly_p'])})")
+        rows.append([a["rating"], a["factor"], str(a["n"]), f"{n_out} ({n_ext})", shapiro, mauchly,
                      fmt_num(an["gg_epsilon"], 3), "GG" if an["correction"] != "none" else "none"])
-        raw.append({"rating": a["rating"], "factor": a["factor"], "outliers": n_out, "extreme": n_ext,
+        raw.append({"rating": a["rating"], "factor": a["factor"], "n": a["n"], "outliers": n_out, "extreme": n_ext,
                     **{f"shapiro_W_{n['level']}": n["W"] for n in a["normality"]},
                     **{f"shapiro_p_{n['level']}": n["p"] for n in a["normality"]},
                     "mauchly_W": an["W"], "mauchly_p": an["mauchly_p"], "gg_epsilon": an["gg_epsilon"],
                     "correction": an["correction"]})
     return Table("vad_assumptions", "Assumption checks for the repeated-measures ANOVAs",
-                 ["DV", "IV", "Outliers (extreme)", "Shapiro-Wilk p per level", "Mauchly W (p)",
+                 ["DV", "IV", "n", "Outliers (extreme)", "Shapiro-Wilk p per level", "Mauchly W (p)",
                   "GG ε", "Correction"], rows, raw,
                  note="Outliers by the boxplot method (beyond 1.5 IQR; extreme beyond 3 IQR). "
                       "Greenhouse-Geisser correction when Mauchly's p <= .05.")
@@ -90,19 +94,31 @@ def vad_anova(r: dict) -> Table:
     rows, raw = [], []
     for a in r["vad"]["analyses"].values():
         an = a["anova"]
-        corrected = an["correction"] != "none"
-        dfs = (f"{an['df1_used']:.2f}, {an['df2_used']:.2f}" if corrected
-               else f"{an['df1_used']:.0f}, {an['df2_used']:.0f}")
-        rows.append([a["rating"], a["factor"], f"F({dfs}) = {fmt_num(an['F'])}",
-                     fmt_p(an["p_used"]) + stars(an["p_used"]), fmt_num(an["ges"], 3),
-                     "yes" if a["posthoc_run"] else "no"])
-        raw.append({"rating": a["rating"], "factor": a["factor"], **{k: v for k, v in an.items()
-                                                                      if not isinstance(v, list)},
+        if not an.get("estimable", True):
+            rows.append([a["rating"], a["factor"], str(a["n"]), f"{NOT_ESTIMABLE}: {an['reason']}",
+                         "—", "—", "—", "no"])
+        else:
+            corrected = an["correction"] != "none"
+            dfs = (f"{an['df1_used']:.2f}, {an['df2_used']:.2f}" if corrected
+                   else f"{an['df1_used']:.0f}, {an['df2_used']:.0f}")
+            ci = an.get("ges_ci") or {}
+            rows.append([a["rating"], a["factor"], str(a["n"]), f"F({dfs}) = {fmt_num(an['F'])}",
+                         fmt_p(an["p_used"]), fmt_num(an["ges"], 3),
+                         f"[{fmt_num(ci.get('conf_low'), 3)}, {fmt_num(ci.get('conf_high'), 3)}]",
+                         "yes" if a["posthoc_run"] else "no"])
+        ci = an.get("ges_ci") or {}
+        raw.append({"rating": a["rating"], "factor": a["factor"], "n": a["n"],
+                    **{k: v for k, v in an.items() if not isinstance(v, (list, dict))},
+                    "ges_conf_low": ci.get("conf_low"), "ges_conf_high": ci.get("conf_high"),
                     "posthoc_run": a["posthoc_run"], "posthoc_reason": a["posthoc_reason"]})
-    return Table("vad_anova", "One-way repeated-measures ANOVAs", ["DV", "IV", "F(df1, df2)", "p",
-                 "η²G", "Post hoc"], rows, raw,
-                 note="η²G = generalised eta squared; degrees of freedom Greenhouse-Geisser corrected "
-                      "where sphericity was violated (decimal df).")
+    draws = next((a["anova"]["ges_ci"]["draws"] for a in r["vad"]["analyses"].values()
+                  if a["anova"].get("ges_ci")), None)
+    return Table("vad_anova", "One-way repeated-measures ANOVAs", ["DV", "IV", "n", "F(df1, df2)", "p",
+                 "η²G", "η²G 95% CI", "Post hoc"], rows, raw,
+                 note="n = participants with every level; η²G = generalised eta squared, its 95 % CI "
+                      f"a percentile bootstrap over participants ({draws or 'no'} draws, seeded); "
+                      "degrees of freedom Greenhouse-Geisser corrected where sphericity was violated "
+                      "(decimal df).")
 
 
 def vad_posthoc(r: dict) -> Table:
@@ -111,13 +127,18 @@ def vad_posthoc(r: dict) -> Table:
     for a in r["vad"]["analyses"].values():
         for k, t in enumerate(a["posthoc"]):
             rows.append([a["rating"] if k == 0 else "", a["factor"] if k == 0 else "",
-                         _cap(t["group1"]), _cap(t["group2"]), f"t({t['df']:.0f}) = {fmt_num(t['t'])}",
-                         fmt_p(t["p"]), fmt_p(t["p_adj"]) + stars(t["p_adj"])])
+                         _cap(t["group1"]), _cap(t["group2"]),
+                         f"{fmt_num(t['estimate'], 3)} {_ci(t['conf_low'], t['conf_high'], 3, '[]')}",
+                         f"t({t['df']:.0f}) = {fmt_num(t['t'])}", fmt_p(t["p"]), fmt_p(t["p_adj"]),
+                         f"{fmt_num(t.get('d_z'))} {_ci(t.get('d_z_conf_low'), t.get('d_z_conf_high'), 2, '[]')}"])
             raw.append({"rating": a["rating"], "factor": a["factor"], **t})
     return Table("vad_posthoc", "Post hoc tests for valence, arousal and dominance ratings",
-                 ["DV", "IV", "Group 1", "Group 2", "t(df)", "p", "p (adjusted)"], rows, raw,
-                 note="Paired t-tests by participant; p (adjusted) with Bonferroni correction. "
-                      "Only for ANOVAs that were significant with normality not violated.")
+                 ["DV", "IV", "Group 1", "Group 2", "M diff. [95% CI]", "t(df)", "p", "p (adjusted)",
+                  "d_z [95% CI]"], rows, raw,
+                 note="Paired t-tests by participant (M diff. = Group 1 - Group 2); p (adjusted) with "
+                      "Bonferroni correction; d_z = mean / SD of the differences, its CI from the "
+                      "noncentral t distribution. Only for ANOVAs that were significant with "
+                      "normality not violated; results.json lists every pair.")
 
 
 def hypotheses(r: dict) -> Table:
@@ -137,26 +158,36 @@ def hypotheses(r: dict) -> Table:
 def godspeed_alpha(r: dict) -> Table:
     rows, raw = [], []
     for x in r["godspeed"]["reliability"]:
+        if x.get("alpha") is None:
+            rows.append([x["scale"], x["group"], str(x.get("k", "—")), str(x.get("n", "—")),
+                         f"{NOT_ESTIMABLE}: {x.get('reason', x.get('note', ''))}", "—", "—"])
+            raw.append(x)
+            continue
         rows.append([x["scale"], x["group"], str(x["k"]), str(x["n"]), fmt_num(x["alpha"], 3),
                      f"({fmt_num(x['conf_low'], 3)}, {fmt_num(x['conf_high'], 3)})",
                      "yes" if x["acceptable"] else "NO (< 0.7)"])
         raw.append(x)
     return Table("godspeed_alpha", "Internal consistency of the Godspeed scales (Cronbach's alpha)",
                  ["Scale", "Group", "Items", "n", "α", "95 % CI", "α > 0.7"], rows, raw,
-                 note=f"Confidence interval by {r['godspeed']['reliability'][0]['ci_method']}'s method.")
+                 note="Confidence interval by Feldt's method.")
 
 
 def _olr_rows(dv: str, model: dict, clustered: bool) -> tuple[list, list]:
     rows, raw = [], []
+    if not model.get("estimable", True):
+        width = 8 + (3 if clustered else 0)
+        row = [dv, model["formula"], f"{NOT_ESTIMABLE}: {model['reason']}"] + ["—"] * (width - 3)
+        return [row], [{"dv": dv, "formula": model["formula"], "estimable": False, "reason": model["reason"],
+                        "n": model.get("n")}]
     cl = {c["name"]: c for c in model.get("clustered", {}).get("coefficients", [])} if clustered else {}
     for k, c in enumerate(model["coefficients"]):
         row = [dv if k == 0 else "", f"{c['term']}: {c['level']}", fmt_num(c["estimate"]),
-               fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p"]) + stars(c["p"]),
-               _ci(c["conf_low"], c["conf_high"])]
+               fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p"]), _ci(c["conf_low"], c["conf_high"]),
+               f"{fmt_num(c.get('odds_ratio'))} {_ci(c.get('or_conf_low'), c.get('or_conf_high'), 2, '[]')}"]
         rec = {"dv": dv, "formula": model["formula"], **c}
         if clustered:
             cc = cl.get(c["name"], {})
-            row += [fmt_num(cc.get("se")), fmt_num(cc.get("z")), fmt_p(cc.get("p")) + stars(cc.get("p"))]
+            row += [fmt_num(cc.get("se")), fmt_num(cc.get("z")), fmt_p(cc.get("p"))]
             rec.update({f"clustered_{k2}": cc.get(k2) for k2 in ("se", "z", "p", "conf_low", "conf_high")})
         rows.append(row)
         raw.append(rec)
@@ -169,16 +200,20 @@ def godspeed_olr(r: dict) -> Table:
     for kind in ("group", "phase", "sex"):
         for scale, models in r["godspeed"]["models"].items():
             m = models.get(kind)
-            if m and not m.get("error"):
+            if m:
                 a, b = _olr_rows(scale.capitalize(), m, clustered=False)
                 rows += a
                 raw += b
     return Table("godspeed_olr", "Ordered logistic regression results for Anthropomorphism and Animacy",
-                 ["DV", "IV", "Coef.", "SE", "z", "p", "95% CI"], rows, raw,
+                 ["DV", "IV", "Coef.", "SE", "z", "p", "95% CI", "OR [95% CI]"], rows, raw,
                  note=OLR_NOTE + f" ({r['ci_method']}). Reference levels: designed_pre, pre, F.")
 
 
 def _fit_rows(label: str, m: dict) -> tuple[list, dict]:
+    if not m.get("estimable", True):
+        return ([label, m["formula"], str(m.get("n", "—")), f"{NOT_ESTIMABLE}: {m['reason']}", "—", "—", "—"],
+                {"model": label, "formula": m["formula"], "n": m.get("n"), "estimable": False,
+                 "reason": m["reason"]})
     nt = [x for x in m["nominal_test"] if x.get("lrt") is not None]
     lrt = nt[0] if nt else {}
     row = [label, m["formula"], str(m["n"]), fmt_num(m["loglik"]), fmt_num(m["aic"]),
@@ -193,7 +228,7 @@ def godspeed_fit(r: dict) -> Table:
     rows, raw = [], []
     for scale, models in r["godspeed"]["models"].items():
         for kind, m in models.items():
-            if m and not m.get("error"):
+            if m:
                 row, rec = _fit_rows(scale, m)
                 rows.append(row)
                 raw.append(rec)
@@ -205,14 +240,17 @@ def godspeed_fit(r: dict) -> Table:
 
 def _contrast_rows(label: str, iv: str, m: dict, clustered: bool) -> tuple[list, list]:
     rows, raw = [], []
+    if not m.get("estimable", True):
+        row = [label, iv, f"{NOT_ESTIMABLE}: {m['reason']}"] + ["—"] * (5 + (2 if clustered else 0))
+        return [row], [{"dv": label, "iv": iv, "estimable": False, "reason": m["reason"]}]
     cl = {c["contrast"]: c for c in m.get("clustered", {}).get("contrasts", [])} if clustered else {}
     for k, c in enumerate(m["contrasts"]):
         row = [label if k == 0 else "", iv if k == 0 else "", _cap(c["level1"]), _cap(c["level2"]),
-               fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"]) + stars(c["p_adj"])]
+               fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"])]
         rec = {"dv": label, "iv": iv, **c}
         if clustered:
             cc = cl.get(c["contrast"], {})
-            row += [fmt_num(cc.get("z")), fmt_p(cc.get("p_adj")) + stars(cc.get("p_adj"))]
+            row += [fmt_num(cc.get("z")), fmt_p(cc.get("p_adj"))]
             rec.update({"clustered_se": cc.get("se"), "clustered_z": cc.get("z"),
                         "clustered_p_adj": cc.get("p_adj")})
         rows.append(row)
@@ -224,7 +262,7 @@ def godspeed_contrasts(r: dict) -> Table:
     rows, raw = [], []
     for scale, models in r["godspeed"]["models"].items():
         for kind, m in models.items():
-            if m and not m.get("error"):
+            if m:
                 a, b = _contrast_rows(scale.capitalize(), kind, m, clustered=False)
                 rows += a
                 raw += b
@@ -243,8 +281,8 @@ def likert_olr(r: dict) -> Table:
             rows += a
             raw += b
     return Table("likert_olr", "Ordered logistic regression results for Attention and Emotion",
-                 ["DV", "IV", "Coef.", "SE", "z", "p", "95% CI", "SE (clustered)", "z (clustered)",
-                  "p (clustered)"], rows, raw,
+                 ["DV", "IV", "Coef.", "SE", "z", "p", "95% CI", "OR [95% CI]", "SE (clustered)",
+                  "z (clustered)", "p (clustered)"], rows, raw,
                  note=OLR_NOTE + f" ({r['ci_method']}); clustered: participant-clustered sandwich "
                       "SEs. Reference levels: negative, low.")
 
@@ -278,11 +316,12 @@ def likert_fit(r: dict) -> Table:
 def _models(r: dict):
     for scale, models in r.get("godspeed", {}).get("models", {}).items():
         for kind, m in models.items():
-            if m and not m.get("error"):
+            if m and m.get("estimable", True):
                 yield scale, m
     for item, models in r.get("likert", {}).items():
         for factor, m in models.items():
-            yield item, m
+            if m.get("estimable", True):
+                yield item, m
 
 
 def ordinal_emmeans(r: dict) -> Table:

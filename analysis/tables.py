@@ -22,10 +22,21 @@ def fmt_num(x: float | None, digits: int = 2) -> str:
 
 
 def fmt_p(p: float | None) -> str:
-    """A p value as the paper prints it: three decimals, ``<0.001`` below."""
-    if p is None:
+    """A p value APA style: three decimals without the leading zero (``.039``), ``< .001``
+    below and ``> .999`` above (a p value is never 0 or 1); an em dash for missing."""
+    if p is None or (isinstance(p, float) and math.isnan(p)):
         return "—"
-    return "<0.001" if p < 0.001 else f"{p:.3f}"
+    if p < 0.001:
+        return "< .001"
+    if p >= 0.9995:
+        return "> .999"
+    return f"{p:.3f}".removeprefix("0")
+
+
+def apa_p(p: float | None) -> str:
+    """``p = .039``, ``p < .001``, ``p > .999``: a p value in running text, APA style."""
+    text = fmt_p(p)
+    return "p " + (text if text[0] in "<>" else "= " + text)
 
 
 def stars(p: float | None) -> str:

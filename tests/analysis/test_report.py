@@ -91,7 +91,8 @@ def test_results_json_is_strict_and_versioned(written):
 
 
 def test_anova_numbers_equal_results(written):
-    """Each ANOVA row of report.md and report.html shows F, p and ges of results.json."""
+    """Each ANOVA row of report.md and report.html shows n, F, p (APA: no leading zero), ges
+    and its bootstrap CI of results.json."""
     out, results = written
     md_rows = md_table((out / "report.md").read_text(), "One-way repeated-measures ANOVAs")
     html_rows = html_table((out / "report.html").read_text(), "vad_anova")
@@ -99,12 +100,14 @@ def test_anova_numbers_equal_results(written):
     assert len(md_rows) == len(html_rows) == len(analyses) == 6
     for a, md, ht in zip(analyses, md_rows, html_rows):
         an = a["anova"]
-        assert md[:2] == [a["rating"], a["factor"]]
-        assert md[2].endswith(f"= {an['F']:.2f}")
-        assert md[4] == f"{an['ges']:.3f}"
-        p = "<0.001" if an["p_used"] < 0.001 else f"{an['p_used']:.3f}"
-        assert md[3].startswith(p)
-        assert [c.replace("&lt;", "<") for c in ht] == md
+        assert md[:3] == [a["rating"], a["factor"], str(a["n"])]
+        assert md[3].endswith(f"= {an['F']:.2f}")
+        assert md[5] == f"{an['ges']:.3f}"
+        p = "< .001" if an["p_used"] < 0.001 else f"{an['p_used']:.3f}".removeprefix("0")
+        assert md[4] == p
+        ci = an["ges_ci"]
+        assert md[6] == f"[{ci['conf_low']:.3f}, {ci['conf_high']:.3f}]"
+        assert [c.replace("&lt;", "<").replace("&gt;", ">") for c in ht] == md
 
 
 def test_summary_numbers_equal_results(written):
@@ -133,7 +136,7 @@ def test_ordinal_numbers_equal_results(written):
                 expected.append((f"{c['term']}: {c['level']}", f"{c['estimate']:.2f}", f"{c['se']:.2f}",
                                  f"{c['z']:.2f}", f"({c['conf_low']:.2f}, {c['conf_high']:.2f})",
                                  f"{cl[c['name']]['se']:.2f}"))
-    assert [(r[1], r[2], r[3], r[4], r[6], r[7]) for r in rows] == expected
+    assert [(r[1], r[2], r[3], r[4], r[6], r[8]) for r in rows] == expected
 
 
 def test_hypotheses_statements_are_in_the_report(written):
