@@ -20,6 +20,7 @@ from pathlib import Path
 
 from analysis.data import StudyData
 from analysis.figures import DPI, SCREEN_DPI, all_figures, sample_note
+from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.io import load_study_dir
 from analysis.pipeline import run_analysis
 from analysis.report_tables import all_tables, demographics
@@ -306,12 +307,14 @@ def write_report(data: StudyData, results: dict, out: str | os.PathLike, *, jobs
 
 
 def analyze(source: str | os.PathLike | StudyData, out: str | os.PathLike, *, ci: str = "profile",
-            jobs: int = 2, progress: bool = True) -> dict[str, Path]:
+            jobs: int = 2, progress: bool = True, boot_draws: int = DEFAULT_DRAWS,
+            seed: int = 0) -> dict[str, Path]:
     """Load (a directory in the export format) or take ``source``, analyse it and write the
-    report into ``out``. Raises ``StudyDataError`` / ``ValueError`` on bad input."""
+    report into ``out``. ``boot_draws`` and ``seed`` set the bootstrap of the eta squared
+    intervals. Raises ``StudyDataError`` / ``ValueError`` on bad input."""
     started = time.perf_counter()
     data = source if isinstance(source, StudyData) else load_study_dir(source)
-    results = run_analysis(data, ci=ci)
+    results = run_analysis(data, ci=ci, boot_draws=boot_draws, seed=seed)
     paths = write_report(data, results, out, jobs=jobs, progress=progress)
     paths["elapsed_s"] = time.perf_counter() - started
     return paths

@@ -3,13 +3,14 @@ import tempfile
 
 from django.core.management.base import BaseCommand, CommandError
 
+from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.io import StudyDataError
 from analysis.report import DEMO_STUDY, analyze
 
 
 class Command(BaseCommand):
     help = ("Run the paper's statistics on a study and write results.json, report.md, report.html, "
-            "tables/ (CSV and LaTeX) and figures/ (PNG) into --out.")
+            "tables/ (CSV and LaTeX) and figures/ (PNG, SVG, PDF) into --out.")
 
     def add_arguments(self, parser):
         source = parser.add_mutually_exclusive_group(required=True)
@@ -20,12 +21,17 @@ class Command(BaseCommand):
         parser.add_argument("--ci", choices=("profile", "wald"), default="profile",
                             help="95 %% intervals of the ordinal models: profile likelihood (default) or Wald")
         parser.add_argument("--jobs", type=int, default=2, help="processes drawing the figures (default 2)")
+        parser.add_argument("--boot-draws", type=int, default=DEFAULT_DRAWS,
+                            help=f"bootstrap resamples of participants for the eta squared CIs (default {DEFAULT_DRAWS})")
+        parser.add_argument("--seed", type=int, default=0,
+                            help="seed of the bootstrap (default 0): the same seed gives the same intervals")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
-                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"])
+                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], boot_draws=o["boot_draws"],
+                                seed=o["seed"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
