@@ -218,23 +218,25 @@ def anova_boxplot(analysis: dict, means: list[dict], threshold: int = LINE_THRES
                 ax.scatter(pos[j] + jitter[i], xs[i, j], s=60, facecolor="none", zorder=4,
                            edgecolor="red" if flagged[pid, lv] else "0.3", linewidth=0.9)
     top = np.nanmax(x) if x.size else 1.0
-    span = max(np.nanmax(x) - np.nanmin(x), 0.1) if x.size else 1.0
-    height = 0.45
+    bottom = min(0, np.nanmin(x) - 0.05) if x.size else 0
+    # bracket spacing in units of the drawn y range (not of the data's spread): a label's
+    # height is a fixed share of the axes, so the gap above it must be too
+    unit = max(top - bottom, 0.1)
+    step, leg, levels_used = 0.09 * unit, 0.02 * unit, 0
     if analysis["posthoc_run"]:
         pairs = [(levels.index(t["group1"]), levels.index(t["group2"])) for t in analysis["posthoc"]]
         stack = bracket_levels(pairs)
         for t, (i, j), level in zip(analysis["posthoc"], pairs, stack):
-            h = top + span * (0.08 + 0.13 * level)
+            h = top + 0.05 * unit + step * level
             a, b = i + 0.04, j - 0.04           # inset: neighbouring brackets do not touch
-            ax.plot([a, a, b, b], [h - span * 0.025, h, h, h - span * 0.025], color="0.2", lw=0.8,
-                    gid="bracket")
-            ax.text((i + j) / 2, h + span * 0.01, f"{apa_p(t['p_adj'])} {stars(t['p_adj']) or 'ns'}",
+            ax.plot([a, a, b, b], [h - leg, h, h, h - leg], color="0.2", lw=0.8, gid="bracket")
+            ax.text((i + j) / 2, h + 0.005 * unit, f"{apa_p(t['p_adj'])} {stars(t['p_adj']) or 'ns'}",
                     ha="center", va="bottom", fontsize=7.5, gid="bracket-label")
-        height = max(height, 0.08 + 0.13 * (max(stack, default=0) + 1) + 0.05)
+        levels_used = max(stack, default=-1) + 1
         note = "brackets: Bonferroni-adjusted paired t-tests"
     else:
         note = "no post hoc tests: " + analysis["posthoc_reason"].split(":")[0]
-    ax.set_ylim(min(0, np.nanmin(x) - 0.05) if x.size else 0, top + span * height)
+    ax.set_ylim(bottom, top + 0.05 * unit + step * levels_used + 0.04 * unit)
     ax.set_xticks(pos, [lv.capitalize() for lv in levels])
     ax.set_xlabel(analysis["factor"])
     ax.set_ylabel(f"{analysis['rating']} (each participant's mean)")
