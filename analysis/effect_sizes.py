@@ -23,11 +23,19 @@ def dz_ci(t: float, n: int, level: float = 0.95) -> tuple[float | None, float | 
     quantiles, divided by sqrt(n). None when t is not finite or n < 2."""
     if n < 2 or t is None or not np.isfinite(t):
         return None, None
+    if t < 0:   # the t distribution's symmetry: scipy's nct is inaccurate far in its left tail
+        lo, hi = dz_ci(-t, n, level)
+        return -hi, -lo
     df = n - 1
     tail = (1 - level) / 2
 
+    def cdf(ncp: float) -> float:
+        value = stats.nct.cdf(t, df, ncp)
+        # far tails can come back NaN: the cdf there is 0 (ncp >> t) or 1 (ncp << t)
+        return value if np.isfinite(value) else float(ncp < t)
+
     def limit(prob: float) -> float:
-        f = lambda ncp: stats.nct.cdf(t, df, ncp) - prob   # decreasing in ncp
+        f = lambda ncp: cdf(ncp) - prob   # decreasing in ncp
         lo, hi = t - 10.0, t + 10.0
         while f(lo) < 0:
             lo -= 10.0
