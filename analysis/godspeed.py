@@ -57,6 +57,23 @@ def medians(godspeed: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def authors_recode(med: pd.DataFrame) -> tuple[pd.DataFrame, dict]:
+    """The authors' coding of one scale's medians (``designed_vs_generated.R``):
+    ``factor(as.numeric(ordered(median)), levels = 1:5, ordered = TRUE)``, i.e. each median
+    becomes its rank among the distinct medians observed, and a rank above 5 becomes NA, which
+    ``polr`` drops. With half points (3.5) the ranks no longer are the scale's values and the
+    highest medians are lost. Returns the kept rows (``median`` = the rank) and what was done."""
+    observed = sorted(med["median"].unique())
+    rank = {v: k + 1 for k, v in enumerate(observed)}
+    coded = med["median"].map(rank)
+    kept = med.assign(median=coded)[coded <= 5].reset_index(drop=True)
+    lost = med[coded > 5]
+    return kept, {"observed_levels": [float(v) for v in observed],
+                  "codes": {f"{v:g}": (rank[v] if rank[v] <= 5 else None) for v in observed},
+                  "n": int(len(med)), "n_dropped": int(len(lost)),
+                  "dropped_values": sorted(float(v) for v in lost["median"].unique())}
+
+
 def _models(med: pd.DataFrame, participants: pd.DataFrame, ci: str) -> dict:
     """The three models of one scale: on group, on phase and on sex."""
     levels = sorted(med["median"].unique())
@@ -76,8 +93,11 @@ def _models(med: pd.DataFrame, participants: pd.DataFrame, ci: str) -> dict:
     }
 
 
-def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str = "profile") -> dict:
-    """Reliability, medians and models for both scales, with a decision log.
+def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str = "profile",
+                 authors_coding: bool = False) -> dict:
+    """Reliability, medians and models for both scales, with a decision log. With
+    ``authors_coding`` the models are fitted on the authors' recoded medians
+    (:func:`authors_recode`, reported under ``authors_coding``) instead of the medians themselves.
 
     Returns ``{"reliability": [...], "medians": [...], "half_points": {...}, "distribution":
     [{scale, level (group), response (median), count, percent}], "models": {scale: {"group",
@@ -115,9 +135,19 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
         rows = med[med["scale"] == scale]
         distribution += [{"scale": scale, **r} for r in response_distribution(
             rows, "median", "group", list(GROUPS), sorted(rows["median"].unique()))]
-    models = {}
+    models, recoding = {}, {}
     for scale in SCALES:
-        models[scale] = _models(med[med["scale"] == scale], participants, ci)
+        rows = med[med["scale"] == scale]
+        if authors_coding:
+            rows, recoding[scale] = authors_recode(rows)
+            rc = recoding[scale]
+            log.append({"check": "authors' coding (--authors-coding)", "target": scale,
+                        "result": f"medians recoded to their rank among {len(rc['observed_levels'])} observed "
+                                  f"levels; {rc['n_dropped']} of {rc['n']} medians above rank 5 became NA "
+                                  f"(values {', '.join(f'{v:g}' for v in rc['dropped_values']) or 'none'})",
+                        "decision": "models fitted as designed_vs_generated.R does, to compare with the "
+                                    "paper's tables; not the analysis this report recommends"})
+        models[scale] = _models(rows, participants, ci)
         for name, rep in models[scale].items():
             if rep.get("error"):
                 log.append({"check": "ordinal model fit", "target": f"{scale}: {rep['formula']}",
@@ -140,5 +170,8 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
                             "decision": ("not tested" if r.get("p") is None else "assumption tenable"
                                          if r["p"] > 0.05 else "WARNING: proportional odds rejected for this term")
                             + (f" ({r['warning']})" if r.get("warning") else "")})
-    return {"reliability": reliability, "medians": med.to_dict("records"), "half_points": half_points,
-            "distribution": distribution, "models": models, "log": log}
+    out = {"reliability": reliability, "medians": med.to_dict("records"), "half_points": half_points,
+           "distribution": distribution, "models": models, "log": log}
+    if authors_coding:
+        out["authors_coding"] = recoding
+    return out

@@ -12,11 +12,12 @@ from .ordinal import MIN_CLUSTERS, fit_report
 RESPONSES = [1, 2, 3, 4, 5]
 
 
-def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
+def run_likert(ratings: pd.DataFrame, *, ci: str = "profile", authors_coding: bool = False) -> dict:
     """``{"models": {item: {factor: report}}, "distribution": [...], "log": [...]}`` for the two
     items and two factors; each report is :func:`analysis.ordinal.fit_report` with
     ``cluster="participant"``; ``distribution`` holds ``{item, factor, level, response, count,
-    percent}`` records (the stacked bars)."""
+    percent}`` records (the stacked bars). With ``authors_coding`` v_cond and a_cond enter as
+    R's ordered factors do in the authors' ``attention.R``: polynomial contrasts (.L, .Q)."""
     out, log, dist = {}, [], []
     for item in LIKERT_ITEMS:
         if item not in ratings.columns:
@@ -32,7 +33,8 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
             df = pd.DataFrame({item: values.astype(int), factor: ratings[factor].astype(str),
                                "participant": ratings["participant"].astype(str)})
             rep = fit_report(df, item, factor, levels=list(levels), response_levels=RESPONSES,
-                             ci=ci, cluster="participant")
+                             ci=ci, cluster="participant",
+                             contrasts="poly" if authors_coding else "treatment")
             out[item][factor] = rep
             dist += [{"item": item, "factor": factor, **r}
                      for r in response_distribution(df, item, factor, list(levels), RESPONSES)]

@@ -180,13 +180,16 @@ def _start(y: np.ndarray, n_cuts: int, q: int, p: int) -> np.ndarray:
 # ---------------------------------------------------------------------- the fitted model ----
 @dataclass
 class Design:
-    """Treatment-coded design of some factor (or numeric) terms."""
+    """Treatment-coded design of some factor (or numeric) terms; a term in ``poly`` gets R's
+    orthogonal polynomial contrasts instead (``contr.poly``: what R uses for an *ordered*
+    factor, as the authors' ``attention.R`` has it)."""
 
     terms: list[str]
     levels: dict[str, list[str] | None]              # None for a numeric term
     columns: list[str] = field(default_factory=list)  # R-style names, e.g. "groupgenerated_pre"
     term_of: list[str] = field(default_factory=list)  # the term of each column
     level_of: list[str | None] = field(default_factory=list)
+    poly: tuple[str, ...] = ()
 
     def matrix(self, df: pd.DataFrame) -> np.ndarray:
         cols = []
@@ -196,15 +199,33 @@ class Design:
                 cols.append(df[term].to_numpy(dtype=float)[:, None])
             else:
                 values = df[term].astype(str).to_numpy()
-                cols.append(np.column_stack([values == lvl for lvl in levels[1:]]).astype(float))
+                dummies = np.column_stack([values == lvl for lvl in levels]).astype(float)
+                cols.append(dummies @ contr_poly(len(levels)) if term in self.poly else dummies[:, 1:])
         return np.hstack(cols) if cols else np.zeros((len(df), 0))
 
 
-def make_design(df: pd.DataFrame, terms: list[str], levels: dict[str, list[str]] | None = None) -> Design:
+def contr_poly(k: int) -> np.ndarray:
+    """R's ``contr.poly(k)``: orthonormal polynomial contrasts of k equally spaced levels,
+    (k, k - 1), columns .L, .Q, .C, ^4, ... (QR of the centred powers, signs as R's)."""
+    x = np.arange(1, k + 1, dtype=float)
+    powers = np.vander(x - x.mean(), k, increasing=True)       # (k, k): 1, x, x^2, ...
+    q, r = np.linalg.qr(powers)
+    z = q * np.sign(np.diag(r))                                 # R: qr.qy(QR, diag(R)), normalised
+    return z[:, 1:]
+
+
+def poly_names(k: int) -> list[str]:
+    """R's column names of ``contr.poly(k)``: .L, .Q, .C, then ^4, ^5, ..."""
+    return [".L", ".Q", ".C"][: k - 1] + [f"^{d}" for d in range(4, k)]
+
+
+def make_design(df: pd.DataFrame, terms: list[str], levels: dict[str, list[str]] | None = None,
+                poly: tuple[str, ...] = ()) -> Design:
     """The design of ``terms``: a factor term uses ``levels[term]`` (first = reference), else its
-    categorical order, else sorted values; a numeric column stays numeric. Unknown levels raise."""
+    categorical order, else sorted values; a numeric column stays numeric; a term in ``poly``
+    gets polynomial contrasts (R's ordered factor). Unknown levels raise."""
     levels = dict(levels or {})
-    design = Design(list(terms), {})
+    design = Design(list(terms), {}, poly=tuple(poly))
     for term in terms:
         if term not in df.columns:
             raise ValueError(f"ordinal model: no column {term!r}")
@@ -229,6 +250,12 @@ def make_design(df: pd.DataFrame, terms: list[str], levels: dict[str, list[str]]
             raise OrdinalFitError(f"ordinal model: {term!r} has fewer than 2 observed levels "
                                  f"({present or 'none'})", ONE_PREDICTOR_LEVEL)
         design.levels[term] = present
+        if term in design.poly:
+            for name in poly_names(len(present)):
+                design.columns.append(f"{term}{name}")
+                design.term_of.append(term)
+                design.level_of.append(name)
+            continue
         for lvl in present[1:]:
             design.columns.append(f"{term}{lvl}")
             design.term_of.append(term)
@@ -308,7 +335,7 @@ def _response_codes(values: pd.Series, levels: list | None) -> tuple[np.ndarray,
 
 
 def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | None = None,
-        response_levels: list | None = None) -> OrdinalFit:
+        response_levels: list | None = None, poly: tuple[str, ...] = ()) -> OrdinalFit:
     """Fit ``clm(response ~ terms, data = df)`` (logit link, flexible thresholds).
 
     ``levels`` gives a factor term's levels (first = reference); ``response_levels`` the order
@@ -322,7 +349,7 @@ def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | Non
         bad = df.index[df[cols].isna().any(axis=1)][:5].tolist()
         raise ValueError(f"ordinal model: missing values in {cols} at row(s) {bad}")
     y, observed = _response_codes(df[response], response_levels)
-    design = make_design(df, terms, levels)
+    design = make_design(df, terms, levels, poly)
     X_obs = design.matrix(df)
     n_cuts = len(observed) - 1
     start = _start(y, n_cuts, 1, X_obs.shape[1])
@@ -568,7 +595,7 @@ def omnibus_test(fit: OrdinalFit) -> dict:
 
 def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] | None = None,
                response_levels: list | None = None, ci: str = "profile",
-               cluster: str | None = None) -> dict:
+               cluster: str | None = None, contrasts: str = "treatment") -> dict:
     """Everything the paper reports for ``clm(response ~ term)``: coefficients (with ``ci``, and
     odds ratios), thresholds, logLik, AIC, the omnibus LRT, emmeans and Tukey contrasts, nominal
     test, predicted probabilities; with ``cluster`` (a column, e.g. participant) also the
@@ -576,9 +603,13 @@ def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] 
     level, one predictor level, separation, a singular Hessian, no convergence) gives
     :func:`not_estimable`'s dict; every other report has ``estimable: True``."""
     formula = f"{response} ~ {term}"
+    if contrasts not in ("treatment", "poly"):
+        raise ValueError(f"contrasts must be 'treatment' or 'poly', got {contrasts!r}")
+    coding = contrasts
     lv = {term: levels} if levels is not None else None
     try:
-        fit = clm(df, response, [term], levels=lv, response_levels=response_levels)
+        fit = clm(df, response, [term], levels=lv, response_levels=response_levels,
+                  poly=(term,) if contrasts == "poly" else ())
         if fit.info["condition_hessian"] >= 1e10 or np.max(np.abs(fit.beta), initial=0) >= BOUNDARY:
             # a level whose responses all sit at one end: its effect runs off to +-inf; clm
             # "converges" there with a huge SE, which no test or CI can be read from
@@ -589,7 +620,8 @@ def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] 
         return not_estimable(formula, len(df), exc)
     means, contrasts = emmeans_table(fit, term)
     report = {
-        "formula": formula, "estimable": True, "n": fit.n, "reference": fit.design.levels[term][0],
+        "formula": formula, "estimable": True, "n": fit.n, "coding": coding,
+        "reference": fit.design.levels[term][0] if coding == "treatment" else None,
         "levels": fit.design.levels[term], "response_levels": [_fmt(v) for v in fit.response_levels],
         "coefficients": coefficient_table(fit, ci=ci), "thresholds": threshold_table(fit),
         "loglik": fit.loglik, "aic": fit.aic, "n_params": fit.n_params,

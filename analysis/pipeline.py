@@ -241,11 +241,13 @@ def posthoc_listing(vad: dict, godspeed: dict | None, likert: dict | None) -> li
 
 
 def run_analysis(data: StudyData, *, ci: str = "profile", boot_draws: int = DEFAULT_DRAWS,
-                 seed: int = 0) -> dict:
+                 seed: int = 0, authors_coding: bool = False) -> dict:
     """Every statistic of the paper's analysis on ``data`` (see the module docstring for the
     keys). ``ci`` chooses the ordinal models' 95 % intervals: ``"profile"`` (likelihood, as
     ``confint(clm)``) or ``"wald"``; ``boot_draws`` and ``seed`` set the bootstrap of the eta
-    squared intervals."""
+    squared intervals; ``authors_coding`` fits the ordinal models as the authors' R scripts do
+    (polynomial contrasts for v_cond/a_cond, half-point medians recoded to ranks), to compare
+    with the paper's tables (docs/analysis-vs-authors.md)."""
     if ci not in ("profile", "wald"):
         raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
     if int(boot_draws) < 1:
@@ -266,8 +268,8 @@ def run_analysis(data: StudyData, *, ci: str = "profile", boot_draws: int = DEFA
         m = participant_means(ratings, factor)
         m = m.rename(columns={factor: "level"}).assign(factor=factor, level=lambda d: d["level"].astype(str))
         means += m.to_dict("records")
-    godspeed = run_godspeed(data.godspeed, data.participants, ci=ci)
-    likert = run_likert(ratings, ci=ci)
+    godspeed = run_godspeed(data.godspeed, data.participants, ci=ci, authors_coding=authors_coding)
+    likert = run_likert(ratings, ci=ci, authors_coding=authors_coding)
     log = completeness_log + list(vad["log"]) + godspeed.pop("log") + likert["log"]
     hypotheses = dict(vad["hypotheses"])
     hypotheses["H3"] = h3(godspeed["models"])
@@ -282,7 +284,8 @@ def run_analysis(data: StudyData, *, ci: str = "profile", boot_draws: int = DEFA
         "counts": counts,
         "notes": list(data.notes),
         "ci_method": ci,
-        "settings": {"ci": ci, "boot_draws": int(boot_draws), "seed": int(seed)},
+        "settings": {"ci": ci, "boot_draws": int(boot_draws), "seed": int(seed),
+                     "authors_coding": bool(authors_coding)},
         "participants": participant_profile(data.participants),
         "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],
                 "dropped": vad["dropped"]},

@@ -30,6 +30,13 @@ DEMO_STUDY = Path(__file__).resolve().parent.parent / "fixtures" / "demo_study"
 SIMULATED_BANNER = ("SIMULATED DATA: every number below comes from a simulated study "
                     "(analysis.simulate), not from real participants.")
 
+AUTHORS_CODING_BANNER = (
+    "AUTHORS' CODING (--authors-coding): the ordinal models are fitted as the authors' R scripts "
+    "fit them, to compare with the paper's tables: v_cond and a_cond as ordered factors "
+    "(polynomial .L/.Q contrasts, which the paper labels as level effects; attention.R), and each "
+    "Godspeed median recoded to its rank among the observed medians with ranks above 5 dropped "
+    "(designed_vs_generated.R). See docs/analysis-vs-authors.md; the default analysis does neither.")
+
 # Figure captions, as the paper's (keys: figure names from analysis.figures).
 CAPTIONS = {
     "box": "Each participant's mean {dv} rating per level of {iv}: boxes, points, a line per "
@@ -83,6 +90,8 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
                    f"{r['protocol_version']}; results schema {r['schema_version']}; "
                    f"95 % confidence intervals of the ordinal models by {r['ci_method']}"
                    f"{' likelihood' if r['ci_method'] == 'profile' else ''})."))
+    if r.get("settings", {}).get("authors_coding"):
+        b.append(("warn", AUTHORS_CODING_BANNER))
     if d:
         b.append(("table", "demographics"))
     if r["notes"]:
@@ -308,13 +317,14 @@ def write_report(data: StudyData, results: dict, out: str | os.PathLike, *, jobs
 
 def analyze(source: str | os.PathLike | StudyData, out: str | os.PathLike, *, ci: str = "profile",
             jobs: int = 2, progress: bool = True, boot_draws: int = DEFAULT_DRAWS,
-            seed: int = 0) -> dict[str, Path]:
+            seed: int = 0, authors_coding: bool = False) -> dict[str, Path]:
     """Load (a directory in the export format) or take ``source``, analyse it and write the
     report into ``out``. ``boot_draws`` and ``seed`` set the bootstrap of the eta squared
-    intervals. Raises ``StudyDataError`` / ``ValueError`` on bad input."""
+    intervals; ``authors_coding`` fits the ordinal models as the authors' R scripts did. Raises
+    ``StudyDataError`` / ``ValueError`` on bad input."""
     started = time.perf_counter()
     data = source if isinstance(source, StudyData) else load_study_dir(source)
-    results = run_analysis(data, ci=ci, boot_draws=boot_draws, seed=seed)
+    results = run_analysis(data, ci=ci, boot_draws=boot_draws, seed=seed, authors_coding=authors_coding)
     paths = write_report(data, results, out, jobs=jobs, progress=progress)
     paths["elapsed_s"] = time.perf_counter() - started
     return paths

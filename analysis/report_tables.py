@@ -284,7 +284,10 @@ def likert_olr(r: dict) -> Table:
                  ["DV", "IV", "Coef.", "SE", "z", "p", "95% CI", "OR [95% CI]", "SE (clustered)",
                   "z (clustered)", "p (clustered)"], rows, raw,
                  note=OLR_NOTE + f" ({r['ci_method']}); clustered: participant-clustered sandwich "
-                      "SEs. Reference levels: negative, low.")
+                      "SEs. " + ("v_cond and a_cond as ordered factors (the authors' coding): polynomial "
+                                 "contrasts .L (linear) and .Q (quadratic), not level effects."
+                                 if r.get("settings", {}).get("authors_coding") else
+                                 "Reference levels: negative, low."))
 
 
 def likert_contrasts(r: dict) -> Table:

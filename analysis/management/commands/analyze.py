@@ -25,13 +25,17 @@ class Command(BaseCommand):
                             help=f"bootstrap resamples of participants for the eta squared CIs (default {DEFAULT_DRAWS})")
         parser.add_argument("--seed", type=int, default=0,
                             help="seed of the bootstrap (default 0): the same seed gives the same intervals")
+        parser.add_argument("--authors-coding", action="store_true",
+                            help="fit the ordinal models as the authors' R scripts do (ordered-factor "
+                                 "polynomial contrasts; half-point medians recoded to ranks, ranks above 5 "
+                                 "dropped), to compare with the paper's tables; see docs/analysis-vs-authors.md")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
                 paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], boot_draws=o["boot_draws"],
-                                seed=o["seed"])
+                                seed=o["seed"], authors_coding=o["authors_coding"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
