@@ -18,6 +18,9 @@ as lists of records); ``docs/results-schema.md`` documents it. Top-level keys:
   model report with naive and participant-clustered SEs; ``likert_distribution``: counts and
   percent of each response per item, factor and level.
 - ``log``: the assumption/decision log, a list of ``{check, target, result, decision}``.
+- 2.0: ``counts`` (who has which data), ``settings``, ``posthoc_comparisons`` (every pair of
+  levels, flagged by its omnibus test); a model that cannot be estimated keeps its place with
+  ``{"estimable": False, "reason": ...}``.
 """
 from __future__ import annotations
 
