@@ -39,7 +39,8 @@ def html_table(page: str, name: str) -> list[list[str]]:
 
 
 def test_every_file_is_written(written):
-    """results.json, report.md, report.html, every table as CSV and LaTeX, every figure as PNG."""
+    """results.json, report.md, report.html, every table as CSV and LaTeX (a booktabs
+    longtable), every figure as PNG, SVG and PDF."""
     out, results = written
     for name in ("results.json", "report.md", "report.html"):
         assert (out / name).stat().st_size > 0
@@ -49,7 +50,7 @@ def test_every_file_is_written(written):
     for t in tables:
         assert (out / "tables" / f"{t}.csv").stat().st_size > 0
         tex = (out / "tables" / f"{t}.tex").read_text()
-        assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex and "\\begin{tabular}" in tex
+        assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex and "\\begin{longtable}" in tex
     figures = results["report"]["figures"]
     assert len([f for f in figures if f.startswith("box_")]) == 6
     assert len([f for f in figures if f.startswith("qq_")]) == 6
@@ -58,6 +59,8 @@ def test_every_file_is_written(written):
             "prob_godspeed_sex"} <= set(figures)
     for f in figures:
         assert (out / "figures" / f"{f}.png").read_bytes()[:8] == PNG
+        assert (out / "figures" / f"{f}.pdf").read_bytes()[:5] == b"%PDF-"
+        assert (out / "figures" / f"{f}.svg").stat().st_size > 0
     assert not list(out.glob(".report-*")), "the scratch directory is removed"
 
 
