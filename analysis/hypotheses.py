@@ -9,6 +9,12 @@ from __future__ import annotations
 
 from scipy import stats
 
+from .tables import apa_p
+
+
+def _num(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.2f}"
+
 ALPHA = 0.05
 H1 = ("valence", "v_cond", (("negative", "neutral"), ("negative", "positive"), ("neutral", "positive")))
 H2 = ("arousal", "a_cond", (("low", "medium"), ("low", "high"), ("medium", "high")))
@@ -34,8 +40,8 @@ def contrast_verdicts(analysis: dict, contrasts: tuple[tuple[str, str], ...]) ->
                 rec["verdict"] = "supported" if test["estimate"] < 0 else "contradicted"
             else:
                 rec["verdict"] = "unresolved"
-            rec["reason"] = (f"t({test['df']:g}) = {test['t']:.3f}, Bonferroni p = "
-                             f"{test['p_adj']:.4g}")
+            rec["reason"] = (f"t({test['df']:g}) = {test['t']:.2f}, Bonferroni-adjusted "
+                             f"{apa_p(test['p_adj'])}, d_z = {_num(test.get('d_z'))}")
         out.append(rec)
     return out
 
@@ -91,7 +97,7 @@ def h3(godspeed_models: dict) -> dict:
     else:
         verdict = "consistent"
     detail = "; ".join(f"{c['scale']} {c['contrast']}: {c['verdict']}"
-                       + (f" (z = {c['z']:.3f}, Tukey p = {c['p_adj']:.4g})" if c.get("z") is not None else "")
+                       + (f" (z = {c['z']:.2f}, Tukey-adjusted {apa_p(c['p_adj'])})" if c.get("z") is not None else "")
                        for c in checks)
     statement = (f"H3 {verdict}: {detail}. A non-significant contrast does not show equivalence; "
                  "it shows no difference was detected with this sample.")

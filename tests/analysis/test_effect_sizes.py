@@ -116,3 +116,12 @@ def test_every_posthoc_pair_is_listed_with_its_omnibus_flag():
     assert all(c["omnibus_significant"] == m["omnibus"]["significant"]
                for c in likert if c["analysis"] == m["formula"])
     assert len([c for c in listing if c["family"] == "godspeed"]) == 2 * (6 + 1 + 1)
+
+
+def test_hypothesis_statements_write_p_apa_style():
+    """The H1-H3 statements (running text) write p APA style: no leading zero, no stars."""
+    import re
+    res = run_analysis(simulate_study(20, seed=5), ci="wald", boot_draws=20)
+    text = " ".join(res["hypotheses"][h]["statement"] for h in ("H1", "H2", "H3"))
+    assert re.search(r"adjusted p (=|<|>) \.\d{3}", text)
+    assert not re.search(r"p (=|<) 0\.", text) and "*" not in text
