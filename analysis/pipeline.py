@@ -126,8 +126,10 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
     log.append({"check": "post hoc rule (significant ANOVA, normality not violated)", "target": target,
                 "result": _anova_text(anova), "decision": reason})
     # every pair is tested (results.json lists them all, flagged by the omnibus test); the
-    # report shows them only where the paper's rule ran them
-    every = paired_t_matrix(x, levels, with_dz=effect_sizes) if anova["estimable"] else []
+    # report shows them only where the paper's rule ran them. The power engine (no effect
+    # sizes) only needs the pairs the rule runs.
+    every = paired_t_matrix(x, levels, with_dz=effect_sizes) \
+        if anova["estimable"] and (run or effect_sizes) else []
     return {"rating": dv, "factor": factor, "levels": levels, "participants": ids, "n": len(ids),
             "outliers": outliers, "normality": normality, "anova": anova,
             "posthoc_run": run, "posthoc_reason": reason,
