@@ -12,6 +12,7 @@ from .aggregate import response_distribution
 from .data import GODSPEED_ITEMS, GROUPS, SCALES
 from .ordinal import MIN_CLUSTERS, fit_report
 from .reliability import scale_reliability
+from .tables import apa_p
 
 PHASES = ("pre", "post")
 SEXES = ("F", "M", "X")
@@ -165,7 +166,7 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
             for r in nt:
                 log.append({"check": "proportional odds (nominal_test LRT)",
                             "target": f"{scale}: {rep['formula']}",
-                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
+                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, {apa_p(r['p'])}"
                             if r.get("p") is not None else r.get("note", "not tested"),
                             "decision": ("not tested" if r.get("p") is None else "assumption tenable"
                                          if r["p"] > 0.05 else "WARNING: proportional odds rejected for this term")

@@ -8,6 +8,7 @@ import pandas as pd
 from .aggregate import FACTORS, check_levels, response_distribution
 from .data import LIKERT_ITEMS
 from .ordinal import MIN_CLUSTERS, fit_report
+from .tables import apa_p
 
 RESPONSES = [1, 2, 3, 4, 5]
 
@@ -54,7 +55,7 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile", authors_coding: bo
                             "result": rep["warning"], "decision": "reported with this warning"})
             for r in rep["nominal_test"][1:]:
                 log.append({"check": "proportional odds (nominal_test LRT)", "target": rep["formula"],
-                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
+                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, {apa_p(r['p'])}"
                             if r.get("p") is not None else r.get("note", "not tested"),
                             "decision": ("not tested" if r.get("p") is None else "assumption tenable"
                                          if r["p"] > 0.05 else "WARNING: proportional odds rejected for this term")

@@ -38,6 +38,7 @@ from .likert import run_likert
 from .normality import shapiro_columns
 from .outliers import boxplot_flags
 from .posthoc import paired_t_matrix, posthoc_decision
+from .tables import apa_p
 
 SCHEMA_VERSION = "2.0"
 MIN_PARTICIPANTS = 3
@@ -74,7 +75,7 @@ def _anova_text(anova: dict) -> str:
     if not anova["estimable"]:
         return anova["error"]
     return (f"F({anova['df1_used']:.4g}, {anova['df2_used']:.4g}) = {anova['F']:.4g}, "
-            f"p = {anova['p_used']:.4g}")
+            f"{apa_p(anova['p_used'])}")
 
 
 def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
@@ -99,7 +100,7 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
     normality = shapiro_columns(x, levels)
     bad = [r["level"] for r in normality if r["normal"] is False]
     log.append({"check": "normality (Shapiro-Wilk per level)", "target": target,
-                "result": "violated at " + ", ".join(f"{r['level']} (p = {r['p']:.4g})" for r in normality
+                "result": "violated at " + ", ".join(f"{r['level']} ({apa_p(r['p'])})" for r in normality
                                                      if r["normal"] is False) if bad else "not violated",
                 "decision": "ANOVA run (robust); no post hoc tests" if bad else "proceed"})
     anova = rm_anova_matrix(x)
@@ -115,7 +116,7 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
                                 "as for the most extreme violation"})
     elif anova["mauchly_p"] is not None:
         log.append({"check": "sphericity (Mauchly)", "target": target,
-                    "result": f"W = {anova['W']:.4g}, p = {anova['mauchly_p']:.4g}",
+                    "result": f"W = {anova['W']:.4g}, {apa_p(anova['mauchly_p'])}",
                     "decision": f"Greenhouse-Geisser correction (epsilon = {anova['gg_epsilon']:.4g})"
                     if anova["sphericity_violated"] else "no correction"})
     if anova["estimable"] and effect_sizes:

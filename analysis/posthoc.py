@@ -11,6 +11,7 @@ import pandas as pd
 from scipy import special
 
 from .effect_sizes import dz_ci
+from .tables import apa_p
 
 ALPHA = 0.05
 
@@ -65,10 +66,10 @@ def posthoc_decision(anova: dict, normality: list[dict]) -> tuple[bool, str]:
     if not anova.get("estimable", True):
         return False, f"ANOVA {anova['error']}: no post hoc tests"
     if not anova["significant"]:
-        return False, (f"ANOVA not significant (p = {anova['p_used']:.4g} >= {ALPHA}): "
+        return False, (f"ANOVA not significant ({apa_p(anova['p_used'])}, not below .05): "
                        "no post hoc tests")
     violated = [r["level"] for r in normality if r["normal"] is False]
     if violated:
-        return False, (f"normality violated (Shapiro-Wilk p <= {ALPHA}) at level(s) {violated}: "
+        return False, (f"normality violated (Shapiro-Wilk p <= .05) at level(s) {violated}: "
                        "no post hoc tests, as in the paper")
     return True, "ANOVA significant and normality not violated: post hoc paired t-tests"
