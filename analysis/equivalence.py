@@ -18,6 +18,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from .tables import apa_p
+
 DEFAULT_BOUND = 0.5   # scale points of a 1-5 Godspeed item; a study setting (analyze --equivalence-bound)
 ALPHA = 0.05
 
@@ -89,7 +91,7 @@ def h3_equivalence(medians: pd.DataFrame, bound: float = DEFAULT_BOUND, alpha: f
     detail = "; ".join(
         f"{t['scale']} {t['phase']}: " + (t["error"] if t.get("error") else
                                           f"mean difference {t['mean_difference']:.3f} (90 % CI "
-                                          f"{t['conf_low']:.3f} to {t['conf_high']:.3f}), TOST p = {t['p_tost']:.3g}"
+                                          f"{t['conf_low']:.3f} to {t['conf_high']:.3f}), TOST {apa_p(t['p_tost'])}"
                                           f" ({'equivalent' if t['equivalent'] else 'not shown equivalent'})")
         for t in tests)
     statement = (f"Equivalence (TOST, bound ±{bound:g} scale points, alpha {alpha:g}): {verdict}. {detail}.")

@@ -7,16 +7,18 @@ import pandas as pd
 
 from .aggregate import FACTORS, check_levels, response_distribution
 from .data import LIKERT_ITEMS
-from .ordinal import fit_report
+from .ordinal import MIN_CLUSTERS, fit_report
+from .tables import apa_p
 
 RESPONSES = [1, 2, 3, 4, 5]
 
 
-def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
+def run_likert(ratings: pd.DataFrame, *, ci: str = "profile", authors_coding: bool = False) -> dict:
     """``{"models": {item: {factor: report}}, "distribution": [...], "log": [...]}`` for the two
     items and two factors; each report is :func:`analysis.ordinal.fit_report` with
     ``cluster="participant"``; ``distribution`` holds ``{item, factor, level, response, count,
-    percent}`` records (the stacked bars)."""
+    percent}`` records (the stacked bars). With ``authors_coding`` v_cond and a_cond enter as
+    R's ordered factors do in the authors' ``attention.R``: polynomial contrasts (.L, .Q)."""
     out, log, dist = {}, [], []
     for item in LIKERT_ITEMS:
         if item not in ratings.columns:
@@ -32,13 +34,15 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
             df = pd.DataFrame({item: values.astype(int), factor: ratings[factor].astype(str),
                                "participant": ratings["participant"].astype(str)})
             rep = fit_report(df, item, factor, levels=list(levels), response_levels=RESPONSES,
-                             ci=ci, cluster="participant")
+                             ci=ci, cluster="participant",
+                             contrasts="poly" if authors_coding else "treatment")
             out[item][factor] = rep
             dist += [{"item": item, "factor": factor, **r}
                      for r in response_distribution(df, item, factor, list(levels), RESPONSES)]
             if rep.get("error"):
                 log.append({"check": "ordinal model fit", "target": rep["formula"],
-                            "result": rep["error"], "decision": "model not reported"})
+                            "result": rep["error"], "decision": f"not estimable: {rep['reason']}; "
+                                                                    "the table says so and the rest of the analysis goes on"})
                 continue
             unused = [r for r in RESPONSES if str(r) not in rep["response_levels"]]
             if unused:
@@ -51,7 +55,7 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
                             "result": rep["warning"], "decision": "reported with this warning"})
             for r in rep["nominal_test"][1:]:
                 log.append({"check": "proportional odds (nominal_test LRT)", "target": rep["formula"],
-                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, p = {r['p']:.4g}"
+                            "result": f"LRT = {r['lrt']:.4g} on {r['df']} df, {apa_p(r['p'])}"
                             if r.get("p") is not None else r.get("note", "not tested"),
                             "decision": ("not tested" if r.get("p") is None else "assumption tenable"
                                          if r["p"] > 0.05 else "WARNING: proportional odds rejected for this term")
@@ -59,4 +63,8 @@ def run_likert(ratings: pd.DataFrame, *, ci: str = "profile") -> dict:
             log.append({"check": "independence of trials", "target": rep["formula"],
                         "result": f"{rep['clustered']['n_clusters']} participants x trials",
                         "decision": "naive SEs (as the paper) and participant-clustered SEs both reported"})
+            if rep["clustered"]["warning"]:
+                log.append({"check": "clusters for the clustered SEs", "target": rep["formula"],
+                            "result": f"{rep['clustered']['n_clusters']} participants (fewer than {MIN_CLUSTERS})",
+                            "decision": "WARNING: " + rep["clustered"]["warning"]})
     return {"models": out, "distribution": dist, "log": log}

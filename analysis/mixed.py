@@ -25,6 +25,7 @@ from .clmm import clmm_report
 from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
 from .lmm import lmm_report
+from .tables import apa_p
 
 ALPHA = 0.05
 MIN_CLUSTERS = 20   # below this, random-effect variances (and clustered SEs) are poorly estimated
@@ -108,7 +109,7 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
         for e in res["effects"]:
             if e["mauchly_p"] is not None:
                 log.append({"check": "two-way RM ANOVA: sphericity (Mauchly)", "target": f"{dv}: {e['effect']}",
-                            "result": f"W = {e['mauchly_W']:.4g}, p = {e['mauchly_p']:.4g}",
+                            "result": f"W = {e['mauchly_W']:.4g}, {apa_p(e['mauchly_p'])}",
                             "decision": f"Greenhouse-Geisser correction (epsilon = {e['gg_epsilon']:.4g})"
                             if e["correction"] == "GG" else "no correction"})
     step("equivalence (TOST)")
@@ -165,8 +166,8 @@ def h3_mixed(mixed: dict, godspeed_models: dict) -> dict:
         verdict = "consistent"
     detail = "; ".join(
         f"{c['scale']} {c['contrast']}: {c['verdict']}"
-        + (f" (mixed z = {c['z']:.3f}, Tukey p = {c['p_adj']:.4g}" if c.get("z") is not None else f" ({c['reason']}")
-        + "".join(f"; {lab} z = {c[lab]['z']:.3f}, p = {c[lab]['p_adj']:.4g}" for lab in ("naive", "clustered")
+        + (f" (mixed z = {c['z']:.3f}, Tukey-adjusted {apa_p(c['p_adj'])}" if c.get("z") is not None else f" ({c['reason']}")
+        + "".join(f"; {lab} z = {c[lab]['z']:.3f}, {apa_p(c[lab]['p_adj'])}" for lab in ("naive", "clustered")
                   if c.get(lab)) + ")"
         for c in checks)
     eq = mixed["equivalence"]

@@ -3,7 +3,7 @@ the results dict only, as :mod:`analysis.report_tables`. A model that could not 
 gets one row saying so."""
 from __future__ import annotations
 
-from analysis.tables import Table, fmt_num, fmt_p, stars
+from analysis.tables import Table, fmt_num, fmt_p
 
 MIXED_NOTE = ("Cumulative link mixed models (logit link) with a participant random intercept, "
               "fitted by {method}; as ordinal::clmm. Coefficients in log odds; reference levels "
@@ -34,7 +34,7 @@ def mixed_clmm(r: dict) -> Table:
             continue
         for k, c in enumerate(rep["coefficients"]):
             rows.append([dv if k == 0 else "", rep["formula"] if k == 0 else "", f"{c['term']}: {c['level']}",
-                         fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p"]) + stars(c["p"])])
+                         fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p"])])
             raw.append({"dv": dv, "formula": rep["formula"], **c})
         rows.append(["", "", "participant SD (random intercept)", fmt_num(rep["random_intercept_sd"]), "", "", ""])
         raw.append({"dv": dv, "formula": rep["formula"], "name": "sd(participant)",
@@ -63,7 +63,7 @@ def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
     rows, raw = [], []
     for dv, rep, factor in sources:
         if rep.get("error"):
-            rows.append([dv.capitalize(), factor, rep["error"]] + [""] * 9)
+            rows.append([dv.capitalize(), factor, rep["error"]] + [""] * 7)
             raw.append({"dv": dv, "factor": factor, "error": rep["error"]})
             continue
         naive, clus = _naive_lookup(r, dv, factor)
@@ -71,19 +71,19 @@ def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
             key = frozenset((c["level1"], c["level2"]))
             n, cl = naive.get(key, {}), clus.get(key, {})
             rows.append([dv.capitalize() if k == 0 else "", factor if k == 0 else "", c["level1"], c["level2"],
-                         fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"]) + stars(c["p_adj"]),
-                         fmt_num(n.get("z")), fmt_p(n.get("p_adj")), fmt_num(cl.get("z")), fmt_p(cl.get("p_adj"))])
+                         fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"]),
+                         fmt_p(n.get("p_adj")), fmt_p(cl.get("p_adj"))])
             raw.append({"dv": dv, "factor": factor, **c, "naive_estimate": n.get("estimate"),
                         "naive_se": n.get("se"), "naive_z": n.get("z"), "naive_p_adj": n.get("p_adj"),
                         "clustered_se": cl.get("se"), "clustered_z": cl.get("z"), "clustered_p_adj": cl.get("p_adj")})
     return Table(name, title,
-                 ["DV", "IV", "Group 1", "Group 2", "Estimate (mixed)", "SE (mixed)", "z (mixed)",
-                  "p (mixed, Tukey)", "z (naive)", "p (naive, Tukey)", "z (clustered)", "p (clustered, Tukey)"],
+                 ["DV", "IV", "Group 1", "Group 2", "Estimate", "SE", "z", "p", "p (naive)", "p (clust.)"],
                  rows, raw,
-                 note="mixed: the CLMM's estimated marginal means (latent scale; Likert contrasts "
+                 note="Estimate, SE, z, p: the mixed model, the CLMM's estimated marginal means (latent scale; Likert contrasts "
                       "averaged over the other factor), as emmeans(m, pairwise ~ x, adjust = \"tukey\"); "
                       "naive: the paper's ordinal logit on the one factor; clustered: the same with "
-                      "participant-clustered sandwich SEs. H3 and its verdict use the mixed model.")
+                      "participant-clustered sandwich SEs (clust.); their z values are in results.json. "
+                      "Every p is Tukey-adjusted. H3 and its verdict use the mixed model.")
 
 
 def mixed_contrasts(r: dict) -> Table:
@@ -114,7 +114,7 @@ def mixed_lmm(r: dict) -> Table:
             continue
         for k, f in enumerate(rep["fixed_effects"]):
             rows.append([dv if k == 0 else "", f["name"], fmt_num(f["estimate"], 3), fmt_num(f["se"], 3),
-                         fmt_num(f["df"], 1), fmt_num(f["t"]), fmt_p(f["p"]) + stars(f["p"])])
+                         fmt_num(f["df"], 1), fmt_num(f["t"]), fmt_p(f["p"])])
             raw.append({"dv": dv, "formula": rep["formula"], **f})
     return Table("mixed_lmm", "Linear mixed models of the slider ratings (trial level)",
                  ["DV", "Term", "Estimate", "SE", "df", "t", "p"], rows, raw,
@@ -161,7 +161,7 @@ def vad_anova2(r: dict) -> Table:
             dfs = (f"{e['df1_used']:.2f}, {e['df2_used']:.2f}" if corrected
                    else f"{e['df1_used']:.0f}, {e['df2_used']:.0f}")
             rows.append([dv if k == 0 else "", e["effect"], f"F({dfs}) = {fmt_num(e['F'])}",
-                         fmt_p(e["p_used"]) + stars(e["p_used"]), fmt_num(e["ges"], 3),
+                         fmt_p(e["p_used"]), fmt_num(e["ges"], 3),
                          f"{fmt_num(e['mauchly_W'], 3)} ({fmt_p(e['mauchly_p'])})", fmt_num(e["gg_epsilon"], 3),
                          e["correction"]])
             raw.append({"rating": dv, "n": res["n"], **e})

@@ -93,7 +93,7 @@ def test_mixed_tables_show_results_json(results):
     rows = tables["mixed_clmm"].rows
     for k, c in enumerate(rep["coefficients"]):
         assert rows[k][3:6] == [fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"])]
-    assert "z (naive)" in tables["mixed_contrasts"].header and "z (clustered)" in tables["mixed_contrasts"].header
+    assert "p (naive)" in tables["mixed_contrasts"].header and "p (clust.)" in tables["mixed_contrasts"].header
     # the Godspeed table H3 rests on: one row per group contrast of each scale, mixed p first
     g = tables["godspeed_mixed_contrasts"]
     assert sum(raw.get("factor") == "group" for raw in g.raw) == 12

@@ -39,7 +39,8 @@ def html_table(page: str, name: str) -> list[list[str]]:
 
 
 def test_every_file_is_written(written):
-    """results.json, report.md, report.html, every table as CSV and LaTeX, every figure as PNG."""
+    """results.json, report.md, report.html, every table as CSV and LaTeX (a booktabs
+    longtable), every figure as PNG, SVG and PDF."""
     out, results = written
     for name in ("results.json", "report.md", "report.html"):
         assert (out / name).stat().st_size > 0
@@ -49,7 +50,7 @@ def test_every_file_is_written(written):
     for t in tables:
         assert (out / "tables" / f"{t}.csv").stat().st_size > 0
         tex = (out / "tables" / f"{t}.tex").read_text()
-        assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex and "\\begin{tabular}" in tex
+        assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex and "\\begin{longtable}" in tex
     figures = results["report"]["figures"]
     assert len([f for f in figures if f.startswith("box_")]) == 6
     assert len([f for f in figures if f.startswith("qq_")]) == 6
@@ -58,6 +59,8 @@ def test_every_file_is_written(written):
             "prob_godspeed_sex"} <= set(figures)
     for f in figures:
         assert (out / "figures" / f"{f}.png").read_bytes()[:8] == PNG
+        assert (out / "figures" / f"{f}.pdf").read_bytes()[:5] == b"%PDF-"
+        assert (out / "figures" / f"{f}.svg").stat().st_size > 0
     assert not list(out.glob(".report-*")), "the scratch directory is removed"
 
 
@@ -91,7 +94,8 @@ def test_results_json_is_strict_and_versioned(written):
 
 
 def test_anova_numbers_equal_results(written):
-    """Each ANOVA row of report.md and report.html shows F, p and ges of results.json."""
+    """Each ANOVA row of report.md and report.html shows n, F, p (APA: no leading zero), ges
+    and its bootstrap CI of results.json."""
     out, results = written
     md_rows = md_table((out / "report.md").read_text(), "One-way repeated-measures ANOVAs")
     html_rows = html_table((out / "report.html").read_text(), "vad_anova")
@@ -99,12 +103,14 @@ def test_anova_numbers_equal_results(written):
     assert len(md_rows) == len(html_rows) == len(analyses) == 6
     for a, md, ht in zip(analyses, md_rows, html_rows):
         an = a["anova"]
-        assert md[:2] == [a["rating"], a["factor"]]
-        assert md[2].endswith(f"= {an['F']:.2f}")
-        assert md[4] == f"{an['ges']:.3f}"
-        p = "<0.001" if an["p_used"] < 0.001 else f"{an['p_used']:.3f}"
-        assert md[3].startswith(p)
-        assert [c.replace("&lt;", "<") for c in ht] == md
+        assert md[:3] == [a["rating"], a["factor"], str(a["n"])]
+        assert md[3].endswith(f"= {an['F']:.2f}")
+        assert md[5] == f"{an['ges']:.3f}"
+        p = "< .001" if an["p_used"] < 0.001 else f"{an['p_used']:.3f}".removeprefix("0")
+        assert md[4] == p
+        ci = an["ges_ci"]
+        assert md[6] == f"[{ci['conf_low']:.3f}, {ci['conf_high']:.3f}]"
+        assert [c.replace("&lt;", "<").replace("&gt;", ">") for c in ht] == md
 
 
 def test_summary_numbers_equal_results(written):
@@ -133,7 +139,7 @@ def test_ordinal_numbers_equal_results(written):
                 expected.append((f"{c['term']}: {c['level']}", f"{c['estimate']:.2f}", f"{c['se']:.2f}",
                                  f"{c['z']:.2f}", f"({c['conf_low']:.2f}, {c['conf_high']:.2f})",
                                  f"{cl[c['name']]['se']:.2f}"))
-    assert [(r[1], r[2], r[3], r[4], r[6], r[7]) for r in rows] == expected
+    assert [(r[1], r[2], r[3], r[4], r[6], r[8]) for r in rows] == expected
 
 
 def test_hypotheses_statements_are_in_the_report(written):

@@ -4,13 +4,14 @@ import tempfile
 from django.core.management.base import BaseCommand, CommandError
 
 from analysis.equivalence import DEFAULT_BOUND
+from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.io import StudyDataError
 from analysis.report import DEMO_STUDY, analyze
 
 
 class Command(BaseCommand):
     help = ("Run the paper's statistics on a study and write results.json, report.md, report.html, "
-            "tables/ (CSV and LaTeX) and figures/ (PNG) into --out.")
+            "tables/ (CSV and LaTeX) and figures/ (PNG, SVG, PDF) into --out.")
 
     def add_arguments(self, parser):
         source = parser.add_mutually_exclusive_group(required=True)
@@ -27,13 +28,22 @@ class Command(BaseCommand):
         parser.add_argument("--equivalence-bound", type=float, default=DEFAULT_BOUND,
                             help=f"H3's equivalence bound in Godspeed scale points, for the TOST "
                                  f"(default {DEFAULT_BOUND:g})")
+        parser.add_argument("--boot-draws", type=int, default=DEFAULT_DRAWS,
+                            help=f"bootstrap resamples of participants for the eta squared CIs (default {DEFAULT_DRAWS})")
+        parser.add_argument("--seed", type=int, default=0,
+                            help="seed of the bootstrap (default 0): the same seed gives the same intervals")
+        parser.add_argument("--authors-coding", action="store_true",
+                            help="fit the ordinal models as the authors' R scripts do (ordered-factor "
+                                 "polynomial contrasts; half-point medians recoded to ranks, ranks above 5 "
+                                 "dropped), to compare with the paper's tables; see docs/analysis-vs-authors.md")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
                 paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"],
-                                equivalence_bound=o["equivalence_bound"])
+                                equivalence_bound=o["equivalence_bound"], boot_draws=o["boot_draws"],
+                                seed=o["seed"], authors_coding=o["authors_coding"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
