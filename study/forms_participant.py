@@ -1,13 +1,18 @@
 """The participant's forms: one per kind of step. Limits sit on the fields; every value is checked
-here on the server whatever the page allowed."""
+here on the server whatever the page allowed. Labels and messages are in the active language
+(the participant's, ``study.wording.participant_language``), with the study's wording
+(``wording=``, a ``study.wording.Wording``) where it overrides the protocol's."""
 from __future__ import annotations
 
 import math
 
 from django import forms
 from django.core.exceptions import ValidationError
+from django.utils.translation import gettext as _
+from django.utils.translation import gettext_lazy
 
 from study import protocol
+from study.wording import Wording
 
 MAX_TOUCH_MS = 24 * 3600 * 1000  # a first touch later than a day after the view was shown is not plausible
 
@@ -17,6 +22,10 @@ class StepForm(forms.Form):
 
     step = forms.IntegerField(widget=forms.HiddenInput, min_value=0)
     trial = forms.IntegerField(widget=forms.HiddenInput, min_value=1, required=False)
+
+    def __init__(self, *args, wording: Wording | None = None, **kwargs) -> None:
+        self.wording = wording or Wording()
+        super().__init__(*args, **kwargs)
 
     def field_errors(self) -> list[str]:
         """The fields' error messages for the page's error box: in the fields' order, each once."""
@@ -32,20 +41,27 @@ class ContinueForm(StepForm):
 
 class ConsentForm(StepForm):
     agree = forms.BooleanField(
-        label="I have read the information above and I agree to take part.",
-        error_messages={"required": "Please tick the box to agree before continuing."},
+        error_messages={"required": gettext_lazy("Please tick the box to agree before continuing.")},
     )
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.fields["agree"].label = self.wording["consent.agree"]
 
 
 class DemographicsForm(StepForm):
-    age = forms.IntegerField(label="Your age (years)", min_value=protocol.AGE_RANGE[0], max_value=protocol.AGE_RANGE[1])
-    sex = forms.ChoiceField(label="Sex", choices=protocol.SEX_CHOICES, widget=forms.RadioSelect)
+    age = forms.IntegerField(min_value=protocol.AGE_RANGE[0], max_value=protocol.AGE_RANGE[1])
+    sex = forms.ChoiceField(choices=protocol.SEX_CHOICES, widget=forms.RadioSelect)
     robot_experience = forms.TypedChoiceField(
-        label="How familiar are you with the animation capabilities of the robot Pepper? "
-              "(0 = no experience at all, 10 = extremely familiar)",
         choices=[(i, str(i)) for i in range(protocol.EXPERIENCE_RANGE[0], protocol.EXPERIENCE_RANGE[1] + 1)],
         coerce=int, widget=forms.RadioSelect,
     )
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        for name in ("age", "sex", "robot_experience"):
+            self.fields[name].label = self.wording[f"demographics.{name}"]
+        self.fields["sex"].choices = [(code, self.wording[f"sex.{code}"]) for code, _ in protocol.SEX_CHOICES]
 
 
 def _points(n: int) -> list[tuple[int, str]]:
@@ -58,11 +74,12 @@ class GodspeedForm(StepForm):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         for scale, items in protocol.GODSPEED_SCALES.items():
-            for item, left, right in items:
+            for item, _left, _right in items:
+                left, right = (self.wording[f"godspeed.{scale}.{item}.{end}"] for end in ("left", "right"))
                 field = forms.TypedChoiceField(
                     label=f"{left} – {right}", choices=_points(protocol.GODSPEED_POINTS), coerce=int,
                     widget=forms.RadioSelect,
-                    error_messages={"required": f"Please answer {left} – {right}."},
+                    error_messages={"required": _("Please answer %(item)s.") % {"item": f"{left} – {right}"}},
                 )
                 field.left, field.right, field.scale = left, right, scale
                 self.fields[f"{scale}__{item}"] = field
@@ -70,11 +87,11 @@ class GodspeedForm(StepForm):
     def answers(self) -> list[tuple[str, str, int]]:
         """(scale, item, score) of every item, in the protocol's order."""
         return [(scale, item, self.cleaned_data[f"{scale}__{item}"])
-                for scale, items in protocol.GODSPEED_SCALES.items() for item, _, _ in items]
+                        for scale, items in protocol.GODSPEED_SCALES.items() for item, _left, _right in items]
 
     def grouped(self) -> list[tuple[str, list]]:
         """(scale title, bound fields) for the template."""
-        return [(scale.capitalize(), [self[f"{scale}__{item}"] for item, _, _ in items])
+        return [(scale.capitalize(), [self[f"{scale}__{item}"] for item, _left, _right in items])
                 for scale, items in protocol.GODSPEED_SCALES.items()]
 
 
@@ -87,7 +104,7 @@ class SliderField(forms.FloatField):
     def validate(self, value) -> None:
         super().validate(value)
         if value is not None and (not math.isfinite(value) or abs(value * protocol.SLIDER_STEPS - round(value * protocol.SLIDER_STEPS)) > 1e-6):
-            raise ValidationError("A slider value must be one of its %(n)d steps.", code="slider_step",
+            raise ValidationError(_("A slider value must be one of its %(n)d steps."), code="slider_step",
                                   params={"n": protocol.SLIDER_STEPS})
 
 
@@ -96,8 +113,9 @@ class RatingForm(StepForm):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        for name, left, right in protocol.SLIDERS:
-            self.fields[name] = SliderField(error_messages={"required": f"Please set the {left} – {right} slider."})
+        for name, _left, _right in protocol.SLIDERS:
+            words = self.wording.slider_words(name)
+            self.fields[name] = SliderField(error_messages={"required": _("Please set the %(slider)s slider.") % {"slider": words}})
             self.fields[f"{name}_first"] = SliderField(required=True)
             self.fields[f"{name}_touch_ms"] = forms.IntegerField(widget=forms.HiddenInput, min_value=0, max_value=MAX_TOUCH_MS)
 
@@ -106,7 +124,7 @@ class RatingForm(StepForm):
         time come from one gesture, so a slider left untouched misses all three: the participant
         has one thing to do ("Please set the Displeased – Pleased slider."), not three messages."""
         cleaned = super().clean()
-        for name, _, _ in protocol.SLIDERS:
+        for name, _left, _right in protocol.SLIDERS:
             names = (name, f"{name}_first", f"{name}_touch_ms")
             if not any(n in self._errors for n in names):
                 continue
@@ -128,8 +146,10 @@ class LikertForm(StepForm):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        for name, text in protocol.LIKERT_ITEMS:
+        choices = [(value, self.wording[f"likert_choice.{value}"]) for value, _label in protocol.LIKERT_CHOICES]
+        for name, _text in protocol.LIKERT_ITEMS:
+            text = self.wording[f"likert.{name}"]
             self.fields[name] = forms.TypedChoiceField(
-                label=text, choices=protocol.LIKERT_CHOICES, coerce=int, widget=forms.RadioSelect,
-                error_messages={"required": f"Please answer “{text}”."},
+                label=text, choices=choices, coerce=int, widget=forms.RadioSelect,
+                error_messages={"required": _("Please answer “%(item)s”.") % {"item": text}},
             )

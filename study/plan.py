@@ -197,7 +197,8 @@ def start_participant(participant: Participant) -> Participant:
         participant.status = Participant.Status.STARTED
         participant.step = 0
         participant.started_at = participant.last_seen_at = timezone.now()
-        participant.save(update_fields=["plan", "status", "step", "started_at", "last_seen_at"])
+        participant.language = study.language  # the participant keeps it if the study's changes
+        participant.save(update_fields=["plan", "status", "step", "started_at", "last_seen_at", "language"])
     return participant
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from study import protocol
+from study.wording import Wording
 
 
 @dataclass(frozen=True)
@@ -18,23 +19,25 @@ class Progress:
         return self.position == self.total
 
 
-def step_label(step: dict, counts: protocol.Protocol) -> str:
-    """The progress line of ``step`` (a dict of ``Protocol.steps``) under ``counts``."""
+def step_label(step: dict, counts: protocol.Protocol, wording: Wording | None = None) -> str:
+    """The progress line of ``step`` (a dict of ``Protocol.steps``) under ``counts``, in the active
+    language with ``wording``'s overrides (default: the protocol's wording)."""
+    wording = wording or Wording()
     kind, part = step["kind"], step.get("part")
     if kind == "intro":
-        return protocol.INTROS[part][0]
+        return wording[f"intro.{part}.title"]
     if kind in ("watch", "godspeed"):
         total = len(protocol.SETS)
     elif kind in ("rate", "likert"):
         kind, total = part, counts.practice_trials if part == "practice" else counts.rating_trials
     else:
         total = 0
-    return protocol.PROGRESS_LABELS[kind].format(part=part, position=step.get("position"), total=total)
+    return wording.format(f"progress.{kind}", part=part, position=step.get("position"), total=total)
 
 
-def progress_of(plan: dict, index: int) -> Progress:
+def progress_of(plan: dict, index: int, wording: Wording | None = None) -> Progress:
     """The progress of a participant at step ``index`` (0-based, ``Participant.step``) of ``plan``."""
     steps = plan["steps"]
     if not 0 <= index < len(steps):
         raise ValueError(f"step {index} is outside the plan's {len(steps)} steps")
-    return Progress(index + 1, len(steps), step_label(steps[index], protocol.Protocol(**plan["protocol"])))
+    return Progress(index + 1, len(steps), step_label(steps[index], protocol.Protocol(**plan["protocol"]), wording))

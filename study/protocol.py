@@ -4,10 +4,17 @@ Everything a participant goes through is here as data: the flow, the counts, the
 items with their wording and coding, the sliders and the Likert items. A study may override the
 counts (``Study.counts``); the defaults are the paper's. ``Protocol.steps(plan)`` expands the flow
 into the participant's list of steps, which ``Participant.step`` indexes.
+
+Every string a participant reads is marked for translation (``gettext_lazy``: it is translated
+when shown, in the participant's language) and has a key in ``WORDING``, by which a study can
+override it (``study.wording``); the codes (item names, fields, part names) are not translated.
 """
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
+
+from django.utils.translation import gettext_lazy as _
+from django.utils.translation import gettext_noop
 
 PROTOCOL_VERSION = "rebl-study/1"
 
@@ -24,19 +31,19 @@ SETS = ("designed", "generated")
 # 1 = the left word, 5 = the right word. (item code, left, right)
 GODSPEED_SCALES: dict[str, tuple[tuple[str, str, str], ...]] = {
     "anthropomorphism": (
-        ("fake_natural", "Fake", "Natural"),
-        ("machinelike_humanlike", "Machinelike", "Humanlike"),
-        ("unconscious_conscious", "Unconscious", "Conscious"),
-        ("artificial_lifelike", "Artificial", "Lifelike"),
-        ("rigid_elegant", "Moving rigidly", "Moving elegantly"),
+        ("fake_natural", _("Fake"), _("Natural")),
+        ("machinelike_humanlike", _("Machinelike"), _("Humanlike")),
+        ("unconscious_conscious", _("Unconscious"), _("Conscious")),
+        ("artificial_lifelike", _("Artificial"), _("Lifelike")),
+        ("rigid_elegant", _("Moving rigidly"), _("Moving elegantly")),
     ),
     "animacy": (
-        ("dead_alive", "Dead", "Alive"),
-        ("stagnant_lively", "Stagnant", "Lively"),
-        ("mechanical_organic", "Mechanical", "Organic"),
-        ("artificial_lifelike", "Artificial", "Lifelike"),
-        ("inert_interactive", "Inert", "Interactive"),
-        ("apathetic_responsive", "Apathetic", "Responsive"),
+        ("dead_alive", _("Dead"), _("Alive")),
+        ("stagnant_lively", _("Stagnant"), _("Lively")),
+        ("mechanical_organic", _("Mechanical"), _("Organic")),
+        ("artificial_lifelike", _("Artificial"), _("Lifelike")),
+        ("inert_interactive", _("Inert"), _("Interactive")),
+        ("apathetic_responsive", _("Apathetic"), _("Responsive")),
     ),
 }
 GODSPEED_POINTS = 5
@@ -44,32 +51,34 @@ GODSPEED_POINTS = 5
 # Part B sliders in the manner of the Affective Slider (Betella & Verschure 2016), plus dominance.
 # (field, left title, right title); values in [0, 1] in SLIDER_STEPS steps, no number shown.
 SLIDERS = (
-    ("valence", "Displeased", "Pleased"),
-    ("arousal", "Inactive", "Active"),
-    ("dominance", "Submissive", "Dominant"),
+    ("valence", _("Displeased"), _("Pleased")),
+    ("arousal", _("Inactive"), _("Active")),
+    ("dominance", _("Submissive"), _("Dominant")),
 )
 SLIDER_STEPS = 100
-TASK_QUESTION = "How does the robot feel?"
+TASK_QUESTION = _("How does the robot feel?")
 
 # Part B's second view: 5-point Likert items, 1 = strongly disagree ... 5 = strongly agree.
 LIKERT_ITEMS = (
-    ("attention", "The robot's behaviour draws my attention"),
-    ("emotion", "The robot's expression was emotional"),
+    ("attention", _("The robot's behaviour draws my attention")),
+    ("emotion", _("The robot's expression was emotional")),
 )
 LIKERT_CHOICES = (
-    (1, "Strongly disagree"),
-    (2, "Disagree"),
-    (3, "Neither agree nor disagree"),
-    (4, "Agree"),
-    (5, "Strongly agree"),
+    (1, _("Strongly disagree")),
+    (2, _("Disagree")),
+    (3, _("Neither agree nor disagree")),
+    (4, _("Agree")),
+    (5, _("Strongly agree")),
 )
 
 # Demographics (paper, "Participant's profile").
 AGE_RANGE = (18, 120)
 EXPERIENCE_RANGE = (0, 10)  # 0 = no experience at all, 10 = extremely familiar
-SEX_CHOICES = (("F", "Female"), ("M", "Male"), ("X", "Other / prefer not to say"))
+SEX_CHOICES = (("F", _("Female")), ("M", _("Male")), ("X", _("Other / prefer not to say")))
 
-DEFAULT_CONSENT_TEXT = (
+# The consent text a new study starts with (``Study.consent_text``); marked for translation, shown
+# translated while the study keeps it unchanged (``study.wording``).
+DEFAULT_CONSENT_TEXT = gettext_noop(
     "You are invited to take part in a study of a robot's body language. You will watch the humanoid "
     "robot Pepper perform short animations and answer questions about them. It takes about 25 minutes. "
     "Your answers are stored under a random code, never with your name, and are used for research "
@@ -135,25 +144,25 @@ class Protocol:
 
 # What the participant reads at the start of each part ({n}: the part's count).
 INTROS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "A": ("Part A", (
-        "You will watch the robot perform two series of {n} short animations each. The animations "
-        "of a series play one after the other, without a pause.",
-        "After each series, you will describe your impression of the robot with a few pairs of words.",
+    "A": (_("Part A"), (
+        _("You will watch the robot perform two series of {n} short animations each. The animations "
+          "of a series play one after the other, without a pause."),
+        _("After each series, you will describe your impression of the robot with a few pairs of words."),
     )),
-    "practice": ("Part B: practice", (
-        "In this part you will watch one animation at a time and tell us how the robot feels.",
-        "Press Play to watch the animation. When it has ended, click on each of the three lines "
-        "({sliders}) at the point that fits how the robot seems. There are no right or wrong answers.",
-        "You can watch the animation again as often as you like. After the sliders, two short "
-        "statements follow. We start with {n} practice trials, so that you can get used to the sliders.",
+    "practice": (_("Part B: practice"), (
+        _("In this part you will watch one animation at a time and tell us how the robot feels."),
+        _("Press Play to watch the animation. When it has ended, click on each of the three lines "
+          "({sliders}) at the point that fits how the robot seems. There are no right or wrong answers."),
+        _("You can watch the animation again as often as you like. After the sliders, two short "
+          "statements follow. We start with {n} practice trials, so that you can get used to the sliders."),
     )),
-    "B": ("Part B", (
-        "The practice is over. Now come {n} trials, in the same way: watch, set the three sliders, "
-        "answer the two statements.",
+    "B": (_("Part B"), (
+        _("The practice is over. Now come {n} trials, in the same way: watch, set the three sliders, "
+          "answer the two statements."),
     )),
-    "C": ("Part C", (
-        "As in Part A, you will watch two more series of {n} animations, each followed by the same "
-        "pairs of words. These are different animations from the ones you saw before.",
+    "C": (_("Part C"), (
+        _("As in Part A, you will watch two more series of {n} animations, each followed by the same "
+          "pairs of words. These are different animations from the ones you saw before."),
     )),
 }
 
@@ -161,40 +170,75 @@ INTROS: dict[str, tuple[str, tuple[str, ...]]] = {
 # The participant's progress line on each kind of step ({part}, {position}, {total}); an intro
 # page says its part's title (INTROS). Positions count from 1, as the experimenter's pages do.
 PROGRESS_LABELS: dict[str, str] = {
-    "consent": "Information and consent",
-    "demographics": "About you",
-    "watch": "Part {part}, series {position} of {total}",
-    "godspeed": "Part {part}, series {position} of {total}",
-    "practice": "Part B: practice, trial {position} of {total}",
-    "B": "Part B, trial {position} of {total}",
-    "debrief": "Finished",
+    "consent": _("Information and consent"),
+    "demographics": _("About you"),
+    "watch": _("Part {part}, series {position} of {total}"),
+    "godspeed": _("Part {part}, series {position} of {total}"),
+    "practice": _("Part B: practice, trial {position} of {total}"),
+    "B": _("Part B, trial {position} of {total}"),
+    "debrief": _("Finished"),
 }
 
-
-def slider_words(name: str) -> str:
-    """A slider's two titles as the participant reads them: ``"Displeased – Pleased"``."""
-    left, right = next((left, right) for field, left, right in SLIDERS if field == name)
-    return f"{left} – {right}"
-
-
 # The debrief's few words on the study; {valence} and {arousal}: the sliders' words.
-DEBRIEF_ABOUT = (
+DEBRIEF_ABOUT = _(
     "About this study: it compares animations designed by professional animators with animations "
     "generated by a machine-learning model that was asked for a particular valence ({valence}) and "
     "arousal ({arousal}). Your ratings tell us whether people read the intended emotions in the "
     "generated animations."
 )
 
+CONSENT_AGREE = _("I have read the information above and I agree to take part.")
+DEMOGRAPHICS = {
+    "age": _("Your age (years)"),
+    "sex": _("Sex"),
+    "robot_experience": _("How familiar are you with the animation capabilities of the robot Pepper? "
+                          "(0 = no experience at all, 10 = extremely familiar)"),
+    "experience_low": _("no experience"),
+    "experience_high": _("extremely familiar"),
+}
+# The buttons of the participant's pages.
+BUTTONS = {
+    "start": _("Start"),
+    "continue": _("Continue"),
+    "begin": _("Begin"),
+    "play": _("▶ Play"),
+    "play_again": _("▶ Play again"),
+    "play_series": _("▶ Play the animations"),
+    "play_series_again": _("▶ Play the animations again"),
+    "watch_again": _("▶ Watch again"),
+    "try_again": _("▶ Try again"),
+    "continue_questions": _("Continue to the questions"),
+}
+# The slider icons' files (study/static/study/icons/), by field: not words, so never translated.
+SLIDER_ICONS = {"valence": ("displeased", "pleased"), "arousal": ("inactive", "active"),
+                "dominance": ("submissive", "dominant")}
 
-def intro_paragraphs(part: str, counts: Protocol) -> tuple[str, list[str]]:
-    """The title and paragraphs of the intro of ``part``, with its count and the sliders' words."""
-    title, paragraphs = INTROS[part]
-    sliders = ", ".join(slider_words(name) for name, _, _ in SLIDERS)
-    return title, [p.format(n=intro_count(part, counts), sliders=sliders) for p in paragraphs]
 
-
-def debrief_about() -> str:
-    return DEBRIEF_ABOUT.format(valence=slider_words("valence"), arousal=slider_words("arousal"))
+def wording_defaults() -> dict[str, object]:
+    """Every string of the protocol a study may override, by key, in the order a participant meets
+    them; the values are lazy (translated when shown). Keys: ``consent.text``, ``consent.agree``,
+    ``demographics.*``, ``sex.F|M|X``, ``intro.<part>.title``, ``intro.<part>.<1..>``,
+    ``godspeed.<scale>.<item>.left|right``, ``task_question``, ``slider.<field>.left|right``,
+    ``likert.<field>``, ``likert_choice.<1..5>``, ``progress.<kind>``, ``debrief.about``,
+    ``button.<name>``."""
+    words: dict[str, object] = {"consent.text": _(DEFAULT_CONSENT_TEXT), "consent.agree": CONSENT_AGREE}
+    words.update({f"demographics.{k}": v for k, v in DEMOGRAPHICS.items()})
+    words.update({f"sex.{k}": v for k, v in SEX_CHOICES})
+    for part, (title, paragraphs) in INTROS.items():
+        words[f"intro.{part}.title"] = title
+        words.update({f"intro.{part}.{i}": p for i, p in enumerate(paragraphs, start=1)})
+    for scale, items in GODSPEED_SCALES.items():
+        for item, left, right in items:
+            words[f"godspeed.{scale}.{item}.left"], words[f"godspeed.{scale}.{item}.right"] = left, right
+    words["task_question"] = TASK_QUESTION
+    for field, left, right in SLIDERS:
+        words[f"slider.{field}.left"], words[f"slider.{field}.right"] = left, right
+    words.update({f"likert.{k}": v for k, v in LIKERT_ITEMS})
+    words.update({f"likert_choice.{k}": v for k, v in LIKERT_CHOICES})
+    words.update({f"progress.{k}": v for k, v in PROGRESS_LABELS.items()})
+    words["debrief.about"] = DEBRIEF_ABOUT
+    words.update({f"button.{k}": v for k, v in BUTTONS.items()})
+    return words
 
 
 def intro_count(part: str, counts: Protocol) -> int:

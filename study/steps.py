@@ -12,6 +12,7 @@ from datetime import datetime
 from typing import Callable
 
 from django import forms
+from django.utils.translation import gettext as _
 
 from study import forms_participant as f
 from study import participant_cache, protocol
@@ -43,7 +44,7 @@ def _check_watched(participant, trial) -> str | None:
     n = trial.n_stimuli()
     done = set(Play.objects.filter(trial=trial, phase="watch", completed=True).order_by().values_list("index", flat=True))
     if not set(range(n)) <= done:
-        return "Please watch all the animations to the end before answering the questions."
+        return _("Please watch all the animations to the end before answering the questions.")
     return None
 
 
@@ -58,7 +59,7 @@ def _save_godspeed(participant, trial, form, now) -> None:
 
 def _check_rated_after_play(participant, trial) -> str | None:
     if not Play.objects.filter(trial=trial, phase="rating", completed=True).exists():
-        return "Please play the animation to its end before rating it."
+        return _("Please play the animation to its end before rating it.")
     return None
 
 

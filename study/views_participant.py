@@ -4,6 +4,8 @@ GET never changes the flow (a link preview or a refresh does not consume anythin
 answers the current step, validated on the server, stored in one transaction with the step's
 advance, and redirects back (so refresh, back button and double submit land on the current step).
 A form for an earlier step (a second click, an old tab) stores nothing and shows the current step.
+Every page speaks the participant's language (``study.wording.participant_language``: the study's,
+not the browser's), with the study's wording overrides.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ from django.db import transaction
 from django.http import Http404, HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 from django.utils import timezone
+from django.utils.translation import gettext as _
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_http_methods, require_POST
 
@@ -25,6 +28,7 @@ from study.robot_play import end_lab_session
 from study.progress import progress_of
 from study.ratelimit import limit_code_guesses
 from study.steps import HANDLERS, trial_of
+from study.wording import Wording, for_study, participant_language
 
 TEMPLATE_DIR = "study/participant/"
 # A page load within this long of the last one heard (a submit's redirect, a quick refresh) does
@@ -46,22 +50,40 @@ def get_participant(code: str) -> Participant:
     return participant
 
 
-def context_for(participant: Participant, step: dict, trial: Trial | None, form) -> dict:
+def context_for(participant: Participant, step: dict, trial: Trial | None, form, wording: Wording) -> dict:
     study = participant.study
     ctx = {"participant": participant, "study": study, "step": step, "step_index": participant.step,
-           "trial": trial, "form": form, "progress": progress_of(participant.plan, participant.step), "protocol": protocol,
-           "server_robot": study.uses_server_robot}
+           "trial": trial, "form": form, "progress": progress_of(participant.plan, participant.step, wording),
+           "protocol": protocol, "server_robot": study.uses_server_robot, "w": wording.tree(),
+           "js_text": js_text(wording)}
     if step["kind"] == "intro":
-        title, paragraphs = protocol.intro_paragraphs(step["part"], protocol.Protocol(**participant.plan["protocol"]))
+        title, paragraphs = wording.intro(step["part"], protocol.Protocol(**participant.plan["protocol"]))
         ctx.update(intro_title=title, intro_paragraphs=paragraphs)
     if step["kind"] == "debrief":
-        ctx["debrief_about"] = protocol.debrief_about()
+        ctx["debrief_about"] = wording.debrief_about()
     if trial is not None and step["kind"] in ("watch", "rate", "likert"):
         ctx["n_animations"] = trial.n_stimuli() if step["kind"] == "watch" else 1
         ctx["play_phase"] = {"watch": "watch", "rate": "rating", "likert": "likert"}[step["kind"]]
     if step["kind"] == "rate":
-        ctx["sliders"] = [{"name": n, "left": l, "right": r, "bound": form[n]} for n, l, r in protocol.SLIDERS]
+        ctx["sliders"] = [{"name": n, "left": wording[f"slider.{n}.left"], "right": wording[f"slider.{n}.right"],
+                           "icons": protocol.SLIDER_ICONS[n], "bound": form[n]} for n, _l, _r in protocol.SLIDERS]
     return ctx
+
+
+def js_text(wording: Wording) -> dict[str, str]:
+    """What participant.js writes on the page, in the participant's language ({i}, {n}: numbers)."""
+    return {
+        "loading": _("Loading the robot…"), "wait": _("Please wait for the experimenter."),
+        "playing": _("Playing…"), "robot_playing": _("The robot is playing…"),
+        "of": _("({i} of {n})"), "finished": _("Finished."), "robot_finished": _("The robot has finished."),
+        "interrupted": _("The animation was interrupted."),
+        "try_again": wording["button.try_again"], "play_again": wording["button.play_again"],
+        "play_series_again": wording["button.play_series_again"],
+        "all_played": _("All animations played. Please continue to the questions."),
+        "locked": _("Play the animation to its end to unlock the sliders."),
+        "left": _("Please set every slider ({n} left)."),
+        "can_change": _("You can change the sliders until you press Continue."),
+    }
 
 
 @limit_code_guesses
@@ -69,14 +91,21 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form)
 @require_http_methods(["GET", "POST"])
 def page(request: HttpRequest, code: str) -> HttpResponse:
     """The current step: GET shows it, POST answers it."""
-    if request.method == "POST":
-        return submit(request, code)
     participant = get_participant(code)
+    with participant_language(participant):
+        if request.method == "POST":
+            return submit(request, participant)
+        return show(request, participant)
+
+
+def show(request: HttpRequest, participant: Participant) -> HttpResponse:
     now = timezone.now()
     if participant.last_seen_at is None or now - participant.last_seen_at >= SEEN_RESOLUTION:
         Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
+    wording = for_study(participant.study)
     if participant.status == Participant.Status.NEW:
-        return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study})
+        return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study,
+                                                               "w": wording.tree()})
     step = participant.current_step
     handler = HANDLERS[step["kind"]]
     trial = trial_of(participant, step)
@@ -84,11 +113,11 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
         # The first showing only (the cached trial does not know whether it was shown: one
         # conditional UPDATE instead of a read and a write).
         Trial.objects.filter(pk=trial.pk, shown_at__isnull=True).update(shown_at=now)
-    form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None})
-    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form))
+    form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None}, wording=wording)
+    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording))
 
 
-def submit(request: HttpRequest, code: str) -> HttpResponse:
+def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Answer the current step: validate, store with the step's advance in one transaction, redirect."""
     try:
         posted_step = int(request.POST.get("step", ""))
@@ -97,12 +126,12 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
     # Read and validate without the lock: the form, the trial and the checks (plays are only ever
     # added) do not change under us, so the lock (on SQLite the one writer lock) is held only to
     # store the answer with the step's advance.
-    participant = get_participant(code)
+    code = participant.code
     if participant.status == Participant.Status.NEW:
-        messages.info(request, "Please press Start to begin.")
+        messages.info(request, _("Please press Start to begin."))
         return redirect("study:participant", code=code)
     if posted_step is None or posted_step > participant.step:
-        messages.error(request, "That answer does not belong to this page and was not stored.")
+        messages.error(request, _("That answer does not belong to this page and was not stored."))
         return redirect("study:participant", code=code)
     step = participant.current_step
     if posted_step < participant.step or step["kind"] == "debrief":
@@ -110,10 +139,11 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
         return redirect("study:participant", code=code)
     handler = HANDLERS[step["kind"]]
     trial = trial_of(participant, step)
-    form = handler.form(request.POST)
+    wording = for_study(participant.study)
+    form = handler.form(request.POST, wording=wording)
     if form.is_valid():
         if (trial.pk if trial else None) != form.cleaned_data.get("trial"):
-            form.add_error(None, "That answer belongs to a different trial and was not stored.")
+            form.add_error(None, _("That answer belongs to a different trial and was not stored."))
         elif (problem := handler.check(participant, trial)) is not None:
             form.add_error(None, problem)
     if form.is_valid():
@@ -138,7 +168,7 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
             end_lab_session(participant.study.robot_address)  # the lab robot rests until the next play
         return redirect("study:participant", code=code)
     # Refused: nothing was stored; the same step again, with the reasons.
-    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form), status=400)
+    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording), status=400)
 
 
 @limit_code_guesses
@@ -150,5 +180,6 @@ def start(request: HttpRequest, code: str) -> HttpResponse:
         start_participant(participant)
     except PlanError:
         # The study is not ready (stimuli missing): the participant cannot fix that.
-        return render(request, TEMPLATE_DIR + "unavailable.html", {"study": participant.study}, status=503)
+        with participant_language(participant):
+            return render(request, TEMPLATE_DIR + "unavailable.html", {"study": participant.study}, status=503)
     return redirect("study:participant", code=code)

@@ -11,6 +11,8 @@ import json
 from django.db import transaction
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.utils import timezone
+from django.utils.translation import gettext
+from django.utils.translation import gettext_lazy as _
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_POST
 
@@ -20,8 +22,9 @@ from study.ratelimit import limit_code_guesses
 from study.robot_play import RobotBusy, play_on_robot
 from study.steps import PLAY_PHASE, trial_of
 from study.views_participant import get_participant
+from study.wording import participant_language
 
-FAILURE_MESSAGE = "Something went wrong with the robot. Please wait for the experimenter."
+FAILURE_MESSAGE = _("Something went wrong with the robot. Please wait for the experimenter.")
 
 
 def current_trial(participant: Participant, trial_id: int) -> tuple[Trial, str]:
@@ -117,9 +120,12 @@ def play(request: HttpRequest, code: str) -> HttpResponse:
     try:
         p = play_on_robot(trial, stimulus, phase, index, participant.study.robot_address)
     except RobotBusy:
-        return JsonResponse({"error": "The robot is still busy. Please wait a moment and press Play again."}, status=409)
-    return JsonResponse({"play": p.pk, "completed": p.completed,
-                         "message": "" if p.completed else FAILURE_MESSAGE})
+        with participant_language(participant):
+            busy = gettext("The robot is still busy. Please wait a moment and press Play again.")
+        return JsonResponse({"error": busy}, status=409)
+    with participant_language(participant):
+        return JsonResponse({"play": p.pk, "completed": p.completed,
+                             "message": "" if p.completed else str(FAILURE_MESSAGE)})
 
 
 def _close(participant: Participant, body: dict) -> bool:

@@ -9,6 +9,7 @@ from django.core.exceptions import ValidationError
 from django.db import models
 
 from study import protocol
+from study.wording import validate_overrides
 
 # Unambiguous lower-case letters and digits: codes are read aloud and typed from paper.
 CODE_ALPHABET = "abcdefghjkmnpqrstuvwxyz23456789"
@@ -60,6 +61,15 @@ class Study(models.Model):
         help_text="Overrides of the protocol's counts, e.g. {\"godspeed_animations\": 9}; empty = the paper's.",
     )
     consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT)
+    language = models.CharField(
+        max_length=10, choices=settings.LANGUAGES, default="en",
+        help_text="The language of the participant's pages (and of the protocol's wording).",
+    )
+    wording = models.JSONField(
+        default=dict, blank=True, validators=[validate_overrides],
+        help_text="The study's own wording of protocol items, by key (study.protocol.wording_defaults), "
+                  "e.g. a validated translation of the Godspeed anchors; empty = the protocol's, translated.",
+    )
     protocol_version = models.CharField(max_length=50, default=protocol.PROTOCOL_VERSION)
     created_at = models.DateTimeField(auto_now_add=True)
 
@@ -110,6 +120,7 @@ class Participant(models.Model):
     robot_experience = models.PositiveSmallIntegerField(null=True, blank=True, help_text="0-10, self-rated.")
     excluded = models.BooleanField(default=False)
     exclusion_reason = models.TextField(blank=True)
+    language = models.CharField(max_length=10, blank=True, help_text="The language of the participant's pages, set at Start.")
 
     class Meta:
         ordering = ["study", "created_at", "id"]

@@ -1,12 +1,17 @@
 // The participant's pages: plays (virtual Pepper in the page, or the lab robot through the server),
 // the Affective-Slider-style sliders, and a heartbeat. The server checks everything again; this
 // script only keeps the page honest for the participant (no rating before the animation ended,
-// no submit while a slider is untouched).
+// no submit while a slider is untouched). Every word it writes comes from the page, in the
+// participant's language: the JSON element #participant-text (study.views_participant.js_text).
 (function () {
   "use strict";
   const main = document.getElementById("step");
   if (!main) return;
   const cfg = main.dataset;
+  const textEl = document.getElementById("participant-text");
+  const words = textEl ? JSON.parse(textEl.textContent) : {};
+  // words[key] with {name} fields filled in from `values`.
+  const t = (key, values) => String(words[key] || "").replace(/\{(\w+)\}/g, (m, name) => (values && name in values ? String(values[name]) : m));
   const csrfInput = document.querySelector("[name=csrfmiddlewaretoken]");
   const csrf = csrfInput ? csrfInput.value : "";
   const shownAt = performance.now();
@@ -74,7 +79,7 @@
     for (let i = 0; i < nAnimations; i++) chain = chain.then(() => fetchAnimation(i)).catch(() => {});
     // Play is offered once the robot is on the screen (the player draws its first frame).
     playButton.disabled = true;
-    setStatus("Loading the robot…");
+    setStatus(t("loading"));
     const pepperReady = window.virtualPepperReady.then(async (VirtualPepper) => {
       const pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
       window.studyPepper = pepper;
@@ -82,7 +87,7 @@
       return pepper;
     });
     pepperReady.then(() => { playButton.disabled = false; setStatus(""); },
-                     (e) => { setStatus("Please wait for the experimenter.", "failed"); console.error(e); });
+                     (e) => { setStatus(t("wait"), "failed"); console.error(e); });
     // The end of a play that the next animation of the series follows at once goes with that
     // one's start (one request between two animations, not two).
     let pendingEnd = null;
@@ -112,7 +117,7 @@
         // participant go on.
         await postJson(cfg.playUrl, { event: "end", ...end });
       }
-      return { completed: !!result.completed, message: result.completed ? "" : "The animation was interrupted." };
+      return { completed: !!result.completed, message: result.completed ? "" : t("interrupted") };
     };
   }
 
@@ -120,7 +125,7 @@
     return async function playOne(i) {
       const r = await postJson(cfg.playUrl, { event: "robot", trial, index: i });
       if (r.status === 409) return { completed: false, message: r.data.error, busy: true };
-      if (!r.ok) return { completed: false, message: r.data.error || "Please wait for the experimenter." };
+      if (!r.ok) return { completed: false, message: r.data.error || t("wait") };
       return { completed: r.data.completed, message: r.data.message };
     };
   }
@@ -134,23 +139,23 @@
     if (nextIndex >= nAnimations) nextIndex = 0;
     try {
       while (nextIndex < nAnimations) {
-        const label = nAnimations > 1 ? ` (${nextIndex + 1} of ${nAnimations})` : "";
-        setStatus((serverRobot ? "The robot is playing…" : "Playing…") + label, "playing");
+        const label = nAnimations > 1 ? " " + t("of", { i: nextIndex + 1, n: nAnimations }) : "";
+        setStatus(t(serverRobot ? "robot_playing" : "playing") + label, "playing");
         const result = await playOne(nextIndex);
         if (!result.completed) {
-          setStatus(result.busy ? result.message : (serverRobot ? "Please wait for the experimenter." : result.message), "failed");
-          playButton.textContent = "▶ Try again";
+          setStatus(result.busy ? result.message : (serverRobot ? t("wait") : result.message), "failed");
+          playButton.textContent = t("try_again");
           return;
         }
         nextIndex += 1;
       }
       plays += 1;
-      setStatus(serverRobot ? "The robot has finished." : "Finished.", "finished");
-      playButton.textContent = nAnimations > 1 ? "▶ Play the animations again" : "▶ Play again";
+      setStatus(t(serverRobot ? "robot_finished" : "finished"), "finished");
+      playButton.textContent = t(nAnimations > 1 ? "play_series_again" : "play_again");
       main.dispatchEvent(new CustomEvent("played", { detail: { plays } }));
     } catch (e) {
-      setStatus("Please wait for the experimenter.", "failed");
-      playButton.textContent = "▶ Try again";
+      setStatus(t("wait"), "failed");
+      playButton.textContent = t("try_again");
       console.error(e);
     } finally {
       playButton.disabled = false;
@@ -162,7 +167,7 @@
   if (continueButton) {
     main.addEventListener("played", () => {
       continueButton.disabled = false;
-      document.getElementById("submit-hint").textContent = "All animations played. Please continue to the questions.";
+      document.getElementById("submit-hint").textContent = t("all_played");
     });
   }
 
@@ -200,9 +205,9 @@
   function refresh() {
     const untouched = sliders.filter((s) => !s.firstRecorded).length;
     submit.disabled = !unlocked || untouched > 0;
-    if (!unlocked) hint.textContent = "Play the animation to its end to unlock the sliders.";
-    else if (untouched) hint.textContent = `Please set every slider (${untouched} left).`;
-    else hint.textContent = "You can change the sliders until you press Continue.";
+    if (!unlocked) hint.textContent = t("locked");
+    else if (untouched) hint.textContent = t("left", { n: untouched });
+    else hint.textContent = t("can_change");
   }
   main.addEventListener("played", () => {
     unlocked = true;

@@ -1,0 +1,157 @@
+"""What a participant reads, in their language, with the study's own wording where it has one.
+
+The protocol's strings (``study.protocol.wording_defaults``: Godspeed anchors, slider titles,
+Likert items, consent, intros, progress lines, buttons) are translated into the participant's
+language; a study may override any of them by key (``Study.wording``), e.g. to put in the
+validated translation of the Godspeed questionnaire that a lab must use. An override is shown as
+written, in whatever language the study runs. ``Wording`` resolves the keys for one request.
+"""
+from __future__ import annotations
+
+import string
+from contextlib import contextmanager
+
+from django.conf import settings
+from django.core.exceptions import ValidationError
+from django.utils import translation
+
+from study import protocol
+
+# Longest override of a key, in characters: the consent text and the intros' paragraphs are prose.
+MAX_LENGTH = 200
+MAX_PROSE_LENGTH = 5000
+PROSE_PREFIXES = ("consent.text", "intro.", "debrief.about", "demographics.robot_experience")
+
+
+def defaults() -> dict[str, object]:
+    """The protocol's wording by key (lazy strings)."""
+    return protocol.wording_defaults()
+
+
+def placeholders(text: str) -> set[str]:
+    """The ``{name}`` fields of ``text`` (str.format syntax); raises ValueError on a stray brace."""
+    return {name for _, name, _, _ in string.Formatter().parse(text) if name is not None}
+
+
+def _placeholders_of_default(key: str) -> set[str]:
+    with translation.override("en"):
+        return placeholders(str(defaults()[key]))
+
+
+def max_length(key: str) -> int:
+    return MAX_PROSE_LENGTH if key.startswith(PROSE_PREFIXES) else MAX_LENGTH
+
+
+def validate_overrides(value) -> None:
+    """A study's overrides: a JSON object of known keys to non-empty text within the key's
+    length, using only the placeholders the key's default uses. Raises ValidationError naming
+    the key and what was wrong."""
+    if not isinstance(value, dict):
+        raise ValidationError("the wording overrides must be a JSON object of key: text", code="wording_type")
+    known = defaults()
+    errors = []
+    for key, text in value.items():
+        if key not in known:
+            errors.append(ValidationError("%(key)r is not a wording key of the protocol", code="wording_key",
+                                          params={"key": key}))
+        elif not isinstance(text, str) or not text.strip():
+            errors.append(ValidationError("the wording of %(key)r must be non-empty text", code="wording_empty",
+                                          params={"key": key}))
+        elif len(text) > max_length(key):
+            errors.append(ValidationError("the wording of %(key)r has %(n)d characters; at most %(max)d",
+                                          code="wording_length", params={"key": key, "n": len(text), "max": max_length(key)}))
+        else:
+            errors += placeholder_errors(key, text)
+    if errors:
+        raise ValidationError(errors)
+
+
+def placeholder_errors(key: str, text: str) -> list[ValidationError]:
+    """Why ``text`` cannot stand for ``key``'s placeholders (none when it can). Keys whose default
+    has no placeholder show their text as written, braces and all."""
+    expected = _placeholders_of_default(key)
+    if not expected:
+        return []
+    try:
+        used = placeholders(text)
+    except ValueError as exc:
+        return [ValidationError("the wording of %(key)r has a stray brace (%(error)s); write {{ or }} for a brace",
+                                code="wording_brace", params={"key": key, "error": exc})]
+    unknown = sorted(used - expected)
+    if unknown or any(not n.isidentifier() for n in used):
+        return [ValidationError("the wording of %(key)r uses %(unknown)s; it may use only %(expected)s",
+                                code="wording_placeholder",
+                                params={"key": key, "unknown": ", ".join("{%s}" % u for u in sorted(used - expected) or used),
+                                        "expected": ", ".join("{%s}" % e for e in sorted(expected))})]
+    return []
+
+
+class Wording:
+    """The wording of one study in the active language: ``w["button.continue"]``.
+
+    ``overrides``: the study's ``wording``; ``consent_text``: the study's own consent text, shown
+    as written when it is not the protocol's default (which is shown translated)."""
+
+    def __init__(self, overrides: dict | None = None, consent_text: str | None = None) -> None:
+        self.overrides = dict(overrides or {})
+        self.consent_text = consent_text
+        self._defaults = defaults()
+
+    def __getitem__(self, key: str) -> str:
+        if key in self.overrides:
+            return self.overrides[key]
+        if key == "consent.text" and self.consent_text and self.consent_text != protocol.DEFAULT_CONSENT_TEXT:
+            return self.consent_text
+        return str(self._defaults[key])
+
+    def format(self, key: str, **values) -> str:
+        """The text of ``key`` with its placeholders filled in."""
+        return self[key].format(**values)
+
+    def keys(self):
+        return self._defaults.keys()
+
+    def tree(self) -> dict:
+        """The wording as nested dicts for templates: ``{{ w.button.continue }}``."""
+        tree: dict = {}
+        for key in self._defaults:
+            *path, last = key.split(".")
+            node = tree
+            for name in path:
+                node = node.setdefault(name, {})
+            node[last] = self[key]
+        return tree
+
+    # The protocol's composite texts.
+    def slider_words(self, field: str) -> str:
+        """A slider's two titles as the participant reads them: ``"Displeased – Pleased"``."""
+        return f"{self[f'slider.{field}.left']} – {self[f'slider.{field}.right']}"
+
+    def intro(self, part: str, counts: protocol.Protocol) -> tuple[str, list[str]]:
+        """The title and paragraphs of the intro of ``part``, with its count and the sliders' words."""
+        n_paragraphs = len(protocol.INTROS[part][1])
+        sliders = ", ".join(self.slider_words(name) for name, _, _ in protocol.SLIDERS)
+        n = protocol.intro_count(part, counts)
+        return self[f"intro.{part}.title"], [self.format(f"intro.{part}.{i}", n=n, sliders=sliders)
+                                             for i in range(1, n_paragraphs + 1)]
+
+    def debrief_about(self) -> str:
+        return self.format("debrief.about", valence=self.slider_words("valence"), arousal=self.slider_words("arousal"))
+
+
+def for_study(study) -> Wording:
+    return Wording(study.wording, study.consent_text)
+
+
+def language_of(participant) -> str:
+    """The language a participant's pages are shown in: the one recorded at Start, else the
+    study's (a participant keeps the language they started in if the study's changes)."""
+    code = participant.language or participant.study.language
+    return code if code in dict(settings.LANGUAGES) else settings.LANGUAGE_CODE
+
+
+@contextmanager
+def participant_language(participant):
+    """Everything inside speaks the participant's language (not the browser's)."""
+    with translation.override(language_of(participant)):
+        yield
