@@ -95,9 +95,10 @@ AUTH_PASSWORD_VALIDATORS = [
 
 LANGUAGE_CODE = "en-us"
 # The languages a study can run in (Study.language); the participant's pages speak the study's,
-# not the browser's. Catalogues: study/locale/<code>/LC_MESSAGES/django.po, compiled to .mo by
+# not the browser's. Catalogues: locale/<code>/LC_MESSAGES/django.po, compiled to .mo by
 # `python manage.py compile_translations` (bin/test, bin/serve and quickstart run it).
 LANGUAGES = [("en", "English"), ("de", "Deutsch")]
+LOCALE_PATHS = [BASE_DIR / "locale"]
 TIME_ZONE = "UTC"
 USE_I18N = True
 USE_TZ = True

@@ -2,8 +2,10 @@
 
 ``export_responses(study, out_dir)`` writes participants.csv, ratings.csv, godspeed.csv,
 stimuli.csv and presentations.csv exactly as the format describes (with the columns it allows
-adding: ``excluded``, ``exclusion_reason`` and ``study`` in participants.csv, the sliders'
-first-touch columns in ratings.csv), and plays.csv, every play of every animation. Participants
+adding: ``excluded``, ``exclusion_reason``, ``study`` and ``language`` in participants.csv, the
+sliders' first-touch columns in ratings.csv), plays.csv, every play of every animation, and
+wording.csv, every protocol string as the study's participants read it (its translation, or the
+study's override). Participants
 who never pressed Start are left out; ratings.csv holds the Part B trials answered to the end.
 Everything is read first and each file is written beside its name and renamed, so a failed
 export leaves no half-written file.
@@ -17,15 +19,16 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from django.db import transaction
+from django.utils import translation
 
-from study import protocol
+from study import protocol, wording
 from study.models import GodspeedAnswer, Participant, Play, Presentation, Stimulus, Study, Trial
 
-FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv")
+FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv", "wording.csv")
 SLIDER_EXTRA = [f"{name}_{suffix}" for name, _, _ in protocol.SLIDERS for suffix in ("touch_ms", "first")]
 HEADERS: dict[str, list[str]] = {
     "participants.csv": ["participant", "sex", "age", "robot_experience", "started_at", "completed_at", "completed",
-                         "excluded", "exclusion_reason", "study", "protocol_version"],
+                         "excluded", "exclusion_reason", "study", "language", "protocol_version"],
     "ratings.csv": ["participant", "trial", "animation", "v_cond", "a_cond", "valence", "arousal", "dominance",
                     "attention", "emotion", "plays_rating", "plays_likert", "shown_at", "rated_at", "answered_at",
                     *SLIDER_EXTRA, "protocol_version"],
@@ -33,6 +36,7 @@ HEADERS: dict[str, list[str]] = {
     "stimuli.csv": ["animation", "kind", "source", "v_cond", "a_cond", "c", "radius", "axis", "longitude",
                     "n_frames", "fps", "checkpoint", "sha256", "protocol_version"],
     "presentations.csv": ["participant", "part", "set", "position", "animation", "protocol_version"],
+    "wording.csv": ["key", "language", "text", "english", "overridden", "protocol_version"],
     "plays.csv": ["participant", "part", "set", "position", "trial", "phase", "index", "animation", "robot",
                   "started_at", "ended_at", "completed", "reason", "tab_hidden", "protocol_version"],
 }
@@ -65,7 +69,8 @@ def tables(study: Study) -> dict[str, list[list]]:
         for p in participants:
             out["participants.csv"].append([
                 p.code, p.sex, p.age, p.robot_experience, p.started_at, p.completed_at,
-                p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, study.name, version])
+                p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, study.name,
+                p.language or study.language, version])
         trials = (Trial.objects.filter(participant__in=codes, part="B", answered_at__isnull=False)
                   .select_related("stimulus").order_by("participant__started_at", "participant_id", "position"))
         for t in trials:
@@ -95,7 +100,25 @@ def tables(study: Study) -> dict[str, list[list]]:
             out["plays.csv"].append([codes[pl.participant_id], t.part, t.set, t.position, t.position, pl.phase,
                                      pl.index, pl.stimulus.animation, pl.robot, pl.started_at, pl.ended_at,
                                      pl.completed, pl.reason, pl.tab_hidden, version])
+    out["wording.csv"] = [[*row, version] for row in wording_rows(study, {p.language for p in participants})]
     return out
+
+
+def wording_rows(study: Study, languages: set[str]) -> list[list]:
+    """(key, language, text, english, overridden) of every protocol string, in each language the
+    study's participants read (the study's own when none has started): the text they read and the
+    protocol's English it stands for."""
+    languages = sorted((languages - {""}) or {study.language})
+    english = wording.Wording()
+    with translation.override("en"):
+        english_text = {key: english[key] for key in english.keys()}
+    rows = []
+    for language in languages:
+        with translation.override(language):
+            words = wording.for_study(study)
+            for key in words.keys():
+                rows.append([key, language, words[key], english_text[key], words.is_overridden(key)])
+    return rows
 
 
 def render_csv(header: list[str], rows: list[list]) -> str:

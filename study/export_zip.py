@@ -4,8 +4,11 @@
   (the same files ``python manage.py export_responses`` writes; exclusions are in
   ``participants.csv``: ``excluded`` and ``exclusion_reason``);
 - ``codebook.csv`` and ``codebook.md``: every column of every CSV (type, coding, meaning) and the
-  wording and coding of every questionnaire item, slider and Likert item, from ``study.protocol``;
-- ``protocol.json``: the protocol version, the study's counts, seed, robot and consent text;
+  wording and coding of every questionnaire item, slider and Likert item, from ``study.protocol``
+  (in English, with the wording the participants read where it differs: the study's language or
+  its own override; ``wording.csv`` has every string);
+- ``protocol.json``: the protocol version, the study's counts, seed, robot, consent text, language
+  and wording overrides;
 - ``plans.json``: each participant's randomisation plan as stored (drawn from the study seed and
   the participant code, so it can be rebuilt and checked).
 """
@@ -18,7 +21,10 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from study import protocol
+from django.utils import translation
+from django.utils.text import format_lazy
+
+from study import protocol, wording
 from study.models import Study
 
 # Column meanings: (type, coding, meaning), per file. ``codebook_rows`` refuses to write a
@@ -38,7 +44,17 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "excluded": ("boolean", "true/false", "excluded from the analysis by the experimenter"),
         "exclusion_reason": ("string", "", "the experimenter's reason for the exclusion (empty when included)"),
         "study": ("string", "", "the study's name"),
+        "language": ("string", "en = English, de = German (settings.LANGUAGES)",
+                     "the language of the participant's pages (the study's when they started); wording.csv has what they read"),
         "protocol_version": ("string", "", "version of the protocol (study/protocol.py) the answers were collected under"),
+    },
+    "wording.csv": {
+        "key": ("string", "study.protocol.wording_defaults", "which protocol string (e.g. godspeed.animacy.dead_alive.left)"),
+        "language": ("string", "en, de", "a language the study's participants read"),
+        "text": ("string", "", "the string as those participants read it: the shipped translation, or the study's own wording"),
+        "english": ("string", "", "the protocol's English wording it stands for"),
+        "overridden": ("boolean", "true/false", "the study's own wording (an override on the experimenter pages, or its own consent text)"),
+        "protocol_version": ("string", "", "protocol version"),
     },
     "ratings.csv": {
         "participant": ("string", "", _P),
@@ -49,8 +65,8 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "valence": ("float", "0 = Displeased ... 1 = Pleased, 100 steps", "valence slider rating"),
         "arousal": ("float", "0 = Inactive ... 1 = Active, 100 steps", "arousal slider rating"),
         "dominance": ("float", "0 = Submissive ... 1 = Dominant, 100 steps", "dominance slider rating"),
-        "attention": ("integer", "1 = strongly disagree ... 5 = strongly agree", "Likert item: " + dict(protocol.LIKERT_ITEMS)["attention"]),
-        "emotion": ("integer", "1 = strongly disagree ... 5 = strongly agree", "Likert item: " + dict(protocol.LIKERT_ITEMS)["emotion"]),
+        "attention": ("integer", "1 = strongly disagree ... 5 = strongly agree", format_lazy("Likert item: {}", dict(protocol.LIKERT_ITEMS)["attention"])),
+        "emotion": ("integer", "1 = strongly disagree ... 5 = strongly agree", format_lazy("Likert item: {}", dict(protocol.LIKERT_ITEMS)["emotion"])),
         "plays_rating": ("integer", ">= 1", "times the animation was played before the sliders were submitted"),
         "plays_likert": ("integer", ">= 0", "further plays on the Likert view"),
         "shown_at": ("timestamp", _TS, "trial shown"),
@@ -118,28 +134,48 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
 }
 
 
-def item_rows() -> list[dict]:
-    """The wording and coding of every answer a participant gives."""
+def _as_read(study: Study | None, keys: list[str]) -> str:
+    """How the participants of ``study`` read ``keys``, where that is not the protocol's English:
+    '; shown in de as "Tot" / "Lebendig" (the study's own wording)'; empty otherwise."""
+    if study is None:
+        return ""
+    with translation.override(study.language):
+        words = wording.for_study(study)
+        shown = [words[k] for k in keys]
+    if study.language == "en" and not any(words.is_overridden(k) for k in keys):
+        return ""
+    own = " (the study's own wording)" if any(words.is_overridden(k) for k in keys) else ""
+    return f"; shown in {study.language} as " + " / ".join(f'"{t}"' for t in shown) + own
+
+
+def item_rows(study: Study | None = None) -> list[dict]:
+    """The wording and coding of every answer a participant gives, in the protocol's English, with
+    the wording ``study``'s participants read where it differs."""
     rows = []
-    for scale, items in protocol.GODSPEED_SCALES.items():
-        for code, left, right in items:
-            rows.append({"file": "godspeed.csv", "column": f"score (scale={scale}, item={code})", "type": "integer",
-                         "coding": f"1 = {left} ... {protocol.GODSPEED_POINTS} = {right}",
-                         "meaning": f"Godspeed {scale}: {left} / {right} (5-point semantic differential)"})
-    for field, left, right in protocol.SLIDERS:
-        rows.append({"file": "ratings.csv", "column": field, "type": "float",
-                     "coding": f"0 = {left} ... 1 = {right}, {protocol.SLIDER_STEPS} steps, no number shown",
-                     "meaning": f"slider {left}-{right}; question: {protocol.TASK_QUESTION}"})
-    likert = "; ".join(f"{v} = {label}" for v, label in protocol.LIKERT_CHOICES)
-    for field, wording in protocol.LIKERT_ITEMS:
-        rows.append({"file": "ratings.csv", "column": field, "type": "integer", "coding": likert,
-                     "meaning": f"Likert item: \"{wording}\""})
+    with translation.override("en"):
+        for scale, items in protocol.GODSPEED_SCALES.items():
+            for code, left, right in items:
+                keys = [f"godspeed.{scale}.{code}.left", f"godspeed.{scale}.{code}.right"]
+                rows.append({"file": "godspeed.csv", "column": f"score (scale={scale}, item={code})", "type": "integer",
+                             "coding": f"1 = {left} ... {protocol.GODSPEED_POINTS} = {right}",
+                             "meaning": f"Godspeed {scale}: {left} / {right} (5-point semantic differential)"
+                                        + _as_read(study, keys)})
+        for field, left, right in protocol.SLIDERS:
+            keys = [f"slider.{field}.left", f"slider.{field}.right", "task_question"]
+            rows.append({"file": "ratings.csv", "column": field, "type": "float",
+                         "coding": f"0 = {left} ... 1 = {right}, {protocol.SLIDER_STEPS} steps, no number shown",
+                         "meaning": f"slider {left}-{right}; question: {protocol.TASK_QUESTION}" + _as_read(study, keys)})
+        likert = "; ".join(f"{v} = {label}" for v, label in protocol.LIKERT_CHOICES)
+        for field, text in protocol.LIKERT_ITEMS:
+            rows.append({"file": "ratings.csv", "column": field, "type": "integer", "coding": likert,
+                         "meaning": f"Likert item: \"{text}\"" + _as_read(study, [f"likert.{field}"])})
     return rows
 
 
-def codebook_rows(headers: dict[str, list[str]]) -> list[dict]:
+def codebook_rows(headers: dict[str, list[str]], study: Study | None = None) -> list[dict]:
     """One row per column of every exported CSV (``headers``: file name -> its header), then the
-    item rows. Raises ValueError naming a column that has no description."""
+    item rows (with the wording ``study``'s participants read). Raises ValueError naming a column
+    that has no description."""
     rows = []
     for name, columns in headers.items():
         known = COLUMNS.get(name)
@@ -149,8 +185,9 @@ def codebook_rows(headers: dict[str, list[str]]) -> list[dict]:
             if column not in known:
                 raise ValueError(f"codebook: column {column!r} of {name} has no description in study.export_zip.COLUMNS")
             type_, coding, meaning = known[column]
-            rows.append({"file": name, "column": column, "type": type_, "coding": coding, "meaning": meaning})
-    return rows + item_rows()
+            with translation.override("en"):
+                rows.append({"file": name, "column": column, "type": type_, "coding": coding, "meaning": str(meaning)})
+    return rows + item_rows(study)
 
 
 def _codebook_md(study: Study, rows: list[dict]) -> str:
@@ -167,22 +204,29 @@ def _codebook_md(study: Study, rows: list[dict]) -> str:
 
 
 def protocol_document(study: Study) -> dict:
-    """The protocol the study ran: version, counts, seed, robot, consent, every item's wording."""
-    return {
-        "study": study.name,
-        "protocol_version": study.protocol_version,
-        "counts": study.protocol.as_dict(),
-        "seed": study.seed,
-        "robot": study.robot_address,
-        "consent_text": study.consent_text,
-        "flow": list(protocol.FLOW),
-        "godspeed": {s: [list(i) for i in items] for s, items in protocol.GODSPEED_SCALES.items()},
-        "sliders": [list(s) for s in protocol.SLIDERS],
-        "slider_steps": protocol.SLIDER_STEPS,
-        "task_question": protocol.TASK_QUESTION,
-        "likert_items": [list(i) for i in protocol.LIKERT_ITEMS],
-        "likert_choices": [list(c) for c in protocol.LIKERT_CHOICES],
-    }
+    """The protocol the study ran: version, counts, seed, robot, consent, every item's wording (the
+    protocol's English), the study's language and its own wording (overrides, by key)."""
+    with translation.override("en"):
+        def words(rows) -> list[list]:
+            return [[v if isinstance(v, int) else str(v) for v in row] for row in rows]
+
+        return {
+            "study": study.name,
+            "protocol_version": study.protocol_version,
+            "counts": study.protocol.as_dict(),
+            "seed": study.seed,
+            "robot": study.robot_address,
+            "consent_text": study.consent_text,
+            "flow": list(protocol.FLOW),
+            "godspeed": {s: words(items) for s, items in protocol.GODSPEED_SCALES.items()},
+            "sliders": words(protocol.SLIDERS),
+            "slider_steps": protocol.SLIDER_STEPS,
+            "task_question": str(protocol.TASK_QUESTION),
+            "likert_items": words(protocol.LIKERT_ITEMS),
+            "likert_choices": words(protocol.LIKERT_CHOICES),
+            "language": study.language,
+            "wording_overrides": dict(study.wording),
+        }
 
 
 def plans_document(study: Study) -> dict:
@@ -207,7 +251,7 @@ def write_study_zip(study: Study, target) -> list[str]:
         for path in csvs:
             with path.open(newline="", encoding="utf-8") as f:
                 headers[path.name] = next(csv.reader(f), [])
-        rows = codebook_rows(headers)
+        rows = codebook_rows(headers, study)
         codebook = io.StringIO()
         writer = csv.DictWriter(codebook, fieldnames=["file", "column", "type", "coding", "meaning"], lineterminator="\n")
         writer.writeheader()

@@ -71,6 +71,7 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None) -> list
 
 def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = None, links: int = DEMO_LINKS) -> Demo:
     """Migrate, import the stimuli, create the experimenter and the demo study with ``links`` unused links."""
+    call_command("compile_translations", verbosity=0)  # the .mo files of the participant's languages
     call_command("migrate", verbosity=0, interactive=False)
     notes = ensure_stimuli(Path(data_dir or settings.REBL_DATA), checkpoint)
     user, _ = get_user_model().objects.get_or_create(username=DEMO_USER, defaults={"is_staff": True})
