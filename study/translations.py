@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,10 +49,14 @@ def mo_bytes(po_path: str | Path) -> tuple[bytes, object]:
             catalog = read_po(f, abort_invalid=True)
     except (PoFileError, UnicodeDecodeError) as exc:
         raise TranslationError(f"{po_path}: {exc}") from None
-    for message, errors in catalog.check():
+    checked = {id(message): [str(e) for e in errors] for message, errors in catalog.check()}  # only those with errors
+    for message in catalog:
+        if not message.id:
+            continue
+        errors = checked.get(id(message), []) + _placeholder_errors(message)
         if errors:
             where = f"{po_path}:{message.lineno}" if message.lineno else str(po_path)
-            raise TranslationError(f"{where}: msgid {message.id!r}: " + "; ".join(str(e) for e in errors))
+            raise TranslationError(f"{where}: msgid {_key(message.id)!r}: " + "; ".join(errors))
     buffer = io.BytesIO()
     write_mo(buffer, catalog, use_fuzzy=False)
     return buffer.getvalue(), catalog
@@ -79,6 +84,29 @@ def compile_all(locale_dir: str | Path) -> list[Compiled]:
     if not found:
         raise TranslationError(f"no catalogues ({CATALOGUE}) under {locale_dir}/<language>/LC_MESSAGES/")
     return [compile_catalogue(po) for po in found]
+
+
+# A placeholder in either style: %(name)s / %(name)d (python-format), {name} (python-brace-format).
+_PLACEHOLDER = {"python-format": re.compile(r"%\((\w+)\)[sd]"), "python-brace-format": re.compile(r"\{(\w+)\}")}
+
+
+def _placeholder_errors(message) -> list[str]:
+    """A translation must use exactly its msgid's placeholders (Babel only refuses unknown ones:
+    a dropped one, "Seite %(position)s" for "Page %(position)s of %(total)s", loses the total)."""
+    ids = message.id if isinstance(message.id, (list, tuple)) else [message.id]
+    strings = message.string if isinstance(message.string, (list, tuple)) else [message.string]
+    errors = []
+    for flag, pattern in _PLACEHOLDER.items():
+        if flag not in message.flags:
+            continue
+        for i, text in enumerate(strings):
+            if not text:
+                continue
+            wanted = set(pattern.findall(ids[min(i, len(ids) - 1)]))
+            got = set(pattern.findall(text))
+            if got != wanted:
+                errors.append(f"translation {i} uses placeholders {sorted(got)}, the msgid {sorted(wanted)}")
+    return errors
 
 
 def _translated(message) -> bool:

@@ -2,6 +2,7 @@
 from django.urls import path
 
 from study import views_experimenter as views
+from study.views_wording import study_wording
 
 app_name = "experimenter"
 urlpatterns = [
@@ -14,4 +15,5 @@ urlpatterns = [
     path("<slug:name>/participant/<str:code>/", views.participant_detail, name="participant_detail"),
     path("<slug:name>/export.zip", views.export, name="export"),
     path("<slug:name>/robot/test-play/", views.robot_test_play, name="robot_test_play"),
+    path("<slug:name>/wording/", study_wording, name="study_wording"),
 ]

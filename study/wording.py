@@ -104,6 +104,11 @@ class Wording:
             return self.consent_text
         return str(self._defaults[key])
 
+    def is_overridden(self, key: str) -> bool:
+        """Whether the study's own wording stands for ``key`` (an override, or its own consent text)."""
+        return key in self.overrides or (key == "consent.text" and bool(self.consent_text)
+                                          and self.consent_text != protocol.DEFAULT_CONSENT_TEXT)
+
     def format(self, key: str, **values) -> str:
         """The text of ``key`` with its placeholders filled in."""
         return self[key].format(**values)
