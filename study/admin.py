@@ -62,8 +62,9 @@ class StudyAdmin(OwnedMixin, admin.ModelAdmin):
     owner_path = "owner"
     list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "created_at"]
     search_fields = ["name"]
-    # Plans are drawn from these: frozen once any participant has started.
-    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text"]
+    # Plans are drawn from these, and the export states the wording read (wording.csv): frozen
+    # once any participant has started.
+    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "language", "wording"]
 
     def get_readonly_fields(self, request, obj=None):
         fields = ["created_at"]

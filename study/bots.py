@@ -147,7 +147,7 @@ class _Bot:
         kind = page.main.get("data-kind")
         self.expect(kind in EXPECTED_TEXT or kind == "intro", f"page without a known step kind ({kind!r})")
         if kind in EXPECTED_TEXT:
-            self.expect(EXPECTED_TEXT[kind] in "".join(page.text), f"{kind} page lacks {EXPECTED_TEXT[kind]!r}")
+            self.expect(str(EXPECTED_TEXT[kind]) in "".join(page.text), f"{kind} page lacks {str(EXPECTED_TEXT[kind])!r}")
         self.result.pages += 1
         return page
 

@@ -27,7 +27,7 @@ class StudyWordingForm(forms.Form):
                                  help_text="The language of the participant's pages. Participants who "
                                            "have already started keep the language they started in.")
 
-    def __init__(self, *args, study: Study, **kwargs) -> None:
+    def __init__(self, *args, study: Study, frozen: bool = False, **kwargs) -> None:
         kwargs.setdefault("initial", {"language": study.language,
                                       **{field_name(k): v for k, v in study.wording.items()}})
         super().__init__(*args, **kwargs)
@@ -45,6 +45,9 @@ class StudyWordingForm(forms.Form):
                                         label=key, widget=widget)
                 field.key, field.default = key, shown[key]
                 self.fields[field_name(key)] = field
+        if frozen:  # shown, not editable (the view refuses a post)
+            for field in self.fields.values():
+                field.disabled = True
 
     def clean(self) -> dict:
         cleaned = super().clean()

@@ -245,6 +245,22 @@ def test_the_wording_page_saves_language_and_overrides_and_refuses_bad_ones(germ
     assert login_client("mallory").get(f"/experimenter/{german.name}/wording/").status_code == 404
 
 
+def test_language_and_wording_are_frozen_once_a_participant_started(german):
+    """After a participant has started, the page shows the wording without a way to save it and
+    a post changes nothing (the export's wording.csv must hold for everyone who took part)."""
+    german.wording = {"button.begin": "Los"}
+    german.save()
+    start_participant(create_participants(german, 1)[0])
+    client = login_client("experimenter")
+    page = client.get(f"/experimenter/{german.name}/wording/").content.decode()
+    assert 'data-testid="frozen"' in page and "Save language and wording" not in page and " disabled" in page
+    response = client.post(f"/experimenter/{german.name}/wording/",
+                           {"language": "en", field_name("button.begin"): "Go"}, follow=True)
+    assert "Nothing saved: 1 participant(s)" in response.content.decode()
+    german.refresh_from_db()
+    assert german.language == "de" and german.wording == {"button.begin": "Los"}
+
+
 def test_the_wording_form_clears_an_override_left_blank(german):
     """A field emptied on the form removes that override (the protocol's wording returns)."""
     german.wording = {"button.begin": "Los"}
