@@ -21,7 +21,7 @@ from study.export import export_responses
 from study.forms_wording import StudyWordingForm, field_name
 from study.models import Participant, Study
 from study.plan import create_participants, start_participant
-from study.translations import TranslationError, compile_all, compile_catalogue, mo_bytes
+from study.translations import TranslationError, catalogues, compile_all, compile_catalogue, mo_bytes
 from tests.study.conftest import SMALL
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_study
@@ -65,6 +65,19 @@ def test_the_german_catalogue_translates_every_message_with_its_placeholders():
         strings = m.string if isinstance(m.string, tuple) else (m.string,)
         for msgid, msgstr in zip(ids, strings):
             assert set(re.findall(r"\{\w+\}", msgid)) == set(re.findall(r"\{\w+\}", msgstr)), msgid
+
+
+def test_every_language_but_english_has_a_complete_catalogue():
+    """Each language of settings.LANGUAGES other than English has a catalogue under locale/, and
+    every catalogue there compiles (placeholders kept) with nothing untranslated or fuzzy."""
+    from django.conf import settings
+
+    languages = {code for code, _ in settings.LANGUAGES} - {"en"}
+    found = {po.parts[-3] for po in catalogues(settings.LOCALE_PATHS[0])}
+    assert languages <= found, f"no catalogue for {sorted(languages - found)}"
+    for po in catalogues(settings.LOCALE_PATHS[0]):
+        data, catalog = mo_bytes(po)
+        assert data and [m.id for m in catalog if m.id and (m.fuzzy or not m.string)] == [], po
 
 
 def test_every_protocol_string_is_in_the_catalogue_and_shown_in_german():
