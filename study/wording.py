@@ -8,8 +8,10 @@ written, in whatever language the study runs. ``Wording`` resolves the keys for 
 """
 from __future__ import annotations
 
+import json
 import string
 from contextlib import contextmanager
+from functools import cache, lru_cache
 
 from django.conf import settings
 from django.core.exceptions import ValidationError
@@ -23,8 +25,10 @@ MAX_PROSE_LENGTH = 5000
 PROSE_PREFIXES = ("consent.text", "intro.", "debrief.about", "demographics.robot_experience")
 
 
+@cache
 def defaults() -> dict[str, object]:
-    """The protocol's wording by key (lazy strings)."""
+    """The protocol's wording by key (lazy strings: the same in every language). Shared: do not
+    change the dict."""
     return protocol.wording_defaults()
 
 
@@ -96,13 +100,18 @@ class Wording:
         self.overrides = dict(overrides or {})
         self.consent_text = consent_text
         self._defaults = defaults()
+        self._texts: dict[str, str] | None = None
 
     def __getitem__(self, key: str) -> str:
-        if key in self.overrides:
-            return self.overrides[key]
-        if key == "consent.text" and self.consent_text and self.consent_text != protocol.DEFAULT_CONSENT_TEXT:
-            return self.consent_text
-        return str(self._defaults[key])
+        return self.texts()[key]
+
+    def texts(self) -> dict[str, str]:
+        """Every key's text in the active language (resolved once per language and wording: a
+        page reads most of them, and each lookup through the catalogue costs)."""
+        if self._texts is None:
+            self._texts = _resolved(translation.get_language(), json.dumps(self.overrides, sort_keys=True),
+                                    self.consent_text if self.is_overridden("consent.text") else None)
+        return self._texts
 
     def is_overridden(self, key: str) -> bool:
         """Whether the study's own wording stands for ``key`` (an override, or its own consent text)."""
@@ -117,15 +126,10 @@ class Wording:
         return self._defaults.keys()
 
     def tree(self) -> dict:
-        """The wording as nested dicts for templates: ``{{ w.button.continue }}``."""
-        tree: dict = {}
-        for key in self._defaults:
-            *path, last = key.split(".")
-            node = tree
-            for name in path:
-                node = node.setdefault(name, {})
-            node[last] = self[key]
-        return tree
+        """The wording as nested dicts for templates: ``{{ w.button.continue }}``. Shared between
+        requests of the same language and wording: do not change it."""
+        return _tree(translation.get_language(), json.dumps(self.overrides, sort_keys=True),
+                     self.consent_text if self.is_overridden("consent.text") else None)
 
     # The protocol's composite texts.
     def slider_words(self, field: str) -> str:
@@ -142,6 +146,31 @@ class Wording:
 
     def debrief_about(self) -> str:
         return self.format("debrief.about", valence=self.slider_words("valence"), arousal=self.slider_words("arousal"))
+
+
+@lru_cache(maxsize=256)
+def _resolved(language: str | None, overrides_json: str, consent_text: str | None) -> dict[str, str]:
+    """The texts of a wording in ``language``; the key holds everything they depend on, so a
+    changed wording or catalogue language is never served from an older entry."""
+    overrides = json.loads(overrides_json)
+    with translation.override(language):
+        texts = {key: str(default) for key, default in defaults().items()}
+    if consent_text:
+        texts["consent.text"] = consent_text
+    texts.update(overrides)
+    return texts
+
+
+@lru_cache(maxsize=256)
+def _tree(language: str | None, overrides_json: str, consent_text: str | None) -> dict:
+    tree: dict = {}
+    for key, text in _resolved(language, overrides_json, consent_text).items():
+        *path, last = key.split(".")
+        node = tree
+        for name in path:
+            node = node.setdefault(name, {})
+        node[last] = text
+    return tree
 
 
 def for_study(study) -> Wording:

@@ -17,13 +17,17 @@ GERMAN_PO = Path(settings.LOCALE_PATHS[0]) / "de" / "LC_MESSAGES" / "django.po"
 
 @pytest.fixture(scope="session", autouse=True)
 def compiled_catalogues():
-    """The .mo files built from the .po files (the build step), and Django's catalogue cache
-    emptied so the freshly built ones are read."""
+    """The .mo files built from the .po files (the build step), and Django's catalogue cache (and
+    the wording resolved from it) emptied so the freshly built ones are read."""
     from django.utils.translation import trans_real
+
+    from study import wording
 
     compile_all(settings.LOCALE_PATHS[0])
     trans_real._translations = {}
     trans_real._default = None
+    wording._resolved.cache_clear()
+    wording._tree.cache_clear()
 
 
 def german_catalogue() -> dict[str, str]:
