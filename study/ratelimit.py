@@ -21,6 +21,7 @@ from typing import Callable
 from django.conf import settings
 from django.core.cache import cache
 from django.http import Http404, HttpRequest, HttpResponse
+from django.utils.translation import gettext
 
 logger = logging.getLogger("study.security")
 
@@ -71,8 +72,9 @@ def limit_code_guesses(view: Callable[..., HttpResponse]) -> Callable[..., HttpR
         limit = int(getattr(settings, "CODE_GUESS_LIMIT", DEFAULT_LIMIT))
         if guesses(ip) >= limit:
             logger.warning("participant code guessing: refused %s (over %d unknown codes), tried %r", ip, limit, code)
+            # No participant is known here, so no study language: the site's default language.
             response = HttpResponse(
-                "Too many unknown participant links from your address. Please wait and check the link you were given.",
+                gettext("Too many unknown participant links from your address. Please wait and check the link you were given."),
                 status=429, content_type="text/plain; charset=utf-8",
             )
             response["Retry-After"] = str(int(getattr(settings, "CODE_GUESS_WINDOW", DEFAULT_WINDOW)))
