@@ -192,7 +192,11 @@ def codebook_rows(headers: dict[str, list[str]], study: Study | None = None) -> 
 
 def _codebook_md(study: Study, rows: list[dict]) -> str:
     lines = [f"# Codebook of study {study.name}", "",
-             f"Protocol version {study.protocol_version}. Timestamps ISO 8601 UTC; booleans true/false.", ""]
+             f"Protocol version {study.protocol_version}. Timestamps ISO 8601 UTC; booleans true/false.", "",
+             f"Participants' language: {study.get_language_display()} ({study.language}); each participant's is in "
+             f"participants.csv (language). The item rows give the protocol's English wording and, where it differs, "
+             f"the wording the participants read; {len(study.wording)} item(s) use the study's own wording "
+             f"(wording.csv: every string as read, with overridden = true for the study's own).", ""]
     current = None
     for row in rows:
         if row["file"] != current:

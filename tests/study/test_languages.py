@@ -306,6 +306,7 @@ def test_the_export_keeps_the_wording_read_and_the_codebook_says_so(german):
     assert 'shown in de as "Leblos" / "Lebendig" (the study\'s own wording)' in item["meaning"]
     assert {r["column"] for r in codebook if r["file"] == "wording.csv"} >= {"key", "text", "english", "overridden"}
     assert any(r["file"] == "participants.csv" and r["column"] == "language" for r in codebook)
+    assert "1 item(s) use the study's own wording" in archive.read("codebook.md").decode("utf-8")
     document = json.loads(archive.read("protocol.json"))
     assert document["language"] == "de" and document["wording_overrides"] == {"godspeed.animacy.dead_alive.left": "Leblos"}
     assert document["sliders"][0] == ["valence", "Displeased", "Pleased"]  # the protocol's English
