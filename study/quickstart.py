@@ -144,6 +144,7 @@ def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = N
     """Migrate, import the stimuli, create the experimenter and the demo study with ``links`` unused
     links. The experimenter's password is made on the first run and kept after (``Demo.password``
     is then ""), so a login that worked keeps working; ``new_password`` sets a new one."""
+    call_command("compile_translations", verbosity=0)  # the .mo files of the participant's languages
     call_command("migrate", verbosity=0, interactive=False)
     notes = ensure_stimuli(Path(data_dir or settings.REBL_DATA), checkpoint, download)
     user, created = get_user_model().objects.get_or_create(username=DEMO_USER)

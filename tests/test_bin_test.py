@@ -53,6 +53,7 @@ def test_with_postgresql_the_second_pass_runs_on_it(tmp_path):
     result = run_bin_test(PATH=f"{tmp_path}:{os.environ['PATH']}")
     assert result.returncode == 0, result.stderr
     lines = calls.read_text().splitlines()
-    assert lines[0].startswith("DATABASE_URL= -m pytest tests/test_bin_test.py")
-    assert lines[1] == f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}"
-    assert lines[2].startswith(f"DATABASE_URL={UNREACHABLE} -m pytest tests/study -m not browser")
+    assert lines[0] == "DATABASE_URL= manage.py compile_translations -v 0"  # the build step first
+    assert lines[1].startswith("DATABASE_URL= -m pytest tests/test_bin_test.py")
+    assert lines[2] == f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}"
+    assert lines[3].startswith(f"DATABASE_URL={UNREACHABLE} -m pytest tests/study -m not browser")

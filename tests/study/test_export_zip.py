@@ -18,7 +18,7 @@ from tests.study.factories import create_stimuli, create_study
 pytestmark = pytest.mark.django_db
 
 CSVS = ["participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv",
-        "practice.csv"]
+        "practice.csv", "wording.csv"]
 
 
 @pytest.fixture

@@ -367,16 +367,21 @@ def test_the_migration_moves_stored_stimuli_into_a_first_version_and_changes_not
 
         executor = MigrationExecutor(connection)
         executor.migrate(after)
-        version = LibraryVersion.objects.get()
-        assert (version.checkpoint, version.sampling, version.steps) == (sha, {"steps": "radius"}, "radius")
+        # The models as of 0004 (later migrations add columns the current models would read).
+        new = executor.loader.project_state(after).apps
+        NewVersion, NewStimulus, NewStudy, NewServed, NewPresentation, NewParticipant = (
+            new.get_model("study", name) for name in
+            ("LibraryVersion", "Stimulus", "Study", "ServedAnimation", "Presentation", "Participant"))
+        version = NewVersion.objects.get()
+        assert (version.checkpoint, version.sampling) == (sha, {"steps": "radius"})
         assert version.label.startswith("CVAE abababab… · steps by radius · imported ")
-        assert dict(Stimulus.objects.values_list("animation", "library")) == {
+        assert dict(NewStimulus.objects.values_list("animation", "library")) == {
             "Happy_4": None, "gen_negative_low_LD1_0": version.pk, "gen_positive_high_LD3_7": version.pk}
-        assert set(Study.objects.values_list("library", flat=True)) == {version.pk}
-        assert list(Stimulus.objects.order_by("pk").values_list("pk", *fields, "imported_at")) == stimuli_before
-        assert list(ServedAnimation.objects.order_by("pk").values_list("pk", "sha256", "body")) == served_before
-        assert list(Presentation.objects.values_list("participant", "stimulus")) == [(p.pk, made[1].pk)]
-        assert Participant.objects.get(pk=p.pk).plan == {"B": ["x"]}
+        assert set(NewStudy.objects.values_list("library", flat=True)) == {version.pk}
+        assert list(NewStimulus.objects.order_by("pk").values_list("pk", *fields, "imported_at")) == stimuli_before
+        assert list(NewServed.objects.order_by("pk").values_list("pk", "sha256", "body")) == served_before
+        assert list(NewPresentation.objects.values_list("participant", "stimulus")) == [(p.pk, made[1].pk)]
+        assert NewParticipant.objects.get(pk=p.pk).plan == {"B": ["x"]}
     finally:
         executor = MigrationExecutor(connection)
         executor.migrate(executor.loader.graph.leaf_nodes())
