@@ -2,7 +2,8 @@
 
 Encoder: [x, c] (66) -> 128 -> 512 -> 512 -> 128 -> (mu, logvar), a 3-d Gaussian.
 Decoder: [z, c] (4) -> 128 -> 512 -> 128 -> 66, sigmoid (the reconstruction of [x, c]).
-Each hidden layer is a dense layer, ReLU, then dropout 0.5; mu and logvar are linear; weights
+Each hidden layer is a dense layer and ReLU (dropout after it only when ``CVAEConfig.dropout`` > 0:
+the paper's effective model has none, see the field); mu and logvar are linear; weights
 Xavier-uniform, biases zero. 544,584 parameters with the defaults.
 """
 from __future__ import annotations
@@ -24,7 +25,9 @@ class CVAEConfig:
     latent_dim: int = 3
     encoder_hidden: tuple[int, ...] = (128, 512, 512, 128)
     decoder_hidden: tuple[int, ...] = (128, 512, 128)
-    dropout: float = 0.5
+    # The paper's effective model: TFModelLib's MLP calls tf.layers.dropout(x) without training=True,
+    # which in TensorFlow 1 defaults to False, so its "dropout 0.5" returned x unchanged (never applied).
+    dropout: float = 0.0
     beta: float = 0.001          # weight of the KL term
     learning_rate: float = 1e-4  # Adam
     batch_size: int = 64
@@ -61,11 +64,12 @@ class CVAEConfig:
 
 
 def _mlp(sizes: list[int], dropout: float) -> nn.Sequential:
-    """Dense -> ReLU -> Dropout for each consecutive pair of sizes."""
+    """Dense -> ReLU -> Dropout (Identity for p = 0) for each consecutive pair of sizes."""
     layers: list[nn.Module] = []
     for n_in, n_out in zip(sizes[:-1], sizes[1:]):
         # In-place ReLU: its backward needs only its output, so the Linear output can be reused.
-        layers += [nn.Linear(n_in, n_out), nn.ReLU(inplace=True), nn.Dropout(dropout)]
+        # Identity keeps the module indices (encoder.3.weight, ...) of checkpoints trained with dropout.
+        layers += [nn.Linear(n_in, n_out), nn.ReLU(inplace=True), nn.Dropout(dropout) if dropout > 0 else nn.Identity()]
     return nn.Sequential(*layers)
 
 

@@ -1,9 +1,9 @@
 """Train the paper's CVAE on REBL-Pepper: mirrored frames, min-max joints, valence label, split,
 Adam (lr 1e-4), batch 64, 250 epochs, MSE + 0.001 * KL.
 
-``train_cvae(data_dir, out, ...)`` is what ``python manage.py train_cvae`` calls; ``fit`` is the
-training loop on prepared arrays. The same seed on the same machine (same thread count) gives
-the same weights: the seed drives the split (NumPy), the initialisation, dropout and the
+``train_cvae(data_dir, out, ...)`` trains one seed, ``train_best_seed`` several (what
+``python manage.py train_cvae`` calls); ``fit`` is the training loop on prepared arrays. The same seed on the same machine (same thread count) gives
+the same weights: the seed drives the split (NumPy), the initialisation, dropout (if any) and the
 reparameterisation noise (torch), and the batch order (its own torch generator).
 """
 from __future__ import annotations
@@ -28,16 +28,16 @@ from generator.fast_step import ManualStep
 from generator.loss import cvae_loss
 from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, NAOQI_SCALER, to_model_input
-from generator.split import Split, make_split
+from generator.split import SPLITS, Split, make_split
 
-# One thread for the autograd loop: its many small ops gain nothing from a second core, and on a
-# shared machine OpenMP threads waiting for each other make a step up to ten times slower. The
-# fast loop is mostly matrix products, which a second core does speed up (0.65 -> 0.44 s/epoch).
-# Capped at 4: a (64, 512) x (512, 512) product split further leaves each thread too little
-# (measured only up to the 2 cores here).
-DEFAULT_THREADS = 1
+# The default loop is the hand-written step (generator/fast_step.py), mostly matrix products, which
+# a second core does speed up (0.65 -> 0.44 s/epoch); capped at 4: a (64, 512) x (512, 512)
+# product split further leaves each thread too little (measured only up to the 2 cores here).
+# One thread for the autograd reference loop: its many small ops gain nothing from a second core,
+# and on a shared machine OpenMP threads waiting for each other make a step up to ten times slower.
 _CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 FAST_THREADS = min(_CORES, 4)
+REFERENCE_THREADS = 1
 HISTORY_KEYS = ("train_loss", "train_recon", "train_kl", "val_loss", "val_recon", "val_kl")
 
 
@@ -71,38 +71,42 @@ def evaluate(model: CVAE, x: torch.Tensor, beta: float) -> tuple[float, float, f
     return float(loss), float(rec), float(kl)
 
 
+def default_threads(reference_loop: bool = False) -> int:
+    """Torch CPU threads a loop trains on unless told: every core (up to 4) for the hand-written
+    step, 1 for the autograd reference loop."""
+    return REFERENCE_THREADS if reference_loop else FAST_THREADS
+
+
 def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None, seed: int = 0,
         device: str = "auto", progress: bool = True, threads: int | None = None,
-        fast: bool = False) -> FitResult:
+        reference_loop: bool = False) -> FitResult:
     """Train a fresh CVAE on ``x_train`` (n, 66) in [0, 1], validating on ``x_val`` every epoch.
 
-    The loop keeps the data on the device and slices each epoch's batches from one gather by a
-    shuffled index tensor (no per-sample Dataset indexing and collation as in a DataLoader), and
-    uses the multi-tensor (foreach) Adam: the maths of the plain DataLoader loop with
-    ``torch.optim.Adam`` (same batch size, optimiser, loss), less Python per step.
-    ``threads``: torch CPU threads while training (default: ``DEFAULT_THREADS`` for the autograd
-    loop, ``FAST_THREADS``, every core, for the fast one); the result is reproducible for a given
-    seed and thread count.
-    ``fast``: the hand-written step of ``generator.fast_step`` (no autograd, one fused Adam
-    kernel, dropout masks from random bits): the same model, batch size, optimiser, loss and
-    mask distribution, another random stream, so the weights differ from the default loop's for
-    the same seed (the committed checkpoint was made with ``fast=False``).
+    Both loops keep the data on the device and slice each epoch's batches from one gather by a
+    shuffled index tensor (no per-sample Dataset indexing and collation as in a DataLoader): the
+    batches of the plain DataLoader loop (same batch size, optimiser, loss), less Python per step.
+    By default each step is the hand-written one of ``generator.fast_step`` (forward, backward and
+    one fused Adam kernel, no autograd); ``reference_loop=True`` runs autograd through the
+    ``nn.Module`` with the multi-tensor (foreach) ``torch.optim.Adam`` instead. Without dropout
+    (the default) both draw the same random numbers and compute the same maths; they differ by
+    float rounding only. ``threads``: torch CPU threads while training (default:
+    :func:`default_threads`); the result is reproducible for a given seed and thread count.
     """
     config = config or CVAEConfig()
     previous_threads = torch.get_num_threads()
-    torch.set_num_threads(threads or (FAST_THREADS if fast else DEFAULT_THREADS))
+    torch.set_num_threads(threads or default_threads(reference_loop))
     try:
-        return _fit(x_train, x_val, config, seed, device, progress, fast)
+        return _fit(x_train, x_val, config, seed, device, progress, reference_loop)
     finally:
         torch.set_num_threads(previous_threads)
 
 
 def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, device: str,
-         progress: bool, fast: bool = False) -> FitResult:
+         progress: bool, reference_loop: bool = False) -> FitResult:
     dev = resolve_device(device)
     torch.manual_seed(seed)
     model = CVAE(config).to(dev)
-    if fast:
+    if not reference_loop:
         manual = ManualStep(model)
 
         def step(batch: torch.Tensor) -> torch.Tensor:
@@ -171,27 +175,148 @@ def library_versions() -> dict[str, str]:
             "pandas": str(pandas.__version__)}
 
 
+def parse_seeds(text: str) -> list[int]:
+    """``"0,1,2"`` -> ``[0, 1, 2]``; ValueError naming the problem for an empty list, a value that
+    is not an integer or a seed given twice."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if not any(parts):
+        raise ValueError("--seeds: give at least one seed, e.g. --seeds 0,1,2")
+    seeds: list[int] = []
+    for part in parts:
+        try:
+            seed = int(part)
+        except ValueError:
+            raise ValueError(f"--seeds: {part!r} is not an integer (expected comma-separated integers, "
+                             f"e.g. 0,1,2)") from None
+        if seed < 0:
+            raise ValueError(f"--seeds: {seed} is negative (seeds are integers >= 0)")
+        if seed in seeds:
+            raise ValueError(f"--seeds: seed {seed} is given twice")
+        seeds.append(seed)
+    return seeds
+
+
+def _config_with(config: CVAEConfig | None, epochs: int | None, dropout: float | None) -> CVAEConfig:
+    """``config`` (default: the paper's) with ``epochs`` and ``dropout`` replaced when given;
+    ValueError for a value out of range (dropout outside [0, 1), epochs < 1)."""
+    data = (config or CVAEConfig()).to_dict()
+    if epochs is not None:
+        data["epochs"] = epochs
+    if dropout is not None:
+        data["dropout"] = float(dropout)
+    return CVAEConfig.from_dict(data)
+
+
+def inactive_warning(collapse: CollapseReport) -> str | None:
+    """The loud warning for latent dimensions whose KL is below the threshold (None when all are active)."""
+    inactive = [f"LD{i + 1} ({k:.2g} nats)" for i, k in enumerate(collapse.kl_per_dim) if k <= collapse.threshold]
+    if not inactive:
+        return None
+    return (f"WARNING: latent dimension(s) {', '.join(inactive)} below {collapse.threshold} nats: collapsed to "
+            f"the prior, so the decoder ignores them and tori around or along them generate near-identical "
+            f"animations; train another seed (--seeds 0,1,2 keeps the best with every dimension active)")
+
+
 def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: int | None = None,
                seed: int = 0, split: str = "frames", device: str = "auto",
-               config: CVAEConfig | None = None, mirror_eye_leds: bool = False,
+               config: CVAEConfig | None = None, dropout: float | None = None, mirror_eye_leds: bool = False,
                progress: bool = True, threads: int | None = None,
-               fast: bool = False) -> tuple[CVAE, dict[str, Any]]:
+               reference_loop: bool = False) -> tuple[CVAE, dict[str, Any]]:
     """Load, augment, normalise and split REBL-Pepper, train, and save a checkpoint to ``out``.
 
-    Returns the trained model (eval mode) and the checkpoint's ``meta``. Raises
-    :class:`~generator.dataset.DatasetError` for bad data and ``ValueError`` for bad arguments.
+    Returns the trained model (eval mode) and the checkpoint's ``meta``. ``dropout`` (in [0, 1))
+    trains with real inverted dropout instead of the paper's effective 0. When a latent dimension
+    ends below 0.01 nats of KL, ``meta["warnings"]`` says so and the warning goes to stderr.
+    Raises :class:`~generator.dataset.DatasetError` for bad data and ``ValueError`` for bad
+    arguments, before anything is trained or written.
     """
-    config = config or CVAEConfig()
-    if epochs is not None:
-        config = CVAEConfig.from_dict({**config.to_dict(), "epochs": epochs})
+    return train_best_seed(data_dir, out, [seed], epochs=epochs, split=split, device=device, config=config,
+                           dropout=dropout, mirror_eye_leds=mirror_eye_leds, progress=progress, threads=threads,
+                           reference_loop=reference_loop)
+
+
+def train_best_seed(data_dir: str | Path, out: str | Path | None, seeds: list[int], *, epochs: int | None = None,
+                    split: str = "frames", device: str = "auto", config: CVAEConfig | None = None,
+                    dropout: float | None = None, mirror_eye_leds: bool = False, progress: bool = True,
+                    threads: int | None = None, reference_loop: bool = False) -> tuple[CVAE, dict[str, Any]]:
+    """Train one model per seed (each exactly what ``train_cvae(seed=s)`` trains: the seed drives
+    the split too) and save the one with every latent dimension active and the lowest final
+    validation loss; if none has every dimension active, the lowest validation loss, with a
+    warning. ``meta["seed_selection"]`` holds a row per seed (seed, losses, KL per dimension,
+    active dimensions, chosen) for the table ``train_cvae`` prints.
+    """
+    if not seeds:
+        raise ValueError("give at least one seed")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds must be distinct, got {seeds}")
+    config = _config_with(config, epochs, dropout)
+    if threads is not None and threads < 1:
+        raise ValueError(f"threads must be a positive integer, got {threads}")
+    dev = resolve_device(device)
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
     dataset = mirror(load_rebl(data_dir), mirror_eye_leds=mirror_eye_leds)
     x = model_inputs(dataset)
-    parts: Split = make_split(dataset.ids, split, seed, config.train_fraction)
-    result = fit(x[parts.train], x[parts.val], config, seed=seed, device=device, progress=progress,
-                 threads=threads, fast=fast)
 
+    runs: list[tuple[FitResult, dict[str, Any]]] = []
+    for seed in seeds:
+        if progress and len(seeds) > 1:
+            tqdm.write(f"seed {seed} ({len(runs) + 1} of {len(seeds)})", file=sys.stderr)
+        parts: Split = make_split(dataset.ids, split, seed, config.train_fraction)
+        result = fit(x[parts.train], x[parts.val], config, seed=seed, device=str(dev), progress=progress,
+                     threads=threads, reference_loop=reference_loop)
+        runs.append((result, _meta(dataset, config, seed, split, parts, dev, threads, reference_loop, result)))
+        if progress:
+            tqdm.write(f"trained {config.epochs} epochs in {result.seconds:.1f} s; validation reconstruction MSE "
+                       f"{runs[-1][1]['final']['val_recon']:.6f}; {result.collapse.message()}", file=sys.stderr)
+
+    table = [{"seed": m["seed"], "val_loss": m["final"]["val_loss"], "val_recon": m["final"]["val_recon"],
+              "val_kl": m["final"]["val_kl"], "kl_per_dim": list(r.collapse.kl_per_dim),
+              "active_dims": r.collapse.active_dims, "seconds": r.seconds, "chosen": False} for r, m in runs]
+    best = choose_seed(table)
+    table[best]["chosen"] = True
+    result, meta = runs[best]
+    warnings = [w for w in [inactive_warning(result.collapse)] if w]
+    if len(seeds) > 1:
+        meta["seed_selection"] = {
+            "rule": "every latent dimension active (KL > 0.01 nats), then the lowest final validation loss",
+            "seeds": table}
+        if table[best]["active_dims"] < len(table[best]["kl_per_dim"]):
+            warnings.append(f"WARNING: no seed of {seeds} has every latent dimension active; kept seed "
+                            f"{meta['seed']}, the lowest validation loss")
+    meta["inactive_dims"] = [f"LD{i + 1}" for i, k in enumerate(result.collapse.kl_per_dim)
+                             if k <= result.collapse.threshold]
+    meta["warnings"] = warnings
+    for warning in warnings:
+        tqdm.write(warning, file=sys.stderr)
+    if out is not None:
+        save_checkpoint(out, result.model, meta)
+    result.model.eval()
+    return result.model, meta
+
+
+def choose_seed(rows: list[dict[str, Any]]) -> int:
+    """Index of the row to keep: among rows with every latent dimension active the lowest
+    ``val_loss``; if there is none, the lowest ``val_loss`` of all (ties: the first)."""
+    all_active = [i for i, r in enumerate(rows) if r["active_dims"] == len(r["kl_per_dim"])]
+    return min(all_active or range(len(rows)), key=lambda i: (rows[i]["val_loss"], i))
+
+
+def seed_table(rows: list[dict[str, Any]]) -> str:
+    """The ``seed_selection`` rows as a plain-text table, the kept seed marked."""
+    lines = [f"{'seed':>6} {'val loss':>10} {'val MSE':>10} {'val KL':>8}  {'KL per dimension (nats)':<24} "
+             f"{'active':>6} {'s':>6}  kept"]
+    for r in rows:
+        kl = " / ".join(f"{k:.3g}" for k in r["kl_per_dim"])
+        lines.append(f"{r['seed']:>6} {r['val_loss']:>10.6f} {r['val_recon']:>10.6f} {r['val_kl']:>8.3f}  {kl:<24} "
+                     f"{r['active_dims']:>4}/{len(r['kl_per_dim'])} {r['seconds']:>6.0f}  {'<-' if r['chosen'] else ''}")
+    return "\n".join(lines)
+
+
+def _meta(dataset: ReblDataset, config: CVAEConfig, seed: int, split: str, parts: Split, dev: torch.device,
+          threads: int | None, reference_loop: bool, result: FitResult) -> dict[str, Any]:
     val_animations = sorted(set(dataset.ids[parts.val])) if split == "animation" else None
-    meta: dict[str, Any] = {
+    return {
         "feature_names": list(FEATURE_NAMES),
         "normalisation": NAOQI_SCALER.to_dict(),
         "normalisation_method": "min-max to [0, 1] with the full NAOqi joint limits; LEDs and label as is",
@@ -201,18 +326,11 @@ def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: i
         "seed": seed,
         "split": {"kind": split, "train_fraction": config.train_fraction, "n_train": int(parts.train.size),
                   "n_val": int(parts.val.size), "val_animations": val_animations},
-        "device": str(resolve_device(device)),
-        "threads": threads or (FAST_THREADS if fast else DEFAULT_THREADS),
-        "fast_loop": fast,
+        "device": str(dev),
+        "threads": threads or default_threads(reference_loop),
+        "loop": "reference (autograd)" if reference_loop else "hand-written step (generator/fast_step.py)",
         "history": result.history,
         "final": {k: result.history[k][-1] for k in HISTORY_KEYS},
         "posterior_collapse": result.collapse.to_dict(),
         "versions": library_versions(),
     }
-    if progress:
-        tqdm.write(f"trained {config.epochs} epochs in {result.seconds:.1f} s; validation reconstruction MSE "
-                   f"{meta['final']['val_recon']:.6f}; {result.collapse.message()}", file=sys.stderr)
-    if out is not None:
-        save_checkpoint(out, result.model, meta)
-    result.model.eval()
-    return result.model, meta

@@ -27,7 +27,7 @@ class RecordingStep(ManualStep):
 
     def _masks(self, n):
         masks = super()._masks(n)
-        self.masks.extend(m.clone() for m in masks)
+        self.masks.extend(None if m is None else m.clone() for m in masks)
         return masks
 
     def _noise(self, mu):
@@ -47,8 +47,9 @@ def autograd_gradients(model: CVAE, x: torch.Tensor, masks: list[torch.Tensor], 
 
     def mlp(seq, a):
         for m in seq:
-            if isinstance(m, torch.nn.Dropout):
-                a = a * next(dense)
+            if isinstance(m, (torch.nn.Dropout, torch.nn.Identity)):
+                mask = next(dense)
+                a = a if mask is None else a * mask
             else:
                 a = m(a)
         return a
@@ -70,16 +71,18 @@ def frames(rebl_dir):
     return x[torch.randperm(len(x), generator=torch.Generator().manual_seed(5))[:64]]
 
 
-def test_gradients_are_autograds(frames):
-    """On a real batch, with the masks and noise the step drew, every parameter's gradient and
-    the loss terms equal those autograd computes through the nn.Module (to float32 rounding)."""
+@pytest.mark.parametrize("dropout", [0.0, 0.5])
+def test_gradients_are_autograds(frames, dropout):
+    """On a real batch, with the masks (dropout 0.5) or none (the default, the paper's effective
+    model) and the noise the step drew, every parameter's gradient and the loss terms equal those
+    autograd computes through the nn.Module (to float32 rounding)."""
     torch.manual_seed(0)
-    model = CVAE(CVAEConfig())
+    model = CVAE(CVAEConfig(dropout=dropout))
     reference = copy.deepcopy(model)
     step = RecordingStep(model)
     rec, kl = step.backward(frames)
     expected, rec_ref, kl_ref = autograd_gradients(reference, frames, step.masks, step.eps[0], model.config.beta)
-    assert len(step.masks) == 7
+    assert len(step.masks) == 7 and all((m is None) == (dropout == 0.0) for m in step.masks)
     assert float(rec) == pytest.approx(rec_ref, rel=1e-5) and float(kl) == pytest.approx(kl_ref, rel=1e-5)
     for name, p in model.named_parameters():
         scale = expected[name].abs().max().item()
@@ -111,7 +114,7 @@ def test_masks_keep_half_and_scale_by_two():
     """p = 0.5 masks are 0 or 2, keep each unit with probability 0.5 (within 4 standard errors
     over 2**20 units) with no bias between the bits of a byte; other rates are drawn too."""
     torch.manual_seed(2)
-    masks = ManualStep(CVAE(CVAEConfig()))._masks(512)
+    masks = ManualStep(CVAE(CVAEConfig(dropout=0.5)))._masks(512)
     assert [m.shape for m in masks] == [(512, 128), (512, 512), (512, 512), (512, 128), (512, 128), (512, 512), (512, 128)]
     mask = torch.cat([m.reshape(-1) for m in masks]).view(-1, 1024)  # 2**20 units
     assert set(torch.unique(mask).tolist()) == {0.0, 2.0}
@@ -139,15 +142,15 @@ def test_subnormal_output_gradients_are_flushed(frames):
 
 
 def test_fast_fit_is_seeded_and_learns(rebl_dir):
-    """The fast loop lowers the losses over a few epochs, gives the same weights for the same
+    """The default (hand-written) loop lowers the losses over a few epochs, gives the same weights for the same
     seed, and leaves the model's parameters with their own storage (no flat buffer)."""
     ds = mirror(load_rebl(rebl_dir))
     x = model_inputs(ds)
     s = make_split(ds.ids, "frames", seed=0)
     x_train, x_val = x[s.train[:512]], x[s.val[:128]]
     cfg = CVAEConfig(epochs=3)
-    a = fit(x_train, x_val, cfg, seed=3, progress=False, fast=True)
-    b = fit(x_train, x_val, cfg, seed=3, progress=False, fast=True)
+    a = fit(x_train, x_val, cfg, seed=3, progress=False)
+    b = fit(x_train, x_val, cfg, seed=3, progress=False)
     h = a.history
     assert h["train_loss"][-1] < h["train_loss"][0] and h["val_loss"][-1] < h["val_loss"][0]
     for (name, p), q in zip(a.model.state_dict().items(), b.model.state_dict().values()):

@@ -11,11 +11,11 @@ from generator.model import CVAE, CVAEConfig, count_parameters
 
 
 def test_config_defaults_are_the_papers():
-    """The config's defaults are the paper's hyper-parameters."""
+    """The config's defaults are the paper's hyper-parameters, dropout as the paper's code ran it (0)."""
     c = CVAEConfig()
     assert c.input_dim == 66 and c.latent_dim == 3
     assert c.encoder_hidden == (128, 512, 512, 128) and c.decoder_hidden == (128, 512, 128)
-    assert (c.dropout, c.beta, c.learning_rate, c.batch_size, c.epochs) == (0.5, 0.001, 1e-4, 64, 250)
+    assert (c.dropout, c.beta, c.learning_rate, c.batch_size, c.epochs) == (0.0, 0.001, 1e-4, 64, 250)
     assert CVAEConfig.from_dict(c.to_dict()) == c
 
 
@@ -36,15 +36,17 @@ def test_layer_shapes():
 
 
 def test_relu_then_dropout_after_each_hidden_layer():
-    """Every hidden dense layer is followed by ReLU and then dropout with p = 0.5."""
-    m = CVAE()
-    for seq in (m.encoder, m.decoder):
-        layers = list(seq)
-        assert len(layers) % 3 == 0
-        for i in range(0, len(layers), 3):
-            assert isinstance(layers[i], nn.Linear)
-            assert isinstance(layers[i + 1], nn.ReLU)
-            assert isinstance(layers[i + 2], nn.Dropout) and layers[i + 2].p == 0.5
+    """With dropout 0.5 every hidden dense layer is followed by ReLU and then dropout with p = 0.5;
+    by default (0) by ReLU and an Identity in dropout's place."""
+    for m, check in ((CVAE(CVAEConfig(dropout=0.5)), lambda d: isinstance(d, nn.Dropout) and d.p == 0.5),
+                     (CVAE(), lambda d: isinstance(d, nn.Identity))):
+        for seq in (m.encoder, m.decoder):
+            layers = list(seq)
+            assert len(layers) % 3 == 0
+            for i in range(0, len(layers), 3):
+                assert isinstance(layers[i], nn.Linear)
+                assert isinstance(layers[i + 1], nn.ReLU)
+                assert check(layers[i + 2])
 
 
 def test_xavier_uniform_initialisation():
