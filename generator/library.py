@@ -4,11 +4,20 @@ Arousal levels are sampling radii (low 3, medium 4, high 5), valence levels deco
 (negative c = 0, neutral 0.5, positive 1). Ids ``gen_{v_cond}_{a_cond}_{axis}_{longitude}``; each
 item's ``row`` has the columns of ``stimuli.csv`` (``../shared/study-data-format.md``). All 82,080
 latent points are decoded in one batch. The same checkpoint gives a byte-identical library.
+
+``steps`` chooses the time base: ``"radius"`` (the paper's 15 / 20 / 25 interpolation steps per
+segment for radius 3 / 4 / 5, so every radius moves at about the same latent speed and larger tori
+last longer) or ``"constant"`` (beyond the paper: ``CONSTANT_STEPS`` at every radius, so every
+animation lasts 380 frames and larger radii move faster; arousal as speed). Each row carries the
+variant in its ``steps`` column (the study data format allows added columns), and
+:func:`library_key` identifies a library by checkpoint and sampling settings.
 """
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,16 +26,32 @@ from typing import Any
 from tqdm import tqdm
 
 from generator.animation import Animation
-from generator.decode import Generator
+from generator.decode import Generator, file_sha256
 from generator.interpolate import bspline_path, steps_for_radius
-from generator.torus import AXES, N_LONGITUDES, longitude_points
+from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, SamplingError, longitude_points
 from robot.pepper import FPS
 
 V_LEVELS: dict[str, float] = {"negative": 0.0, "neutral": 0.5, "positive": 1.0}  # v_cond -> c
 A_LEVELS: dict[str, float] = {"low": 3.0, "medium": 4.0, "high": 5.0}            # a_cond -> radius
 STIMULI_COLUMNS: tuple[str, ...] = ("animation", "kind", "source", "v_cond", "a_cond", "c", "radius", "axis",
-                                    "longitude", "n_frames", "fps", "checkpoint", "sha256")
+                                    "longitude", "n_frames", "fps", "checkpoint", "sha256", "steps")
 INDEX_NAME = "index.csv"
+STEPS = ("radius", "constant")  # the time-base variants of the library
+CONSTANT_STEPS = 20             # steps per segment of every radius in the "constant" variant (the medium radius's)
+KEY_FORMAT = "pepper-library-key/1"
+
+
+def check_steps(steps: str) -> str:
+    """``steps`` if it names a variant, else a SamplingError listing them."""
+    if steps not in STEPS:
+        raise SamplingError(f"steps must be one of {', '.join(STEPS)} (radius: the paper's 15/20/25 steps per "
+                            f"segment; constant: {CONSTANT_STEPS} at every radius), got {steps!r}")
+    return steps
+
+
+def steps_per_segment(radius: float, steps: str = "radius") -> int:
+    """Interpolation steps per segment of a longitude of ``radius`` in the ``steps`` variant."""
+    return steps_for_radius(radius) if check_steps(steps) == "radius" else CONSTANT_STEPS
 
 
 @dataclass
@@ -41,16 +66,20 @@ def stimulus_id(v_cond: str, a_cond: str, axis: str, longitude: int) -> str:
     return f"gen_{v_cond}_{a_cond}_{axis}_{longitude}"
 
 
-def build_library(checkpoint: str | Path | None = None, *, generator: Generator | None = None) -> list[LibraryItem]:
+def build_library(checkpoint: str | Path | None = None, *, steps: str = "radius",
+                  generator: Generator | None = None) -> list[LibraryItem]:
     """The 216 animations decoded by ``checkpoint`` (default: the committed one), ordered by v_cond,
-    a_cond, axis, longitude. CheckpointError if the checkpoint is missing or unusable."""
+    a_cond, axis, longitude, on the ``steps`` time base (``"radius"``: the paper's; ``"constant"``).
+    CheckpointError if the checkpoint is missing or unusable, SamplingError for an unknown ``steps``."""
+    check_steps(steps)
     gen = generator or Generator.from_checkpoint(checkpoint)
     # The 72 latent interpolants, shared by the three labels.
-    paths = {(a, axis, k): bspline_path(longitude_points(radius, axis, k), steps_for_radius(radius))
+    paths = {(a, axis, k): bspline_path(longitude_points(radius, axis, k), steps_per_segment(radius, steps))
              for a, radius in A_LEVELS.items() for axis in AXES for k in range(N_LONGITUDES)}
     specs = [(v, a, axis, k) for v in V_LEVELS for a in A_LEVELS for axis in AXES for k in range(N_LONGITUDES)]
     metas = [{"kind": "generated", "mode": "torus", "v_cond": v, "a_cond": a, "c": V_LEVELS[v],
-              "radius": A_LEVELS[a], "axis": axis, "longitude": k, "checkpoint": gen.checkpoint_sha256}
+              "radius": A_LEVELS[a], "axis": axis, "longitude": k, "checkpoint": gen.checkpoint_sha256,
+              "steps": steps, "steps_per_segment": steps_per_segment(A_LEVELS[a], steps)}
              for v, a, axis, k in specs]
     animations = gen.decode_paths([paths[(a, axis, k)] for _, a, axis, k in specs],
                                   [V_LEVELS[v] for v, *_ in specs],
@@ -58,11 +87,33 @@ def build_library(checkpoint: str | Path | None = None, *, generator: Generator 
     return [LibraryItem(anim, _row(anim, meta)) for anim, meta in zip(animations, metas)]
 
 
+def sampling_settings(steps: str = "radius") -> dict[str, Any]:
+    """Everything besides the checkpoint that decides the library's frames."""
+    return {"steps": check_steps(steps),
+            "steps_per_segment": {a: steps_per_segment(r, steps) for a, r in A_LEVELS.items()},
+            "radii": dict(A_LEVELS), "labels": dict(V_LEVELS), "axes": list(AXES),
+            "longitudes": N_LONGITUDES, "points_per_longitude": POINTS_PER_CIRCLE,
+            "interpolation": "C2 cubic interpolating spline, periodic ends", "fps": FPS}
+
+
+def library_key(checkpoint_path: str | Path | None = None, steps: str = "radius") -> dict[str, Any]:
+    """What identifies a library: the checkpoint's SHA-256 and the sampling settings, plus ``id``,
+    the SHA-256 of both as canonical JSON (one string a study can key a library version by).
+    ``checkpoint_path`` defaults to the committed checkpoint; OSError if it cannot be read."""
+    from generator.checkpoint import DEFAULT_CHECKPOINT
+
+    path = Path(checkpoint_path) if checkpoint_path is not None else DEFAULT_CHECKPOINT
+    key: dict[str, Any] = {"format": KEY_FORMAT, "checkpoint_sha256": file_sha256(path),
+                           **sampling_settings(steps)}
+    key["id"] = hashlib.sha256(json.dumps(key, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+    return key
+
+
 def _row(animation: Animation, meta: dict[str, Any]) -> dict[str, Any]:
     return {"animation": animation.id, "kind": "generated", "source": "", "v_cond": meta["v_cond"],
             "a_cond": meta["a_cond"], "c": meta["c"], "radius": meta["radius"], "axis": meta["axis"],
             "longitude": meta["longitude"], "n_frames": animation.n_frames, "fps": int(round(animation.fps)),
-            "checkpoint": meta["checkpoint"], "sha256": animation.sha256()}
+            "checkpoint": meta["checkpoint"], "sha256": animation.sha256(), "steps": meta["steps"]}
 
 
 def index_csv(items: list[LibraryItem]) -> str:

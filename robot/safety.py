@@ -2,10 +2,13 @@
 
 - NaN or infinite values are refused (:class:`UnsafeAnimationError` names the frame and column).
 - Joints are clamped to the NAOqi limits, LEDs to [0, 1]; each clamped column is reported.
-- A segment between two frames that would move a joint faster than its maximum velocity
-  (``robot.pepper.MAX_VELOCITY``, from the URDF, times ``velocity_fraction``) is slowed: its
-  duration is stretched until every joint is within its limit, and the report says where.
-  Later frames shift by the same amount, so joints and LEDs stay together.
+- No joint moves faster than ``velocity_fraction`` (default 70 %) of its maximum velocity
+  (``robot.pepper.MAX_VELOCITY``, from the URDF). An animation whose frames would exceed that
+  somewhere is slowed: with ``slow_down="animation"`` (the default) the whole animation is
+  time-scaled by one factor, just enough for its fastest joint (rhythm and shape kept, every
+  frame later by the same ratio); with ``slow_down="segments"`` only the segments that exceed it
+  are stretched, each just enough. Either way the warning (in the play report) says by how much
+  and which joint was the fastest. Joints and LEDs stay together.
 - The robot ramps from its current posture to the first frame: the first key is placed at
   ``ramp`` seconds, long enough that no joint exceeds ``ramp_speed_fraction`` of its maximum
   velocity and at least ``min_ramp`` seconds; NAOqi's interpolation makes the ramp smooth.
@@ -25,6 +28,8 @@ from generator.animation import Animation
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, STAND_INIT
 
 KNEE_MODES = ("animation", "standinit")
+SLOW_DOWN_MODES = ("animation", "segments")
+DEFAULT_VELOCITY_FRACTION = 0.7  # of the URDF maximum: headroom for NAOqi's interpolation and tracking
 _LOWER = np.array([JOINT_LIMITS[n][0] for n in JOINT_NAMES])
 _UPPER = np.array([JOINT_LIMITS[n][1] for n in JOINT_NAMES])
 _VMAX = np.array([MAX_VELOCITY[n] for n in JOINT_NAMES])  # rad/s (hands: fraction/s)
@@ -39,13 +44,16 @@ class SafetySettings:
     """How the safety layer treats an animation (see the module docstring)."""
 
     knee: str = "animation"
-    velocity_fraction: float = 1.0    # of the URDF maximum velocity, within the animation
+    velocity_fraction: float = DEFAULT_VELOCITY_FRACTION  # of the URDF maximum velocity, within the animation
+    slow_down: str = "animation"       # "animation": one time scale for all of it; "segments": only the fast ones
     ramp_speed_fraction: float = 0.25  # of the maximum velocity, for the ramp to frame 0
     min_ramp: float = 0.5              # seconds
 
     def __post_init__(self) -> None:
         if self.knee not in KNEE_MODES:
             raise UnsafeAnimationError(f"knee must be one of {KNEE_MODES}, got {self.knee!r}")
+        if self.slow_down not in SLOW_DOWN_MODES:
+            raise UnsafeAnimationError(f"slow_down must be one of {SLOW_DOWN_MODES}, got {self.slow_down!r}")
         for name in ("velocity_fraction", "ramp_speed_fraction"):
             if not 0 < getattr(self, name) <= 1:
                 raise UnsafeAnimationError(f"{name} must be in (0, 1], got {getattr(self, name)!r}")
@@ -108,22 +116,45 @@ def make_safe(animation: Animation, current: Mapping[str, float] | None = None,
     if (leds != animation.leds).any():
         warnings.append(f"eye LEDs clamped to [0, 1] in {(leds != animation.leds).any(axis=1).sum()} frames")
 
-    # Segment durations: 1 / fps, stretched where a joint would exceed its maximum velocity.
-    vmax = _VMAX * settings.velocity_fraction
-    nominal = np.full(len(joints) - 1, 1.0 / animation.fps)
-    needed = (np.abs(np.diff(joints, axis=0)) / vmax).max(axis=1) if len(joints) > 1 else nominal
-    dt = np.maximum(nominal, needed)
-    slowed = np.flatnonzero(needed > nominal)
-    if len(slowed):
-        worst = slowed[np.argmax(needed[slowed] / nominal[slowed])]
-        wj = int(np.argmax(np.abs(joints[worst + 1] - joints[worst]) / vmax))
-        speed = abs(joints[worst + 1, wj] - joints[worst, wj]) * animation.fps
-        warnings.append(
-            f"slowed {len(slowed)} segments exceeding the maximum joint velocity, adding "
-            f"{(dt - nominal).sum():.3f} s (worst: frames {worst}-{worst + 1}, {JOINT_NAMES[wj]} at "
-            f"{speed:.2f} rad/s, max {vmax[wj]:.2f} rad/s)")
-
+    dt = _segment_durations(joints, animation.fps, settings, warnings)
     start = np.array([(current or STAND_INIT).get(n, STAND_INIT[n]) for n in JOINT_NAMES], dtype=float)
     ramp = max(settings.min_ramp, float((np.abs(joints[0] - start) / (_VMAX * settings.ramp_speed_fraction)).max()))
     times = ramp + np.concatenate([[0.0], np.cumsum(dt)])
     return SafeTimeline(aid, joints, leds, times, ramp, warnings)
+
+
+def time_scale(joints: np.ndarray, fps: float, velocity_fraction: float = DEFAULT_VELOCITY_FRACTION) -> float:
+    """The factor (>= 1) by which an animation of ``joints`` (n, 17) at ``fps`` must be slowed as a
+    whole so that no joint exceeds ``velocity_fraction`` of its URDF maximum velocity (1: none)."""
+    if len(joints) < 2:
+        return 1.0
+    peak = (np.abs(np.diff(joints, axis=0)) * fps / (_VMAX * velocity_fraction)).max()
+    return max(1.0, float(peak))
+
+
+def _segment_durations(joints: np.ndarray, fps: float, settings: SafetySettings, warnings: list[str]) -> np.ndarray:
+    """Seconds of each of the ``n - 1`` segments: 1 / fps, slowed as ``settings.slow_down`` says
+    where a joint would exceed ``velocity_fraction`` of its maximum velocity; appends the warning."""
+    vmax = _VMAX * settings.velocity_fraction
+    nominal = np.full(len(joints) - 1, 1.0 / fps)
+    if len(joints) < 2:
+        return nominal
+    steps = np.abs(np.diff(joints, axis=0))            # (n - 1, 17) radians per segment
+    needed = (steps / vmax).max(axis=1)                # seconds each segment needs
+    slowed = np.flatnonzero(needed > nominal)
+    if not len(slowed):
+        return nominal
+    worst = slowed[np.argmax(needed[slowed])]
+    wj = int(np.argmax(steps[worst] / vmax))
+    where = (f"fastest: {JOINT_NAMES[wj]} at {steps[worst, wj] * fps:.2f} rad/s in frames {worst}-{worst + 1}, "
+             f"{settings.velocity_fraction:.0%} of its URDF maximum is {vmax[wj]:.2f} rad/s")
+    if settings.slow_down == "animation":
+        scale = float(needed[worst] * fps)
+        dt = nominal * scale
+        warnings.append(f"slowed the whole animation by x{scale:.3f} ({nominal.sum():.2f} s -> {dt.sum():.2f} s; "
+                        f"{len(slowed)} segments exceeded the velocity limit; {where})")
+        return dt
+    dt = np.maximum(nominal, needed)
+    warnings.append(f"slowed {len(slowed)} segments exceeding the velocity limit, adding "
+                    f"{(dt - nominal).sum():.3f} s ({where})")
+    return dt

@@ -48,17 +48,86 @@ def test_within_limits_nothing_changes():
 
 
 def test_a_segment_too_fast_is_slowed_and_reported():
-    """A jump that would exceed the URDF's maximum velocity gets a longer segment, just enough."""
+    """With slow_down="segments", a jump that would exceed 70 % of the URDF's maximum velocity
+    gets a longer segment, just enough; the others keep 1/fps."""
     anim = wave_animation(30, amplitude=0.0)
     j = JOINT_NAMES.index("HipRoll")  # max 2.27032 rad/s: 0.4 rad in 40 ms would be 10 rad/s
     anim.joints[15:, j] = 0.4
-    safe = make_safe(anim)
+    safe = make_safe(anim, settings=SafetySettings(slow_down="segments"))
     dt = np.diff(safe.times)
-    assert dt[14] == pytest.approx(0.4 / MAX_VELOCITY["HipRoll"])
+    assert dt[14] == pytest.approx(0.4 / (0.7 * MAX_VELOCITY["HipRoll"]))
     np.testing.assert_allclose(np.delete(dt, 14), 1 / 25)
     assert any("slowed 1 segments" in w and "HipRoll" in w for w in safe.warnings)
     speeds = np.abs(np.diff(safe.joints, axis=0)) / dt[:, None]
-    assert (speeds <= np.array([MAX_VELOCITY[n] for n in JOINT_NAMES]) + 1e-9).all()
+    assert (speeds <= 0.7 * np.array([MAX_VELOCITY[n] for n in JOINT_NAMES]) + 1e-9).all()
+
+
+def too_fast_animation(n_frames: int = 100, peak: float = 3.6) -> "Animation":
+    """A synthetic generated-like animation: HipRoll swinging sinusoidally with peak speed ``peak``
+    rad/s (the new library's peak; HipRoll's URDF maximum is 2.27 rad/s, 70 % of it 1.59),
+    the arms slower, LEDs changing every frame."""
+    anim = wave_animation(n_frames, amplitude=0.3, id="too_fast")
+    t = np.arange(n_frames) / anim.fps
+    omega = 2 * np.pi * 1.5  # 1.5 Hz
+    anim.joints[:, JOINT_NAMES.index("HipRoll")] = (peak / omega) * np.sin(omega * t)
+    return anim
+
+
+def test_too_fast_animation_is_time_scaled_as_a_whole():
+    """By default an animation whose frames exceed 70 % of a joint's URDF velocity limit is
+    slowed as a whole: every segment lengthened by the same factor, just enough that its fastest
+    joint plays at 70 % of its limit; frames, joints and LEDs are unchanged, and the warning
+    gives the factor and the joint."""
+    anim = too_fast_animation()
+    safe = make_safe(anim)
+    vmax = np.array([MAX_VELOCITY[n] for n in JOINT_NAMES])
+    dt = np.diff(safe.times)
+    scale = dt[0] * anim.fps
+    np.testing.assert_allclose(dt, scale / anim.fps, rtol=1e-12)  # one factor for every segment
+    speeds = np.abs(np.diff(safe.joints, axis=0)) / dt[:, None]
+    assert (speeds <= 0.7 * vmax * (1 + 1e-9)).all()
+    assert speeds[:, JOINT_NAMES.index("HipRoll")].max() == pytest.approx(0.7 * MAX_VELOCITY["HipRoll"])
+    observed = (np.abs(np.diff(anim.joints, axis=0)) * anim.fps / vmax).max()
+    assert scale == pytest.approx(observed / 0.7) and 2.0 < scale < 2.3  # ~3.6 / 1.59
+    np.testing.assert_array_equal(safe.joints, anim.joints)
+    np.testing.assert_array_equal(safe.leds, anim.leds)
+    assert safe.duration == pytest.approx(safe.ramp + (anim.n_frames - 1) / anim.fps * scale)
+    [warning] = [w for w in safe.warnings if "slowed" in w]
+    assert f"x{scale:.3f}" in warning and "HipRoll" in warning and "70%" in warning
+
+
+def test_time_scale_is_one_within_the_limit_and_the_factor_beyond():
+    """robot.safety.time_scale: 1 for an animation within 70 % of every limit, else the factor
+    make_safe applies; a raised velocity_fraction asks for less."""
+    from robot.safety import time_scale
+
+    slow = wave_animation(100, amplitude=0.2)
+    assert time_scale(slow.joints, slow.fps) == 1.0 and make_safe(slow).warnings == []
+    fast = too_fast_animation()
+    safe = make_safe(fast)
+    assert time_scale(fast.joints, fast.fps) == pytest.approx(np.diff(safe.times)[0] * fast.fps)
+    assert time_scale(fast.joints, fast.fps, 1.0) == pytest.approx(time_scale(fast.joints, fast.fps) * 0.7)
+
+
+def test_too_fast_animation_played_slowed_with_the_warning_in_the_report(tmp_path):
+    """The virtual robot plays a too-fast animation time-scaled and its play report carries the
+    warning; the playback lasts the slowed timeline."""
+    from robot.virtual import VirtualRobot
+
+    robot = VirtualRobot(state_path=tmp_path / "state.json")
+    robot.prepare()
+    anim = too_fast_animation(n_frames=10)
+    report = robot.play(anim)
+    assert report.completed
+    assert any("slowed the whole animation" in w and "HipRoll" in w for w in report.warnings)
+    assert report.nominal == pytest.approx(make_safe(anim).duration)
+    assert report.nominal - make_safe(anim).ramp > 2.0 * (anim.n_frames - 1) / anim.fps
+
+
+def test_bad_slow_down_mode_refused():
+    """An unknown slow_down mode is refused, naming the choices."""
+    with pytest.raises(UnsafeAnimationError, match="slow_down must be one of"):
+        SafetySettings(slow_down="none")
 
 
 def test_ramp_from_a_distant_posture_is_slow():
