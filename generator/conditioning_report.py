@@ -28,6 +28,10 @@ from matplotlib.colors import rgb_to_hsv
 from generator.animation import Animation
 from generator.decode import Generator
 from generator.designed import designed_animations
+from generator.fidelity import FidelityReport, Group
+from generator.fidelity import fidelity as fidelity_report
+from generator.fidelity import figure as fidelity_figure
+from generator.fidelity import markdown as fidelity_markdown
 from generator.interpolate import bspline_path, n_frames_for, steps_for_radius
 from generator.library import A_LEVELS, V_LEVELS, LibraryItem, build_library
 from generator.normalise import to_model_input
@@ -165,6 +169,7 @@ class ConditioningReport:
     reconstruction: pd.DataFrame
     speeds: pd.DataFrame
     checkpoint_sha256: str
+    fidelity: FidelityReport | None = None
     files: list[Path] = field(default_factory=list)
 
     def monotone_in_radius(self, measure: str, source: str = "library") -> bool:
@@ -179,12 +184,24 @@ class ConditioningReport:
 
 
 def build_report(checkpoint: str | Path | None, data_dir: str | Path) -> ConditioningReport:
-    """Measure the library of ``checkpoint`` (default: the committed one) against the dataset in ``data_dir``."""
+    """Measure the library of ``checkpoint`` (default: the committed one) against the dataset in
+    ``data_dir``; the fidelity section covers both ``steps`` variants of the library."""
     gen = Generator.from_checkpoint(checkpoint)
     designed = designed_animations(data_dir)
-    animations = per_animation(build_library(generator=gen), paper_animations(data_dir), designed)
+    paper = paper_animations(data_dir)
+    library = build_library(generator=gen)
+    animations = per_animation(library, paper, designed)
+    groups = [library_group("library", library), library_group("library_constant", build_library(steps="constant", generator=gen)),
+              Group("paper", paper, [a.meta["v_cond"] for a in paper], [a.meta["a_cond"] for a in paper]),
+              Group("designed", designed, [_level(a.meta["valence"], tuple(V_LEVELS)) for a in designed],
+                    [_level(a.meta["arousal"], tuple(A_LEVELS)) for a in designed])]
     return ConditioningReport(animations, level_table(animations), reconstruction_errors(gen, designed),
-                              speed_by_radius(gen, animations), gen.checkpoint_sha256)
+                              speed_by_radius(gen, animations), gen.checkpoint_sha256, fidelity_report(groups))
+
+
+def library_group(source: str, items: list[LibraryItem]) -> Group:
+    """A library as a fidelity :class:`~generator.fidelity.Group`."""
+    return Group(source, [i.animation for i in items], [i.row["v_cond"] for i in items], [i.row["a_cond"] for i in items])
 
 
 def markdown(report: ConditioningReport) -> str:
@@ -210,6 +227,8 @@ def markdown(report: ConditioningReport) -> str:
               f"MSE (normalised) {rec.mse_normalised.mean():.4g}, joint MAE {rec.joint_mae_deg.mean():.3g} deg, "
               f"LED MAE {rec.led_mae.mean():.3g} (means over animations; worst joint MAE "
               f"{rec.joint_mae_deg.max():.3g} deg, {rec.loc[rec.joint_mae_deg.idxmax(), 'animation']}).", ""]
+    if report.fidelity is not None:
+        lines += [fidelity_markdown(report.fidelity)]
     return "\n".join(lines)
 
 
@@ -237,7 +256,9 @@ def figure(report: ConditioningReport, path: Path) -> Path:
 
 def write_report(report: ConditioningReport, out_dir: str | Path) -> list[Path]:
     """Write ``conditioning.csv``, ``animations.csv``, ``reconstruction.csv``, ``speed_by_radius.csv``,
-    ``report.md`` and ``conditioning.png`` to ``out_dir``."""
+    ``report.md`` and ``conditioning.png`` to ``out_dir``; with the fidelity section also
+    ``fidelity_summary.csv``, ``fidelity_levels.csv``, ``fidelity_animations.csv`` and
+    ``fidelity.png`` / ``fidelity.svg``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "conditioning.csv", out / "animations.csv", out / "reconstruction.csv",
@@ -248,6 +269,12 @@ def write_report(report: ConditioningReport, out_dir: str | Path) -> list[Path]:
     report.speeds.to_csv(files[3], index=False)
     files[4].write_text(markdown(report), encoding="utf-8")
     files.append(figure(report, out / "conditioning.png"))
+    if report.fidelity is not None:
+        fid = [out / "fidelity_summary.csv", out / "fidelity_levels.csv", out / "fidelity_animations.csv"]
+        report.fidelity.summary.to_csv(fid[0], index=False)
+        report.fidelity.levels.to_csv(fid[1], index=False)
+        report.fidelity.animations.to_csv(fid[2], index=False)
+        files += fid + fidelity_figure(report.fidelity, out / "fidelity")
     report.files = files
     return files
 

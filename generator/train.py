@@ -8,7 +8,6 @@ reparameterisation noise (torch), and the batch order (its own torch generator).
 """
 from __future__ import annotations
 
-import os
 import platform
 import sys
 import time
@@ -30,14 +29,11 @@ from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, NAOQI_SCALER, to_model_input
 from generator.split import SPLITS, Split, make_split
 
-# The default loop is the hand-written step (generator/fast_step.py), mostly matrix products, which
-# a second core does speed up (0.65 -> 0.44 s/epoch); capped at 4: a (64, 512) x (512, 512)
-# product split further leaves each thread too little (measured only up to the 2 cores here).
-# One thread for the autograd reference loop: its many small ops gain nothing from a second core,
-# and on a shared machine OpenMP threads waiting for each other make a step up to ten times slower.
-_CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-FAST_THREADS = min(_CORES, 4)
-REFERENCE_THREADS = 1
+# One thread unless told (--threads): then the default command writes the same bytes on any
+# machine, whatever its core count, and a shared machine cannot stall it. On 2 oversubscribed
+# cores (load average 16) two threads' OpenMP barriers made an epoch of the hand-written step take
+# 125 s instead of ~2 s; on an idle machine two threads speed its matrix products up ~1.5x.
+DEFAULT_THREADS = 1
 HISTORY_KEYS = ("train_loss", "train_recon", "train_kl", "val_loss", "val_recon", "val_kl")
 
 
@@ -72,9 +68,8 @@ def evaluate(model: CVAE, x: torch.Tensor, beta: float) -> tuple[float, float, f
 
 
 def default_threads(reference_loop: bool = False) -> int:
-    """Torch CPU threads a loop trains on unless told: every core (up to 4) for the hand-written
-    step, 1 for the autograd reference loop."""
-    return REFERENCE_THREADS if reference_loop else FAST_THREADS
+    """Torch CPU threads either loop trains on unless told: ``DEFAULT_THREADS`` (1)."""
+    return DEFAULT_THREADS
 
 
 def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None, seed: int = 0,

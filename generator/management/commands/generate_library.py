@@ -2,7 +2,7 @@
 from django.core.management.base import BaseCommand, CommandError
 
 from generator.checkpoint import CheckpointError
-from generator.library import build_library, write_library
+from generator.library import STEPS, build_library, write_library
 
 
 class Command(BaseCommand):
@@ -13,11 +13,14 @@ class Command(BaseCommand):
         parser.add_argument("--checkpoint", default=None,
                             help="CVAE checkpoint file (default: the committed fixtures/cvae_rebl.pt)")
         parser.add_argument("--out", default="library", help="output directory (default: ./library)")
+        parser.add_argument("--steps", choices=STEPS, default="radius",
+                            help="time base: radius (the paper's 15/20/25 interpolation steps per segment for "
+                                 "radius 3/4/5, default) or constant (20 at every radius: larger radii move faster)")
 
     def handle(self, *args, **options):
         try:
-            items = build_library(options["checkpoint"])
+            items = build_library(options["checkpoint"], steps=options["steps"])
         except CheckpointError as exc:
             raise CommandError(str(exc)) from None
         index = write_library(items, options["out"])
-        self.stdout.write(f"{len(items)} animations, index: {index}")
+        self.stdout.write(f"{len(items)} animations ({options['steps']} steps), index: {index}")

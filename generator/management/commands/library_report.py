@@ -10,7 +10,10 @@ from generator.dataset import DatasetError
 class Command(BaseCommand):
     help = ("Measure amplitude, angular speed, jerk and eye-LED hue/brightness per a_cond and v_cond level of the "
             "generated library, the paper's 18 generated and the 36 designed animations, and the designed "
-            "animations' reconstruction error; write CSV and Markdown tables and a PNG figure.")
+            "animations' reconstruction error; and the library's fidelity (both steps variants) against the "
+            "designed animations and the paper's 18: distinct count, range, speed, head yaw, arm asymmetry, "
+            "HeadPitch, ShoulderPitch, eye colour, peak velocity and how many the robot must slow. "
+            "Writes CSV and Markdown tables and PNG/SVG figures.")
 
     def add_arguments(self, parser):
         parser.add_argument("--checkpoint", default=None,
