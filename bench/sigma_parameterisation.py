@@ -8,7 +8,7 @@ trains the paper's settings (frames split, 250 epochs, no dropout, the autograd 
 thread) once with each, per seed, and prints validation loss, reconstruction MSE and KL per
 latent dimension (the collapse report: KL < 0.01 nats = inactive).
 
-    python bench/sigma_parameterisation.py [--seeds 0] [--epochs 250] [--data DIR]
+    python bench/sigma_parameterisation.py [--seeds 0] [--epochs 250] [--variants logvar,tf] [--data DIR]
 """
 from __future__ import annotations
 
@@ -67,6 +67,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0", help="comma-separated seeds (each also seeds the split)")
     parser.add_argument("--epochs", type=int, default=250, help="epochs per run (the paper's 250)")
+    parser.add_argument("--variants", default="logvar,tf",
+                        help="comma-separated: logvar (this project's encoder), tf (TFModelLib's linear sigma)")
     parser.add_argument("--data", default=os.environ.get("REBL_DATA", str(Path(__file__).resolve().parents[2] / "shared" / "rebl-pepper-data")),
                         help="REBL-Pepper directory")
     args = parser.parse_args()
@@ -74,10 +76,16 @@ def main() -> None:
     dataset = mirror(load_rebl(args.data))
     x = model_inputs(dataset)
     config = CVAEConfig(epochs=args.epochs)
+    variants = {"logvar": ("logvar (this project)", CVAE),
+                "tf": ("linear sigma, |sigma|, log(sigma^2+1e-20) (TFModelLib)", SigmaCVAE)}
+    chosen = [v.strip() for v in args.variants.split(",")]
+    unknown = [v for v in chosen if v not in variants]
+    if unknown or not chosen:
+        parser.error(f"--variants: unknown {', '.join(unknown)}; expected logvar and/or tf")
     rows = []
     for seed in parse_seeds(args.seeds):
         split = make_split(dataset.ids, "frames", seed)
-        for name, cls in (("logvar (this project)", CVAE), ("linear sigma, |sigma|, log(sigma^2+1e-20) (TFModelLib)", SigmaCVAE)):
+        for name, cls in (variants[v] for v in chosen):
             result = train(cls, x[split.train], x[split.val], config, seed)
             h = result.history
             kl = " / ".join(f"{k:.3g}" for k in result.collapse.kl_per_dim)

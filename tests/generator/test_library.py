@@ -10,8 +10,9 @@ from django.core.management import CommandError, call_command
 
 from generator.animation import Animation
 from generator.decode import Generator, file_sha256
-from generator.library import (A_LEVELS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library, index_csv,
-                               write_library)
+from generator.library import (A_LEVELS, CONSTANT_STEPS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library,
+                               index_csv, library_key, write_library)
+from generator.torus import SamplingError
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES
 from tests.generator.untrained_cvae import random_checkpoint
 
@@ -53,6 +54,7 @@ def test_rows_carry_the_stimuli_csv_columns(library, checkpoint):
         assert row["animation"] == f"gen_{row['v_cond']}_{row['a_cond']}_{row['axis']}_{row['longitude']}"
         assert row["checkpoint"] == sha
         assert row["sha256"] == item.animation.sha256()
+        assert row["steps"] == "radius" and item.animation.meta["steps"] == "radius"
 
 
 def test_first_and_last_frames_are_the_decoded_origin(library, checkpoint):
@@ -110,3 +112,48 @@ def test_missing_checkpoint_is_a_clear_error(tmp_path):
     with pytest.raises(CommandError, match="nope.pt: no such checkpoint file"):
         call_command("generate_library", checkpoint=str(missing), out=str(tmp_path / "out"))
     assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def constant_library(checkpoint):
+    return build_library(checkpoint, steps="constant")
+
+
+def test_constant_steps_use_the_same_steps_at_every_radius(library, constant_library):
+    """steps="constant": the same 216 ids, every animation 19 x 20 = 380 frames, labelled
+    steps=constant in its row; the medium radius (20 steps in both variants) decodes identically,
+    and larger radii move faster (mean joint speed grows from radius 3 to 5)."""
+    assert [i.animation.id for i in constant_library] == [i.animation.id for i in library]
+    assert {i.animation.n_frames for i in constant_library} == {19 * CONSTANT_STEPS} == {380}
+    assert {i.row["steps"] for i in constant_library} == {"constant"}
+    assert all(tuple(i.row) == STIMULI_COLUMNS for i in constant_library)
+    by_id = {i.animation.id: i for i in library}
+    speed = {a: [] for a in A_LEVELS}
+    for item in constant_library:
+        if item.row["a_cond"] == "medium":
+            assert item.row["sha256"] == by_id[item.animation.id].row["sha256"]
+        speed[item.row["a_cond"]].append(np.abs(np.diff(item.animation.joints, axis=0)).mean())
+    assert np.mean(speed["low"]) < np.mean(speed["medium"]) < np.mean(speed["high"])
+
+
+def test_unknown_steps_refused(checkpoint):
+    """An unknown steps variant is a SamplingError naming the choices, before anything is decoded."""
+    with pytest.raises(SamplingError, match="steps must be one of radius, constant"):
+        build_library(checkpoint, steps="fast")
+    with pytest.raises(CommandError, match="steps must be one of radius, constant"):
+        call_command("generate_library", checkpoint=str(checkpoint), steps="fast", out="/nonexistent/never")
+
+
+def test_library_key_names_checkpoint_and_sampling(checkpoint, tmp_path):
+    """library_key: the checkpoint's SHA-256 and the sampling settings, and an id that changes with
+    either; the same inputs give the same key."""
+    radius, constant = library_key(checkpoint, "radius"), library_key(checkpoint, "constant")
+    assert radius["checkpoint_sha256"] == file_sha256(checkpoint)
+    assert radius["steps"] == "radius" and radius["steps_per_segment"] == {"low": 15, "medium": 20, "high": 25}
+    assert constant["steps_per_segment"] == {"low": 20, "medium": 20, "high": 20}
+    assert radius == library_key(checkpoint, "radius") and radius["id"] != constant["id"]
+    other = random_checkpoint(tmp_path / "other.pt", seed=1)
+    assert library_key(other, "radius")["id"] != radius["id"]
+    assert len(radius["id"]) == 64
+    with pytest.raises(SamplingError, match="steps must be one of"):
+        library_key(checkpoint, "slow")

@@ -11,8 +11,8 @@ from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, NAOQI_SCALER
 
 
-def random_checkpoint(path: Path) -> Path:
+def random_checkpoint(path: Path, seed: int = 0) -> Path:
     """Seeded Xavier weights, the NAOqi normalisation limits and the dataset's feature names."""
-    torch.manual_seed(0)
+    torch.manual_seed(seed)
     meta = {"feature_names": list(FEATURE_NAMES), "normalisation": NAOQI_SCALER.to_dict()}
     return save_checkpoint(path, CVAE(CVAEConfig()), meta)

@@ -3,6 +3,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from generator.checkpoint import CheckpointError
 from generator.library import STEPS, build_library, write_library
+from generator.torus import SamplingError
 
 
 class Command(BaseCommand):
@@ -20,7 +21,7 @@ class Command(BaseCommand):
     def handle(self, *args, **options):
         try:
             items = build_library(options["checkpoint"], steps=options["steps"])
-        except CheckpointError as exc:
+        except (CheckpointError, SamplingError) as exc:
             raise CommandError(str(exc)) from None
         index = write_library(items, options["out"])
         self.stdout.write(f"{len(items)} animations ({options['steps']} steps), index: {index}")
