@@ -1,13 +1,16 @@
 """Time the paper's CVAE training configuration: the project's loop against a plain PyTorch loop.
 
-Both train the same model (CVAE, batch 64, Adam lr 1e-4, MSE + 0.001 KL, dropout 0.5) on the
-same 8,118 training frames of mirrored REBL-Pepper, in this process, one after the other and
-alternating, for a few epochs each; it prints seconds per epoch, the projection to 250 epochs
-and the speed-up (baseline time / project time); and, as the floor of any loop of this model in
-torch, the time of its matrix products alone on the fast loop's threads. The baseline is the textbook loop:
-``DataLoader(TensorDataset, batch_size=64, shuffle=True)``, ``nn.Module``, ``torch.optim.Adam``.
+All runs train the same model (the paper's effective CVAE: batch 64, Adam lr 1e-4, MSE + 0.001 KL,
+no dropout layers) on the same 8,118 training frames of mirrored REBL-Pepper, in this process,
+one after the other and alternating, for a few epochs each; it prints seconds per epoch, the
+projection to 250 epochs and the speed-up (baseline time / project time); and, as the floor of
+any loop of this model in torch, the time of its matrix products alone. The baseline is the
+textbook loop: ``DataLoader(TensorDataset, batch_size=64, shuffle=True)``, ``nn.Module``,
+``torch.optim.Adam``, on torch's default threads and on 1. The project's runs are ``train_cvae``'s
+default loop (the hand-written step, on ``--threads``, default 1 as ``train_cvae``) and on 2
+threads, and ``--reference-loop`` (autograd) on 1.
 
-    python bench/train_speed.py [--epochs 4] [--rounds 2] [--data DIR] [--threads N] [--fast-threads N]
+    python bench/train_speed.py [--epochs 4] [--rounds 2] [--data DIR] [--threads N]
 """
 from __future__ import annotations
 
@@ -27,7 +30,7 @@ from generator.dataset import load_rebl  # noqa: E402
 from generator.loss import cvae_loss  # noqa: E402
 from generator.model import CVAE, CVAEConfig  # noqa: E402
 from generator.split import make_split  # noqa: E402
-from generator.train import DEFAULT_THREADS, FAST_THREADS, evaluate, fit, model_inputs  # noqa: E402
+from generator.train import DEFAULT_THREADS, evaluate, fit, model_inputs  # noqa: E402
 
 PAPER_EPOCHS = 250
 
@@ -87,7 +90,6 @@ def main() -> None:
     parser.add_argument("--data", default=os.environ.get("REBL_DATA", str(Path(__file__).resolve().parents[2] / "shared" / "rebl-pepper-data")),
                         help="REBL-Pepper directory")
     parser.add_argument("--threads", type=int, default=DEFAULT_THREADS, help="threads of the project's default loop")
-    parser.add_argument("--fast-threads", type=int, default=FAST_THREADS, help="threads of the project's fast loop")
     args = parser.parse_args()
     default_threads = torch.get_num_threads()
 
@@ -96,9 +98,10 @@ def main() -> None:
     split = make_split(dataset.ids, "frames", seed=0)
     x_train, x_val = x[split.train], x[split.val]
     config = CVAEConfig(epochs=args.epochs)
-    print(f"paper's configuration: {len(x_train)} training frames, batch {config.batch_size}, "
-          f"Adam lr {config.learning_rate}, beta {config.beta}; {args.epochs} epochs x {args.rounds} rounds; "
-          f"torch {torch.__version__}; os.cpu_count() {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}")
+    assert config.dropout == 0.0 and not any(isinstance(m, torch.nn.Dropout) for m in CVAE(config).modules())
+    print(f"paper's effective configuration: {len(x_train)} training frames, batch {config.batch_size}, "
+          f"Adam lr {config.learning_rate}, beta {config.beta}, no dropout; {args.epochs} epochs x {args.rounds} "
+          f"rounds; torch {torch.__version__}; os.cpu_count() {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}")
 
     def on_threads(threads: int, run) -> list[float]:
         torch.set_num_threads(threads)
@@ -107,44 +110,41 @@ def main() -> None:
         finally:
             torch.set_num_threads(default_threads)
 
-    def run_baseline(threads: int) -> list[float]:
-        return on_threads(threads, lambda: baseline(x_train, x_val, config, seed=0))
-
-    def run_floor(threads: int) -> list[float]:
-        return on_threads(threads, lambda: matmul_floor(len(x_train), config, args.epochs))
+    def project(threads: int, reference_loop: bool = False):
+        return lambda: fit(x_train, x_val, config, seed=0, device="cpu", progress=False, threads=threads,
+                           reference_loop=reference_loop).history["train_loss"]
 
     runs = {
-        f"baseline, torch default ({default_threads} threads)": lambda: run_baseline(default_threads),
-        "baseline, 1 thread": lambda: run_baseline(1),
-        f"project fit ({args.threads} thread(s))":
-            lambda: fit(x_train, x_val, config, seed=0, device="cpu", progress=False,
-                        threads=args.threads).history["train_loss"],
-        f"project fit --fast ({args.fast_threads} thread(s))":
-            lambda: fit(x_train, x_val, config, seed=0, device="cpu", progress=False,
-                        threads=args.fast_threads, fast=True).history["train_loss"],
-        f"matrix products alone ({args.fast_threads} thread(s))": lambda: run_floor(args.fast_threads),
+        "baseline": (f"straightforward loop, torch default ({default_threads} threads)",
+                     lambda: on_threads(default_threads, lambda: baseline(x_train, x_val, config, seed=0))),
+        "baseline1": ("straightforward loop, 1 thread",
+                      lambda: on_threads(1, lambda: baseline(x_train, x_val, config, seed=0))),
+        "default": (f"train_cvae default loop ({args.threads} thread(s))", project(args.threads)),
+        "default2": (f"train_cvae default loop --threads {default_threads}", project(default_threads)),
+        "reference": ("train_cvae --reference-loop (1 thread)", project(1, reference_loop=True)),
+        "floor": (f"matrix products alone ({args.threads} thread(s))",
+                  lambda: on_threads(args.threads, lambda: matmul_floor(len(x_train), config, args.epochs))),
+        "floor2": (f"matrix products alone ({default_threads} threads)",
+                   lambda: on_threads(default_threads, lambda: matmul_floor(len(x_train), config, args.epochs))),
     }
-    times: dict[str, list[float]] = {name: [] for name in runs}
+    times: dict[str, list[float]] = {key: [] for key in runs}
     first_loss: dict[str, float] = {}
     for _ in range(args.rounds):  # alternate, keep each one's best round (least disturbed by others)
-        for name, run in runs.items():
+        for key, (_, run) in runs.items():
             t = time.perf_counter()
-            first_loss[name] = run()[0]
-            times[name].append((time.perf_counter() - t) / args.epochs)
+            first_loss[key] = run()[0]
+            times[key].append((time.perf_counter() - t) / args.epochs)
 
-    for name, per_epoch in times.items():
-        s = min(per_epoch)
-        loss = "" if first_loss[name] != first_loss[name] else f"epoch-1 training loss {first_loss[name]:.6f}"
-        print(f"{name:42s} {s:7.3f} s/epoch   {PAPER_EPOCHS} epochs: {s * PAPER_EPOCHS:7.1f} s   {loss}")
-    names = list(runs)
-    for label, name in (("project fit", names[2]), ("project fit --fast", names[3])):
-        ours = min(times[name])
-        print(f"{label}: speed-up vs the straightforward loop (same process) {min(times[names[0]]) / ours:.2f}x; "
-              f"vs the same loop on 1 thread {min(times[names[1]]) / ours:.2f}x; "
-              f"projected 250 epochs {ours * PAPER_EPOCHS:.0f} s")
-    floor = min(times[names[4]])
-    print(f"the matrix products alone take {floor * PAPER_EPOCHS:.0f} s of 250 epochs here: "
-          f"{floor / min(times[names[3]]):.0%} of the fast loop's time")
+    best = {key: min(v) for key, v in times.items()}
+    for key, (name, _) in runs.items():
+        loss = "" if first_loss[key] != first_loss[key] else f"epoch-1 training loss {first_loss[key]:.6f}"
+        print(f"{name:50s} {best[key]:7.3f} s/epoch   {PAPER_EPOCHS} epochs: {best[key] * PAPER_EPOCHS:7.1f} s   {loss}")
+    for key in ("default", "default2"):
+        print(f"{runs[key][0]}: {best['baseline'] / best[key]:.2f}x the straightforward loop on torch's default "
+              f"threads, {best['baseline1'] / best[key]:.2f}x it on 1 thread (same process; target 2.75x); "
+              f"matrix-products floor on the same threads: "
+              f"{best['baseline' if key == 'default2' else 'baseline1'] / best['floor2' if key == 'default2' else 'floor']:.2f}x")
+    print(f"--reference-loop: {best['baseline1'] / best['reference']:.2f}x the straightforward loop on 1 thread")
 
 
 if __name__ == "__main__":
