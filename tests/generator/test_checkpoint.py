@@ -97,8 +97,9 @@ def test_incompatible_features(tmp_path):
 
 
 def test_committed_checkpoint():
-    """fixtures/cvae_rebl.pt is the paper's CVAE trained 250 epochs on mirrored REBL-Pepper,
-    small, self-describing, without posterior collapse."""
+    """fixtures/cvae_rebl.pt is the paper's effective CVAE (no dropout) trained 250 epochs on
+    mirrored REBL-Pepper by the default loop, small, self-describing, with every latent dimension
+    active and no warning."""
     assert DEFAULT_CHECKPOINT.stat().st_size < 10_000_000
     model, m = load_checkpoint()
     assert count_parameters(model) == 544_584
@@ -108,5 +109,8 @@ def test_committed_checkpoint():
     assert m["split"]["kind"] == "frames" and m["split"]["n_train"] == 8118
     assert len(m["data"]["sha256"]) == 64 and m["versions"]["torch"].startswith("2.13.0")
     assert not m["posterior_collapse"]["collapsed"]
-    assert m["final"]["val_recon"] < 0.01
+    assert m["posterior_collapse"]["active_dims"] == 3 and min(m["posterior_collapse"]["kl_per_dim"]) > 0.5
+    assert m["inactive_dims"] == [] and m["warnings"] == []
+    assert m["loop"].startswith("hand-written") and m["threads"] == 1 and m["seed"] == 0
+    assert m["final"]["val_recon"] < 0.003
     assert hashlib.sha256(DEFAULT_CHECKPOINT.read_bytes()).hexdigest()  # readable bytes

@@ -87,7 +87,9 @@ def test_report_tables_and_figure_are_written(report, tmp_path):
     reconstruction errors of the 36 designed animations, Markdown and a PNG figure."""
     files = write_report(report, tmp_path)
     assert [f.name for f in files] == ["conditioning.csv", "animations.csv", "reconstruction.csv",
-                                       "speed_by_radius.csv", "report.md", "conditioning.png"]
+                                       "speed_by_radius.csv", "report.md", "conditioning.png",
+                                       "fidelity_summary.csv", "fidelity_levels.csv", "fidelity_animations.csv",
+                                       "fidelity.png", "fidelity.svg"]
     levels = pd.read_csv(tmp_path / "conditioning.csv")
     assert set(levels.source) == {"library", "paper", "designed"} and set(levels.factor) == {"a_cond", "v_cond"}
     assert set(MEASURES) <= set(levels.columns)
@@ -95,7 +97,50 @@ def test_report_tables_and_figure_are_written(report, tmp_path):
     rec = pd.read_csv(tmp_path / "reconstruction.csv")
     assert len(rec) == 36 and (rec.joint_mae_deg > 0).all()
     assert (tmp_path / "conditioning.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "| library | a_cond | low | 72 |" in (tmp_path / "report.md").read_text()
+    text = (tmp_path / "report.md").read_text()
+    assert "| library | a_cond | low | 72 |" in text and "## Fidelity" in text
+    summary = pd.read_csv(tmp_path / "fidelity_summary.csv")
+    assert list(summary.source) == ["library", "library_constant", "paper", "designed"]
+    assert list(summary.n) == [216, 216, 18, 36]
+    assert len(pd.read_csv(tmp_path / "fidelity_animations.csv")) == 216 * 2 + 18 + 36
+    assert (tmp_path / "fidelity.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "<svg" in (tmp_path / "fidelity.svg").read_text()[:500]
+
+
+def test_committed_library_moves_like_the_papers(report):
+    """The committed checkpoint's library (the paper's steps): at least 210 distinct animations
+    of 216, mean range at high arousal at least 1.3x low, head-yaw p95 at least 0.15 rad, and a
+    mean range within 0.5-2x the paper's 18 generated animations."""
+    fid = report.fidelity
+    library, paper = fid.row("library"), fid.row("paper")
+    assert library.n == 216 and library.distinct >= 210, library
+    high, low = (fid.level("library", "a_cond", level, "range") for level in ("high", "low"))
+    assert high / low >= 1.3, (high, low)
+    assert library.head_yaw_p95 >= 0.15, library
+    assert 0.5 <= library["range"] / paper["range"] <= 2.0, (library["range"], paper["range"])
+
+
+def test_committed_library_plays_within_the_velocity_limits(report):
+    """Every library animation's peak joint velocity, on both time bases, is counted against the
+    URDF limits; the committed library needs no time-scaling (peaks below 70 % of every limit),
+    and the count matches the per-animation factors."""
+    fid = report.fidelity
+    for source in ("library", "library_constant"):
+        row, mine = fid.row(source), fid.animations[fid.animations.source == source]
+        assert row.needs_time_scaling == int((mine.time_scale > 1).sum()) == 0, row
+        assert 0 < row.peak_velocity_fraction_max < 0.7
+    designed = fid.row("designed")
+    assert designed.needs_time_scaling == int((fid.animations.query("source == 'designed'").time_scale > 1).sum())
+
+
+def test_constant_steps_make_arousal_speed(report):
+    """With --steps constant, mean speed grows from low to high radius; with the paper's steps it
+    does not grow as much (the library lasts longer instead)."""
+    fid = report.fidelity
+    constant = [fid.level("library_constant", "a_cond", a, "speed") for a in A_LEVELS]
+    paper_steps = [fid.level("library", "a_cond", a, "speed") for a in A_LEVELS]
+    assert constant[0] < constant[1] < constant[2], constant
+    assert constant[2] / constant[0] > paper_steps[2] / paper_steps[0], (constant, paper_steps)
 
 
 def test_library_report_command_with_a_missing_checkpoint(tmp_path):
