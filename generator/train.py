@@ -2,9 +2,10 @@
 Adam (lr 1e-4), batch 64, 250 epochs, MSE + 0.001 * KL.
 
 ``train_cvae(data_dir, out, ...)`` trains one seed, ``train_best_seed`` several (what
-``python manage.py train_cvae`` calls); ``fit`` is the training loop on prepared arrays. The same seed on the same machine (same thread count) gives
-the same weights: the seed drives the split (NumPy), the initialisation, dropout (if any) and the
-reparameterisation noise (torch), and the batch order (its own torch generator).
+``python manage.py train_cvae`` calls); ``fit`` is the training loop on prepared arrays. The same
+seed with the same thread count gives the same weights: the seed drives the split (NumPy), the
+initialisation, dropout (if any) and the reparameterisation noise (torch), and the batch order
+(its own torch generator).
 """
 from __future__ import annotations
 
@@ -29,8 +30,8 @@ from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, NAOQI_SCALER, to_model_input
 from generator.split import SPLITS, Split, make_split
 
-# One thread unless told (--threads): then the default command writes the same bytes on any
-# machine, whatever its core count, and a shared machine cannot stall it. On 2 oversubscribed
+# One thread unless told (--threads): then what the default command computes does not depend on
+# the machine's core count, and a shared machine cannot stall it. On 2 oversubscribed
 # cores (load average 16) two threads' OpenMP barriers made an epoch of the hand-written step take
 # 125 s instead of ~2 s; on an idle machine two threads speed its matrix products up ~1.5x.
 DEFAULT_THREADS = 1
@@ -67,11 +68,6 @@ def evaluate(model: CVAE, x: torch.Tensor, beta: float) -> tuple[float, float, f
     return float(loss), float(rec), float(kl)
 
 
-def default_threads(reference_loop: bool = False) -> int:
-    """Torch CPU threads either loop trains on unless told: ``DEFAULT_THREADS`` (1)."""
-    return DEFAULT_THREADS
-
-
 def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None, seed: int = 0,
         device: str = "auto", progress: bool = True, threads: int | None = None,
         reference_loop: bool = False) -> FitResult:
@@ -85,11 +81,11 @@ def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None
     ``nn.Module`` with the multi-tensor (foreach) ``torch.optim.Adam`` instead. Without dropout
     (the default) both draw the same random numbers and compute the same maths; they differ by
     float rounding only. ``threads``: torch CPU threads while training (default:
-    :func:`default_threads`); the result is reproducible for a given seed and thread count.
+    ``DEFAULT_THREADS``, 1); the result is reproducible for a given seed and thread count.
     """
     config = config or CVAEConfig()
     previous_threads = torch.get_num_threads()
-    torch.set_num_threads(threads or default_threads(reference_loop))
+    torch.set_num_threads(threads or DEFAULT_THREADS)
     try:
         return _fit(x_train, x_val, config, seed, device, progress, reference_loop)
     finally:
@@ -322,7 +318,7 @@ def _meta(dataset: ReblDataset, config: CVAEConfig, seed: int, split: str, parts
         "split": {"kind": split, "train_fraction": config.train_fraction, "n_train": int(parts.train.size),
                   "n_val": int(parts.val.size), "val_animations": val_animations},
         "device": str(dev),
-        "threads": threads or default_threads(reference_loop),
+        "threads": threads or DEFAULT_THREADS,
         "loop": "reference (autograd)" if reference_loop else "hand-written step (generator/fast_step.py)",
         "history": result.history,
         "final": {k: result.history[k][-1] for k in HISTORY_KEYS},

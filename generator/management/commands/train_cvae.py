@@ -26,7 +26,7 @@ class Command(BaseCommand):
                             help="frames: the paper's shuffled 80%% split; animation: whole animations")
         parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda")
         parser.add_argument("--threads", type=int, default=None,
-                            help="torch CPU threads (default 1: the same bytes on any machine; 2 is faster on an idle 2-core machine)")
+                            help="torch CPU threads (default 1: results independent of the core count; reproducible per seed and thread count)")
         parser.add_argument("--reference-loop", action="store_true",
                             help="train with autograd and torch.optim.Adam instead of the hand-written step "
                                  "(generator/fast_step.py); the same maths, slower")
