@@ -3,7 +3,9 @@
 ``export_responses(study, out_dir)`` writes participants.csv, ratings.csv, godspeed.csv,
 stimuli.csv and presentations.csv exactly as the format describes (with the columns it allows
 adding: ``excluded``, ``exclusion_reason`` and ``study`` in participants.csv, the sliders'
-first-touch columns in ratings.csv), and plays.csv, every play of every animation. Participants
+first-touch columns in ratings.csv, ``abandoned`` in participants.csv), plays.csv, every play of
+every animation, and attention.csv, every attention check answered (never in ratings.csv: they are
+not ratings). ``external_ids.csv`` (the recruiting platform's ids: personal data) only on request. Participants
 who never pressed Start are left out; ratings.csv holds the Part B trials answered to the end.
 Everything is read first and each file is written beside its name and renamed, so a failed
 export leaves no half-written file.
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import os
 from datetime import datetime, timezone
 from pathlib import Path
@@ -21,11 +24,14 @@ from django.db import transaction
 from study import protocol
 from study.models import GodspeedAnswer, Participant, Play, Presentation, Stimulus, Study, Trial
 
-FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv")
+FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv",
+         "attention.csv")
+# Personal data (the recruiting platform's ids): written only when asked for (``with_external_ids``).
+EXTERNAL_IDS = "external_ids.csv"
 SLIDER_EXTRA = [f"{name}_{suffix}" for name, _, _ in protocol.SLIDERS for suffix in ("touch_ms", "first")]
 HEADERS: dict[str, list[str]] = {
     "participants.csv": ["participant", "sex", "age", "robot_experience", "started_at", "completed_at", "completed",
-                         "excluded", "exclusion_reason", "study", "protocol_version"],
+                         "excluded", "exclusion_reason", "abandoned", "study", "protocol_version"],
     "ratings.csv": ["participant", "trial", "animation", "v_cond", "a_cond", "valence", "arousal", "dominance",
                     "attention", "emotion", "plays_rating", "plays_likert", "shown_at", "rated_at", "answered_at",
                     *SLIDER_EXTRA, "protocol_version"],
@@ -35,6 +41,13 @@ HEADERS: dict[str, list[str]] = {
     "presentations.csv": ["participant", "part", "set", "position", "animation", "protocol_version"],
     "plays.csv": ["participant", "part", "set", "position", "trial", "phase", "index", "animation", "robot",
                   "started_at", "ended_at", "completed", "reason", "tab_hidden", "protocol_version"],
+    "attention.csv": ["participant", "check", "after_trial", "animation", "valence", "arousal", "dominance", "passed",
+                      "plays_rating", "shown_at", "rated_at", "protocol_version"],
+}
+# Written only on request (personal data), so not among the default files above.
+PERSONAL_HEADERS: dict[str, list[str]] = {
+    EXTERNAL_IDS: ["participant", "parameter", "external_id", "other_parameters", "arrived_at", "status", "abandoned",
+                   "completed_at", "completion_code", "protocol_version"],
 }
 
 
@@ -55,9 +68,13 @@ def _fps(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
 
-def tables(study: Study) -> dict[str, list[list]]:
-    """The rows of every file (header excluded), read in one transaction."""
+def tables(study: Study, with_external_ids: bool = False) -> dict[str, list[list]]:
+    """The rows of every file (header excluded), read in one transaction; ``external_ids.csv``
+    only ``with_external_ids``."""
+    from study.recruitment import free_abandoned
+
     version = study.protocol_version
+    free_abandoned(study)  # participants gone too long are marked (and their slots freed) before the export
     with transaction.atomic():
         participants = list(study.participants.exclude(status=Participant.Status.NEW).order_by("started_at", "id"))
         codes = {p.pk: p.code for p in participants}
@@ -65,7 +82,8 @@ def tables(study: Study) -> dict[str, list[list]]:
         for p in participants:
             out["participants.csv"].append([
                 p.code, p.sex, p.age, p.robot_experience, p.started_at, p.completed_at,
-                p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, study.name, version])
+                p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, p.abandoned_at is not None,
+                study.name, version])
         trials = (Trial.objects.filter(participant__in=codes, part="B", answered_at__isnull=False)
                   .select_related("stimulus").order_by("participant__started_at", "participant_id", "position"))
         for t in trials:
@@ -95,7 +113,38 @@ def tables(study: Study) -> dict[str, list[list]]:
             out["plays.csv"].append([codes[pl.participant_id], t.part, t.set, t.position, t.position, pl.phase,
                                      pl.index, pl.stimulus.animation, pl.robot, pl.started_at, pl.ended_at,
                                      pl.completed, pl.reason, pl.tab_hidden, version])
+        out["attention.csv"] = attention_rows(study, codes, version)
+        if with_external_ids:
+            out[EXTERNAL_IDS] = external_id_rows(study, version)
     return out
+
+
+def attention_rows(study: Study, codes: dict[int, str], version: str) -> list[list]:
+    """One row per attention check answered (``study.protocol.attention_passed``)."""
+    rows = []
+    checks = (Trial.objects.filter(participant__in=codes, part="attention", rated_at__isnull=False)
+              .select_related("stimulus", "participant").order_by("participant__started_at", "participant_id", "position"))
+    for t in checks:
+        placed = t.participant.plan.get("attention", [])
+        after = placed[t.position - 1]["after"] if t.position <= len(placed) else None
+        values = [t.valence, t.arousal, t.dominance]
+        rows.append([codes[t.participant_id], t.position, after, t.stimulus.animation, *values,
+                     protocol.attention_passed(values), t.plays_rating, t.shown_at, t.rated_at, version])
+    return rows
+
+
+def external_id_rows(study: Study, version: str) -> list[list]:
+    """Every open-link arrival's platform id, for payment reconciliation (personal data)."""
+    from study.models import ExternalId
+
+    rows = []
+    for e in ExternalId.objects.filter(study=study).select_related("participant").order_by("arrived_at", "id"):
+        p = e.participant
+        code, _ = study.completion_target(p)
+        rows.append([p.code, e.parameter, e.external_id, json.dumps(e.parameters, sort_keys=True) if e.parameters else "",
+                     e.arrived_at, p.status, p.abandoned_at is not None, p.completed_at,
+                     code if p.status == Participant.Status.COMPLETED else "", version])
+    return rows
 
 
 def render_csv(header: list[str], rows: list[list]) -> str:
@@ -106,10 +155,12 @@ def render_csv(header: list[str], rows: list[list]) -> str:
     return buffer.getvalue()
 
 
-def export_responses(study: Study, out_dir: str | Path) -> dict[str, Path]:
-    """Write the study's CSVs to ``out_dir`` (created if needed); returns file name -> path."""
+def export_responses(study: Study, out_dir: str | Path, with_external_ids: bool = False) -> dict[str, Path]:
+    """Write the study's CSVs to ``out_dir`` (created if needed); returns file name -> path.
+    ``with_external_ids`` adds ``external_ids.csv`` (personal data: never by default)."""
     out_dir = Path(out_dir)
-    texts = {name: render_csv(HEADERS[name], rows) for name, rows in tables(study).items()}
+    headers = {**HEADERS, **PERSONAL_HEADERS}
+    texts = {name: render_csv(headers[name], rows) for name, rows in tables(study, with_external_ids).items()}
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {}
     for name, text in texts.items():

@@ -37,6 +37,8 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "completed": ("boolean", "true/false", "reached the end of Part C"),
         "excluded": ("boolean", "true/false", "excluded from the analysis by the experimenter"),
         "exclusion_reason": ("string", "", "the experimenter's reason for the exclusion (empty when included)"),
+        "abandoned": ("boolean", "true/false", "open link: left unfinished for longer than the study allows "
+                      "(abandon_after_minutes); their slot was given to another arrival"),
         "study": ("string", "", "the study's name"),
         "protocol_version": ("string", "", "version of the protocol (study/protocol.py) the answers were collected under"),
     },
@@ -115,7 +117,42 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "tab_hidden": ("boolean", "true/false", "the participant's browser tab was hidden during the play"),
         "protocol_version": ("string", "", "protocol version"),
     },
+    "attention.csv": {
+        "participant": ("string", "", _P),
+        "check": ("integer", "1-based", "the attention check's number, in the order shown"),
+        "after_trial": ("integer", "1-18", "the Part B trial it followed (placed by the plan's seed)"),
+        "animation": ("string", "", "stimulus id of the animation played (one of the participant's Part B animations)"),
+        "valence": ("float", "[0, 1]", "valence slider (instructed: fully right, 1)"),
+        "arousal": ("float", "[0, 1]", "arousal slider (instructed: fully right, 1)"),
+        "dominance": ("float", "[0, 1]", "dominance slider (instructed: fully right, 1)"),
+        "passed": ("boolean", "true/false", f"every slider at least {protocol.ATTENTION_PASS_MIN} "
+                   f"(instruction: \"{protocol.ATTENTION_INSTRUCTION}\"); not a rating: never in ratings.csv"),
+        "plays_rating": ("integer", ">= 1", "times the animation was played before the sliders were submitted"),
+        "shown_at": ("timestamp", _TS, "check shown"),
+        "rated_at": ("timestamp", _TS, "sliders submitted"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "external_ids.csv": {
+        "participant": ("string", "", _P),
+        "parameter": ("string", "e.g. PROLIFIC_PID, id (SONA), workerId (MTurk)", "the open link's query parameter the id came in"),
+        "external_id": ("string", "", "PERSONAL DATA: the recruiting platform's id of the participant"),
+        "other_parameters": ("string", "JSON object", "the link's other configured parameters (e.g. STUDY_ID, SESSION_ID)"),
+        "arrived_at": ("timestamp", _TS, "first arrival through the open link"),
+        "status": ("string", "new, started, completed", "where the participant got to"),
+        "abandoned": ("boolean", "true/false", "left unfinished for longer than the study allows"),
+        "completed_at": ("timestamp", _TS + "; empty when not completed", "when the participant finished"),
+        "completion_code": ("string", "", "the completion code shown or sent to the platform (completed only)"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
 }
+
+# What the codebook says of the recruiting platforms' ids, whether or not they are exported.
+EXTERNAL_IDS_NOTE = (
+    "Open-link participants' recruiting-platform ids (e.g. Prolific's PROLIFIC_PID) are personal data: they "
+    "are stored apart from the answers (table ExternalId) and are not part of the default export. "
+    "`python manage.py export_responses --study NAME --out DIR --with-external-ids` adds external_ids.csv "
+    "(participant code, platform id, completion) for payment reconciliation only; keep that file apart from "
+    "the data set and delete it once the participants are paid.")
 
 
 def item_rows() -> list[dict]:
@@ -150,12 +187,15 @@ def codebook_rows(headers: dict[str, list[str]]) -> list[dict]:
                 raise ValueError(f"codebook: column {column!r} of {name} has no description in study.export_zip.COLUMNS")
             type_, coding, meaning = known[column]
             rows.append({"file": name, "column": column, "type": type_, "coding": coding, "meaning": meaning})
-    return rows + item_rows()
+    note = {"file": "external_ids.csv", "column": "(all)", "type": "personal data", "coding": "",
+            "meaning": EXTERNAL_IDS_NOTE}
+    return rows + item_rows() + ([] if "external_ids.csv" in headers else [note])
 
 
 def _codebook_md(study: Study, rows: list[dict]) -> str:
     lines = [f"# Codebook of study {study.name}", "",
-             f"Protocol version {study.protocol_version}. Timestamps ISO 8601 UTC; booleans true/false.", ""]
+             f"Protocol version {study.protocol_version}. Timestamps ISO 8601 UTC; booleans true/false.", "",
+             "**External ids (personal data).** " + EXTERNAL_IDS_NOTE, ""]
     current = None
     for row in rows:
         if row["file"] != current:

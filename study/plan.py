@@ -11,6 +11,8 @@ and questionnaires"):
 - Which set (designed or generated) comes first in A and in C is balanced across the study's
   participants by counting: a new participant gets the least used of the four combinations
   (counted in ``SetOrderCount`` rows, so simultaneous starts do not queue on one lock).
+- Attention checks (optional, ``Study.attention_checks``): instructed-response trials after
+  seeded Part B positions, replaying Part B animations (``draw_attention``).
 
 The draw is ``draw_plan(seed, code, pool, protocol, order)``; it is a pure function, so a stored
 plan can be rebuilt and checked (``rebuild_plan``). ``start_participant`` draws and stores it,
@@ -79,9 +81,23 @@ def check_pool(pool: Pool, protocol: proto.Protocol) -> None:
                         "(Part B, practice, Parts A and C, without overlap)")
 
 
-def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order: dict[str, list[str]]) -> dict:
+def draw_attention(seed: int, code: str, part_b: list[str], n: int) -> list[dict]:
+    """Where the participant's ``n`` attention checks go: after which Part B trials (distinct
+    positions, in order), each playing one of the participant's Part B animations again. Drawn
+    from a stream of its own, so a study with checks draws the same Parts A, B and C as without."""
+    if n > len(part_b):
+        raise PlanError(f"{n} attention checks asked for, but Part B has only {len(part_b)} trials to place them after")
+    rng = _rng(seed, code + "/attention")
+    after = sorted(rng.sample(range(1, len(part_b) + 1), n))
+    return [{"after": a, "animation": animation} for a, animation in zip(after, rng.sample(part_b, n))]
+
+
+def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order: dict[str, list[str]],
+              attention_checks: int = 0) -> dict:
     """The plan of participant ``code`` in a study seeded ``seed``; ``order``: the set order per
-    Godspeed part (from ``claim_order``). Same arguments, same plan."""
+    Godspeed part (from ``claim_order``); ``attention_checks``: instructed-response trials placed
+    in Part B (``draw_attention``; the plan has an ``attention`` entry only when there are any).
+    Same arguments, same plan."""
     check_pool(pool, protocol)
     rng = _rng(seed, code)
     designed = rng.sample(pool.designed, 2 * protocol.godspeed_animations)
@@ -94,7 +110,8 @@ def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order:
     others = rng.sample(rest, protocol.practice_trials + 2 * protocol.godspeed_animations)
     n = protocol.godspeed_animations
     practice, gen_a, gen_c = others[: protocol.practice_trials], others[protocol.practice_trials:][:n], others[protocol.practice_trials + n:]
-    return {
+    attention = draw_attention(seed, code, part_b, attention_checks) if attention_checks else []
+    plan = {
         "version": PLAN_VERSION,
         "protocol": protocol.as_dict(),
         "seed": seed,
@@ -104,8 +121,11 @@ def draw_plan(seed: int, code: str, pool: Pool, protocol: proto.Protocol, order:
         "C": {"designed": designed[n:], "generated": gen_c},
         "practice": practice,
         "B": part_b,
-        "steps": protocol.steps(order),
+        "steps": protocol.steps(order, [c["after"] for c in attention]),
     }
+    if attention:
+        plan["attention"] = attention
+    return plan
 
 
 CLAIM_RETRY_S = 0.005  # how long a start waits to read the counts again when all it could take are held
@@ -154,7 +174,8 @@ def rebuild_plan(participant: Participant, pool: Pool | None = None) -> dict:
     """Draw the participant's plan again from the study seed, the code and the stored order."""
     stored = participant.plan
     protocol = proto.Protocol(**stored["protocol"]) if stored else participant.study.protocol
-    return draw_plan(participant.study.seed, participant.code, pool or Pool.from_database(), protocol, stored["order"])
+    return draw_plan(participant.study.seed, participant.code, pool or Pool.from_database(), protocol, stored["order"],
+                     len(stored.get("attention", [])))
 
 
 def presentations_of(plan: dict) -> list[tuple[str, str, int, str]]:
@@ -179,7 +200,11 @@ def start_participant(participant: Participant) -> Participant:
         if participant.status != Participant.Status.NEW:
             return participant
         check_pool(pool, study.protocol)  # before a combination is counted
-        plan = draw_plan(study.seed, participant.code, pool, study.protocol, claim_order(study, participant.code))
+        if study.attention_checks > study.protocol.rating_trials:
+            raise PlanError(f"{study.attention_checks} attention checks, but Part B has only "
+                            f"{study.protocol.rating_trials} trials")
+        plan = draw_plan(study.seed, participant.code, pool, study.protocol, claim_order(study, participant.code),
+                         study.attention_checks)
         # Ids only: the frames of ~60 animations would be ~20 MB read for nothing (issue 6's load target).
         stimuli = {s.animation: s for s in Stimulus.objects.only("pk", "animation")
                    .filter(animation__in=[r[3] for r in presentations_of(plan)])}
@@ -192,6 +217,11 @@ def start_participant(participant: Participant) -> Participant:
         trials += [Trial(participant=participant, kind=Trial.Kind.RATING, part=part, set="", position=pos,
                          stimulus=stimuli[a])
                    for part in ("practice", "B") for pos, a in enumerate(plan[part], start=1)]
+        # Attention checks are trials (with their answers) but not presentations: presentations.csv
+        # lists the parts of the export format only.
+        trials += [Trial(participant=participant, kind=Trial.Kind.RATING, part="attention", set="", position=pos,
+                         stimulus=stimuli[check["animation"]])
+                   for pos, check in enumerate(plan.get("attention", []), start=1)]
         Trial.objects.bulk_create(trials)
         participant.plan = plan
         participant.status = Participant.Status.STARTED

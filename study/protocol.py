@@ -7,7 +7,10 @@ into the participant's list of steps, which ``Participant.step`` indexes.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import asdict, dataclass, fields
+
+from django.utils.translation import gettext_lazy as _
 
 PROTOCOL_VERSION = "rebl-study/1"
 
@@ -106,14 +109,17 @@ class Protocol:
     def rating_trials(self) -> int:
         return self.trials_per_cell * len(V_CONDS) * len(A_CONDS)
 
-    def steps(self, order: dict[str, list[str]]) -> list[dict]:
+    def steps(self, order: dict[str, list[str]], attention_after: tuple[int, ...] | list[int] = ()) -> list[dict]:
         """The participant's steps, in order. ``order``: per Godspeed part, which set comes first,
         e.g. ``{"A": ["designed", "generated"], "C": ["generated", "designed"]}``.
 
         Each step is a dict: ``kind`` (consent, demographics, intro, watch, godspeed, rate,
         likert, debrief), and ``part``, ``set``, ``position`` where they apply.
+        ``attention_after``: the Part B trial positions each followed by an attention check (a
+        ``rate`` step of part ``attention``, numbered 1, 2, ... in order), none by default.
         """
         steps: list[dict] = []
+        checks = 0
         for section in FLOW:
             if section in ("consent", "demographics", "debrief"):
                 steps.append({"kind": section})
@@ -130,6 +136,10 @@ class Protocol:
                     for position in range(1, n + 1):
                         trial = {"part": part, "set": "", "position": position}
                         steps += [{"kind": "rate", **trial}, {"kind": "likert", **trial}]
+                        if part == "B":
+                            for _after in range(list(attention_after).count(position)):
+                                checks += 1
+                                steps.append({"kind": "rate", "part": "attention", "set": "", "position": checks})
         return steps
 
 
@@ -163,3 +173,68 @@ def intro_count(part: str, counts: Protocol) -> int:
     """The number the intro of ``part`` announces."""
     return {"A": counts.godspeed_animations, "C": counts.godspeed_animations,
             "practice": counts.practice_trials, "B": counts.rating_trials}[part]
+
+
+# --- Online studies (issue 16) ----------------------------------------------------------------
+
+# Attention checks: instructed-response trials in Part B (off by default, as in the paper). The
+# trial plays an animation as a rating trial does, with this instruction above the sliders; it
+# passes when every slider is at least ATTENTION_PASS_MIN (the right end is 1). Not a rating:
+# it is exported in attention.csv, never in ratings.csv.
+MAX_ATTENTION_CHECKS = 10
+ATTENTION_INSTRUCTION = _("Attention check: for this one, set every slider fully to the right.")
+ATTENTION_PASS_MIN = 0.95  # within 5 of the 100 steps of the right end
+
+
+def attention_passed(values: list[float | None]) -> bool:
+    """True when every slider of an attention check was set (fully) to the right."""
+    return all(v is not None and v >= ATTENTION_PASS_MIN for v in values)
+
+
+# Recruitment platforms: the open link's query parameters; the first is the participant's id.
+RECRUITMENT_PRESETS: dict[str, tuple[str, ...]] = {
+    "prolific": ("PROLIFIC_PID", "STUDY_ID", "SESSION_ID"),
+    "sona": ("id",),
+    "mturk": ("workerId", "assignmentId"),
+}
+# What a platform's id looks like (by parameter name); any other parameter: ID_PATTERN.
+ID_PATTERNS: dict[str, re.Pattern] = {
+    "PROLIFIC_PID": re.compile(r"^[0-9a-f]{24}$"),  # Prolific ids are 24 hex digits
+    "id": re.compile(r"^[0-9]{1,12}$"),  # SONA's %SURVEY_CODE%: digits
+    "workerId": re.compile(r"^A[A-Z0-9]{5,30}$"),  # MTurk worker ids: 'A' and capitals/digits
+}
+ID_PATTERN = re.compile(r"^[A-Za-z0-9_.:-]{1,100}$")
+PARAMETER_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,39}$")
+
+
+def id_pattern(parameter: str) -> re.Pattern:
+    return ID_PATTERNS.get(parameter, ID_PATTERN)
+
+
+def check_id_parameters(value) -> None:
+    """Raise ValueError unless ``value`` is a list of 1-5 distinct query parameter names."""
+    if not isinstance(value, list) or not 1 <= len(value) <= 5:
+        raise ValueError(f"id parameters must be a list of 1 to 5 query parameter names, got {value!r}")
+    for name in value:
+        if not isinstance(name, str) or not PARAMETER_NAME.match(name):
+            raise ValueError(f"{name!r} is not a query parameter name (letters, digits, '_'; at most 40)")
+    if len(set(value)) != len(value):
+        raise ValueError(f"id parameters repeat a name: {value!r}")
+
+
+# The device check before consent (study/static/study/device_check.js runs it in the browser).
+MIN_WINDOW = (360, 600)  # width, height in CSS pixels
+DEVICE_PROBLEMS = {
+    "webgl2": _("Your browser cannot draw 3D graphics (WebGL 2), which the robot needs. Please use a "
+                "recent Chrome, Firefox, Edge or Safari, with hardware acceleration switched on."),
+    "module_worker": _("Your browser does not support module workers, which the robot's animation "
+                       "needs. Please update your browser or use a recent Chrome, Firefox, Edge or Safari."),
+    "window": _("Your browser window is too small (at least %(width)d x %(height)d pixels are needed; "
+                "yours is %(actual)s). Please enlarge the window or use a larger screen."),
+    "crawler": _("This page is for study participants in a web browser; automated visitors are not admitted."),
+    "no_check": _("Your browser did not complete the check (JavaScript must be switched on)."),
+}
+# User agents of crawlers, link previewers and scripts: they never get a participant.
+CRAWLER_AGENT = re.compile(
+    r"bot|crawl|spider|slurp|preview|facebookexternalhit|embedly|curl|wget|python|httpclient|"
+    r"java/|go-http|libwww|headlesschrome|phantomjs|scrapy", re.IGNORECASE)

@@ -1,7 +1,7 @@
-"""Routes of the participant's pages, under /p/<code>/ (experimenter pages: study.urls_experimenter)."""
+"""Routes of the participant's pages, under /p/<code>/, and the open link /s/<study>/join/ (experimenter pages: study.urls_experimenter)."""
 from django.urls import path
 
-from study import views_participant, views_play
+from study import views_participant, views_play, views_recruitment
 
 app_name = "study"
 urlpatterns = [
@@ -10,4 +10,5 @@ urlpatterns = [
     path("p/<str:code>/trial/<int:trial>/animation/<int:index>.json", views_play.animation, name="animation"),
     path("p/<str:code>/play/", views_play.play, name="play"),
     path("p/<str:code>/heartbeat/", views_play.heartbeat, name="heartbeat"),
+    path("s/<slug:name>/join/", views_recruitment.join, name="join"),
 ]

@@ -14,6 +14,7 @@ from django.db import transaction
 from django.http import Http404, HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 from django.utils import timezone
+from django.utils.translation import gettext as _
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_http_methods, require_POST
 
@@ -51,6 +52,8 @@ def progress(participant: Participant, step: dict) -> str:
     kind, part = step["kind"], step.get("part")
     if kind in ("watch", "godspeed"):
         return f"Part {part} · series {step['position']} of {len(protocol.SETS)}"
+    if part == "attention":  # an attention check sits between two Part B trials
+        return "Part B"
     if kind in ("rate", "likert"):
         total = counts.practice_trials if part == "practice" else counts.rating_trials
         name = "Practice" if part == "practice" else "Part B"
@@ -73,7 +76,20 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form)
         ctx["play_phase"] = {"watch": "watch", "rate": "rating", "likert": "likert"}[step["kind"]]
     if step["kind"] == "rate":
         ctx["sliders"] = [{"name": n, "left": l, "right": r, "bound": form[n]} for n, l, r in protocol.SLIDERS]
+        if step.get("part") == "attention":
+            ctx["attention_instruction"] = protocol.ATTENTION_INSTRUCTION
+    if step["kind"] == "debrief":
+        ctx["completion_code"], ctx["completion_url"] = study.completion_target(participant)
     return ctx
+
+
+def abandoned(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """An open-link participant found gone too long (study.recruitment): the slot went to someone else."""
+    return render(request, TEMPLATE_DIR + "join_refused.html", {
+        "study": participant.study, "reason": "abandoned",
+        "message": _("You left this study for too long, so your place was given to someone else. "
+                     "Thank you for your interest."),
+    }, status=410)
 
 
 @limit_code_guesses
@@ -84,6 +100,8 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
     if request.method == "POST":
         return submit(request, code)
     participant = get_participant(code)
+    if participant.abandoned_at is not None:
+        return abandoned(request, participant)
     now = timezone.now()
     if participant.last_seen_at is None or now - participant.last_seen_at >= SEEN_RESOLUTION:
         Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
@@ -110,6 +128,8 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
     # added) do not change under us, so the lock (on SQLite the one writer lock) is held only to
     # store the answer with the step's advance.
     participant = get_participant(code)
+    if participant.abandoned_at is not None:
+        return abandoned(request, participant)
     if participant.status == Participant.Status.NEW:
         messages.info(request, "Please press Start to begin.")
         return redirect("study:participant", code=code)
@@ -158,6 +178,8 @@ def submit(request: HttpRequest, code: str) -> HttpResponse:
 def start(request: HttpRequest, code: str) -> HttpResponse:
     """The Start button: draws the plan (once) and shows the first step."""
     participant = get_participant(code)
+    if participant.abandoned_at is not None:
+        return abandoned(request, participant)
     try:
         start_participant(participant)
     except PlanError:

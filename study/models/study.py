@@ -6,6 +6,7 @@ import secrets
 
 from django.conf import settings
 from django.core.exceptions import ValidationError
+from django.core.validators import MaxValueValidator, MinValueValidator
 from django.db import models
 
 from study import protocol
@@ -38,6 +39,30 @@ def validate_robot_address(value: str) -> None:
         )
 
 
+def default_id_parameters() -> list[str]:
+    return list(protocol.RECRUITMENT_PRESETS["prolific"])
+
+
+def validate_id_parameters(value) -> None:
+    try:
+        protocol.check_id_parameters(value)
+    except ValueError as exc:
+        raise ValidationError(str(exc), code="id_parameters") from None
+
+
+def validate_completion_url(value: str) -> None:
+    if value and not re.match(r"^https?://[^\s]+$", value):
+        raise ValidationError("%(value)r is not a completion URL: expected http:// or https:// and no spaces",
+                              code="completion_url", params={"value": value})
+    if value.count("{") != value.count("{code}") or value.count("}") != value.count("{code}"):
+        raise ValidationError("a completion URL may hold '{code}' and no other braces", code="completion_url")
+
+
+def validate_completion_code(value: str) -> None:
+    if value and not re.match(r"^[A-Za-z0-9_-]{1,50}$", value):
+        raise ValidationError("a completion code is letters, digits, '-' and '_' only", code="completion_code")
+
+
 def validate_counts(value: dict) -> None:
     try:
         protocol.Protocol.from_overrides(value)
@@ -62,6 +87,26 @@ class Study(models.Model):
     consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT)
     protocol_version = models.CharField(max_length=50, default=protocol.PROTOCOL_VERSION)
     created_at = models.DateTimeField(auto_now_add=True)
+    # Online recruitment (issue 16; study.recruitment): the open link /s/<name>/join/, its cap,
+    # the platform's query parameters, abandonment, the completion URL; and attention checks.
+    open_link = models.BooleanField(default=False, help_text="Let anyone with /s/<study>/join/ take part, up to the cap.")
+    participant_cap = models.PositiveIntegerField(
+        default=0, help_text="Open-link participants at most (abandoned ones do not count); 0 = the open link is closed.")
+    id_parameters = models.JSONField(
+        default=default_id_parameters, blank=True, validators=[validate_id_parameters],
+        help_text="Query parameters of the open link: the first is the participant's platform id, the others are kept with it.")
+    abandon_after_minutes = models.PositiveIntegerField(
+        default=120, validators=[MinValueValidator(1)],
+        help_text="An open-link participant not heard from for this long (and not finished) frees their slot.")
+    completion_url = models.CharField(
+        max_length=500, blank=True, validators=[validate_completion_url],
+        help_text="Where the debrief sends participants, '{code}' replaced by the completion code; empty = show the code.")
+    completion_code = models.CharField(
+        max_length=50, blank=True, validators=[validate_completion_code],
+        help_text="The study's completion code (e.g. Prolific's); empty = each participant's own code.")
+    attention_checks = models.PositiveSmallIntegerField(
+        default=0, validators=[MaxValueValidator(protocol.MAX_ATTENTION_CHECKS)],
+        help_text="Instructed-response trials placed in Part B by the plan's seed (0 = none, as in the paper).")
 
     class Meta:
         ordering = ["name"]
@@ -74,6 +119,11 @@ class Study(models.Model):
     def protocol(self) -> protocol.Protocol:
         """The protocol with this study's count overrides applied."""
         return protocol.Protocol.from_overrides(self.counts)
+
+    def completion_target(self, participant: "Participant") -> tuple[str, str]:
+        """(completion code, URL to send the participant to or '') at the debrief."""
+        code = self.completion_code or participant.completion_code
+        return code, self.completion_url.replace("{code}", code) if self.completion_url else ""
 
     @property
     def uses_server_robot(self) -> bool:
@@ -110,6 +160,9 @@ class Participant(models.Model):
     robot_experience = models.PositiveSmallIntegerField(null=True, blank=True, help_text="0-10, self-rated.")
     excluded = models.BooleanField(default=False)
     exclusion_reason = models.TextField(blank=True)
+    abandoned_at = models.DateTimeField(
+        null=True, blank=True, help_text="Open link: when the participant was found gone for longer than the study allows "
+                                         "(their slot was freed; the link no longer continues).")
 
     class Meta:
         ordering = ["study", "created_at", "id"]

@@ -6,7 +6,7 @@ from django.db import models
 from study.models.stimulus import Stimulus
 from study.models.study import Participant
 
-PART_CHOICES = [("A", "Part A"), ("practice", "Practice"), ("B", "Part B"), ("C", "Part C")]
+PART_CHOICES = [("A", "Part A"), ("practice", "Practice"), ("B", "Part B"), ("attention", "Attention check"), ("C", "Part C")]
 SET_CHOICES = [("designed", "designed"), ("generated", "generated"), ("", "")]
 
 

@@ -17,7 +17,7 @@ from tests.study.factories import create_stimuli, create_study
 
 pytestmark = pytest.mark.django_db
 
-CSVS = ["participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv"]
+CSVS = ["participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv", "attention.csv"]
 
 
 @pytest.fixture

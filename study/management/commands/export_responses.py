@@ -1,4 +1,4 @@
-"""python manage.py export_responses --study NAME --out DIR"""
+"""python manage.py export_responses --study NAME --out DIR [--with-external-ids]"""
 from django.core.management.base import BaseCommand, CommandError
 
 from study.export import export_responses
@@ -11,6 +11,9 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("--study", required=True, help="Name of the study to export.")
         parser.add_argument("--out", required=True, help="Directory to write the CSV files to (created if needed).")
+        parser.add_argument("--with-external-ids", action="store_true",
+                            help="Also write external_ids.csv: the recruiting platform's ids of open-link participants "
+                                 "(personal data, for payment reconciliation; left out by default).")
 
     def handle(self, *args, **options):
         try:
@@ -19,7 +22,7 @@ class Command(BaseCommand):
             names = ", ".join(Study.objects.values_list("name", flat=True)) or "none"
             raise CommandError(f"no study named {options['study']!r} (studies: {names})") from None
         try:
-            written = export_responses(study, options["out"])
+            written = export_responses(study, options["out"], with_external_ids=options["with_external_ids"])
         except OSError as exc:
             raise CommandError(f"cannot write to {options['out']}: {exc}") from None
         for name, path in written.items():

@@ -1,0 +1,170 @@
+"""Online recruitment through an open link, ``/s/<study>/join/`` (issue 16).
+
+An arrival brings the recruiting platform's id in a query parameter the study names
+(``Study.id_parameters``: Prolific's ``PROLIFIC_PID``, ``STUDY_ID``, ``SESSION_ID`` by default;
+presets in ``study.protocol.RECRUITMENT_PRESETS``). ``read_id`` checks it; ``device_problems``
+judges the browser's device check (and refuses crawlers by user agent); ``arrive`` gives the id
+its participant:
+
+- the same id again resumes the same participant (one ``ExternalId`` row per (study, id): two
+  simultaneous arrivals with one id race on that unique constraint, the loser's transaction rolls
+  back and it takes the winner's participant);
+- a new id takes one of the study's ``participant_cap`` slots with one conditional UPDATE of the
+  study's ``OpenLinkSlots`` counter (``taken < cap``), in the same transaction as the participant,
+  so simultaneous arrivals never overshoot the cap and a rolled-back arrival takes no slot;
+- ``free_abandoned`` marks the study's unfinished open-link participants not heard from for
+  ``abandon_after_minutes`` as abandoned and gives their slots back (every arrival runs it first).
+  An abandoned participant's link no longer continues, and their id does not start again.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+
+from django.db import IntegrityError, transaction
+from django.db.models import F, Q
+from django.utils import timezone
+from django.utils.translation import gettext as _
+
+from study import protocol
+from study.models import ExternalId, OpenLinkSlots, Participant, Study
+
+ARRIVAL_ATTEMPTS = 3  # an arrival that lost the race for its id reads the winner's participant
+
+
+class JoinRefused(Exception):
+    """No participant for this arrival; ``reason`` is a code for programs (``invalid_id``,
+    ``full``, ``abandoned``, ``device``), ``message`` what the participant is told."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason, self.message = reason, message
+
+
+@dataclass(frozen=True)
+class Arrival:
+    """A checked open-link arrival: the id, the parameter it came in, the other parameters."""
+
+    parameter: str
+    external_id: str
+    parameters: dict[str, str]
+
+
+def read_id(study: Study, query) -> Arrival:
+    """The arrival's id from the query parameters ``query`` (a QueryDict or dict); raises
+    JoinRefused("invalid_id") naming the parameter that is missing or malformed."""
+    names = list(study.id_parameters)
+    first, others = names[0], names[1:]
+    value = (query.get(first) or "").strip()
+    if not value:
+        raise JoinRefused("invalid_id", _("This link is missing your participant id (the “%(name)s” part of the "
+                                          "address). Please open the study from the recruiting platform's page "
+                                          "again.") % {"name": first})
+    if not protocol.id_pattern(first).match(value):
+        raise JoinRefused("invalid_id", _("The participant id in this link (“%(name)s”) is not valid. Please open "
+                                          "the study from the recruiting platform's page again.") % {"name": first})
+    kept = {}
+    for name in others:
+        other = (query.get(name) or "").strip()
+        if other:
+            if not protocol.ID_PATTERN.match(other):
+                raise JoinRefused("invalid_id", _("The “%(name)s” part of this link is not valid. Please open the "
+                                                  "study from the recruiting platform's page again.") % {"name": name})
+            kept[name] = other
+    return Arrival(first, value, kept)
+
+
+def is_crawler(user_agent: str) -> bool:
+    """True for crawlers, link previewers, scripts and requests without a user agent."""
+    return not user_agent.strip() or bool(protocol.CRAWLER_AGENT.search(user_agent))
+
+
+def device_problems(data, user_agent: str) -> list[tuple[str, str]]:
+    """What keeps this browser from showing the robot, as (code, message) pairs; [] when nothing.
+    ``data``: the device check's posted fields (study/static/study/device_check.js)."""
+    if is_crawler(user_agent):
+        return [("crawler", str(protocol.DEVICE_PROBLEMS["crawler"]))]
+    if data.get("checked") != "1":
+        return [("no_check", str(protocol.DEVICE_PROBLEMS["no_check"]))]
+    problems = []
+    for code in ("webgl2", "module_worker"):
+        if data.get(code) != "true":
+            problems.append((code, str(protocol.DEVICE_PROBLEMS[code])))
+    try:
+        width, height = int(data.get("width", "")), int(data.get("height", ""))
+    except ValueError:
+        width = height = 0
+    min_w, min_h = protocol.MIN_WINDOW
+    if width < min_w or height < min_h:
+        actual = f"{width} x {height}" if width and height else _("unknown")
+        problems.append(("window", str(protocol.DEVICE_PROBLEMS["window"]) % {"width": min_w, "height": min_h,
+                                                                                "actual": actual}))
+    return problems
+
+
+def existing(study: Study, external_id: str) -> Participant | None:
+    """The participant this id already has in ``study``, else None."""
+    return (Participant.objects.select_related("study")
+            .filter(study=study, external__external_id=external_id).first())
+
+
+def _resume(participant: Participant) -> Participant:
+    if participant.abandoned_at is not None:
+        raise JoinRefused("abandoned", _("You left this study for too long, so your place was given to someone "
+                                         "else. Thank you for your interest."))
+    return participant
+
+
+def free_abandoned(study: Study, now: datetime | None = None) -> int:
+    """Mark the study's unfinished open-link participants not heard from for longer than the
+    study allows as abandoned, and give their slots back; returns how many. Safe to run at once
+    in several requests: a participant is marked (and counted) by one UPDATE only."""
+    now = now or timezone.now()
+    cutoff = now - timedelta(minutes=study.abandon_after_minutes)
+    with transaction.atomic():
+        freed = (Participant.objects.filter(study=study, external__isnull=False, abandoned_at__isnull=True)
+                 .exclude(status=Participant.Status.COMPLETED)
+                 .filter(Q(last_seen_at__lt=cutoff) | Q(last_seen_at__isnull=True, created_at__lt=cutoff))
+                 .update(abandoned_at=now))
+        if freed:
+            OpenLinkSlots.objects.filter(study=study).update(taken=F("taken") - freed)
+    return freed
+
+
+def _claim_slot(study: Study) -> bool:
+    return OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap).update(taken=F("taken") + 1) == 1
+
+
+def arrive(study: Study, arrival: Arrival) -> Participant:
+    """The participant of ``arrival``'s id in ``study``: the one it has, or a new one in a free
+    slot. Raises JoinRefused("full") past the cap, JoinRefused("abandoned") for an abandoned id."""
+    found = existing(study, arrival.external_id)
+    if found is not None:
+        return _resume(found)
+    OpenLinkSlots.objects.bulk_create([OpenLinkSlots(study=study)], ignore_conflicts=True)
+    for _attempt in range(ARRIVAL_ATTEMPTS):
+        try:
+            with transaction.atomic():
+                free_abandoned(study)
+                if not _claim_slot(study):
+                    raise JoinRefused("full", _("This study is full: all places have been taken. Thank you for "
+                                                "your interest."))
+                participant = Participant.objects.create(study=study)
+                ExternalId.objects.create(participant=participant, study=study, parameter=arrival.parameter,
+                                          external_id=arrival.external_id, parameters=arrival.parameters)
+                return participant
+        except IntegrityError:
+            # Another arrival with the same id committed first (its transaction held the slot
+            # counter, so ours saw its row): ours rolled back, slot and all; take its participant.
+            found = existing(study, arrival.external_id)
+            if found is not None:
+                return _resume(found)
+    raise RuntimeError(f"open link of study {study.name}: no participant after {ARRIVAL_ATTEMPTS} attempts")
+
+
+def slots(study: Study) -> dict:
+    """The open link's state for the experimenter: cap, taken, abandoned, arrivals."""
+    taken = OpenLinkSlots.objects.filter(study=study).values_list("taken", flat=True).first() or 0
+    arrivals = ExternalId.objects.filter(study=study)
+    return {"cap": study.participant_cap, "taken": taken, "arrivals": arrivals.count(),
+            "abandoned": arrivals.filter(participant__abandoned_at__isnull=False).count()}

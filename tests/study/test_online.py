@@ -1,0 +1,237 @@
+"""Online studies (issue 16): the open link with each platform preset, resume by id, the cap,
+abandonment, the completion redirect, the device check, external ids as personal data, and
+attention checks."""
+from __future__ import annotations
+
+import threading
+from datetime import timedelta
+
+import pytest
+from django.db import connection
+from django.test import Client
+from django.utils import timezone
+
+from study import protocol, recruitment
+from study.models import ExternalId, OpenLinkSlots, Participant, Trial
+from study.plan import rebuild_plan, start_participant
+from tests.study.helpers import advance, run_to, url
+
+pytestmark = pytest.mark.django_db
+
+BROWSER = "Mozilla/5.0 (X11; Linux x86_64) AppleWebKit/537.36 (KHTML, like Gecko) Chrome/131.0 Safari/537.36"
+PASSING = {"checked": "1", "webgl2": "true", "module_worker": "true", "width": "1280", "height": "800"}
+PID = "5f1e2d3c4b5a697887766554"
+
+
+def client() -> Client:
+    return Client(HTTP_USER_AGENT=BROWSER)
+
+
+def join_url(study, **params) -> str:
+    from urllib.parse import urlencode
+    return f"/s/{study.name}/join/?{urlencode(params)}"
+
+
+def arrive(c: Client, study, device=PASSING, **params):
+    """What the browser does: open the link (device check page), post the check's result."""
+    page = c.get(join_url(study, **params))
+    if page.status_code != 200:
+        return page
+    return c.post(join_url(study, **params), device)
+
+
+@pytest.fixture
+def open_study(study):
+    study.open_link, study.participant_cap = True, 5
+    study.save()
+    return study
+
+
+def code_of(response) -> str:
+    assert response.status_code == 302, response.content.decode()[:500]
+    return response["Location"].split("/")[2]
+
+
+@pytest.mark.parametrize("preset,params", [
+    ("prolific", {"PROLIFIC_PID": PID, "STUDY_ID": "64a0aa", "SESSION_ID": "sess01"}),
+    ("sona", {"id": "48213"}),
+    ("mturk", {"workerId": "A1B2C3D4E5F6G7", "assignmentId": "3XYZASSIGN"}),
+])
+def test_the_open_link_gives_each_preset_a_participant(open_study, preset, params):
+    """With each platform preset, an arrival that passes the device check gets a new participant
+    (a fresh code, not started), its id stored apart with the preset's other parameters, and is
+    sent to its participant page."""
+    open_study.id_parameters = list(protocol.RECRUITMENT_PRESETS[preset])
+    open_study.save()
+    c = client()
+    page = c.get(join_url(open_study, **params))
+    assert page.status_code == 200 and b'id="device-check"' in page.content
+    assert not Participant.objects.exists()  # nothing before the check passes
+    code = code_of(c.post(join_url(open_study, **params), PASSING))
+    p = Participant.objects.get(code=code)
+    assert p.status == Participant.Status.NEW and p.study == open_study
+    first = protocol.RECRUITMENT_PRESETS[preset][0]
+    ext = ExternalId.objects.get(participant=p)
+    assert (ext.parameter, ext.external_id) == (first, params[first])
+    assert ext.parameters == {k: v for k, v in params.items() if k != first}
+    assert c.get(f"/p/{code}/").status_code == 200
+
+
+def test_the_same_id_resumes_the_same_participant(open_study):
+    """The same id coming back (another browser, later, after Start) resumes its participant:
+    no second participant, no second plan, no second slot."""
+    c = client()
+    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID))
+    c.post(f"/p/{code}/start/")
+    plan = Participant.objects.get(code=code).plan
+    again = client().get(join_url(open_study, PROLIFIC_PID=PID))
+    assert code_of(again) == code
+    assert code_of(arrive(client(), open_study, PROLIFIC_PID=PID)) == code
+    assert Participant.objects.count() == 1 and Participant.objects.get(code=code).plan == plan
+    assert OpenLinkSlots.objects.get(study=open_study).taken == 1
+
+
+@pytest.mark.parametrize("params,named", [
+    ({}, "PROLIFIC_PID"),
+    ({"PROLIFIC_PID": "not-an-id"}, "PROLIFIC_PID"),
+    ({"PROLIFIC_PID": "5f1e2d3c4b5a69788776655"}, "PROLIFIC_PID"),  # 23 digits
+    ({"PROLIFIC_PID": PID, "SESSION_ID": "x y<script>"}, "SESSION_ID"),
+])
+def test_a_missing_or_malformed_id_gets_a_clear_page_not_a_participant(open_study, params, named):
+    """A link without the id, or with an id (or another parameter) that is not what the platform
+    sends, gets a 400 page naming the parameter; no participant is made, on GET or on POST."""
+    c = client()
+    for response in (c.get(join_url(open_study, **params)), c.post(join_url(open_study, **params), PASSING)):
+        assert response.status_code == 400
+        assert named in response.content.decode()
+    assert not Participant.objects.exists() and not ExternalId.objects.exists()
+
+
+def test_a_study_without_an_open_link_has_no_join_page(study):
+    """The open link is off by default: its address is a 404 and makes no participant."""
+    assert client().get(join_url(study, PROLIFIC_PID=PID)).status_code == 404
+    assert not Participant.objects.exists()
+
+
+def test_arrivals_past_the_cap_get_the_study_is_full_page(open_study):
+    """Up to the cap each new id gets a participant; the next gets "this study is full"
+    (403) and none; a returning id still resumes."""
+    open_study.participant_cap = 2
+    open_study.save()
+    codes = [code_of(arrive(client(), open_study, PROLIFIC_PID=f"{i:024x}")) for i in range(2)]
+    full = arrive(client(), open_study, PROLIFIC_PID=f"{99:024x}")
+    assert full.status_code == 403 and b"This study is full" in full.content
+    assert Participant.objects.count() == 2
+    assert code_of(client().get(join_url(open_study, PROLIFIC_PID=f"{1:024x}"))) == codes[1]
+
+
+def test_an_abandoned_participant_frees_the_slot_and_is_marked_in_the_export(open_study, tmp_path):
+    """A participant not heard from for longer than the study's abandon_after_minutes frees
+    their slot for the next arrival; their link and id no longer continue; participants.csv
+    marks them abandoned."""
+    from study.export import export_responses
+
+    open_study.participant_cap, open_study.abandon_after_minutes = 1, 120
+    open_study.save()
+    c = client()
+    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID))
+    c.post(f"/p/{code}/start/")
+    assert arrive(client(), open_study, PROLIFIC_PID=f"{7:024x}").status_code == 403  # full
+    Participant.objects.filter(code=code).update(last_seen_at=timezone.now() - timedelta(minutes=119))
+    assert arrive(client(), open_study, PROLIFIC_PID=f"{7:024x}").status_code == 403  # not yet
+    Participant.objects.filter(code=code).update(last_seen_at=timezone.now() - timedelta(minutes=121))
+    newcomer = code_of(arrive(client(), open_study, PROLIFIC_PID=f"{7:024x}"))
+    assert newcomer != code and OpenLinkSlots.objects.get(study=open_study).taken == 1
+    assert Participant.objects.get(code=code).abandoned_at is not None
+    assert c.get(f"/p/{code}/").status_code == 410
+    assert arrive(client(), open_study, PROLIFIC_PID=PID).status_code == 410
+    rows = (tmp_path / "participants.csv")
+    export_responses(open_study, tmp_path)
+    import csv
+    by_code = {r["participant"]: r for r in csv.DictReader(rows.open())}
+    assert by_code[code]["abandoned"] == "true"
+
+
+def test_a_completed_participant_is_never_abandoned(open_study):
+    """Finishing keeps the participant's slot: only unfinished participants are abandoned."""
+    code = code_of(arrive(client(), open_study, PROLIFIC_PID=PID))
+    Participant.objects.filter(code=code).update(status=Participant.Status.COMPLETED,
+                                                 last_seen_at=timezone.now() - timedelta(days=3))
+    assert recruitment.free_abandoned(open_study) == 0
+
+
+@pytest.mark.parametrize("device,problem", [
+    ({**PASSING, "webgl2": "false"}, "webgl2"),
+    ({**PASSING, "module_worker": "false"}, "module_worker"),
+    ({**PASSING, "width": "320"}, "window"),
+    ({**PASSING, "height": "500"}, "window"),
+    ({}, "no_check"),
+])
+def test_a_failing_browser_gets_a_page_naming_what_failed_and_no_participant(open_study, device, problem):
+    """The device check's result decides: a browser without WebGL 2, without module workers,
+    with a window under 360 x 600, or that did not run the check, gets a 403 page naming what
+    failed, and no participant is created."""
+    response = arrive(client(), open_study, device, PROLIFIC_PID=PID)
+    assert response.status_code == 403
+    assert f'data-problem="{problem}"' in response.content.decode()
+    assert not Participant.objects.exists() and not ExternalId.objects.exists()
+
+
+@pytest.mark.parametrize("agent", ["Googlebot/2.1 (+http://www.google.com/bot.html)", "curl/8.5.0",
+                                   "Slackbot-LinkExpanding 1.0", ""])
+def test_crawlers_are_refused_on_the_server(open_study, agent):
+    """A crawler, link previewer or script (by user agent, or with none) is refused on GET and
+    on POST, whatever its posted check says; no participant."""
+    c = Client(HTTP_USER_AGENT=agent)
+    assert c.get(join_url(open_study, PROLIFIC_PID=PID)).status_code == 403
+    response = c.post(join_url(open_study, PROLIFIC_PID=PID), PASSING)
+    assert response.status_code == 403 and 'data-problem="crawler"' in response.content.decode()
+    assert not Participant.objects.exists()
+
+
+def test_the_open_link_is_not_a_way_around_the_code_guess_limit(open_study, settings):
+    """An address over the code-guess limit is refused on the open link too (429, nothing
+    made), and the open link's own arrivals and refusals are not counted as guesses."""
+    from study import ratelimit
+
+    settings.CODE_GUESS_LIMIT = 3
+    c = client()
+    for _ in range(5):
+        c.get(join_url(open_study, PROLIFIC_PID="bad"))
+    arrive(c, open_study, PROLIFIC_PID=PID)
+    assert ratelimit.guesses("127.0.0.1") == 0
+    for _ in range(3):
+        c.get("/p/unknowncode0000000000/")
+    response = c.post(join_url(open_study, PROLIFIC_PID=f"{5:024x}"), PASSING)
+    assert response.status_code == 429 and Participant.objects.count() == 1
+
+
+def test_the_debrief_redirects_to_the_completion_url_with_the_code(open_study):
+    """With a completion URL the debrief sends the participant there (a refresh and a link)
+    with the study's completion code in place of {code}; without one it shows the code."""
+    open_study.completion_url = "https://app.prolific.com/submissions/complete?cc={code}"
+    open_study.completion_code = "C1A2B3XY"
+    open_study.save()
+    c = client()
+    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID))
+    c.post(f"/p/{code}/start/")
+    p = Participant.objects.get(code=code)
+    run_to(c, p, "debrief")
+    page = c.get(url(p)).content.decode()
+    target = "https://app.prolific.com/submissions/complete?cc=C1A2B3XY"
+    assert f'<meta http-equiv="refresh" content="5; url={target}">' in page
+    assert f'href="{target}"' in page
+    open_study.completion_url, open_study.completion_code = "", ""
+    open_study.save()
+    page = c.get(url(p)).content.decode()
+    assert "http-equiv" not in page and p.completion_code in page
+
+
+def test_a_completion_url_is_checked(open_study):
+    """A completion URL must be http(s) and may hold only the {code} placeholder."""
+    from django.core.exceptions import ValidationError
+
+    for bad in ("javascript:alert(1)", "https://x.org/?cc={cc}", "ftp://x.org"):
+        open_study.completion_url = bad
+        with pytest.raises(ValidationError):
+            open_study.full_clean()
