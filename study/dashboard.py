@@ -8,7 +8,7 @@ from datetime import datetime
 from django.db.models import Count, Max
 from django.utils import timezone
 
-from study import lab_robot, quality
+from study import lab_robot, quality, recruitment
 from study.models import Participant, Study
 
 # A participant whose page has not been heard from for this long is shown as away (seconds);
@@ -60,6 +60,7 @@ def participant_row(participant: Participant, flags: list[quality.Flag], plays: 
         "away": participant.status == Participant.Status.STARTED
                 and (seen is None or (now - seen).total_seconds() > AWAY_AFTER_S),
         "excluded": participant.excluded,
+        "abandoned": participant.abandoned_at is not None,
         "exclusion_reason": participant.exclusion_reason,
         "flags": [f.as_dict() for f in flags],
     }
@@ -79,6 +80,10 @@ def study_dashboard(study: Study) -> dict:
         "study": study.name,
         "now": now.isoformat(),
         "counts": {**counts, "excluded": sum(p.excluded for p in participants), "flagged": sum(bool(r["flags"]) for r in rows)},
+        # Online studies (issue 16): failed attention checks, abandoned open-link participants, the cap.
+        "online": {"attention_failed": sum(any(f["code"] == "attention_failed" for f in r["flags"]) for r in rows),
+                   "abandoned": sum(r["abandoned"] for r in rows),
+                   "open_link": recruitment.slots(study) if study.open_link else None},
         "robot": lab_robot.robot_state(study),
         "participants": rows,
     }

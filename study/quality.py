@@ -10,7 +10,9 @@ Four signs that an answer may not reflect what the participant saw:
   than ``FIRST_TOUCH_SHARE`` of the participant's Part B trials (one touch per slider is a
   legitimate way to answer, so a single trial is no sign);
 - ``tab_hidden``: the participant's browser tab was hidden during a play (``Play.tab_hidden``, set
-  by the visibility beacon, ``study.beacon``).
+  by the visibility beacon, ``study.beacon``);
+- ``attention_failed``: an attention check (instructed response, ``Study.attention_checks``)
+  answered without every slider fully to the right (``study.protocol.attention_passed``).
 
 Flags are computed from the stored data every time (nothing to keep in step); ``study_flags``
 reads a whole study in a handful of queries for the dashboard.
@@ -21,6 +23,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 from datetime import datetime
 
+from study import protocol
 from study.models import GodspeedAnswer, Participant, Play, Study, Trial
 
 # Server timestamps of a play's start and of the submit are both taken on arrival of a request;
@@ -67,9 +70,9 @@ def left_at_first_touch(trial: dict) -> bool:
 
 
 def _flags(trials: list[dict], first_starts: dict[int, datetime], godspeed: dict[int, list[int]],
-           hidden_plays: list[dict]) -> list[Flag]:
+           hidden_plays: list[dict], checks: list[dict] = ()) -> list[Flag]:
     """The flags of one participant from their rating trials, first play start per trial,
-    Godspeed scores per trial and plays with a hidden tab."""
+    Godspeed scores per trial, plays with a hidden tab and answered attention checks."""
     flags: list[Flag] = []
     rated = [t for t in trials if t["rated_at"] is not None]
     early = [t for t in rated if rated_before_end(t["rated_at"], first_starts.get(t["id"]), t["duration"])]
@@ -88,12 +91,17 @@ def _flags(trials: list[dict], first_starts: dict[int, datetime], godspeed: dict
         flags.append(Flag("tab_hidden", "tab hidden during a play", len(hidden_plays),
                           ", ".join(f"{p['trial__part']}{p['trial__set'] and '/' + p['trial__set']} #{p['trial__position']}"
                                     for p in hidden_plays)))
+    failed = [c for c in checks if not protocol.attention_passed([c[s] for s in SLIDERS])]
+    if failed:
+        flags.append(Flag("attention_failed", "failed an attention check", len(failed),
+                          f"{len(failed)} of {len(checks)} attention checks: "
+                          + ", ".join(f"#{c['position']}" for c in failed)))
     return flags
 
 
 def flags_by_participant(participants) -> dict[int, list[Flag]]:
     """Flags of every participant of the queryset ``participants`` (id -> flags, [] when none),
-    in five queries whatever their number."""
+    in six queries whatever their number."""
     ids = list(participants.values_list("id", flat=True))
     trials: dict[int, list[dict]] = defaultdict(list)
     fields = ["id", "participant_id", "position", "rated_at", "stimulus__n_frames", "stimulus__fps",
@@ -113,7 +121,11 @@ def flags_by_participant(participants) -> dict[int, list[Flag]]:
     for p in (Play.objects.filter(participant_id__in=ids, tab_hidden=True)
               .values("participant_id", "trial__part", "trial__set", "trial__position")):
         hidden[p["participant_id"]].append(p)
-    return {pid: _flags(trials[pid], first_starts, godspeed[pid], hidden[pid]) for pid in ids}
+    checks: dict[int, list[dict]] = defaultdict(list)
+    for c in (Trial.objects.filter(participant_id__in=ids, part="attention", rated_at__isnull=False)
+              .order_by("position").values("participant_id", "position", *SLIDERS)):
+        checks[c["participant_id"]].append(c)
+    return {pid: _flags(trials[pid], first_starts, godspeed[pid], hidden[pid], checks[pid]) for pid in ids}
 
 
 def study_flags(study: Study) -> dict[int, list[Flag]]:

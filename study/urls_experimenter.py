@@ -2,6 +2,7 @@
 from django.urls import path
 
 from study import views_experimenter as views
+from study import views_online
 
 app_name = "experimenter"
 urlpatterns = [
@@ -13,5 +14,6 @@ urlpatterns = [
     path("<slug:name>/links/", views.participant_links, name="participant_links"),
     path("<slug:name>/participant/<str:code>/", views.participant_detail, name="participant_detail"),
     path("<slug:name>/export.zip", views.export, name="export"),
+    path("<slug:name>/online/", views_online.online_settings, name="online_settings"),
     path("<slug:name>/robot/test-play/", views.robot_test_play, name="robot_test_play"),
 ]

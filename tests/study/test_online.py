@@ -235,3 +235,162 @@ def test_a_completion_url_is_checked(open_study):
         open_study.completion_url = bad
         with pytest.raises(ValidationError):
             open_study.full_clean()
+
+
+# --- attention checks ---------------------------------------------------------------------------
+def attention_study(study, n=2):
+    study.attention_checks = n
+    study.save()
+    return study
+
+
+def run_all(c: Client, participant, attention_values: list[float]) -> None:
+    """Answer every step to the debrief; the k-th attention check gets every slider at
+    ``attention_values[k]``."""
+    seen = 0
+    for _ in range(500):
+        participant.refresh_from_db()
+        step = participant.current_step
+        if step["kind"] == "debrief":
+            return
+        overrides = {}
+        if step.get("part") == "attention":
+            v = attention_values[seen]
+            seen += 1
+            overrides = {name: v for name, _, _ in protocol.SLIDERS}
+        response = advance(c, participant, **overrides)
+        assert response.status_code == 302, response.content.decode()[:1000]
+    raise AssertionError("never reached the debrief")
+
+
+def test_attention_checks_are_placed_in_part_b_by_the_plans_seed(study):
+    """A study with N checks gives each participant N instructed-response steps right after
+    N distinct Part B trials, each replaying one of the participant's Part B animations; the
+    placement follows (seed, code): the stored plan rebuilds identically, other codes differ;
+    without checks the plan has none (as before)."""
+    from study.plan import create_participants
+
+    plain = start_participant(create_participants(study, 1)[0])
+    assert "attention" not in plain.plan and not any(s.get("part") == "attention" for s in plain.steps)
+    attention_study(study, 3)
+    people = [start_participant(p) for p in create_participants(study, 6)]
+    placements = set()
+    for p in people:
+        checks = p.plan["attention"]
+        assert len(checks) == 3 and len({c["after"] for c in checks}) == 3
+        assert all(c["animation"] in p.plan["B"] for c in checks)
+        steps = p.steps
+        for k, c in enumerate(checks, start=1):
+            i = steps.index({"kind": "rate", "part": "attention", "set": "", "position": k})
+            assert steps[i - 1] == {"kind": "likert", "part": "B", "set": "", "position": c["after"]}
+        assert rebuild_plan(p) == p.plan
+        assert Trial.objects.filter(participant=p, part="attention").count() == 3
+        placements.add(tuple(c["after"] for c in checks))
+    assert len(placements) > 1
+
+
+def test_attention_checks_are_shown_stored_exported_and_flagged(study, tmp_path):
+    """A participant sees the instruction on each check's slider page; the answers are stored
+    on the check's trial; attention.csv has one row per check with passed true/false, and
+    ratings.csv keeps only the Part B ratings; a failed check flags the participant in the
+    quality flags and on the dashboard."""
+    import csv
+
+    from study import dashboard, quality
+    from study.export import export_responses
+    from study.plan import create_participants
+
+    attention_study(study, 2)
+    c = client()
+    good, bad = (start_participant(p) for p in create_participants(study, 2))
+    run_to(c, good, "rate", "attention")
+    page = c.get(url(good)).content.decode()
+    assert str(protocol.ATTENTION_INSTRUCTION) in page and 'data-testid="attention-instruction"' in page
+    run_all(c, good, [1.0, 0.96])
+    run_all(c, bad, [1.0, 0.5])
+    checks = Trial.objects.filter(participant=bad, part="attention").order_by("position")
+    assert [(t.valence, t.arousal, t.dominance) for t in checks] == [(1.0, 1.0, 1.0), (0.5, 0.5, 0.5)]
+    export_responses(study, tmp_path)
+    rows = list(csv.DictReader((tmp_path / "attention.csv").open()))
+    assert [(r["participant"], r["check"], r["passed"]) for r in rows] == [
+        (good.code, "1", "true"), (good.code, "2", "true"), (bad.code, "1", "true"), (bad.code, "2", "false")]
+    assert [int(r["after_trial"]) for r in rows[2:]] == [x["after"] for x in bad.plan["attention"]]
+    ratings = list(csv.DictReader((tmp_path / "ratings.csv").open()))
+    assert len(ratings) == 2 * study.protocol.rating_trials
+    # (the helpers answer every Godspeed item 3, which is flagged as straightlined too)
+    assert [f.code for f in quality.participant_flags(bad)] == ["straightlined", "attention_failed"]
+    assert "attention_failed" not in [f.code for f in quality.participant_flags(good)]
+    board = dashboard.study_dashboard(study)
+    assert board["online"]["attention_failed"] == 1
+    row = next(r for r in board["participants"] if r["participant"] == bad.code)
+    assert "attention_failed" in [f["code"] for f in row["flags"]]
+
+
+def test_attention_checks_cannot_change_after_a_start(study, client, django_user_model):
+    """The online settings form refuses to change the number of checks once a participant has
+    started (their plans are drawn), and more checks than Part B trials."""
+    from study.forms_online import OnlineSettingsForm
+    from study.plan import create_participants
+
+    data = {"open_link": "on", "participant_cap": 10, "preset": "sona", "abandon_after_minutes": 120,
+            "completion_url": "", "completion_code": "", "attention_checks": 99}
+    form = OnlineSettingsForm(data, instance=study)
+    assert not form.is_valid() and "attention_checks" in form.errors
+    form = OnlineSettingsForm({**data, "attention_checks": 2}, instance=study)
+    assert form.is_valid(), form.errors
+    form.save()
+    assert study.id_parameters == ["id"] and study.attention_checks == 2
+    start_participant(create_participants(study, 1)[0])
+    form = OnlineSettingsForm({**data, "attention_checks": 1}, instance=study)
+    assert not form.is_valid() and "have started" in str(form.errors["attention_checks"])
+
+
+# --- external ids: personal data ----------------------------------------------------------------
+def test_the_export_leaves_external_ids_out_unless_asked(open_study, tmp_path):
+    """No default export file holds a platform id (the CSVs, and the zip with its codebook,
+    which says where they are); `export_responses --with-external-ids` adds external_ids.csv
+    with each arrival's code, id, other parameters and completion code."""
+    import csv
+    import io
+    import zipfile
+
+    from django.core.management import call_command
+
+    from study.export_zip import study_zip_bytes
+
+    c = client()
+    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID, STUDY_ID="st1", SESSION_ID="se1"))
+    c.post(f"/p/{code}/start/")
+    p = Participant.objects.get(code=code)
+    run_to(c, p, "debrief")
+    call_command("export_responses", "--study", open_study.name, "--out", str(tmp_path / "plain"), stdout=io.StringIO())
+    assert not (tmp_path / "plain" / "external_ids.csv").exists()
+    assert not any(PID in f.read_text() for f in (tmp_path / "plain").iterdir())
+    archive = zipfile.ZipFile(io.BytesIO(study_zip_bytes(open_study)))
+    assert "external_ids.csv" not in archive.namelist()
+    assert not any(PID.encode() in archive.read(n) for n in archive.namelist())
+    assert "personal data" in archive.read("codebook.md").decode()
+    assert "--with-external-ids" in archive.read("codebook.csv").decode()
+
+    call_command("export_responses", "--study", open_study.name, "--out", str(tmp_path / "ids"),
+                 "--with-external-ids", stdout=io.StringIO())
+    rows = list(csv.DictReader((tmp_path / "ids" / "external_ids.csv").open()))
+    assert len(rows) == 1
+    r = rows[0]
+    assert (r["participant"], r["parameter"], r["external_id"], r["status"]) == (code, "PROLIFIC_PID", PID, "completed")
+    assert r["other_parameters"] == '{"SESSION_ID": "se1", "STUDY_ID": "st1"}'
+    assert r["completion_code"] == p.completion_code
+    assert (tmp_path / "ids" / "participants.csv").read_text() == (tmp_path / "plain" / "participants.csv").read_text()
+
+
+def test_the_codebook_describes_external_ids_csv():
+    """Every column of external_ids.csv and attention.csv has a codebook row, and the id
+    column is marked personal data."""
+    from study.export import HEADERS, PERSONAL_HEADERS
+    from study.export_zip import codebook_rows
+
+    rows = codebook_rows({**HEADERS, **PERSONAL_HEADERS})
+    described = {(r["file"], r["column"]) for r in rows}
+    for name in ("external_ids.csv", "attention.csv"):
+        assert {(name, c) for c in {**HEADERS, **PERSONAL_HEADERS}[name]} <= described
+    assert "PERSONAL DATA" in next(r["meaning"] for r in rows if r["column"] == "external_id")

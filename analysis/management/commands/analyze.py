@@ -20,16 +20,29 @@ class Command(BaseCommand):
         parser.add_argument("--ci", choices=("profile", "wald"), default="profile",
                             help="95 %% intervals of the ordinal models: profile likelihood (default) or Wald")
         parser.add_argument("--jobs", type=int, default=2, help="processes drawing the figures (default 2)")
+        parser.add_argument("--exclude-failed-attention", action="store_true",
+                            help="leave out participants who failed an attention check (attention.csv), each listed")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
-                source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
+                source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], f"{tmp}/export")
+                if o["exclude_failed_attention"]:
+                    source = self._exclude_failed_attention(source, tmp)
                 paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
                           f"{paths['tables']}/ and {paths['figures']}/ in {paths['elapsed_s']:.1f} s")
+
+    def _exclude_failed_attention(self, source: str, tmp: str) -> str:
+        from pathlib import Path
+
+        from analysis.attention import exclude_failed_attention
+        target = Path(tmp) / "attention-checked"
+        for line in exclude_failed_attention(source, target):
+            self.stdout.write(line)
+        return str(target)
 
     def _export(self, name: str, directory: str) -> str:
         from study.export import export_responses  # the only Django the analysis touches

@@ -1,0 +1,70 @@
+"""Exclusion of participants who failed an attention check (``analyze --exclude-failed-attention``).
+
+The study's export has ``attention.csv`` (one row per attention check answered, with ``passed``
+true/false) when the study ran attention checks. ``exclude_failed_attention`` copies an export
+directory and marks every participant with a failed check as excluded in the copy's
+``participants.csv`` (``excluded`` true, the reason in ``exclusion_reason``), so the loader
+(``analysis.io.load_study_dir``) drops them and states each one in the report's notes. Only the
+two exclusion cells change; every other byte of the export is copied as it is.
+"""
+from __future__ import annotations
+
+import csv
+import shutil
+from collections import defaultdict
+from pathlib import Path
+
+ATTENTION_FILE = "attention.csv"
+
+
+def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
+    """Participant -> (checks failed, checks answered), for those who failed at least one.
+    Raises ValueError naming the row whose ``passed`` is not true/false."""
+    counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+    with Path(attention_csv).open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        missing = {"participant", "passed"} - set(reader.fieldnames or [])
+        if missing:
+            raise ValueError(f"{attention_csv}: missing column(s) {', '.join(sorted(missing))}")
+        for line, row in enumerate(reader, start=2):
+            if row["passed"] not in ("true", "false"):
+                raise ValueError(f"{attention_csv}, line {line}: passed is {row['passed']!r}, expected true or false")
+            c = counts[row["participant"]]
+            c[0] += row["passed"] == "false"
+            c[1] += 1
+    return {p: (f, n) for p, (f, n) in counts.items() if f}
+
+
+def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str]:
+    """Copy the export ``source`` to ``target`` with the participants who failed an attention
+    check marked excluded; returns one log line per participant excluded (and a summary)."""
+    source, target = Path(source), Path(target)
+    if not (source / ATTENTION_FILE).is_file():
+        raise ValueError(f"{source}: no {ATTENTION_FILE}, so no attention check to exclude by (the study ran "
+                         f"none, or was exported before they existed); drop --exclude-failed-attention")
+    failed = failed_attention(source / ATTENTION_FILE)
+    shutil.copytree(source, target, dirs_exist_ok=True)
+    with (source / "participants.csv").open(newline="", encoding="utf-8") as f:
+        reader = csv.DictReader(f)
+        header = list(reader.fieldnames or [])
+        rows = list(reader)
+    for column in ("excluded", "exclusion_reason"):
+        if column not in header:
+            header.insert(header.index("protocol_version") if "protocol_version" in header else len(header), column)
+    lines = []
+    for row in rows:
+        row.setdefault("excluded", "false")
+        row["excluded"] = row.get("excluded") or "false"
+        row["exclusion_reason"] = row.get("exclusion_reason") or ""
+        if row["participant"] in failed:
+            n_failed, n = failed[row["participant"]]
+            why = f"failed {n_failed} of {n} attention checks"
+            row["excluded"] = "true"
+            row["exclusion_reason"] = f"{row['exclusion_reason']}; {why}" if row["exclusion_reason"] else why
+            lines.append(f"excluded {row['participant']}: {why} (--exclude-failed-attention)")
+    with (target / "participants.csv").open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    lines.append(f"--exclude-failed-attention: {len(lines)} participant(s) excluded for failed attention checks")
+    return lines

@@ -1,0 +1,66 @@
+"""The experimenter's settings form for online studies: the open link, its recruiting platform,
+cap, abandonment and completion, and the attention checks (a form of its own, beside the
+new-study form)."""
+from __future__ import annotations
+
+from django import forms
+from django.core.exceptions import ValidationError
+
+from study import protocol
+from study.models import Participant, Study
+
+PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),
+                  ("mturk", "MTurk (workerId, assignmentId)"), ("custom", "Other: the parameters below")]
+
+
+class OnlineSettingsForm(forms.ModelForm):
+    """A study's online settings. The preset fills the id parameters; "custom" takes the
+    comma-separated names typed in. The attention checks cannot change once a participant has
+    started (their plans are drawn with them)."""
+
+    preset = forms.ChoiceField(choices=PRESET_CHOICES, initial="prolific",
+                               help_text="The recruiting platform, which names the link's query parameters.")
+    id_parameters = forms.CharField(
+        required=False, label="Id parameters",
+        help_text="Custom platform only: comma-separated query parameter names; the first is the participant's id.")
+
+    class Meta:
+        model = Study
+        fields = ["open_link", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
+                  "completion_url", "completion_code", "attention_checks"]
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        current = list(self.instance.id_parameters or [])
+        preset = next((k for k, v in protocol.RECRUITMENT_PRESETS.items() if list(v) == current), "custom")
+        self.initial.setdefault("preset", preset)
+        self.initial["id_parameters"] = ", ".join(current)
+
+    def clean_id_parameters(self) -> list[str]:
+        preset = self.cleaned_data.get("preset")
+        if preset in protocol.RECRUITMENT_PRESETS:
+            return list(protocol.RECRUITMENT_PRESETS[preset])
+        names = [n.strip() for n in (self.cleaned_data.get("id_parameters") or "").split(",") if n.strip()]
+        try:
+            protocol.check_id_parameters(names)
+        except ValueError as exc:
+            raise ValidationError(str(exc), code="id_parameters") from None
+        return names
+
+    def clean_attention_checks(self) -> int:
+        n = self.cleaned_data["attention_checks"]
+        study = self.instance
+        if n != study.attention_checks and study.participants.exclude(status=Participant.Status.NEW).exists():
+            raise ValidationError("participants have started with the current attention checks (their plans are "
+                                  "drawn); make a new study to change them", code="attention_started")
+        if n > study.protocol.rating_trials:
+            raise ValidationError(f"at most {study.protocol.rating_trials} attention checks (one after each Part B trial)",
+                                  code="attention_max")
+        return n
+
+    def clean(self) -> dict:
+        data = super().clean()
+        if data.get("open_link") and not data.get("participant_cap"):
+            self.add_error("participant_cap", ValidationError("an open link needs a cap of at least 1 participant",
+                                                              code="cap"))
+        return data
