@@ -394,3 +394,55 @@ def test_the_codebook_describes_external_ids_csv():
     for name in ("external_ids.csv", "attention.csv"):
         assert {(name, c) for c in {**HEADERS, **PERSONAL_HEADERS}[name]} <= described
     assert "PERSONAL DATA" in next(r["meaning"] for r in rows if r["column"] == "external_id")
+
+
+# --- simultaneous arrivals (threads, one connection each) ---------------------------------------
+def race_on(db_vendor_study, ids: list[str], cap: int, tmp_path) -> dict:
+    """Run ``open_link_race`` on this test's PostgreSQL database, or on a scratch SQLite file."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if connection.vendor == "postgresql":
+        from tests.study.open_link_race import race
+
+        study = db_vendor_study
+        study.open_link, study.participant_cap = True, cap
+        study.save()
+        results = race(study, ids)
+        return {"results": results, "participants": Participant.objects.filter(study=study).count(),
+                "external_ids": ExternalId.objects.filter(study=study).count(),
+                "taken": OpenLinkSlots.objects.get(study=study).taken}
+    root = Path(__file__).resolve().parents[2]
+    env = {k: v for k, v in os.environ.items() if k != "DATABASE_URL"}
+    env["SQLITE_PATH"] = str(tmp_path / "race.sqlite3")
+    out = subprocess.run([sys.executable, str(root / "tests" / "study" / "open_link_race.py"), str(cap), *ids],
+                         env=env, cwd=root, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+@pytest.mark.django_db(transaction=True)
+def test_simultaneous_arrivals_with_one_id_get_one_participant(study, tmp_path):
+    """Ten arrivals with the same id at the same moment (threads, each on its own connection;
+    PostgreSQL in-process, SQLite on a scratch file): exactly one participant, one id row,
+    one slot, and every arrival gets that participant; no error."""
+    got = race_on(study, [PID] * 10, cap=5, tmp_path=tmp_path)
+    assert not [r for r in got["results"] if r.startswith("error")], got["results"]
+    assert len(set(got["results"])) == 1
+    assert (got["participants"], got["external_ids"], got["taken"]) == (1, 1, 1)
+
+
+@pytest.mark.slow
+@pytest.mark.django_db(transaction=True)
+def test_simultaneous_arrivals_never_overshoot_the_cap(study, tmp_path):
+    """Twelve different ids at the same moment against a cap of 5: exactly 5 participants, each
+    with its own code, and 7 "full"; the counter says 5."""
+    got = race_on(study, [f"{i:024x}" for i in range(12)], cap=5, tmp_path=tmp_path)
+    assert not [r for r in got["results"] if r.startswith("error")], got["results"]
+    codes = [r for r in got["results"] if r != "full"]
+    assert len(codes) == 5 and len(set(codes)) == 5 and got["results"].count("full") == 7
+    assert (got["participants"], got["external_ids"], got["taken"]) == (5, 5, 5)
