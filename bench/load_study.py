@@ -2,6 +2,7 @@
 
     python bench/load_study.py --participants 100 --database sqlite
     python bench/load_study.py --participants 100 --database postgres
+    python bench/load_study.py --open-link [--database postgres --postgres-database NAME]
 
 Builds a scratch database (a SQLite file, or a fresh PostgreSQL database on ``--postgres``),
 imports the real stimuli (the 36 designed animations of the dataset and the 216 of the library
@@ -21,6 +22,14 @@ kind of request), the errors, the CPU time of the server's processes and of the 
 (both on this machine: the bots speak HTTP through a small keep-alive client, ``LoopbackSession``,
 to take little of it), and then, from the database, every answer a bot submitted that is missing
 or differs (lost) and every answer stored more than once (duplicated).
+
+``--open-link`` (issue 16): no links are made beforehand. The study has an open link with a cap
+of N, and all N bots arrive at the same moment (a barrier) through ``/s/<study>/join/`` with
+Prolific ids, pass the device check (the browser's posted result, a desktop browser's user
+agent), and then take the whole study as above; ``--repeat-share`` of them arrive twice at once
+(a second tab, a reload) and must get the same participant. Afterwards it checks that no two
+arrivals share a participant, that every arrival got one (none lost), that the doubled arrivals
+got their twin's, and that the study holds exactly N participants and N ids.
 """
 from __future__ import annotations
 
@@ -65,6 +74,9 @@ from study import bots  # noqa: E402  (plain HTTP; needs no Django set-up)
 HEARTBEAT_S = 20.0  # the participant page's heartbeat interval (study/static/study/participant.js)
 NEVER = float("inf")
 DOUBLE_SUBMIT = 0.05  # share of answers a bot submits twice (a double click, a retried request)
+# What study/static/study/device_check.js posts in a capable browser, and such a browser's user agent.
+DEVICE_CHECK_PASSED = {"checked": "1", "webgl2": "true", "module_worker": "true", "width": "1280", "height": "800"}
+DESKTOP_AGENT = "Mozilla/5.0 (X11; Linux x86_64) AppleWebKit/537.36 (KHTML, like Gecko) Chrome/131.0.0.0 Safari/537.36"
 
 
 @dataclass
@@ -190,7 +202,8 @@ class LoadBot(bots._Bot):
         self.stats, self.rng, self.code = stats, rng, code
         self.https_origin = "https://" + base.split("://", 1)[1]
         self.session = LoopbackSession(timeout=30.0)
-        self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": self.https_origin})
+        self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": self.https_origin,
+                                     "User-Agent": DESKTOP_AGENT})
         self.next_beat = NEVER
         self.reported = False  # participant.js: a play report since the last heartbeat tick
         self.static_done = False
@@ -233,6 +246,24 @@ class LoadBot(bots._Bot):
                 self.request("static", "GET", self.base + src)
         return page
 
+    def arrive(self, study: str, external_id: str) -> str:
+        """Come in through the open link as a browser does: the device check page, then its
+        posted result; returns the participant code the server sent the bot to."""
+        join = f"{self.base}/s/{study}/join/?PROLIFIC_PID={external_id}&STUDY_ID=load&SESSION_ID=s{external_id[:8]}"
+        page = self.request("join", "GET", join)
+        self.expect(page.status_code in (200, 302), f"join answered {page.status_code}")
+        if page.status_code == 200:  # the device check (a 302: this id has its participant already)
+            csrf = bots._Page(page.text).value("csrfmiddlewaretoken") or ""
+            page = self.request("enrol", "POST", join, data={"csrfmiddlewaretoken": csrf, **DEVICE_CHECK_PASSED},
+                                headers={"Referer": join})
+            self.expect(page.status_code == 302, f"enrol answered {page.status_code}: {page.text[:200]!r}")
+        location = page.headers.get("Location", "")
+        match = re.match(r"^/p/([a-z0-9]+)/$", location)
+        self.expect(match is not None, f"the open link sent the bot to {location!r}, not a participant page")
+        self.code = self.result.code = match.group(1)
+        self.url = f"{self.base}/p/{self.code}/"
+        return self.code
+
     def start_heartbeat(self, main: dict) -> None:
         """As participant.js on a page load: a fresh 20 s interval, on a page with a step."""
         beats = main.get("data-heartbeat-url") and main.get("data-step", "") != ""
@@ -268,10 +299,24 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def database_env(kind: str, postgres: str, scratch: Path) -> tuple[dict, str | None]:
-    """Environment of a fresh scratch database; for PostgreSQL also the database's name."""
+def reset_schema(url: str) -> None:
+    """Empty the PostgreSQL database ``url`` (its public schema dropped and made again)."""
+    import psycopg
+
+    with psycopg.connect(url.replace("postgres://", "postgresql://"), autocommit=True) as conn:
+        conn.execute("DROP SCHEMA IF EXISTS public CASCADE")
+        conn.execute("CREATE SCHEMA public")
+
+
+def database_env(kind: str, postgres: str, scratch: Path, own: str | None = None) -> tuple[dict, str | None]:
+    """Environment of a fresh scratch database; for PostgreSQL also the database's name (to drop
+    afterwards). ``own``: an existing PostgreSQL database of yours to empty and use instead."""
     if kind == "sqlite":
         return {"SQLITE_PATH": str(scratch / "load.sqlite3")}, None
+    if own:
+        url = postgres.rsplit("/", 1)[0] + "/" + own
+        reset_schema(url)
+        return {"DATABASE_URL": url}, None
     import psycopg
 
     name = f"load_study_{os.getpid()}"
@@ -288,9 +333,10 @@ def drop_postgres(postgres: str, name: str) -> None:
         conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
 
 
-def setup_study(n: int, checkpoint: str | None) -> tuple[str, list[str]]:
+def setup_study(n: int, checkpoint: str | None, open_link: bool = False) -> tuple[str, list[str]]:
     """Migrate, import the real stimuli, create the study and its participants (in this process,
-    through Django, on the scratch database)."""
+    through Django, on the scratch database). ``open_link``: no participants, an open link with
+    a cap of ``n`` instead; returns no codes."""
     import django
 
     django.setup()
@@ -307,6 +353,9 @@ def setup_study(n: int, checkpoint: str | None) -> tuple[str, list[str]]:
     import_designed(settings.REBL_DATA, progress=False)
     import_generated(checkpoint, progress=False)
     owner = get_user_model().objects.create_user("load-experimenter")
+    if open_link:
+        study = Study.objects.create(name="load", owner=owner, seed=2026, open_link=True, participant_cap=n)
+        return study.name, []
     study = Study.objects.create(name="load", owner=owner, seed=2026)
     return study.name, [p.code for p in create_participants(study, n)]
 
@@ -369,6 +418,9 @@ def audit(participants: list[LoadBot]) -> dict:
 
     lost, checked = [], 0
     for bot in participants:
+        if not bot.code:  # an open-link arrival that got no participant
+            lost.append("an arrival got no participant")
+            continue
         p = Participant.objects.get(code=bot.code)
         trials = {t.pk: t for t in Trial.objects.filter(participant=p)}
         answers = defaultdict(dict)
@@ -389,13 +441,38 @@ def audit(participants: list[LoadBot]) -> dict:
                 lost.append(f"{bot.code} {key}: sent {sent}")
         if p.status != Participant.Status.COMPLETED:
             lost.append(f"{bot.code}: not completed ({p.status}, step {p.step})")
-    codes = [b.code for b in participants]
+    codes = [b.code for b in participants if b.code]
     # The tables' unique constraints forbid duplicates; count them anyway, from the rows themselves.
     dup_godspeed = (GodspeedAnswer.objects.filter(trial__participant__code__in=codes)
                     .values("trial_id", "scale", "item").annotate(n=Count("id")).filter(n__gt=1).count())
     dup_trials = (Trial.objects.filter(participant__code__in=codes).values("participant_id", "part", "set", "position")
                   .annotate(n=Count("id")).filter(n__gt=1).count())
     return {"answers_checked": checked, "lost": lost, "duplicated": dup_godspeed + dup_trials}
+
+
+def audit_open_link(participants: list[LoadBot], twins: list[tuple[LoadBot, str]], study: str) -> dict:
+    """The open link's promises: every arrival got a participant (none lost), no two share one,
+    a doubled arrival got its twin's, and the study holds one participant and one id per arrival."""
+    from study.models import ExternalId, Participant
+
+    codes = [b.code for b in participants]
+    problems = [f"arrival {i} got no participant" for i, c in enumerate(codes) if not c]
+    shared = len(codes) - len(set(codes))
+    if shared:
+        problems.append(f"{shared} arrivals share a participant")
+    for bot, code in twins:
+        if code != bot.code:
+            problems.append(f"a doubled arrival got {code!r}, its twin {bot.code!r}")
+    n_participants = Participant.objects.filter(study__name=study).count()
+    n_ids = ExternalId.objects.filter(study__name=study).count()
+    if (n_participants, n_ids) != (len(participants), len(participants)):
+        problems.append(f"{n_participants} participants and {n_ids} ids for {len(participants)} arrivals")
+    print(f"open link: {len(participants)} arrivals, {len(set(c for c in codes if c))} participants, "
+          f"{len(twins)} doubled arrivals; {n_participants} participants and {n_ids} ids stored; "
+          f"problems: {len(problems)}")
+    for line in problems[:10]:
+        print("  " + line)
+    return {"arrivals": len(participants), "doubled_arrivals": len(twins), "open_link_problems": len(problems)}
 
 
 def report(stats: Stats, audit_result: dict, wall: float, args, start: float) -> dict:
@@ -405,6 +482,7 @@ def report(stats: Stats, audit_result: dict, wall: float, args, start: float) ->
     quarters = [seconds[(when - start >= wall * q / 4) & (when - start < wall * (q + 1) / 4)] * 1000 for q in range(4)]
     out = {
         "database": args.database, "participants": args.participants, "speed": args.speed,
+        "open_link": bool(getattr(args, "open_link", False)),
         "requests": int(everything.size), "wall_s": round(wall, 1), "requests_per_s": round(everything.size / wall, 1),
         "p50_ms": round(float(np.percentile(everything, 50)), 1), "p99_ms": round(float(np.percentile(everything, 99)), 1),
         "max_ms": round(float(everything.max()), 1), "errors": len(stats.errors),
@@ -442,12 +520,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ramp", type=float, default=5.0, help="seconds over which the bots arrive")
     parser.add_argument("--seed", type=int, default=0, help="seed of the bots' answers")
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    parser.add_argument("--open-link", action="store_true",
+                        help="no links beforehand: every bot arrives at once through the study's open link")
+    parser.add_argument("--repeat-share", type=float, default=0.1,
+                        help="with --open-link: share of arrivals doubled at the same moment (same id; default 0.1)")
+    parser.add_argument("--postgres-database", default=None,
+                        help="use (and empty) this existing PostgreSQL database on --postgres instead of a scratch one")
     args = parser.parse_args(argv)
     # A terminated bench still stops its server and drops its scratch database (finally below).
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 
     scratch = Path(tempfile.mkdtemp(prefix="load_study_"))
-    db_env, pg_name = database_env(args.database, args.postgres, scratch)
+    db_env, pg_name = database_env(args.database, args.postgres, scratch, args.postgres_database)
     env = {k: v for k, v in os.environ.items() if k not in ("DATABASE_URL", "SQLITE_PATH")}
     env.update(db_env, DJANGO_SETTINGS_MODULE="config.settings_production", SECRET_KEY=secrets.token_urlsafe(50),
                ALLOWED_HOSTS="127.0.0.1", BEHIND_PROXY="true", STUDY_LOG_LEVEL="WARNING",
@@ -457,7 +541,9 @@ def main(argv: list[str] | None = None) -> int:
     server = None
     try:
         print("setting up the study (migrate, stimuli, participants) ...", flush=True)
-        _, codes = setup_study(args.participants, args.checkpoint)
+        study_name, codes = setup_study(args.participants, args.checkpoint, args.open_link)
+        if args.open_link:
+            codes = [""] * args.participants  # each bot learns its code on arrival
         port = _free_port()
         server_log = scratch / "server.log"
         server = start_server(env, port, args.workers, args.threads, server_log)
@@ -467,10 +553,30 @@ def main(argv: list[str] | None = None) -> int:
         participants = [LoadBot(base, code, args.speed, stats, random.Random(master.random())) for code in codes]
         progress = tqdm(total=len(participants), desc="participants done", unit="p")
 
+        ids = [f"{master.getrandbits(96):024x}" for _ in participants]
+        twins: list[tuple[LoadBot, str]] = []
+        doubled = list(range(int(round(args.repeat_share * len(participants))))) if args.open_link else []
+        arrivals = threading.Barrier(len(participants) + len(doubled)) if args.open_link else None
+
+        def twin(i: int) -> None:
+            """A second arrival with bot i's id, at the same moment; it only arrives."""
+            other = LoadBot(base, "", args.speed, stats, random.Random(i))
+            arrivals.wait()
+            try:
+                code = other.arrive(study_name, ids[i])
+            except (bots.BotError, requests.RequestException) as exc:
+                stats.error(f"doubled arrival {i}: {exc}")
+                code = "(none)"
+            twins.append((participants[i], code))
+
         def run(i_bot):
             i, bot = i_bot
-            time.sleep(args.ramp * i / max(1, len(participants)))
             try:
+                if args.open_link:
+                    arrivals.wait()  # all at once
+                    bot.arrive(study_name, ids[i])
+                else:
+                    time.sleep(args.ramp * i / max(1, len(participants)))
                 bot.run()
             except (bots.BotError, requests.RequestException) as exc:
                 stats.error(f"{bot.code}: stopped: {exc}")
@@ -479,8 +585,11 @@ def main(argv: list[str] | None = None) -> int:
             progress.update(1)
 
         cpu_server, cpu_bench, start = server_cpu_seconds(server), time.process_time(), time.monotonic()
-        with ThreadPoolExecutor(max_workers=len(participants)) as pool:
+        with ThreadPoolExecutor(max_workers=len(participants) + len(doubled)) as pool:
+            extra = [pool.submit(twin, i) for i in doubled]
             list(pool.map(run, enumerate(participants)))
+            for f in extra:
+                f.result()
         wall = time.monotonic() - start
         cpu = {"server_cpu_s": round(server_cpu_seconds(server) - cpu_server, 1),
                "bench_cpu_s": round(time.process_time() - cpu_bench, 1)}
@@ -492,6 +601,8 @@ def main(argv: list[str] | None = None) -> int:
         connections.close_all()
         figures = report(stats, audit(participants), wall, args, start)
         figures.update(cpu)
+        if args.open_link:
+            figures.update(audit_open_link(participants, twins, study_name))
         print(f"CPU: server {cpu['server_cpu_s']} s ({1000 * cpu['server_cpu_s'] / figures['requests']:.1f} ms a request), "
               f"bench {cpu['bench_cpu_s']} s, in {figures['wall_s']} s of wall time")
         logged = [line for line in server_log.read_text().splitlines() if "Traceback" in line or "ERROR" in line]
@@ -499,13 +610,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"server error log: {len(logged)} errors/tracebacks" + "".join(f"\n  {line}" for line in logged[:5]))
         if args.json:
             Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
-        ok = figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0 and not logged
-        print("target (p99 < 200 ms, no error, none lost or duplicated):",
+        ok = (figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0 and not logged
+              and not figures.get("open_link_problems"))
+        print("target (p99 < 200 ms, no error, none lost or duplicated" + (", no shared participant" if args.open_link else "") + "):",
               "met" if ok and figures["p99_ms"] < 200 else "NOT met")
         return 0 if ok else 1
     finally:
         if server is not None:
             stop_server(server)
+        if args.postgres_database:
+            from django.db import connections
+
+            connections.close_all()
+            reset_schema(db_env["DATABASE_URL"])  # leave your database empty, as it was given
         if pg_name:
             from django.db import connections
 
