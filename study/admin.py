@@ -63,7 +63,7 @@ class StudyAdmin(OwnedMixin, admin.ModelAdmin):
     list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "created_at"]
     search_fields = ["name"]
     # Plans are drawn from these: frozen once any participant has started.
-    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text"]
+    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "attention_checks"]
 
     def get_readonly_fields(self, request, obj=None):
         fields = ["created_at"]

@@ -62,3 +62,24 @@ def test_the_bots_heartbeat_follows_the_page(load_study, monkeypatch):
     bot.start_heartbeat({"data-heartbeat-url": "/p/code/heartbeat/", "data-step": ""})  # the welcome page
     bot.wait(60)
     assert sent == []
+
+
+@pytest.mark.django_db(transaction=True)
+def test_the_bots_open_link_arrival_enrols_once_and_resumes(load_study, live_server, study):
+    """--open-link: a bot arrives as a browser does (device check page, its posted result) and
+    learns its code; the same id again lands on the same participant, and no other is made."""
+    from study.models import Participant
+
+    study.open_link, study.participant_cap = True, 3
+    study.save()
+    pid = "0123456789abcdef01234567"
+    def plain_http_bot(seed: int):
+        b = load_study.LoadBot(live_server.url, "", 10.0, load_study.Stats(), random.Random(seed))
+        b.session.headers.pop("Origin")  # the test server is plain HTTP, not behind the bench's proxy
+        return b
+
+    bot = plain_http_bot(0)
+    code = bot.arrive(study.name, pid)
+    assert bot.url == f"{live_server.url}/p/{code}/" and Participant.objects.get(code=code).study == study
+    again = plain_http_bot(1)
+    assert again.arrive(study.name, pid) == code and Participant.objects.count() == 1
