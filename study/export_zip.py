@@ -222,6 +222,13 @@ def protocol_document(study: Study) -> dict:
         "task_question": protocol.TASK_QUESTION,
         "likert_items": [list(i) for i in protocol.LIKERT_ITEMS],
         "likert_choices": [list(c) for c in protocol.LIKERT_CHOICES],
+        # Online studies (issue 16): how participants were recruited and checked.
+        "attention_checks": {"per_participant": study.attention_checks,
+                             "instruction": str(protocol.ATTENTION_INSTRUCTION),
+                             "pass_min": protocol.ATTENTION_PASS_MIN},
+        "open_link": {"enabled": study.open_link, "cap": study.participant_cap, "id_parameters": study.id_parameters,
+                      "abandon_after_minutes": study.abandon_after_minutes,
+                      "device_check": {"webgl2": True, "module_worker": True, "min_window": list(protocol.MIN_WINDOW)}},
     }
 
 
