@@ -10,10 +10,12 @@ its participant:
   simultaneous arrivals with one id race on that unique constraint, the loser's transaction rolls
   back and it takes the winner's participant);
 - a new id takes one of the study's ``participant_cap`` slots with one conditional UPDATE of the
-  study's ``OpenLinkSlots`` counter (``taken < cap``), in the same transaction as the participant,
-  so simultaneous arrivals never overshoot the cap and a rolled-back arrival takes no slot;
+  study's ``OpenLinkSlots`` counter (``taken < cap``), in the same transaction as the participant
+  (its last statement, so the counter's lock is held only to the commit), so simultaneous
+  arrivals never overshoot the cap and a rolled-back arrival takes no slot;
 - ``free_abandoned`` marks the study's unfinished open-link participants not heard from for
-  ``abandon_after_minutes`` as abandoned and gives their slots back (every arrival runs it first).
+  ``abandon_after_minutes`` as abandoned and gives their slots back (an arrival that finds the
+  study full runs it, and so does the export).
   An abandoned participant's link no longer continues, and their id does not start again.
 """
 from __future__ import annotations
@@ -145,17 +147,18 @@ def arrive(study: Study, arrival: Arrival) -> Participant:
     for _attempt in range(ARRIVAL_ATTEMPTS):
         try:
             with transaction.atomic():
-                free_abandoned(study)
-                if not _claim_slot(study):
-                    raise JoinRefused("full", _("This study is full: all places have been taken. Thank you for "
-                                                "your interest."))
                 participant = Participant.objects.create(study=study)
                 ExternalId.objects.create(participant=participant, study=study, parameter=arrival.parameter,
                                           external_id=arrival.external_id, parameters=arrival.parameters)
+                # The slot last: the counter's row lock (which every arrival of the study waits
+                # for on PostgreSQL) is held only from here to the commit.
+                if not _claim_slot(study) and not (free_abandoned(study) and _claim_slot(study)):
+                    raise JoinRefused("full", _("This study is full: all places have been taken. Thank you for "
+                                                "your interest."))
                 return participant
         except IntegrityError:
-            # Another arrival with the same id committed first (its transaction held the slot
-            # counter, so ours saw its row): ours rolled back, slot and all; take its participant.
+            # Another arrival with the same id committed first (our insert of the id waited for
+            # its transaction): ours rolled back, slot and all; take its participant.
             found = existing(study, arrival.external_id)
             if found is not None:
                 return _resume(found)
