@@ -446,3 +446,28 @@ def test_simultaneous_arrivals_never_overshoot_the_cap(study, tmp_path):
     codes = [r for r in got["results"] if r != "full"]
     assert len(codes) == 5 and len(set(codes)) == 5 and got["results"].count("full") == 7
     assert (got["participants"], got["external_ids"], got["taken"]) == (5, 5, 5)
+
+
+def test_the_online_settings_page_saves_for_the_owner_only(study):
+    """/experimenter/NAME/online/ shows and saves the study's online settings for its owner (the
+    preset fills the id parameters; the page then prints the link to give the platform);
+    another experimenter gets a 404 and changes nothing."""
+    from tests.study.experimenter_helpers import login_client
+
+    owner = login_client(study.owner.username)
+    page = owner.get(f"/experimenter/{study.name}/online/")
+    assert page.status_code == 200 and b'id="online-settings"' in page.content
+    data = {"open_link": "on", "participant_cap": 40, "preset": "mturk", "id_parameters": "",
+            "abandon_after_minutes": 90, "completion_url": "https://example.org/done?c={code}",
+            "completion_code": "", "attention_checks": 1}
+    assert login_client("someone-else").post(f"/experimenter/{study.name}/online/", data).status_code == 404
+    study.refresh_from_db()
+    assert not study.open_link
+    assert owner.post(f"/experimenter/{study.name}/online/", data).status_code == 302
+    study.refresh_from_db()
+    assert (study.open_link, study.participant_cap, study.id_parameters, study.abandon_after_minutes,
+            study.attention_checks) == (True, 40, ["workerId", "assignmentId"], 90, 1)
+    page = owner.get(f"/experimenter/{study.name}/online/").content.decode()
+    assert f"/s/{study.name}/join/?workerId={{workerId}}&amp;assignmentId={{assignmentId}}" in page
+    bad = owner.post(f"/experimenter/{study.name}/online/", {**data, "preset": "custom", "id_parameters": "a b"})
+    assert bad.status_code == 200 and b"not a query parameter name" in bad.content
