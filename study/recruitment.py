@@ -134,7 +134,15 @@ def free_abandoned(study: Study, now: datetime | None = None) -> int:
 
 
 def _claim_slot(study: Study) -> bool:
-    return OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap).update(taken=F("taken") + 1) == 1
+    """Take one of the study's slots (one conditional UPDATE); False when none is free. The
+    counter row is made by the study's first arrival (a conflicting maker's transaction fails
+    with IntegrityError and the arrival is tried again)."""
+    if OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap).update(taken=F("taken") + 1) == 1:
+        return True
+    if study.participant_cap > 0 and not OpenLinkSlots.objects.filter(study=study).exists():
+        OpenLinkSlots.objects.create(study=study, taken=1)
+        return True
+    return False
 
 
 def arrive(study: Study, arrival: Arrival) -> Participant:
@@ -143,7 +151,6 @@ def arrive(study: Study, arrival: Arrival) -> Participant:
     found = existing(study, arrival.external_id)
     if found is not None:
         return _resume(found)
-    OpenLinkSlots.objects.bulk_create([OpenLinkSlots(study=study)], ignore_conflicts=True)
     for _attempt in range(ARRIVAL_ATTEMPTS):
         try:
             with transaction.atomic():
