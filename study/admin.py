@@ -63,10 +63,13 @@ class StudyAdmin(OwnedMixin, admin.ModelAdmin):
     list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "created_at"]
     search_fields = ["name"]
     # Plans are drawn from these: frozen once any participant has started.
-    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "attention_checks"]
+    frozen_when_started = ["seed", "counts", "protocol_version", "consent_text"]
+    # Edited on the experimenter's online settings page (study.forms_online), which checks them together.
+    online_fields = ["open_link", "participant_cap", "id_parameters", "abandon_after_minutes", "completion_url",
+                     "completion_code", "attention_checks"]
 
     def get_readonly_fields(self, request, obj=None):
-        fields = ["created_at"]
+        fields = ["created_at", *self.online_fields]
         if obj is not None and obj.participants.exclude(status=Participant.Status.NEW).exists():
             fields += self.frozen_when_started
         return fields
