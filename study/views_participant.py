@@ -83,6 +83,16 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form)
     return ctx
 
 
+def device_notice() -> dict:
+    """What the welcome page's device check (study/static/study/device_check.js) may show: the
+    participant's link exists already, so a failing browser is told why and Start is disabled."""
+    window = protocol.DEVICE_PROBLEMS["window"] % {"width": protocol.MIN_WINDOW[0], "height": protocol.MIN_WINDOW[1],
+                                                   "actual": _("smaller")}
+    return {"device_min": protocol.MIN_WINDOW, "device_notices": [
+        ("webgl2", protocol.DEVICE_PROBLEMS["webgl2"]), ("module_worker", protocol.DEVICE_PROBLEMS["module_worker"]),
+        ("window", window)]}
+
+
 def abandoned(request: HttpRequest, participant: Participant) -> HttpResponse:
     """An open-link participant found gone too long (study.recruitment): the slot went to someone else."""
     return render(request, TEMPLATE_DIR + "join_refused.html", {
@@ -106,7 +116,8 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
     if participant.last_seen_at is None or now - participant.last_seen_at >= SEEN_RESOLUTION:
         Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
     if participant.status == Participant.Status.NEW:
-        return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study})
+        return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study,
+                                                               **device_notice()})
     step = participant.current_step
     handler = HANDLERS[step["kind"]]
     trial = trial_of(participant, step)

@@ -81,3 +81,24 @@ def test_headless_chrome_is_refused_as_automation(browser, live_server, open_stu
     assert "automated visitors" in page.inner_text("main")
     assert not Participant.objects.exists()
     context.close()
+
+
+def test_a_participant_links_welcome_page_warns_a_failing_browser(browser, live_server, open_study, artifacts_dir):
+    """On a link made beforehand, the welcome page runs the same check: without WebGL 2 it
+    shows why (that problem only) and Start is disabled; a capable browser sees no notice."""
+    from study.plan import create_participants
+
+    participant = create_participants(open_study, 1)[0]
+    context, page, errors = new_page(browser, init_script=NO_WEBGL2)
+    page.goto(f"{live_server.url}/p/{participant.code}/")
+    page.wait_for_selector("[data-testid=device-notice]", timeout=20000)
+    page.screenshot(path=str(artifacts_dir / "online-welcome-no-webgl2.png"), full_page=True)
+    visible = [li.get_attribute("data-problem") for li in page.query_selector_all("[data-problem]") if li.is_visible()]
+    assert visible == ["webgl2"] and page.is_disabled("#start-button")
+    context.close()
+    context, page, errors = new_page(browser)
+    page.goto(f"{live_server.url}/p/{participant.code}/")
+    page.wait_for_timeout(1500)  # the module worker answers within a moment
+    assert not page.is_visible("[data-testid=device-notice]") and page.is_enabled("#start-button")
+    assert errors == []
+    context.close()

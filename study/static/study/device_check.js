@@ -1,11 +1,17 @@
-// The device check before consent (the open link's first page): can this browser show the robot?
-// It tests WebGL 2, a module worker and the window's size, writes the results into the page's
-// form and posts it; the server decides (study.recruitment.device_problems) and shows a page
-// naming what failed. Every word the participant reads is in the templates, none here.
+// The device check before consent: can this browser show the robot? It tests WebGL 2, a module
+// worker and the window's size.
+// - The open link's first page (form#device-check): it writes the results into the form and
+//   posts it; the server decides (study.recruitment.device_problems) and shows a page naming
+//   what failed, and enrols only a browser that passed.
+// - A participant link's welcome page (#device-notice): it shows the template's notice for each
+//   check that failed and disables Start.
+// Every word the participant reads is in the templates, none here.
 (function () {
   "use strict";
   const form = document.getElementById("device-check");
-  if (!form) return;
+  const notice = document.getElementById("device-notice");
+  const holder = form || notice;
+  if (!holder) return;
   const WORKER_TIMEOUT_MS = 5000;
 
   function hasWebgl2() {
@@ -26,7 +32,7 @@
       };
       const timer = setTimeout(function () { done(false); }, WORKER_TIMEOUT_MS);
       try {
-        worker = new Worker(form.dataset.workerUrl, { type: "module" });
+        worker = new Worker(holder.dataset.workerUrl, { type: "module" });
       } catch (e) {
         clearTimeout(timer);
         done(false);
@@ -35,6 +41,22 @@
       worker.onmessage = function (event) { clearTimeout(timer); done(event.data === "module-worker-ok"); };
       worker.onerror = function () { clearTimeout(timer); done(false); };
     });
+  }
+
+  async function warn() {
+    const failed = [];
+    if (!hasWebgl2()) failed.push("webgl2");
+    if (!(await hasModuleWorker())) failed.push("module_worker");
+    if (window.innerWidth < Number(holder.dataset.minWidth) || window.innerHeight < Number(holder.dataset.minHeight)) {
+      failed.push("window");
+    }
+    if (!failed.length) return;
+    for (const item of notice.querySelectorAll("[data-problem]")) {
+      item.hidden = !failed.includes(item.dataset.problem);
+    }
+    notice.hidden = false;
+    const start = document.getElementById("start-button");
+    if (start) start.disabled = true;
   }
 
   async function check() {
@@ -47,5 +69,5 @@
     form.submit();
   }
 
-  check();
+  if (form) check(); else warn();
 })();
