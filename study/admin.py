@@ -72,9 +72,12 @@ class StudyAdmin(admin.ModelAdmin):
     # Plans are drawn from these, and the export states the wording read (wording.csv): frozen
     # once any participant has started.
     frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "library", "language", "wording"]
+    # Edited on the experimenter's online settings page (study.forms_online), which checks them together.
+    online_fields = ["open_link", "participant_cap", "id_parameters", "abandon_after_minutes", "completion_url",
+                     "completion_code", "attention_checks"]
 
     def get_readonly_fields(self, request, obj=None):
-        fields = ["created_at"]
+        fields = ["created_at", *self.online_fields]
         if obj is not None and obj.participants.exclude(status=Participant.Status.NEW).exists():
             fields += self.frozen_when_started
         return fields

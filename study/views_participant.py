@@ -69,6 +69,10 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form,
     if step["kind"] == "rate":
         ctx["sliders"] = [{"name": n, "left": wording[f"slider.{n}.left"], "right": wording[f"slider.{n}.right"],
                            "icons": protocol.SLIDER_ICONS[n], "bound": form[n]} for n, _l, _r in protocol.SLIDERS]
+        if step.get("part") == "attention":
+            ctx["attention_instruction"] = protocol.ATTENTION_INSTRUCTION
+    if step["kind"] == "debrief":
+        ctx["completion_code"], ctx["completion_url"] = study.completion_target(participant)
     return ctx
 
 
@@ -88,6 +92,25 @@ def js_text(wording: Wording) -> dict[str, str]:
     }
 
 
+def device_notice() -> dict:
+    """What the welcome page's device check (study/static/study/device_check.js) may show: the
+    participant's link exists already, so a failing browser is told why and Start is disabled."""
+    window = protocol.DEVICE_PROBLEMS["window"] % {"width": protocol.MIN_WINDOW[0], "height": protocol.MIN_WINDOW[1],
+                                                   "actual": _("smaller")}
+    return {"device_min": protocol.MIN_WINDOW, "device_notices": [
+        ("webgl2", protocol.DEVICE_PROBLEMS["webgl2"]), ("module_worker", protocol.DEVICE_PROBLEMS["module_worker"]),
+        ("window", window)]}
+
+
+def abandoned(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """An open-link participant found gone too long (study.recruitment): the slot went to someone else."""
+    return render(request, TEMPLATE_DIR + "join_refused.html", {
+        "study": participant.study, "reason": "abandoned",
+        "message": _("You left this study for too long, so your place was given to someone else. "
+                     "Thank you for your interest."),
+    }, status=410)
+
+
 @limit_code_guesses
 @never_cache
 @require_http_methods(["GET", "POST"])
@@ -95,6 +118,8 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
     """The current step: GET shows it, POST answers it."""
     participant = get_participant(code)
     with participant_language(participant):
+        if participant.abandoned_at is not None:
+            return abandoned(request, participant)
         if request.method == "POST":
             return submit(request, participant)
         return show(request, participant)
@@ -107,7 +132,7 @@ def show(request: HttpRequest, participant: Participant) -> HttpResponse:
     wording = for_study(participant.study)
     if participant.status == Participant.Status.NEW:
         return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study,
-                                                               "w": wording.tree()})
+                                                               "w": wording.tree(), **device_notice()})
     step = participant.current_step
     handler = HANDLERS[step["kind"]]
     trial = trial_of(participant, step)
@@ -178,6 +203,9 @@ def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
 def start(request: HttpRequest, code: str) -> HttpResponse:
     """The Start button: draws the plan (once) and shows the first step."""
     participant = get_participant(code)
+    if participant.abandoned_at is not None:
+        with participant_language(participant):
+            return abandoned(request, participant)
     try:
         start_participant(participant)
     except PlanError as exc:

@@ -66,3 +66,10 @@ def create_study(name: str = "test-study", owner_name: str = "experimenter", **f
     """A study owned by a (new or existing) user ``owner_name``."""
     owner, _ = get_user_model().objects.get_or_create(username=owner_name)
     return Study.objects.create(name=name, owner=owner, seed=fields.pop("seed", 1234), **fields)
+
+
+def second_owner_study(study: Study) -> Study:
+    """Another experimenter's study of the same name (names are unique per experimenter only)."""
+    owner = get_user_model().objects.create_user("second-owner", password="x")
+    return Study.objects.create(name=study.name, owner=owner, seed=study.seed, robot_address="virtual",
+                                counts=study.counts, library=study.library)

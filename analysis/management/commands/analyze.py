@@ -36,11 +36,15 @@ class Command(BaseCommand):
                             help="fit the ordinal models as the authors' R scripts do (ordered-factor "
                                  "polynomial contrasts; half-point medians recoded to ranks, ranks above 5 "
                                  "dropped), to compare with the paper's tables; see docs/analysis-vs-authors.md")
+        parser.add_argument("--exclude-failed-attention", action="store_true",
+                            help="leave out participants who failed an attention check (attention.csv), each listed")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
-                source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], tmp)
+                source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], f"{tmp}/export")
+                if o["exclude_failed_attention"]:
+                    source = self._exclude_failed_attention(source, tmp)
                 paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"],
                                 equivalence_bound=o["equivalence_bound"], boot_draws=o["boot_draws"],
                                 seed=o["seed"], authors_coding=o["authors_coding"])
@@ -48,6 +52,15 @@ class Command(BaseCommand):
             raise CommandError(str(exc)) from None
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
                           f"{paths['tables']}/ and {paths['figures']}/ in {paths['elapsed_s']:.1f} s")
+
+    def _exclude_failed_attention(self, source: str, tmp: str) -> str:
+        from pathlib import Path
+
+        from analysis.attention import exclude_failed_attention
+        target = Path(tmp) / "attention-checked"
+        for line in exclude_failed_attention(source, target):
+            self.stdout.write(line)
+        return str(target)
 
     def _export(self, name: str, directory: str) -> str:
         from study.export import export_responses  # the only Django the analysis touches

@@ -1,4 +1,4 @@
-"""python manage.py export_responses --study NAME [--owner USER] --out DIR"""
+"""python manage.py export_responses --study NAME [--owner USER] --out DIR [--with-external-ids]"""
 from django.core.management.base import BaseCommand, CommandError
 
 from study.export import export_responses
@@ -13,6 +13,9 @@ class Command(BaseCommand):
         parser.add_argument("--owner", default=None,
                             help="Username of the study's experimenter, when several have a study of that name.")
         parser.add_argument("--out", required=True, help="Directory to write the CSV files to (created if needed).")
+        parser.add_argument("--with-external-ids", action="store_true",
+                            help="Also write external_ids.csv: the recruiting platform's ids of open-link participants "
+                                 "(personal data, for payment reconciliation; left out by default).")
 
     def handle(self, *args, **options):
         try:
@@ -20,7 +23,7 @@ class Command(BaseCommand):
         except LookupError as exc:
             raise CommandError(str(exc)) from None
         try:
-            written = export_responses(study, options["out"])
+            written = export_responses(study, options["out"], with_external_ids=options["with_external_ids"])
         except OSError as exc:
             raise CommandError(f"cannot write to {options['out']}: {exc}") from None
         for name, path in written.items():

@@ -33,7 +33,8 @@
     if (r.last_failure) robot.append(text("div", "Last failure: " + r.last_failure.at + " " + r.last_failure.participant + " " + r.last_failure.reason, "bad"));
     const c = data.counts, labels = data.status_labels;
     document.getElementById("counts").textContent =
-      `${c.new} ${labels.new} · ${c.started} ${labels.started} · ${c.completed} ${labels.completed} · ${c.excluded} excluded · ${c.flagged} flagged`;
+      `${c.new} ${labels.new} · ${c.started} ${labels.started} · ${c.completed} ${labels.completed} · ${c.excluded} excluded · ${c.flagged} flagged`
+      + (data.online ? ` · ${data.online.attention_failed} failed an attention check · ${data.online.abandoned} abandoned` : "");
     const body = document.getElementById("participants");
     body.textContent = "";
     for (const p of data.participants) {
