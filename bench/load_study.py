@@ -109,6 +109,10 @@ class Response:
     def text(self) -> str:
         return self.content.decode("utf-8", "replace")
 
+    @property
+    def is_redirect(self) -> bool:
+        return "location" in self.headers and self.status_code in (301, 302, 303, 307, 308)
+
     def json(self):
         return json.loads(self.content)
 
@@ -521,7 +525,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="seed of the bots' answers")
     parser.add_argument("--json", default=None, help="also write the figures to this JSON file")
     parser.add_argument("--open-link", action="store_true",
-                        help="no links beforehand: every bot arrives at once through the study's open link")
+                        help="no links beforehand: every bot arrives through the study's open link, over --ramp "
+                             "seconds as the links-beforehand run does (--ramp 0: all in the same instant)")
     parser.add_argument("--repeat-share", type=float, default=0.1,
                         help="with --open-link: share of arrivals doubled at the same moment (same id; default 0.1)")
     parser.add_argument("--postgres-database", default=None,
@@ -558,10 +563,17 @@ def main(argv: list[str] | None = None) -> int:
         doubled = list(range(int(round(args.repeat_share * len(participants))))) if args.open_link else []
         arrivals = threading.Barrier(len(participants) + len(doubled)) if args.open_link else None
 
+        def arrival_moment(i: int) -> None:
+            """Wait for bot i's moment to arrive: all together (a barrier) with ``--ramp 0``, else
+            spread over the ramp as the links-beforehand run arrives; a doubled arrival keeps its
+            bot's moment, so the two race for one participant."""
+            arrivals.wait()
+            time.sleep(args.ramp * i / max(1, len(participants)))
+
         def twin(i: int) -> None:
             """A second arrival with bot i's id, at the same moment; it only arrives."""
             other = LoadBot(base, "", args.speed, stats, random.Random(i))
-            arrivals.wait()
+            arrival_moment(i)
             try:
                 code = other.arrive(study_name, ids[i])
             except (bots.BotError, requests.RequestException) as exc:
@@ -573,7 +585,7 @@ def main(argv: list[str] | None = None) -> int:
             i, bot = i_bot
             try:
                 if args.open_link:
-                    arrivals.wait()  # all at once
+                    arrival_moment(i)
                     bot.arrive(study_name, ids[i])
                 else:
                     time.sleep(args.ramp * i / max(1, len(participants)))

@@ -15,7 +15,13 @@ import re
 from dataclasses import asdict, dataclass, fields
 
 from django.utils.translation import gettext_lazy as _
-from django.utils.translation import gettext_noop
+
+def gettext_noop(message: str) -> str:
+    """Marks ``message`` for translation without translating it (makemessages finds it by this
+    name). Django's own needs the settings when this module is imported, and the bots and the
+    load bench use the protocol without a Django set-up."""
+    return message
+
 
 PROTOCOL_VERSION = "rebl-study/1"
 
