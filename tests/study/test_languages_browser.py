@@ -12,6 +12,7 @@ from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
 from tests.study.language_helpers import compiled_catalogues, english_left, german_catalogue, page_text
+from tests.study.test_participant_browser import kind, play_and_wait
 
 __all__ = ["compiled_catalogues"]  # the session fixture, used by being imported
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
@@ -27,15 +28,6 @@ def page(browser, live_server):
     page.wait_for_timeout(500)  # the visibility beacon's last request, before the flush
     assert errors == [], errors
     page.close()
-
-
-def kind(page) -> str:
-    return page.get_attribute("main#step", "data-kind")
-
-
-def play_and_wait(page) -> None:
-    page.click("#play-button")
-    page.wait_for_selector("#robot-status.finished", timeout=20000)
 
 
 def drag(page, slider, fraction: float) -> None:
