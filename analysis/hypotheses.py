@@ -69,6 +69,18 @@ def vad_hypotheses(analyses: dict) -> dict:
     return out
 
 
+def h3_verdict(checks: list[dict]) -> str:
+    """H3's verdict from its designed-generated contrasts (each ``verdict`` "difference
+    detected", "no difference detected" or "not tested"): not supported as soon as one tested
+    contrast differs, consistent when none does, not tested when none could be tested."""
+    tested = [c for c in checks if c["verdict"] != "not tested"]
+    if not tested:
+        return "not tested"
+    if any(c["verdict"] == "difference detected" for c in tested):
+        return "not supported"
+    return "consistent"
+
+
 def h3(godspeed_models: dict) -> dict:
     """H3 from the group models of both scales: consistent when no designed-generated contrast
     within a phase is significant after Tukey's adjustment (the paper's method for pairwise
@@ -89,13 +101,7 @@ def h3(godspeed_models: dict) -> dict:
                                "p_adj": c["p_adj"],
                                "p_unadjusted": float(2 * stats.norm.sf(abs(c["z"]))),
                                "verdict": "difference detected" if differ else "no difference detected"})
-    tested = [c for c in checks if c["verdict"] != "not tested"]
-    if not tested:
-        verdict = "not tested"
-    elif any(c["verdict"] == "difference detected" for c in tested):
-        verdict = "not supported"
-    else:
-        verdict = "consistent"
+    verdict = h3_verdict(checks)
     detail = "; ".join(f"{c['scale']} {c['contrast']}: {c['verdict']}"
                        + (f" (z = {c['z']:.2f}, Tukey-adjusted {apa_p(c['p_adj'])})" if c.get("z") is not None else "")
                        for c in checks)

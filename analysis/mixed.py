@@ -24,6 +24,7 @@ from .anova2 import rm_anova2
 from .clmm import clmm_report
 from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
+from .hypotheses import h3_verdict
 from .lmm import lmm_report
 from .tables import apa_p
 
@@ -157,13 +158,7 @@ def h3_mixed(mixed: dict, godspeed_models: dict) -> dict:
                                                      "verdict": "difference detected" if c["p_adj"] < ALPHA
                                                      else "no difference detected"}
             checks.append(rec)
-    tested = [c for c in checks if c["verdict"] != "not tested"]
-    if not tested:
-        verdict = "not tested"
-    elif any(c["verdict"] == "difference detected" for c in tested):
-        verdict = "not supported"
-    else:
-        verdict = "consistent"
+    verdict = h3_verdict(checks)
     detail = "; ".join(
         f"{c['scale']} {c['contrast']}: {c['verdict']}"
         + (f" (mixed z = {c['z']:.3f}, Tukey-adjusted {apa_p(c['p_adj'])}" if c.get("z") is not None else f" ({c['reason']}")

@@ -23,10 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from generator.augment import mirror  # noqa: E402
 from generator.dataset import load_rebl  # noqa: E402
-from generator.loss import cvae_loss  # noqa: E402
 from generator.model import CVAE, CVAEConfig  # noqa: E402
 from generator.split import make_split  # noqa: E402
-from generator.train import _loop, model_inputs, parse_seeds  # noqa: E402
+from generator.train import _loop, autograd_step, model_inputs, parse_seeds  # noqa: E402
 
 TF_EPSILON = 1e-20  # TFModelLib's small_constant_for_numerical_stability
 
@@ -50,17 +49,7 @@ class SigmaCVAE(CVAE):
 def train(model_class: type[CVAE], x_train, x_val, config: CVAEConfig, seed: int):
     torch.manual_seed(seed)
     model = model_class(config)
-    optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, foreach=True)
-
-    def step(batch: torch.Tensor) -> torch.Tensor:
-        recon, mu, logvar = model(batch)
-        loss, rec, kl = cvae_loss(recon, batch, mu, logvar, config.beta)
-        optimiser.zero_grad(set_to_none=True)
-        loss.backward()
-        optimiser.step()
-        return torch.stack((loss.detach(), rec.detach(), kl.detach()))
-
-    return _loop(model, step, x_train, x_val, config, seed, torch.device("cpu"), progress=True)
+    return _loop(model, autograd_step(model, config), x_train, x_val, config, seed, torch.device("cpu"), progress=True)
 
 
 def main() -> None:

@@ -108,9 +108,15 @@ def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, 
             return _loop(model, step, x_train, x_val, config, seed, dev, progress)
         finally:
             manual.flat.release()
+    return _loop(model, autograd_step(model, config), x_train, x_val, config, seed, dev, progress)
+
+
+def autograd_step(model: CVAE, config: CVAEConfig):
+    """The reference training step: autograd through ``model`` and the multi-tensor (foreach)
+    ``torch.optim.Adam``; ``step(batch) -> (loss, reconstruction, KL)`` (a (3,) tensor)."""
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate, foreach=True)
 
-    def autograd_step(batch: torch.Tensor) -> torch.Tensor:
+    def step(batch: torch.Tensor) -> torch.Tensor:
         recon, mu, logvar = model(batch)
         loss, rec, kl = cvae_loss(recon, batch, mu, logvar, config.beta)
         optimiser.zero_grad(set_to_none=True)
@@ -118,7 +124,7 @@ def _fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig, seed: int, 
         optimiser.step()
         return torch.stack((loss.detach(), rec.detach(), kl.detach()))
 
-    return _loop(model, autograd_step, x_train, x_val, config, seed, dev, progress)
+    return step
 
 
 def _loop(model: CVAE, step: Callable[[torch.Tensor], torch.Tensor], x_train: np.ndarray,
