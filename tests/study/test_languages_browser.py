@@ -12,22 +12,10 @@ from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
 from tests.study.language_helpers import compiled_catalogues, english_left, german_catalogue, page_text
-from tests.study.test_participant_browser import kind, play_and_wait
+from tests.study.test_participant_browser import kind, page, play_and_wait
 
-__all__ = ["compiled_catalogues"]  # the session fixture, used by being imported
+__all__ = ["compiled_catalogues", "page"]  # fixtures, used by being imported (page: fails on a page error)
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
-
-
-@pytest.fixture
-def page(browser, live_server):
-    page = browser.new_page(viewport={"width": 1000, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    yield page
-    page.goto("about:blank")
-    page.wait_for_timeout(500)  # the visibility beacon's last request, before the flush
-    assert errors == [], errors
-    page.close()
 
 
 def drag(page, slider, fraction: float) -> None:
