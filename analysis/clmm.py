@@ -31,7 +31,7 @@ import pandas as pd
 from scipy import optimize, sparse, special, stats
 
 from .threads import one_blas_thread
-from .ordinal import (BOUNDARY, Design, OrdinalFitError, _fmt, _response_codes, clm,
+from .ordinal import (BOUNDARY, Design, OrdinalFitError, _fmt, _response_codes, check_columns, clm,
                       emmeans_table, make_design)
 
 SINGULAR_SD = 1e-4   # a random-intercept SD below this (logit units) is a singular fit
@@ -202,12 +202,7 @@ class ClmmFit:
 
 def _data(df: pd.DataFrame, response: str, terms: list[str], group: str, levels, response_levels):
     cols = [response, *terms, group]
-    missing = [c for c in cols if c not in df.columns]
-    if missing:
-        raise ValueError(f"mixed ordinal model: missing column(s) {missing}")
-    if df[cols].isna().any().any():
-        bad = df.index[df[cols].isna().any(axis=1)][:5].tolist()
-        raise ValueError(f"mixed ordinal model: missing values in {cols} at row(s) {bad}")
+    check_columns(df, cols, "mixed ordinal model")
     y, observed = _response_codes(df[response], response_levels)
     design = make_design(df, terms, levels)
     X = design.matrix(df)

@@ -36,7 +36,7 @@ import pandas as pd
 from scipy import linalg, optimize, stats
 
 from .threads import one_blas_thread
-from .ordinal import make_design
+from .ordinal import check_columns, make_design
 
 SINGULAR_THETA = 1e-4   # a relative SD below this is a boundary (singular) fit
 
@@ -233,12 +233,7 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
     naming what cannot be estimated (too few levels, no residual variance, rank deficiency).
     """
     cols = [response, *terms, *groups]
-    missing = [c for c in cols if c not in df.columns]
-    if missing:
-        raise ValueError(f"linear mixed model: missing column(s) {missing}")
-    if df[cols].isna().any().any():
-        bad = df.index[df[cols].isna().any(axis=1)][:5].tolist()
-        raise ValueError(f"linear mixed model: missing values in {cols} at row(s) {bad}")
+    check_columns(df, cols, "linear mixed model")
     if not 1 <= len(groups) <= 2:
         raise ValueError("linear mixed model: one or two random-intercept factors")
     y = df[response].to_numpy(dtype=float)

@@ -334,6 +334,18 @@ def _response_codes(values: pd.Series, levels: list | None) -> tuple[np.ndarray,
     return values.map(lookup).to_numpy(dtype=int), observed
 
 
+
+def check_columns(df: pd.DataFrame, cols: list[str], what: str) -> None:
+    """Raise ValueError, naming ``what`` model, when a column of ``cols`` is missing from ``df``
+    or holds a missing value (the first five rows named)."""
+    missing = [c for c in cols if c not in df.columns]
+    if missing:
+        raise ValueError(f"{what}: missing column(s) {missing}")
+    if df[cols].isna().any().any():
+        bad = df.index[df[cols].isna().any(axis=1)][:5].tolist()
+        raise ValueError(f"{what}: missing values in {cols} at row(s) {bad}")
+
+
 def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | None = None,
         response_levels: list | None = None, poly: tuple[str, ...] = ()) -> OrdinalFit:
     """Fit ``clm(response ~ terms, data = df)`` (logit link, flexible thresholds).
@@ -342,12 +354,7 @@ def clm(df: pd.DataFrame, response: str, terms: list[str], *, levels: dict | Non
     of the response (default: sorted values). Rows with a missing value are an error.
     """
     cols = [response, *terms]
-    missing = [c for c in cols if c not in df.columns]
-    if missing:
-        raise ValueError(f"ordinal model: missing column(s) {missing}")
-    if df[cols].isna().any().any():
-        bad = df.index[df[cols].isna().any(axis=1)][:5].tolist()
-        raise ValueError(f"ordinal model: missing values in {cols} at row(s) {bad}")
+    check_columns(df, cols, "ordinal model")
     y, observed = _response_codes(df[response], response_levels)
     design = make_design(df, terms, levels, poly)
     X_obs = design.matrix(df)
