@@ -334,7 +334,6 @@ def _response_codes(values: pd.Series, levels: list | None) -> tuple[np.ndarray,
     return values.map(lookup).to_numpy(dtype=int), observed
 
 
-
 def check_columns(df: pd.DataFrame, cols: list[str], what: str) -> None:
     """Raise ValueError, naming ``what`` model, when a column of ``cols`` is missing from ``df``
     or holds a missing value (the first five rows named)."""
