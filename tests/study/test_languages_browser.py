@@ -64,8 +64,12 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
         participant.refresh_from_db()
         step = participant.current_step
         if step["kind"] == "rate" and step["part"] == "B" and step["position"] == 2:
+            # The page leaves first: its last requests (beacon, animation) must not write to the
+            # in-memory test database while the test client does (SQLite: "table is locked").
+            page.goto("about:blank")
+            page.wait_for_timeout(500)
             run_to(client, participant, "intro", "C")
-            page.reload()
+            page.goto(f"{live_server.url}/p/{participant.code}/")
             continue
         no_english(page, catalogue, f"{k} (step {participant.step})")
         if k == "debrief":

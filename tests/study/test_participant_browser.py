@@ -79,9 +79,13 @@ after the first go through the same views with the test client, to keep the test
         step = participant.current_step
         if step["kind"] == "rate" and step["part"] == "B" and step["position"] == 2:
             # Every kind of view has been taken in the browser: the other Part B trials go through
-            # the same views with the test client, then the browser resumes at Part C.
+            # the same views with the test client, then the browser resumes at Part C. The page
+            # leaves first: its last requests (beacon, animation) must not write to the in-memory
+            # test database while the test client does (SQLite: "table is locked").
+            page.goto("about:blank")
+            page.wait_for_timeout(500)
             run_to(client, participant, "intro", "C")
-            page.reload()
+            page.goto(f"{live_server.url}/p/{participant.code}/")
             continue
         if k == "debrief":
             shot(page, artifacts_dir, "debrief", taken)
