@@ -33,10 +33,10 @@ from django.test.utils import setup_test_environment  # noqa: E402
 from django.utils import translation  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from study.plan import create_participants, start_participant  # noqa: E402
-from study.translations import compile_all  # noqa: E402
-from study.views_participant import js_text  # noqa: E402
-from study.wording import for_study  # noqa: E402
+from study.participant.plan import create_participants, start_participant  # noqa: E402
+from study.wording.catalogues import compile_all  # noqa: E402
+from study.participant.views import js_text  # noqa: E402
+from study.wording.texts import for_study  # noqa: E402
 from tests.study.factories import create_stimuli, create_study  # noqa: E402
 from tests.study.helpers import run_to, url  # noqa: E402
 

@@ -349,8 +349,8 @@ def setup_study(n: int, checkpoint: str | None, open_link: bool = False) -> tupl
     from django.core.management import call_command
 
     from study.models import Study
-    from study.plan import create_participants
-    from study.stimuli import import_designed, import_generated
+    from study.participant.plan import create_participants
+    from study.stimuli.importer import import_designed, import_generated
 
     call_command("migrate", verbosity=0)
     call_command("createcachetable", verbosity=0)

@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from generator.animation import Animation  # noqa: E402
+from robot.animation import Animation  # noqa: E402
 from robot.fake_pepper import FakePepper  # noqa: E402
 from robot.naoqi import NaoqiRobot  # noqa: E402
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT, led_group  # noqa: E402

@@ -44,7 +44,7 @@ INSTALLED_APPS = [
 
 MIDDLEWARE = [
     "django.middleware.security.SecurityMiddleware",
-    "study.csp.ContentSecurityPolicyMiddleware",  # before WhiteNoise: static files carry it too (the worker's)
+    "study.security.csp.ContentSecurityPolicyMiddleware",  # before WhiteNoise: static files carry it too (the worker's)
     "whitenoise.middleware.WhiteNoiseMiddleware",
     "django.contrib.sessions.middleware.SessionMiddleware",
     "django.middleware.common.CommonMiddleware",
@@ -69,7 +69,7 @@ TEMPLATES = [
                 "django.template.context_processors.request",
                 "django.contrib.auth.context_processors.auth",
                 "django.contrib.messages.context_processors.messages",
-                "study.csp.nonce",
+                "study.security.csp.nonce",
             ],
         },
     },
@@ -116,18 +116,18 @@ STORAGES = {
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
 }
 
-# Login throttling (django-axes, study.login_throttle): failures counted per account and per
+# Login throttling (django-axes, study.security.login_throttle): failures counted per account and per
 # client address; LOGIN_FAILURE_LIMIT of either locks that account or address out of
 # /experimenter/login/ and /admin/login/ for LOGIN_LOCKOUT_MINUTES (429, even with the right password).
-AUTHENTICATION_BACKENDS = ["study.login_throttle.LoginThrottleBackend", "django.contrib.auth.backends.ModelBackend"]
+AUTHENTICATION_BACKENDS = ["study.security.login_throttle.LoginThrottleBackend", "django.contrib.auth.backends.ModelBackend"]
 AXES_FAILURE_LIMIT = int(os.environ.get("LOGIN_FAILURE_LIMIT", "10"))
 AXES_COOLOFF_TIME = timedelta(minutes=float(os.environ.get("LOGIN_LOCKOUT_MINUTES", "15")))
 AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]  # either one alone locks out
 AXES_RESET_ON_SUCCESS = True
 AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
 AXES_ENABLE_RETRY_AFTER_HEADER = True
-AXES_CLIENT_IP_CALLABLE = "study.login_throttle.client_address"  # the proxy's header only when configured
-AXES_VERBOSE = False  # study.login_throttle logs each lockout
+AXES_CLIENT_IP_CALLABLE = "study.security.login_throttle.client_address"  # the proxy's header only when configured
+AXES_VERBOSE = False  # study.security.login_throttle logs each lockout
 
 LOGIN_URL = "login"
 LOGIN_REDIRECT_URL = "/experimenter/"
@@ -138,7 +138,7 @@ REBL_DATA = Path(os.environ.get("REBL_DATA", BASE_DIR.parent / "shared" / "rebl-
 # Robot addresses (tcp://HOST:PORT) the server may connect to: comma-separated CIDRs. The
 # default serves a lab LAN (the private IPv4 ranges); loopback and link-local are refused unless
 # listed, e.g. ROBOT_ALLOWED_NETWORKS=192.168.0.0/16,127.0.0.1/32 for fake_pepper on this machine
-# (study.robot_address).
+# (study.lab.addresses).
 ROBOT_ALLOWED_NETWORKS = [n.strip() for n in os.environ.get(
     "ROBOT_ALLOWED_NETWORKS", "10.0.0.0/8,172.16.0.0/12,192.168.0.0/16").split(",") if n.strip()]
 # Generated stimulus library and other runtime files.

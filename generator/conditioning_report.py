@@ -25,17 +25,15 @@ import pandas as pd
 import torch
 from matplotlib.colors import rgb_to_hsv
 
-from generator.animation import Animation
 from generator.decode import Generator
 from generator.designed import designed_animations
-from generator.fidelity import FidelityReport, Group
-from generator.fidelity import fidelity as fidelity_report
-from generator.fidelity import figure as fidelity_figure
+from generator.fidelity import FidelityReport, Group, fidelity as fidelity_report, figure as fidelity_figure
 from generator.fidelity import markdown as fidelity_markdown
 from generator.interpolate import bspline_path, n_frames_for, steps_for_radius
 from generator.library import A_LEVELS, V_LEVELS, LibraryItem, build_library
 from generator.normalise import to_model_input
 from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, longitude_points
+from robot.animation import Animation
 from robot.pepper import LED_COLUMNS
 
 MEASURES: tuple[str, ...] = ("amplitude", "speed", "jerk", "led_hue", "led_brightness")

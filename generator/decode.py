@@ -15,13 +15,13 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from generator.animation import Animation
 from generator.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
 from generator.interpolate import bspline_path, steps_for_radius
 from generator.model import CVAE
 from generator.normalise import JointScaler, from_model_output
 from generator.random_walk import DEFAULT_POINTS, random_trajectory
 from generator.torus import SamplingError, check_axis, check_longitude, check_radius, longitude_points
+from robot.animation import Animation
 from robot.pepper import FPS, JOINT_LIMITS, JOINT_NAMES
 
 _LO = np.array([JOINT_LIMITS[j][0] for j in JOINT_NAMES])

@@ -1,10 +1,10 @@
-"""The 36 hand-designed REBL-Pepper animations as :class:`~generator.animation.Animation` objects."""
+"""The 36 hand-designed REBL-Pepper animations as :class:`~robot.animation.Animation` objects."""
 from __future__ import annotations
 
 from pathlib import Path
 
-from generator.animation import Animation
 from generator.dataset import ReblDataset, load_rebl
+from robot.animation import Animation
 
 
 def animations_of(dataset: ReblDataset) -> list[Animation]:

@@ -6,8 +6,8 @@ import os
 import re
 from pathlib import Path
 
-from generator.animation import Animation
 from generator.xar import MAX_ERROR_DEG, to_xar
+from robot.animation import Animation
 
 FORMATS: tuple[str, ...] = ("csv", "json", "xar")
 
@@ -59,8 +59,8 @@ def resolve_animation(source: str, *, data_dir: str | Path | None = None,
     """An animation named by ``source``: a ``.csv``/``.json``/``.xar`` file, a library stimulus id
     (``gen_negative_low_LD1_0``, decoded with ``checkpoint``) or a designed animation id
     (``Happy_4``, from the REBL-Pepper dataset in ``data_dir``)."""
-    from generator.animation import load_animation
     from generator.library import A_LEVELS, V_LEVELS
+    from robot.animation import load_animation
 
     path = Path(source)
     if path.suffix.lower() == ".xar":

@@ -27,7 +27,7 @@ from typing import Iterable
 import numpy as np
 import pandas as pd
 
-from generator.animation import Animation
+from robot.animation import Animation
 from robot.pepper import ARM_CHAIN, JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, MIRROR_SIGN_FLIP_ARM
 from robot.safety import DEFAULT_VELOCITY_FRACTION, time_scale
 

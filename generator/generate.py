@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from generator.animation import Animation
 from generator.decode import Generator, check_valence
 from generator.export import export_animation, format_for, render
 from generator.library import A_LEVELS, V_LEVELS, stimulus_id
 from generator.random_walk import DEFAULT_POINTS, check_points
 from generator.torus import check_axis, check_longitude, check_radius
+from robot.animation import Animation
 
 
 def generate_animation(valence: float, radius: float, *, axis: str = "LD1", longitude: int = 0,

@@ -25,10 +25,10 @@ from typing import Any
 
 from tqdm import tqdm
 
-from generator.animation import Animation
 from generator.decode import Generator, file_sha256
 from generator.interpolate import bspline_path, steps_for_radius
 from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, SamplingError, longitude_points
+from robot.animation import Animation
 from robot.pepper import FPS
 
 V_LEVELS: dict[str, float] = {"negative": 0.0, "neutral": 0.5, "positive": 1.0}  # v_cond -> c

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from generator.animation import Animation, AnimationError
+from robot.animation import Animation, AnimationError
 from robot.pepper import FPS, JOINT_NAMES, LED_COLUMNS, STAND_INIT
 
 MAX_ERROR_DEG = 0.5     # stated export tolerance for angles, degrees

@@ -6,8 +6,8 @@ from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
 from typing import TYPE_CHECKING, Any
 
-if TYPE_CHECKING:  # generator.animation imports robot.pepper: no import cycle at run time
-    from generator.animation import Animation
+if TYPE_CHECKING:  # robot.animation imports robot.pepper: no import cycle at run time
+    from robot.animation import Animation
 
 
 class RobotError(RuntimeError):

@@ -3,18 +3,18 @@ designed animations, or a CSV/JSON file in the generator's formats.
 
 The robot layer imports nothing from the study app. An app that keeps stimuli registers them with
 :func:`use_stimuli` (the study app does so in ``StudyConfig.ready``, with
-``study.catalogue.StimulusCatalogue``); once its catalogue has stimuli it is the whole catalogue.
+``study.stimuli.catalogue.StimulusCatalogue``); once its catalogue has stimuli it is the whole catalogue.
 A catalogue may hold several library versions (generated ids repeat in every version): ``library``
 (a version's key, e.g. the study's ``LibraryVersion`` pk; None: the version a new study gets)
-picks one. Without a catalogue, or before stimuli are imported, the 36 designed animations are
-read from the dataset (``settings.REBL_DATA``).
+picks one. Without a catalogue, or before stimuli are imported, the 36 designed animations come
+from :func:`use_designed` (the generator app's reader of ``settings.REBL_DATA``).
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Callable, Protocol
 
-from generator.animation import Animation, AnimationError, load_animation
+from robot.animation import Animation, AnimationError, load_animation
 
 FILTERS = ("kind", "v_cond", "a_cond", "axis")
 
@@ -59,11 +59,21 @@ def library_choices() -> list[tuple[int, str]]:
     return _source.libraries() if _source is not None and _source.available() else []
 
 
-def _designed() -> list[Animation]:
-    from django.conf import settings
-    from generator.designed import designed_animations
+_designed_source: Callable[[], list[Animation]] | None = None
 
-    return designed_animations(settings.REBL_DATA)
+
+def use_designed(source: Callable[[], list[Animation]] | None) -> None:
+    """Where the designed animations come from when no stimuli are registered: a function that
+    returns them (the generator app registers its reader of ``settings.REBL_DATA`` in
+    ``GeneratorConfig.ready``, so the robot layer imports nothing from the generator)."""
+    global _designed_source
+    _designed_source = source
+
+
+def _designed() -> list[Animation]:
+    if _designed_source is None:
+        raise CatalogueError("no designed animations are registered (robot.catalogue.use_designed)")
+    return _designed_source()
 
 
 def list_animations(library: int | None = None, **filters: str) -> list[dict[str, Any]]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import threading
 import time
 
-from generator.animation import Animation
+from robot.animation import Animation
 from robot.base import PlaybackReport, Robot, RobotError, RobotStatus, utcnow
 from robot.pepper import (AUTONOMOUS_ABILITIES, JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES, NEUTRAL_FADE_S,
                           led_device)

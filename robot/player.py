@@ -12,8 +12,8 @@ import threading
 from collections.abc import Iterator
 from typing import Callable
 
-from generator.animation import Animation
 from robot import connect
+from robot.animation import Animation
 from robot.base import PlaybackReport, RobotError
 from robot.catalogue import find_animation
 

@@ -24,7 +24,7 @@ from typing import Mapping
 
 import numpy as np
 
-from generator.animation import Animation
+from robot.animation import Animation
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, STAND_INIT
 
 KNEE_MODES = ("animation", "standinit")

@@ -1,5 +1,5 @@
 """Routes of the robot layer's pages (the virtual Pepper, the viewer); the twin view, which needs
-studies, is routed by ``study.urls_robot``."""
+studies, is routed by ``study.lab.urls``."""
 from django.urls import path
 
 from robot import views

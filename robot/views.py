@@ -1,6 +1,6 @@
 """Pages of the robot layer: the bare virtual Pepper and the experimenter's viewer (designed and
 generated animations, filtered, played, looped, two side by side). The twin view needs to know
-whose studies use which robot, so it lives in the study app (``study.views_robot``)."""
+whose studies use which robot, so it lives in the study app (``study.lab.views``)."""
 from __future__ import annotations
 
 from django.contrib.auth.decorators import login_required
@@ -8,7 +8,7 @@ from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.shortcuts import render
 from django.urls import reverse
 
-from generator.animation import AnimationError
+from robot.animation import AnimationError
 from robot.catalogue import FILTERS, CatalogueError, filter_choices, find_animation, library_choices, list_animations
 
 

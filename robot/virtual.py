@@ -15,7 +15,7 @@ import threading
 import time
 from pathlib import Path
 
-from generator.animation import Animation
+from robot.animation import Animation
 from robot.base import PlaybackReport, Robot, RobotStatus, utcnow
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES, STAND_INIT
 from robot.safety import SafetySettings, UnsafeAnimationError, make_safe

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 from django.contrib import admin
 
-from study.models import GodspeedAnswer, LibraryVersion, Participant, Play, Presentation, RobotLock, Stimulus, Study, Trial
+from study.models import GodspeedAnswer, LibraryVersion, Participant, Play, Presentation, RobotLock, Stimulus, Study
+from study.models import Trial
 
 
 def superusers_only(request) -> bool:
@@ -72,7 +73,7 @@ class StudyAdmin(admin.ModelAdmin):
     # Plans are drawn from these, and the export states the wording read (wording.csv): frozen
     # once any participant has started.
     frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "library", "language", "wording"]
-    # Edited on the experimenter's online settings page (study.forms_online), which checks them together.
+    # Edited on the experimenter's online settings page (study.online.forms), which checks them together.
     online_fields = ["open_link", "participant_cap", "id_parameters", "abandon_after_minutes", "completion_url",
                      "completion_code", "attention_checks"]
 

@@ -319,7 +319,7 @@ def run_study_bots(study, n: int, seed: int = 0, base_url: str | None = None, sp
     :func:`run_bot` (a smoke test of a deployment: ``bin/serve`` on loopback)."""
     from tqdm import tqdm
 
-    from study.plan import create_participants
+    from study.participant.plan import create_participants
 
     participants = create_participants(study, n)
     stop = None

@@ -22,8 +22,8 @@ from django.contrib.auth import get_user_model
 from django.core.management import call_command
 
 from study.models import Participant, Stimulus, Study
-from study.plan import create_participants
-from study.stimuli import StimulusError, import_designed, import_generated, library_imported
+from study.participant.plan import create_participants
+from study.stimuli.importer import StimulusError, import_designed, import_generated, library_imported
 
 DEMO_STUDY = "demo"
 DEMO_SEED = 20210412

@@ -1,14 +1,12 @@
-"""Routes of the participant's pages, under /p/<code>/, and the open link /s/<study>/join/ (experimenter pages: study.urls_experimenter)."""
-from django.urls import path
+"""The study app's URL tables, composed from its sub-packages' own, as ``config.urls`` includes
+them: the participant's (namespace ``study``: /p/<code>/..., /s/<study>/join/) and the
+experimenter's (namespace ``experimenter``, under /experimenter/). The lab robot's twin view has
+its own (``study.lab.urls``, namespace ``lab_robot``, under /robot/)."""
+from study.experimenter import urls as experimenter
+from study.online import urls as online
+from study.participant import urls as participant
+from study.wording import urls as wording
 
-from study import views_participant, views_play, views_recruitment
-
-app_name = "study"
-urlpatterns = [
-    path("p/<str:code>/", views_participant.page, name="participant"),
-    path("p/<str:code>/start/", views_participant.start, name="start"),
-    path("p/<str:code>/trial/<int:trial>/animation/<int:index>.json", views_play.animation, name="animation"),
-    path("p/<str:code>/play/", views_play.play, name="play"),
-    path("p/<str:code>/heartbeat/", views_play.heartbeat, name="heartbeat"),
-    path("s/<slug:name>/join/", views_recruitment.join, name="join"),
-]
+participant_urls = (participant.urlpatterns + online.participant_urlpatterns, "study")
+experimenter_urls = (experimenter.urlpatterns + online.experimenter_urlpatterns + wording.experimenter_urlpatterns,
+                     "experimenter")

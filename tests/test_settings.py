@@ -42,7 +42,7 @@ def test_a_server_error_is_logged_to_stderr_without_debug(client, settings, monk
     import io
     import logging
 
-    from study import views_participant
+    from study.participant import views as views_participant
 
     def broken(code, lock=False):
         raise RuntimeError("database gone")

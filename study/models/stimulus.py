@@ -7,7 +7,7 @@ import json
 from django.db import models
 from django.utils import timezone
 
-from generator.animation import Animation
+from robot.animation import Animation
 
 
 STEPS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
@@ -151,7 +151,7 @@ class Stimulus(models.Model):
 class ServedAnimation(models.Model):
     """A stimulus' animation as the participant's page gets it: the frames without the stimulus id
     and provenance (a placeholder stands for the id, filled in per position). Encoded once, when the
-    stimulus is stored (study.animation_cache), so no server worker encodes 0.2-0.6 MB of frames
+    stimulus is stored (study.stimuli.served), so no server worker encodes 0.2-0.6 MB of frames
     while participants wait; ``sha256`` names the frames it was made from."""
 
     stimulus = models.OneToOneField(Stimulus, on_delete=models.CASCADE, primary_key=True, related_name="served")

@@ -11,7 +11,7 @@ from django.db import models
 
 from study import protocol
 from study.models.stimulus import LibraryVersion
-from study.wording import validate_overrides
+from study.wording.texts import validate_overrides
 
 # Unambiguous lower-case letters and digits: codes are read aloud and typed from paper.
 CODE_ALPHABET = "abcdefghjkmnpqrstuvwxyz23456789"
@@ -34,8 +34,8 @@ def new_seed() -> int:
 
 
 def validate_robot_address(value: str) -> None:
-    """'virtual', or tcp://HOST:PORT inside settings.ROBOT_ALLOWED_NETWORKS (study.robot_address)."""
-    from study.robot_address import RobotAddressRefused, resolve_robot_address
+    """'virtual', or tcp://HOST:PORT inside settings.ROBOT_ALLOWED_NETWORKS (study.lab.addresses)."""
+    from study.lab.addresses import RobotAddressRefused, resolve_robot_address
 
     if not ROBOT_ADDRESS_RE.match(value or ""):
         raise ValidationError(
@@ -112,7 +112,7 @@ class Study(models.Model):
                   "with the paper's sampling when the study is created (or, if none was imported yet, at its first start).",
     )
     created_at = models.DateTimeField(auto_now_add=True)
-    # Online recruitment (issue 16; study.recruitment): the open link /s/<name>/join/, its cap,
+    # Online recruitment (issue 16; study.online.recruitment): the open link /s/<name>/join/, its cap,
     # the platform's query parameters, abandonment, the completion URL; and attention checks.
     open_link = models.BooleanField(default=False, help_text="Let anyone with /s/<study>/join/ take part, up to the cap.")
     participant_cap = models.PositiveIntegerField(

@@ -71,7 +71,7 @@ class Trial(models.Model):
     def __str__(self) -> str:
         return f"{self.participant.code} {self.part}{'/' + self.set if self.set else ''} #{self.position}"
 
-    # The series' animations when the trial came from study.participant_cache (no query needed).
+    # The series' animations when the trial came from study.participant.cache (no query needed).
     series_cache: list[Stimulus] | None = None
 
     def stimuli(self) -> list[Stimulus]:

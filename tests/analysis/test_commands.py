@@ -10,7 +10,7 @@ from django.test import Client
 
 from analysis.io import load_study_dir
 from study import protocol
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import advance
 

@@ -6,10 +6,10 @@ import pandas as pd
 import pytest
 from django.core.management import CommandError, call_command
 
-from generator.animation import Animation
 from generator.checkpoint import DEFAULT_CHECKPOINT
 from generator.conditioning_report import MEASURES, build_report, measures, paper_animations, write_report
 from generator.library import A_LEVELS, V_LEVELS
+from robot.animation import Animation
 
 
 @pytest.fixture(scope="module")

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from django.core.management import CommandError, call_command
 
-from generator.animation import load_animation
 from generator.decode import Generator
 from generator.designed import designed_animations
 from generator.export import ExportError, export_animation, render, resolve_animation
 from generator.xar import read_xar
+from robot.animation import load_animation
 from tests.generator.untrained_cvae import random_checkpoint
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from generator.animation import Animation
+from robot.animation import Animation
 from generator.fidelity import (ANGULAR, Group, animation_measures, arm_asymmetry, distinct_count, fidelity, figure,
                                 markdown)
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, STAND_INIT

@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 from django.core.management import CommandError, call_command
 
-from generator.animation import Animation
 from generator.decode import Generator, file_sha256
+from robot.animation import Animation
 from generator.library import (A_LEVELS, CONSTANT_STEPS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library,
                                index_csv, library_key, write_library)
 from generator.torus import SamplingError

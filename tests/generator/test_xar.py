@@ -6,9 +6,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from generator.animation import Animation, AnimationError
 from generator.designed import designed_animations
 from generator.xar import HANDS, MAX_ERROR_DEG, MAX_ERROR_HAND, read_xar, reduce_keyframes, to_xar
+from robot.animation import Animation, AnimationError
 from robot.pepper import JOINT_NAMES, STAND_INIT
 
 NS = "{http://www.aldebaran-robotics.com/schema/choregraphe/project.xsd}"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from generator.animation import Animation
+from robot.animation import Animation
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
 
 

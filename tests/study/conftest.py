@@ -5,7 +5,7 @@ import socketserver
 
 import pytest
 
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.factories import create_stimuli, create_study
 
 # The test live server (socketserver) leaves Nagle's algorithm on: with the client's delayed ACK

@@ -10,7 +10,7 @@ from django.utils import timezone
 
 from study import protocol
 from study.models import GodspeedAnswer, Participant, Play, Trial
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 
 def login_client(username: str, **client_options) -> Client:
     """A test client logged in as experimenter ``username`` (created if new). ``force_login``

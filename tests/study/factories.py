@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from django.contrib.auth import get_user_model
 
-from generator.animation import Animation
+from robot.animation import Animation
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
 from study import protocol
 from study.models import LibraryVersion, Stimulus, Study

@@ -5,7 +5,7 @@ from django.test import Client
 
 from study import protocol
 from study.models import Participant, Play
-from study.steps import trial_of
+from study.participant.steps import trial_of
 
 
 def url(participant: Participant) -> str:

@@ -10,7 +10,7 @@ import pytest
 from babel.messages.pofile import read_po
 from django.conf import settings
 
-from study.translations import compile_all
+from study.wording.catalogues import compile_all
 
 GERMAN_PO = Path(settings.LOCALE_PATHS[0]) / "de" / "LC_MESSAGES" / "django.po"
 
@@ -21,7 +21,7 @@ def compiled_catalogues():
     the wording resolved from it) emptied so the freshly built ones are read."""
     from django.utils.translation import trans_real
 
-    from study import wording
+    from study.wording import texts as wording
 
     compile_all(settings.LOCALE_PATHS[0])
     trans_real._translations = {}

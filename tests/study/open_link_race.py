@@ -1,7 +1,7 @@
 """Simultaneous open-link arrivals in threads, each on its own database connection.
 
 ``race(study, ids)`` sends one arrival per entry of ``ids`` at once (a barrier releases them
-together) through ``study.recruitment.arrive`` and returns what each got. The PostgreSQL tests
+together) through ``study.online.recruitment.arrive`` and returns what each got. The PostgreSQL tests
 call it in-process; on SQLite (whose in-memory test database is one shared connection) the test
 runs this file as a script on a scratch SQLite file in WAL mode, as the server uses it:
 
@@ -21,7 +21,7 @@ def race(study, ids: list[str]) -> list[str]:
     code it got, ``full``, or ``error: ...``."""
     from django.db import connection
 
-    from study import recruitment
+    from study.online import recruitment
 
     barrier, results = threading.Barrier(len(ids)), [None] * len(ids)
 

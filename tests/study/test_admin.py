@@ -7,7 +7,7 @@ from django.contrib.auth import get_user_model
 from django.test import Client
 
 from study.models import GodspeedAnswer, Participant, Play, Stimulus, Study, Trial
-from study.plan import create_participants
+from study.participant.plan import create_participants
 from tests.study.experimenter_helpers import answered_participant
 from tests.study.factories import create_stimuli, create_study
 

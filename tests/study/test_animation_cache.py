@@ -1,5 +1,5 @@
 """The anonymised animation bodies the participant's page fetches are encoded once, when a stimulus
-is stored (study.animation_cache): a server worker reads a body from the database, never encodes
+is stored (study.stimuli.served): a server worker reads a body from the database, never encodes
 it while participants wait, and serves it with the position's id and no provenance."""
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 from django.db import connection
 from django.test.utils import CaptureQueriesContext
 
-from study import animation_cache
 from study.models import ServedAnimation, Stimulus
-from study.stimuli import save_stimuli
+from study.stimuli import served as animation_cache
+from study.stimuli.importer import save_stimuli
 from tests.study.factories import make_animation
 
 pytestmark = pytest.mark.django_db
@@ -78,7 +78,7 @@ def test_a_stimulus_re_imported_with_other_frames_is_served_afresh(monkeypatch):
 @pytest.mark.django_db(transaction=True)
 def test_the_migration_encodes_the_stimuli_already_stored():
     """A database with stimuli from before the bodies were stored gets every body on migrate,
-    made as study.animation_cache.encode makes it."""
+    made as study.stimuli.served.encode makes it."""
     from django.db.migrations.executor import MigrationExecutor
 
     before, after = [("study", "0002_set_order_counts")], [("study", "0003_served_animations")]

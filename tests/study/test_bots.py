@@ -8,7 +8,7 @@ from django.core.management import call_command
 
 from study.bots import Answers, BotError, run_bot
 from study.models import GodspeedAnswer, Participant, Trial
-from study.plan import create_participants
+from study.participant.plan import create_participants
 
 pytestmark = pytest.mark.django_db(transaction=True)
 

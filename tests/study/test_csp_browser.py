@@ -1,4 +1,4 @@
-"""The Content-Security-Policy (study.csp) in headless Chromium: the participant pages with the
+"""The Content-Security-Policy (study.security.csp) in headless Chromium: the participant pages with the
 virtual Pepper (ES modules, a module worker drawing with WebGL), the experimenter's dashboard and
 robot pages, and the admin all work under it with no violation; a script without the nonce is
 blocked (so the listener that finds violations does find them)."""
@@ -9,7 +9,7 @@ from django.conf import settings
 from django.contrib.auth import get_user_model
 from django.test import Client
 
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.conftest import SMALL
 from tests.study.experimenter_helpers import answered_participant
 from tests.study.factories import create_stimuli, create_study

@@ -8,7 +8,7 @@ import pytest
 from django.utils import timezone
 
 from study.models import Participant, Play, Study, Trial
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.experimenter_helpers import answered_participant, login_client
 from tests.study.factories import create_stimuli, create_study
 

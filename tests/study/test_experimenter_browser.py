@@ -6,8 +6,8 @@ import pytest
 from django.conf import settings
 from django.test import Client
 
-from study.dashboard_plots import MIN_INTERIM_N
-from study.plan import create_participants, start_participant
+from study.experimenter.plots import MIN_INTERIM_N
+from study.participant.plan import create_participants, start_participant
 from tests.study.experimenter_helpers import answered_participant
 from tests.study.factories import create_stimuli, create_study
 

@@ -11,10 +11,10 @@ import pytest
 from django.utils import timezone
 
 from study import protocol
-from study.dashboard import position
-from study.dashboard_plots import MIN_INTERIM_N, interim_means, part_medians
+from study.experimenter.dashboard import position
+from study.experimenter.plots import MIN_INTERIM_N, interim_means, part_medians
 from study.models import GodspeedAnswer, Participant, Trial
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.experimenter_helpers import answered_participant, login_client
 from tests.study.factories import create_stimuli, create_study
 

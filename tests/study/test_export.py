@@ -6,9 +6,9 @@ import pytest
 from django.core.management import CommandError, call_command
 from django.test import Client
 
-from study.export import HEADERS, export_responses
+from study.export.responses import HEADERS, export_responses
 from study.models import GodspeedAnswer, Participant, Presentation, Stimulus, Trial
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.helpers import run_to
 
 pytestmark = pytest.mark.django_db

@@ -9,9 +9,10 @@ import zipfile
 
 import pytest
 
-from study import export_zip, protocol
-from study.export import export_responses
-from study.plan import create_participants, rebuild_plan
+from study import protocol
+from study.export import archive as export_zip
+from study.export.responses import export_responses
+from study.participant.plan import create_participants, rebuild_plan
 from tests.study.experimenter_helpers import answered_participant, login_client
 from tests.study.factories import create_stimuli, create_study
 

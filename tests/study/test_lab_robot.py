@@ -13,11 +13,11 @@ from django.test import Client
 from django.utils import timezone
 
 from robot.fake_pepper import FakePepper
-from study import lab_robot, protocol
-from study import robot_play as robot_layer_of_study
+from study import protocol
+from study.lab import plays as robot_layer_of_study, robot as lab_robot
 from study.models import Participant, Play, RobotLock
-from study.plan import create_participants
-from study.steps import trial_of
+from study.participant.plan import create_participants
+from study.participant.steps import trial_of
 from tests.conftest import FAKE_PEPPER_SPEED as SPEED
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_stimuli, create_study

@@ -1,4 +1,4 @@
-"""The end of a participant's session on a lab robot (``study.robot_play.end_lab_session``):
+"""The end of a participant's session on a lab robot (``study.lab.plays.end_lab_session``):
 the robot rests with its autonomous life restored, never over another play, and the next play
 prepares it again. Against the simulated Pepper over libqi."""
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from django.core.cache import cache
 
-from study import lab_robot, robot_play
+from study.lab import plays as robot_play, robot as lab_robot
 from tests.study.factories import create_stimuli
 
 

@@ -16,12 +16,13 @@ from django.core.management import CommandError, call_command
 from django.test import Client
 from django.utils import translation
 
-from study import protocol, wording
-from study.export import export_responses
-from study.forms_wording import StudyWordingForm, field_name
+from study import protocol
+from study.export.responses import export_responses
 from study.models import Participant, Study
-from study.plan import create_participants, start_participant
-from study.translations import TranslationError, catalogues, compile_all, compile_catalogue, mo_bytes
+from study.participant.plan import create_participants, start_participant
+from study.wording import texts as wording
+from study.wording.catalogues import TranslationError, catalogues, compile_all, compile_catalogue, mo_bytes
+from study.wording.forms import StudyWordingForm, field_name
 from tests.study.conftest import SMALL
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_study

@@ -7,7 +7,7 @@ import pytest
 from django.test import Client
 
 from study.models import Trial
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to

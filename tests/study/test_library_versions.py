@@ -17,11 +17,13 @@ from django.core.management import CommandError, call_command
 from django.db import connection
 from django.test import Client
 
-from study import animation_cache, participant_cache, protocol
+from study import protocol
 from study.models import LibraryVersion, Participant, Presentation, ServedAnimation, Stimulus, Study
-from study.plan import create_participants, rebuild_plan, start_participant
-from study.steps import trial_of
-from study.stimuli import StimulusError, checkpoint_sha256, import_generated
+from study.participant import cache as participant_cache
+from study.participant.plan import create_participants, rebuild_plan, start_participant
+from study.participant.steps import trial_of
+from study.stimuli import served as animation_cache
+from study.stimuli.importer import StimulusError, checkpoint_sha256, import_generated
 from tests.study.conftest import SMALL
 from tests.study.factories import AXES, LONGITUDES, create_stimuli, create_study, make_animation
 from tests.study.helpers import run_to
@@ -268,8 +270,8 @@ def test_the_export_lists_the_studys_own_version(designed, fake_library, checkpo
     """stimuli.csv holds the designed stimuli and the study's version only (each id once), with
     the version's label and steps; protocol.json names the version; the analysis reads it."""
     from analysis.io import load_study_dir
-    from study.export import export_responses
-    from study.export_zip import protocol_document
+    from study.export.archive import protocol_document
+    from study.export.responses import export_responses
     from tests.study.experimenter_helpers import answered_participant
 
     old = import_generated(checkpoints[0], progress=False).library
@@ -311,7 +313,7 @@ def test_the_robot_catalogue_and_test_play_use_the_study_version(designed, fake_
     """A generated id names one animation per version: the catalogue finds the one of the version
     asked for (default: a new study's), and the lab robot's test play the study's own."""
     from robot.catalogue import find_animation, list_animations
-    from study import lab_robot
+    from study.lab import robot as lab_robot
 
     old = import_generated(checkpoints[0], progress=False).library
     new = import_generated(checkpoints[1], progress=False).library

@@ -11,9 +11,10 @@ from django.db import connection
 from django.test import Client
 from django.utils import timezone
 
-from study import protocol, recruitment
+from study import protocol
 from study.models import ExternalId, OpenLinkSlots, Participant, Trial
-from study.plan import rebuild_plan, start_participant
+from study.online import recruitment
+from study.participant.plan import rebuild_plan, start_participant
 from tests.study.helpers import advance, run_to, url
 
 pytestmark = pytest.mark.django_db
@@ -129,7 +130,7 @@ def test_an_abandoned_participant_frees_the_slot_and_is_marked_in_the_export(ope
     """A participant not heard from for longer than the study's abandon_after_minutes frees
     their slot for the next arrival; their link and id no longer continue; participants.csv
     marks them abandoned."""
-    from study.export import export_responses
+    from study.export.responses import export_responses
 
     open_study.participant_cap, open_study.abandon_after_minutes = 1, 120
     open_study.save()
@@ -192,7 +193,7 @@ def test_crawlers_are_refused_on_the_server(open_study, agent):
 def test_the_open_link_is_not_a_way_around_the_code_guess_limit(open_study, settings):
     """An address over the code-guess limit is refused on the open link too (429, nothing
     made), and the open link's own arrivals and refusals are not counted as guesses."""
-    from study import ratelimit
+    from study.security import ratelimit
 
     settings.CODE_GUESS_LIMIT = 3
     c = client()
@@ -268,7 +269,7 @@ def test_attention_checks_are_placed_in_part_b_by_the_plans_seed(study):
     N distinct Part B trials, each replaying one of the participant's Part B animations; the
     placement follows (seed, code): the stored plan rebuilds identically, other codes differ;
     without checks the plan has none (as before)."""
-    from study.plan import create_participants
+    from study.participant.plan import create_participants
 
     plain = start_participant(create_participants(study, 1)[0])
     assert "attention" not in plain.plan and not any(s.get("part") == "attention" for s in plain.steps)
@@ -296,9 +297,9 @@ def test_attention_checks_are_shown_stored_exported_and_flagged(study, tmp_path)
     quality flags and on the dashboard."""
     import csv
 
-    from study import dashboard, quality
-    from study.export import export_responses
-    from study.plan import create_participants
+    from study.experimenter import dashboard, quality
+    from study.export.responses import export_responses
+    from study.participant.plan import create_participants
 
     attention_study(study, 2)
     c = client()
@@ -329,8 +330,8 @@ def test_attention_checks_are_shown_stored_exported_and_flagged(study, tmp_path)
 def test_attention_checks_cannot_change_after_a_start(study, client, django_user_model):
     """The online settings form refuses to change the number of checks once a participant has
     started (their plans are drawn), and more checks than Part B trials."""
-    from study.forms_online import OnlineSettingsForm
-    from study.plan import create_participants
+    from study.online.forms import OnlineSettingsForm
+    from study.participant.plan import create_participants
 
     data = {"open_link": "on", "participant_cap": 10, "preset": "sona", "abandon_after_minutes": 120,
             "completion_url": "", "completion_code": "", "attention_checks": 99}
@@ -356,7 +357,7 @@ def test_the_export_leaves_external_ids_out_unless_asked(open_study, tmp_path):
 
     from django.core.management import call_command
 
-    from study.export_zip import study_zip_bytes
+    from study.export.archive import study_zip_bytes
 
     c = client()
     code = code_of(arrive(c, open_study, PROLIFIC_PID=PID, STUDY_ID="st1", SESSION_ID="se1"))
@@ -386,8 +387,8 @@ def test_the_export_leaves_external_ids_out_unless_asked(open_study, tmp_path):
 def test_the_codebook_describes_external_ids_csv():
     """Every column of external_ids.csv and attention.csv has a codebook row, and the id
     column is marked personal data."""
-    from study.export import HEADERS, PERSONAL_HEADERS
-    from study.export_zip import codebook_rows
+    from study.export.archive import codebook_rows
+    from study.export.responses import HEADERS, PERSONAL_HEADERS
 
     rows = codebook_rows({**HEADERS, **PERSONAL_HEADERS})
     described = {(r["file"], r["column"]) for r in rows}
@@ -477,8 +478,8 @@ def test_an_open_link_name_names_one_study(study):
     """Study names are unique per experimenter only, but /s/<name>/join/ is one address: a second
     experimenter's study of the same name cannot open a link while the first's is open, and the
     form says why."""
-    from tests.study.factories import second_owner_study
     from tests.study.experimenter_helpers import login_client
+    from tests.study.factories import second_owner_study
 
     study.open_link, study.participant_cap = True, 5
     study.save()

@@ -86,7 +86,7 @@ def test_headless_chrome_is_refused_as_automation(browser, live_server, open_stu
 def test_a_participant_links_welcome_page_warns_a_failing_browser(browser, live_server, open_study, artifacts_dir):
     """On a link made beforehand, the welcome page runs the same check: without WebGL 2 it
     shows why (that problem only) and Start is disabled; a capable browser sees no notice."""
-    from study.plan import create_participants
+    from study.participant.plan import create_participants
 
     participant = create_participants(open_study, 1)[0]
     context, page, errors = new_page(browser, init_script=NO_WEBGL2)

@@ -9,7 +9,7 @@ import pytest
 from django.test import Client
 
 from study.models import Play, Trial
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
@@ -185,8 +185,8 @@ class FlakyRobot:
 def test_lab_robot_trial_shows_playing_failure_and_replay(page, live_server, artifacts_dir, monkeypatch):
     """With a lab robot the Play button asks the server: the page says the robot is playing, a
     failure reads "please wait for the experimenter", Play works again and the sliders unlock."""
-    from study import robot_play
-    from study.plan import start_participant
+    from study.lab import plays as robot_play
+    from study.participant.plan import start_participant
 
     robot = FlakyRobot(seconds=1.5)
     monkeypatch.setattr(robot_play, "robot_for", lambda address: robot)

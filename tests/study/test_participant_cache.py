@@ -1,5 +1,5 @@
 """A started participant's plan, trials and series are read once per server process
-(study.participant_cache); what changes is still read on every request."""
+(study.participant.cache); what changes is still read on every request."""
 from __future__ import annotations
 
 import pytest
@@ -7,10 +7,10 @@ from django.db import connection
 from django.test import Client
 from django.test.utils import CaptureQueriesContext
 
-from study import participant_cache
 from study.models import Participant, Trial
-from study.plan import create_participants, start_participant
-from study.steps import trial_of
+from study.participant import cache as participant_cache
+from study.participant.plan import create_participants, start_participant
+from study.participant.steps import trial_of
 from tests.study.helpers import answers_for, run_to, url
 
 pytestmark = pytest.mark.django_db

@@ -8,7 +8,7 @@ import pytest
 from django.test import Client
 
 from study.models import GodspeedAnswer, Participant, Trial
-from study.plan import create_participants
+from study.participant.plan import create_participants
 from tests.study.helpers import answers_for, run_to, url
 
 pytestmark = pytest.mark.django_db
@@ -95,7 +95,7 @@ def test_double_submit_stores_one_answer_and_shows_the_same_next_page(participan
 def test_a_double_submit_that_races_past_validation_stores_once(participant, monkeypatch):
     """Two posts of one Godspeed form validated side by side: the one that takes the lock second
     finds the step already answered, stores nothing and lands on the same next page."""
-    from study import views_participant
+    from study.participant import views as views_participant
 
     client = Client()
     run_to(client, participant, "godspeed")
@@ -120,7 +120,7 @@ def test_a_double_submit_that_races_past_validation_stores_once(participant, mon
 def test_a_submit_keeps_an_exclusion_made_while_it_was_validated(participant, monkeypatch):
     """An experimenter's exclusion stored while a submit is being validated survives the submit,
     which writes only its own fields, and the answer is stored."""
-    from study import views_participant
+    from study.participant import views as views_participant
 
     client = Client()
     run_to(client, participant, "likert")
@@ -145,7 +145,7 @@ def test_page_loads_close_together_write_last_seen_once(participant):
 
     from django.utils import timezone
 
-    from study.views_participant import SEEN_RESOLUTION
+    from study.participant.views import SEEN_RESOLUTION
 
     client = Client()
     recent = timezone.now() - SEEN_RESOLUTION / 2
@@ -226,7 +226,7 @@ def test_heartbeat_reports_the_step_and_marks_the_participant_seen(participant):
 def test_radios_are_written_as_django_renders_them(participant, kind):
     """The Godspeed and Likert pages write each radio out by hand (for speed); every one is the
     markup Django's own widget renders for that choice, unanswered and after a refused answer."""
-    from study.steps import HANDLERS
+    from study.participant.steps import HANDLERS
 
     client = Client()
     run_to(client, participant, kind)

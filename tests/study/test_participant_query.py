@@ -1,5 +1,5 @@
 """The participant of a code with its study, read by one SELECT written out once
-(study.participant_query), is the row the ORM reads, value for value, on SQLite and PostgreSQL."""
+(study.participant.query), is the row the ORM reads, value for value, on SQLite and PostgreSQL."""
 from __future__ import annotations
 
 from datetime import timedelta
@@ -10,7 +10,7 @@ from django.test.utils import CaptureQueriesContext
 from django.utils import timezone
 
 from study.models import Participant, Study
-from study.participant_query import participant_by_code
+from study.participant.query import participant_by_code
 
 pytestmark = pytest.mark.django_db
 

@@ -10,7 +10,7 @@ from django.db import connection, transaction
 
 from study import protocol
 from study.models import Presentation, SetOrderCount, Stimulus, Study, Trial
-from study.plan import (ORDERS, Pool, PlanError, check_pool, create_participants, draw_plan, order_counts,
+from study.participant.plan import (ORDERS, Pool, PlanError, check_pool, create_participants, draw_plan, order_counts,
                         rebuild_plan, start_participant)
 from tests.study.factories import create_stimuli, create_study
 
@@ -224,7 +224,7 @@ def test_count_limits_accept_exactly_the_counts_a_plan_can_be_drawn_for():
     one more is refused with a message naming the limit)."""
     import random
 
-    from study.plan import count_errors, count_limits
+    from study.participant.plan import count_errors, count_limits
 
     rng = random.Random(5)
     cells = [(v, a) for v in protocol.V_CONDS for a in protocol.A_CONDS]
@@ -254,7 +254,7 @@ def test_count_limits_of_a_full_library():
     """With the paper's library layout (36 designed, 24 generated per cell), the limits are what
     the protocol's arithmetic gives: 18 per Godspeed series (36 designed / 2), 205 practice trials
     (216 - 9 - 2), 23 trials per cell ((216 - 3) // 9 = 23, fewer than the 24 a cell holds)."""
-    from study.plan import count_errors, count_limits
+    from study.participant.plan import count_errors, count_limits
 
     cells = [(v, a) for v in protocol.V_CONDS for a in protocol.A_CONDS]
     pool = Pool(tuple(f"d{i}" for i in range(36)), {cell: tuple(f"g{j}_{k}" for k in range(24)) for j, cell in enumerate(cells)})

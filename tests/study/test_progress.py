@@ -1,10 +1,10 @@
-"""The participant's progress (study/progress.py): positions from 1, the protocol's words."""
+"""The participant's progress (study/participant/progress.py): positions from 1, the protocol's words."""
 from __future__ import annotations
 
 import pytest
 
 from study import protocol
-from study.progress import progress_of
+from study.participant.progress import progress_of
 
 PAPER = protocol.Protocol()
 ORDER = {"A": ["designed", "generated"], "C": ["generated", "designed"]}

@@ -1,4 +1,4 @@
-"""Data-quality flags per participant (study.quality) and the visibility beacon that feeds one."""
+"""Data-quality flags per participant (study.experimenter.quality) and the visibility beacon that feeds one."""
 from __future__ import annotations
 
 from datetime import timedelta
@@ -7,9 +7,9 @@ import pytest
 from django.test import Client
 from django.utils import timezone
 
-from study import quality
+from study.experimenter import quality
 from study.models import Play
-from study.plan import create_participants, start_participant
+from study.participant.plan import create_participants, start_participant
 from tests.study.experimenter_helpers import answered_participant
 from tests.study.factories import create_stimuli, create_study
 

@@ -6,7 +6,7 @@ from django.contrib.auth import authenticate, get_user_model
 from django.core.management import CommandError, call_command
 
 from study.models import Participant, Stimulus, Study
-from study.stimuli import StimulusError, import_designed, save_stimuli
+from study.stimuli.importer import StimulusError, import_designed, save_stimuli
 from tests.study.factories import make_animation
 
 pytestmark = pytest.mark.django_db
@@ -35,7 +35,7 @@ def test_changed_frames_of_a_shown_stimulus_are_refused(participant):
 def fake_imports(monkeypatch) -> list:
     """The imports themselves are tested above and in tests/generator; here tiny stand-ins with the
     real ids (36 designed, 216 generated). Returns the dataset directories asked for."""
-    from study.stimuli import checkpoint_sha256
+    from study.stimuli.importer import checkpoint_sha256
     from tests.study.factories import create_stimuli, test_library
 
     asked = []

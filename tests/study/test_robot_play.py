@@ -13,10 +13,10 @@ from django.test import Client
 from django.utils import timezone
 
 from robot import PlaybackReport
-from study import robot_play
+from study.lab import plays as robot_play
 from study.models import Play, RobotLock, Trial
-from study.plan import create_participants, start_participant
-from study.steps import trial_of
+from study.participant.plan import create_participants, start_participant
+from study.participant.steps import trial_of
 from tests.study.conftest import SMALL
 from tests.study.factories import create_study
 from tests.study.helpers import answers_for, run_to

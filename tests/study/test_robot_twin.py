@@ -1,4 +1,4 @@
-"""The twin view (study.views_robot): a virtual Pepper mirroring one of the experimenter's own
+"""The twin view (study.lab.views): a virtual Pepper mirroring one of the experimenter's own
 robots; other experimenters' robots and addresses no own study uses are refused."""
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 from django.urls import reverse
 
 from robot.pepper import JOINT_NAMES, STAND_INIT
-from study import views_robot
+from study.lab import views as views_robot
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_study
 

@@ -19,7 +19,7 @@ from django.test import Client
 from django.urls import URLPattern, URLResolver, get_resolver
 
 from study.models import Participant, Stimulus
-from study.plan import create_participants
+from study.participant.plan import create_participants
 from tests.study.experimenter_helpers import answered_participant, login_client
 from tests.study.factories import create_stimuli, create_study
 
@@ -239,7 +239,7 @@ def test_login_through_the_form_then_logout(two_experimenters, settings):
 
 def _robot_play(client: Client, participant: Participant) -> dict:
     """Press Play on the lab robot at the participant's first Part B rating trial."""
-    from study.steps import trial_of
+    from study.participant.steps import trial_of
 
     client.post(f"/p/{participant.code}/start/")
     participant.refresh_from_db()
@@ -254,7 +254,7 @@ def _robot_play(client: Client, participant: Participant) -> dict:
 def shared_robot(db):
     """Alice's study on a robot address whose play failed for her participant; then Bob creates a
     study with the same address through the form."""
-    from study import robot_play
+    from study.lab import plays as robot_play
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
     address = "tcp://127.0.0.1:1"  # nothing listens: the play fails at once
@@ -313,7 +313,7 @@ def test_shared_robot_test_play_waits_for_another_experimenters_session(shared_r
 
     from django.utils import timezone
 
-    from study.lab_robot import ACTIVE_SESSION_S
+    from study.lab.robot import ACTIVE_SESSION_S
 
     address, participant, bob = shared_robot
     Participant.objects.filter(pk=participant.pk).update(last_seen_at=timezone.now())
@@ -347,7 +347,7 @@ def test_robot_addresses_outside_the_allowed_networks_are_refused(settings):
     """Under the default ROBOT_ALLOWED_NETWORKS (private ranges) the new-study form refuses a
     link-local metadata address, loopback by name and by number, and a public address, naming the
     setting; a lab LAN address and "virtual" are accepted; loopback is accepted once listed."""
-    from study.robot_address import DEFAULT_ROBOT_ALLOWED_NETWORKS
+    from study.lab.addresses import DEFAULT_ROBOT_ALLOWED_NETWORKS
 
     settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
     client = login_client("alice")
@@ -411,8 +411,8 @@ def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings
     """A study whose address was stored before the setting refused it (loopback here): the dashboard
     poll, the test play, a participant's play and the twin view open no connection to it and say
     it is outside ROBOT_ALLOWED_NETWORKS."""
-    from study import robot_play
-    from study.robot_address import DEFAULT_ROBOT_ALLOWED_NETWORKS
+    from study.lab import plays as robot_play
+    from study.lab.addresses import DEFAULT_ROBOT_ALLOWED_NETWORKS
 
     settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
@@ -436,8 +436,8 @@ def test_robot_connection_failures_give_one_generic_message(listener):
     """A port where nothing listens and a port that accepts and hangs up (no NAOqi there) look the
     same on the dashboard, in the test play's answer and in the twin view: one generic text with no
     network error in it, so the server cannot be used to scan ports."""
-    from study import robot_play, views_robot
-    from study.robot_play import UNREACHABLE
+    from study.lab import plays as robot_play, views as views_robot
+    from study.lab.plays import UNREACHABLE
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
     closed = "tcp://127.0.0.1:1"
@@ -465,7 +465,7 @@ def test_a_real_participants_own_404s_do_not_count_as_guesses(settings, stimuli)
     """Far more than CODE_GUESS_LIMIT requests for a previous trial's animation (404: not the
     current trial) from one address leave that participant's page, and another's behind the same
     NAT address, answering 200; unknown codes from it are still counted and refused."""
-    from study.plan import start_participant
+    from study.participant.plan import start_participant
 
     settings.CODE_GUESS_LIMIT = 5
     study = create_study("nat", owner_name="alice", counts={"godspeed_animations": 2, "practice_trials": 1,
@@ -571,7 +571,7 @@ def test_free_text_is_neutralised_in_the_export_and_read_back_unchanged(tmp_path
 
 
 def _current_trial(participant: Participant) -> int:
-    from study.steps import trial_of
+    from study.participant.steps import trial_of
 
     participant = Participant.objects.get(pk=participant.pk)
     return trial_of(participant, participant.current_step).pk

@@ -9,8 +9,8 @@ from django.core.cache import cache
 from django.test import Client
 
 from study.models import GodspeedAnswer, Participant, Play, Stimulus, Trial
-from study.plan import create_participants, start_participant
-from study.steps import trial_of
+from study.participant.plan import create_participants, start_participant
+from study.participant.steps import trial_of
 from tests.study.helpers import answers_for, run_to, url
 
 pytestmark = pytest.mark.django_db

@@ -3,8 +3,8 @@ import tempfile
 
 from django.core.management.base import BaseCommand, CommandError
 
-from analysis.equivalence import DEFAULT_BOUND
 from analysis.effect_sizes import DEFAULT_DRAWS
+from analysis.equivalence import DEFAULT_BOUND
 from analysis.io import StudyDataError
 from analysis.report import DEMO_STUDY, analyze
 
@@ -63,7 +63,7 @@ class Command(BaseCommand):
         return str(target)
 
     def _export(self, name: str, directory: str) -> str:
-        from study.export import export_responses  # the only Django the analysis touches
+        from study.export.responses import export_responses  # the only Django the analysis touches
         from study.models import find_study
         try:
             study = find_study(name)

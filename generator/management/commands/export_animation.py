@@ -2,11 +2,11 @@
 from django.conf import settings
 from django.core.management.base import BaseCommand, CommandError
 
-from generator.animation import AnimationError
 from generator.checkpoint import CheckpointError
 from generator.dataset import DatasetError
 from generator.export import ExportError, export_animation, resolve_animation
 from generator.xar import MAX_ERROR_DEG
+from robot.animation import AnimationError
 
 
 class Command(BaseCommand):

@@ -1,11 +1,11 @@
 """``python manage.py generate``: one animation for any valence and radius, or a seeded random walk."""
 from django.core.management.base import BaseCommand, CommandError
 
-from generator.animation import AnimationError
 from generator.checkpoint import CheckpointError
 from generator.export import ExportError
 from generator.generate import generate
 from generator.torus import AXES, SamplingError
+from robot.animation import AnimationError
 
 
 class Command(BaseCommand):

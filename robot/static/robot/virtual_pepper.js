@@ -4,7 +4,7 @@
 //
 // API (docs/architecture.md):
 //   const pepper = new VirtualPepper(container, {view: "participant" | "free"});
-//   pepper.load(animationJson);            // the JSON of generator/animation.py (object or string)
+//   pepper.load(animationJson);            // the JSON of robot/animation.py (object or string)
 //   await pepper.play();                   // resolves at the end with {completed, elapsed, ...}
 //   pepper.events.addEventListener("start" | "end", e => e.detail);
 //   pepper.setJoint(name, radians); pepper.setLeds(array48); pepper.stop();

@@ -2,7 +2,7 @@
 from django.conf import settings
 from django.core.management.base import BaseCommand, CommandError
 
-from study.translations import TranslationError, compile_all
+from study.wording.catalogues import TranslationError, compile_all
 
 
 class Command(BaseCommand):

@@ -3,7 +3,7 @@ import os
 
 from django.core.management.base import BaseCommand, CommandError
 
-from study.accounts import AccountError, create_experimenter
+from study.experimenter.accounts import AccountError, create_experimenter
 
 
 class Command(BaseCommand):

@@ -1,7 +1,7 @@
 """python manage.py export_responses --study NAME [--owner USER] --out DIR [--with-external-ids]"""
 from django.core.management.base import BaseCommand, CommandError
 
-from study.export import export_responses
+from study.export.responses import export_responses
 from study.models import find_study
 
 

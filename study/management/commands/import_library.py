@@ -3,7 +3,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from study.models import LibraryVersion
 from study.models.stimulus import STEPS
-from study.stimuli import StimulusError, import_generated
+from study.stimuli.importer import StimulusError, import_generated
 
 
 class Command(BaseCommand):

@@ -2,11 +2,11 @@
 animation on a robot, print the report. Ctrl-C or SIGTERM stops the robot and exits 130 / 143."""
 from django.core.management.base import BaseCommand, CommandError
 
-from generator.animation import AnimationError
+from robot.animation import AnimationError
 from robot.base import RobotError
 from robot.catalogue import CatalogueError, find_animation
 from robot.player import PlayInterrupted, play_animation
-from study.robot_play import configured_study
+from study.lab.plays import configured_study
 
 
 class Command(BaseCommand):

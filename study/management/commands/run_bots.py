@@ -6,7 +6,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from study.bots import BotError, run_study_bots
 from study.models import find_study
-from study.plan import PlanError
+from study.participant.plan import PlanError
 
 
 class Command(BaseCommand):

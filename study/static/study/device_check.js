@@ -1,7 +1,7 @@
 // The device check before consent: can this browser show the robot? It tests WebGL 2, a module
 // worker and the window's size.
 // - The open link's first page (form#device-check): it writes the results into the form and
-//   posts it; the server decides (study.recruitment.device_problems) and shows a page naming
+//   posts it; the server decides (study.online.recruitment.device_problems) and shows a page naming
 //   what failed, and enrols only a browser that passed.
 // - A participant link's welcome page (#device-notice): it shows the template's notice for each
 //   check that failed and disables Start.

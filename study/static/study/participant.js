@@ -2,7 +2,7 @@
 // the Affective-Slider-style sliders, and a heartbeat. The server checks everything again; this
 // script only keeps the page honest for the participant (no rating before the animation ended,
 // no submit while a slider is untouched). Every word it writes comes from the page, in the
-// participant's language: the JSON element #participant-text (study.views_participant.js_text).
+// participant's language: the JSON element #participant-text (study.participant.views.js_text).
 (function () {
   "use strict";
   const main = document.getElementById("step");

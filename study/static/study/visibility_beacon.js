@@ -1,4 +1,4 @@
-// Reports the participant's tab being hidden or shown to the server (study.beacon), so that a
+// Reports the participant's tab being hidden or shown to the server (study.participant.beacon), so that a
 // play watched with the tab hidden is flagged for the experimenter. Included by
 // templates/study/visibility_beacon_include.html: <script data-url=... data-csrf=...>.
 (function () {

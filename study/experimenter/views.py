@@ -1,0 +1,173 @@
+"""The experimenter's pages, behind Django's login: studies, participant links, the live
+dashboard, data-quality flags and exclusions, the export zip and the robot's test play.
+
+Owner scoping: every view finds the study among ``request.user``'s own (``owned_study``), so
+another experimenter's study is a 404, the same as one that does not exist.
+"""
+from __future__ import annotations
+
+from django.contrib import messages
+from django.contrib.auth.decorators import login_required
+from django.db import transaction
+from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
+from django.shortcuts import get_object_or_404, redirect, render
+from django.views.decorators.cache import never_cache
+from django.views.decorators.http import require_GET, require_http_methods, require_POST
+
+from study import protocol
+from study.experimenter import dashboard, participant_report, plots as dashboard_plots, quality
+from study.experimenter.access import owned_study
+from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
+from study.export import archive as export_zip
+from study.lab import robot as lab_robot
+from study.models import Participant, Study
+from study.participant import plan
+
+
+PLOT_CAPTIONS = [("completion", "Participants started and completed over time"),
+                 ("part-times", "Median time per part"),
+                 ("interim", "Interim mean valence and arousal ratings per condition")]
+
+
+def dashboard_context(study: Study) -> dict:
+    """What the dashboard page shows besides its forms."""
+    return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(),
+            "plots": PLOT_CAPTIONS, "min_interim_n": dashboard_plots.MIN_INTERIM_N}
+
+
+@login_required
+@require_GET
+def study_list(request: HttpRequest) -> HttpResponse:
+    studies = Study.objects.filter(owner=request.user).order_by("-created_at")
+    return render(request, "study/experimenter/study_list.html", {"studies": studies})
+
+
+@login_required
+@require_http_methods(["GET", "POST"])
+def study_create(request: HttpRequest) -> HttpResponse:
+    # The owner first: the form compares the name with the owner's own studies only.
+    form = StudyForm(request.POST or None, instance=Study(owner=request.user))
+    if request.method == "POST" and form.is_valid():
+        study = form.save()
+        messages.success(request, f"Study {study.name} created. Add participant links below.")
+        return redirect("experimenter:study_detail", name=study.name)
+    return render(request, "study/experimenter/study_form.html", {"form": form})
+
+
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
+@login_required
+@require_GET
+def study_detail(request: HttpRequest, name: str) -> HttpResponse:
+    """The live dashboard page (it polls ``dashboard_json``) and the forms that act on the study."""
+    study = owned_study(request, name)
+    return render(request, "study/experimenter/study_detail.html", {
+        "study": study, "batch_form": ParticipantBatchForm(),
+        **dashboard_context(study),
+    })
+
+
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
+@login_required
+@require_GET
+def dashboard_plot(request: HttpRequest, name: str, kind: str) -> HttpResponse:
+    """One of the dashboard's summary plots as SVG (``study.experimenter.plots.PLOTS``)."""
+    study = owned_study(request, name)
+    if kind not in dashboard_plots.PLOTS:
+        raise Http404(f"no plot {kind!r}: expected one of {sorted(dashboard_plots.PLOTS)}")
+    response = HttpResponse(dashboard_plots.PLOTS[kind](study), content_type="image/svg+xml; charset=utf-8")
+    response["Cache-Control"] = "no-store"
+    return response
+
+
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
+@login_required
+@require_GET
+def dashboard_json(request: HttpRequest, name: str) -> JsonResponse:
+    """What the dashboard page polls: every participant's position and the robot's state."""
+    return JsonResponse(dashboard.study_dashboard(owned_study(request, name)))
+
+
+@login_required
+@require_POST
+def participants_create(request: HttpRequest, name: str) -> HttpResponse:
+    study = owned_study(request, name)
+    form = ParticipantBatchForm(request.POST)
+    if not form.is_valid():
+        return render(request, "study/experimenter/study_detail.html", {
+            "study": study, "batch_form": form, **dashboard_context(study)}, status=400)
+    with transaction.atomic():  # all the links or none
+        # Codes and completion codes come from the model's defaults (``secrets``).
+        created = plan.create_participants(study, form.cleaned_data["number"])
+    messages.success(request, f"{len(created)} participant links created.")
+    return redirect("experimenter:participant_links", name=study.name)
+
+
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
+@login_required
+@require_GET
+def participant_links(request: HttpRequest, name: str) -> HttpResponse:
+    """Every link with its completion code: a page to print, a list to paste, or ``?format=csv``."""
+    study = owned_study(request, name)
+    participants = study.participants.order_by("created_at", "id")
+    base = request.build_absolute_uri("/")[:-1]
+    rows = [(p, f"{base}/p/{p.code}/") for p in participants]
+    if request.GET.get("format") == "csv":
+        lines = ["participant,link,completion_code"] + [f"{p.code},{url},{p.completion_code}" for p, url in rows]
+        response = HttpResponse("\n".join(lines) + "\n", content_type="text/csv; charset=utf-8")
+        response["Content-Disposition"] = f'attachment; filename="{study.name}-links.csv"'
+        return response
+    return render(request, "study/experimenter/participant_links.html", {
+        "study": study, "rows": rows, "pasteable": "\n".join(url for _, url in rows),
+    })
+
+
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
+@login_required
+@require_http_methods(["GET", "POST"])
+def participant_detail(request: HttpRequest, name: str, code: str) -> HttpResponse:
+    """One participant: position, plan (a table), every answer so far, quality flags and the
+    exclusion form; ``?format=csv`` downloads their answers (``participant_report.answers_csv``)."""
+    study = owned_study(request, name)
+    participant = get_object_or_404(Participant, study=study, code=code)
+    if request.method == "GET" and request.GET.get("format") == "csv":
+        response = HttpResponse(participant_report.answers_csv(participant), content_type="text/csv; charset=utf-8")
+        response["Content-Disposition"] = f'attachment; filename="{study.name}-{participant.code}.csv"'
+        return response
+    form = ExclusionForm(request.POST or None, instance=participant)
+    if request.method == "POST" and form.is_valid():
+        form.save()
+        state = f"excluded ({participant.exclusion_reason})" if participant.excluded else "included"
+        messages.success(request, f"Participant {participant.code} is now {state}.")
+        return redirect("experimenter:participant_detail", name=study.name, code=participant.code)
+    flags = quality.participant_flags(participant)
+    return render(request, "study/experimenter/participant_detail.html", {
+        "study": study, "participant": participant, "form": form, "flags": flags,
+        "row": dashboard.participant_row(participant, flags, plays=participant.plays.count(),
+                                         last_play=tuple(Participant.objects.filter(pk=participant.pk)
+                                                         .aggregate(**dashboard.LAST_PLAY).values())),
+        "plan_rows": participant_report.plan_rows(participant),
+        "godspeed": participant_report.godspeed_table(participant),
+        "ratings": participant_report.rating_rows(participant),
+        "sliders": protocol.SLIDERS, "likert_items": protocol.LIKERT_ITEMS,
+        "order": participant.plan.get("order", {}),
+    })
+
+
+@never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
+@login_required
+@require_GET
+def export(request: HttpRequest, name: str) -> HttpResponse:
+    """The study's data as one zip: the CSVs, the codebook, the protocol, every plan."""
+    study = owned_study(request, name)
+    response = HttpResponse(export_zip.study_zip_bytes(study), content_type="application/zip")
+    response["Content-Disposition"] = f'attachment; filename="{study.name}-export.zip"'
+    return response
+
+
+@login_required
+@require_POST
+def robot_test_play(request: HttpRequest, name: str) -> JsonResponse:
+    """Play one animation on the study's robot now (when no participant's play holds it)."""
+    study = owned_study(request, name)
+    result = lab_robot.test_play(study, request.POST.get("animation", ""))
+    return JsonResponse(result, status=200 if result["ok"] else (409 if result.get("busy") else 502))
