@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from tests import tools
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -26,6 +28,18 @@ def artifacts_dir() -> Path:
     return path
 
 
+def pytest_collection_modifyitems(config, items):
+    """A test whose outside tool (tests/tools.py) this machine lacks is skipped with the reason,
+    except under CI, where it runs and fails."""
+    if tools.required():
+        return
+    missing = tools.missing()
+    for item in items:
+        for marker, reason in missing.items():
+            if item.get_closest_marker(marker):
+                item.add_marker(pytest.mark.skip(reason=reason))
+
+
 # Debian's Chromium, headless, with no background traffic (the machine has no internet).
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync", "--no-first-run"]
@@ -42,7 +56,7 @@ def browser():
     os.environ["DJANGO_ALLOW_ASYNC_UNSAFE"] = "true"
     try:
         with sync_playwright() as p:
-            b = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+            b = p.chromium.launch(executable_path=str(tools.CHROMIUM), args=CHROMIUM_ARGS)
             yield b
             b.close()
     finally:

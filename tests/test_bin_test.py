@@ -54,6 +54,44 @@ def test_with_postgresql_the_second_pass_runs_on_it(tmp_path):
     assert result.returncode == 0, result.stderr
     lines = calls.read_text().splitlines()
     assert lines[0] == "DATABASE_URL= manage.py compile_translations -v 0"  # the build step first
-    assert lines[1].startswith("DATABASE_URL= -m pytest tests/test_bin_test.py")
-    assert lines[2] == f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}"
-    assert lines[3].startswith(f"DATABASE_URL={UNREACHABLE} -m pytest tests/study -m not browser")
+    assert lines[1] == "DATABASE_URL= -m tests.tools"  # what this machine skips
+    assert lines[2].startswith("DATABASE_URL= -m pytest tests/test_bin_test.py")
+    assert lines[3] == f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}"
+    assert lines[4].startswith(f"DATABASE_URL={UNREACHABLE} -m pytest tests/study -m not browser")
+    assert "bin/test: wall time" in result.stdout
+
+
+def test_without_chromium_or_tex_the_test_command_says_which_passes_it_skips(tmp_path, monkeypatch):
+    """On a machine without Chromium and TeX, ``python -m tests.tools`` (bin/test's second step)
+    names both skipped passes and how to install their tools; under CI it names none (there they
+    are required, and their tests fail instead)."""
+    from tests import tools
+
+    monkeypatch.setattr(tools, "CHROMIUM", tmp_path / "no-chromium")
+    monkeypatch.setattr(tools.shutil, "which", lambda name: None)
+    monkeypatch.delenv("CI", raising=False)
+    assert set(tools.missing()) == {"browser", "tex"}
+    assert "apt-get install chromium" in tools.missing()["browser"]
+    assert not tools.required()
+    monkeypatch.setenv("CI", "true")
+    assert tools.required()
+
+
+def test_a_browser_test_is_skipped_with_the_reason_where_chromium_is_missing(tmp_path):
+    """pytest on a machine without Chromium (CI unset) reports a browser test as skipped with
+    the reason; with CI=true the same test is not skipped."""
+    probe = tmp_path / "test_probe.py"
+    probe.write_text("import pytest\n\n@pytest.mark.browser\ndef test_needs_chromium():\n    pass\n")
+    conftest = tmp_path / "conftest.py"
+    conftest.write_text("from tests import tools\nfrom pathlib import Path\ntools.CHROMIUM = Path('/nonexistent/chromium')\n"
+                        "pytest_plugins = []\nfrom tests.conftest import pytest_collection_modifyitems  # noqa: F401\n")
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    env["PYTHONPATH"] = str(ROOT)
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider", "-p", "no:django",
+                          "-c", os.devnull, "--rootdir", str(tmp_path), str(probe)],
+                         cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120)
+    assert "1 skipped" in run.stdout and "no Chromium at /nonexistent/chromium" in run.stdout, run.stdout + run.stderr
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:django",
+                          "-c", os.devnull, "--rootdir", str(tmp_path), str(probe)],
+                         cwd=tmp_path, capture_output=True, text=True, env={**env, "CI": "true"}, timeout=120)
+    assert "1 passed" in run.stdout, run.stdout + run.stderr

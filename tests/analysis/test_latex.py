@@ -16,10 +16,7 @@ from analysis.tables import Table, _tex
 
 TOLERANCE_PT = 1.0   # LaTeX's own \hfuzz is 0.1 pt; a point is invisible in print
 
-needs_tex = pytest.mark.skipif(
-    shutil.which("pdflatex") is None or shutil.which("kpsewhich") is None
-    or subprocess.run(["kpsewhich", "booktabs.sty"], capture_output=True).returncode != 0,
-    reason="pdflatex with booktabs is not installed")
+needs_tex = pytest.mark.tex  # skipped where TeX is missing, except under CI (tests/tools.py)
 
 
 def _tables(n: int, seed: int, degenerate: bool = False) -> dict[str, Table]:
