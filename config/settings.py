@@ -111,6 +111,15 @@ USE_TZ = True
 
 STATIC_URL = "static/"
 STATIC_ROOT = BASE_DIR / "staticfiles"
+# WhiteNoise serves the apps' own static folders too (WHITENOISE_USE_FINDERS), so the development
+# server with DEBUG off (quickstart) and the tests need no collectstatic; the production settings
+# serve the collected, hashed files only. It warns on every start-up when STATIC_ROOT is missing,
+# hence the empty folder (git ignores it) until collectstatic fills it.
+WHITENOISE_USE_FINDERS = True
+try:
+    STATIC_ROOT.mkdir(exist_ok=True)
+except OSError:  # a read-only checkout: WhiteNoise only warns
+    pass
 STORAGES = {
     "default": {"BACKEND": "django.core.files.storage.FileSystemStorage"},
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},

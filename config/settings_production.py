@@ -56,6 +56,7 @@ STORAGES = {
     **_base.STORAGES,
     "staticfiles": {"BACKEND": "whitenoise.storage.CompressedManifestStaticFilesStorage"},
 }
+WHITENOISE_USE_FINDERS = False  # bin/serve collects the hashed files into STATIC_ROOT
 
 # One cache for all gunicorn workers (a per-process LocMemCache would let a guesser spread
 # attempts over workers). ``CACHE_BACKEND=file`` (default): files under VAR_DIR/cache, shared by the

@@ -53,17 +53,18 @@ def verify_rebl(root: str | Path) -> dict[str, int]:
 
 
 def _download(url: str, timeout: float, progress: bool = True) -> bytes:
-    """The body at ``url``, read in chunks behind a tqdm bar (bytes; the total when the server
+    """The body at ``url``, read in chunks behind a progress bar (bytes; the total when the server
     sends a length)."""
     import requests
-    from tqdm import tqdm
+
+    from generator.progress import progress_bar
 
     try:
         with requests.get(url, timeout=timeout, stream=True) as response:
             response.raise_for_status()
             total = int(response.headers.get("content-length") or 0) or None
             body = io.BytesIO()
-            with tqdm(total=total, unit="B", unit_scale=True, desc="REBL-Pepper", disable=not progress) as bar:
+            with progress_bar(total=total, unit="B", unit_scale=True, desc="REBL-Pepper", disable=not progress) as bar:
                 for chunk in response.iter_content(chunk_size=1 << 16):
                     body.write(chunk)
                     bar.update(len(chunk))

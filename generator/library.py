@@ -23,10 +23,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
 
 from generator.decode import Generator, file_sha256
 from generator.interpolate import bspline_path, steps_for_radius
+from generator.progress import progress_bar
 from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, SamplingError, longitude_points
 from robot.animation import Animation
 from robot.pepper import FPS
@@ -134,7 +134,7 @@ def write_library(items: list[LibraryItem], out_dir: str | Path, *, progress: bo
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for item in tqdm(items, desc="writing library", unit="animation", disable=not progress):
+    for item in progress_bar(items, desc="writing library", unit="animation", disable=not progress):
         _write_atomic(out_dir / f"{item.animation.id}.csv", item.animation.to_csv())
     index = out_dir / INDEX_NAME
     _write_atomic(index, index_csv(items))

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from django.db import transaction
-from tqdm import tqdm
 
+from generator.progress import progress_bar
 from robot.animation import Animation
 from study.models import LibraryVersion, Stimulus
 from study.models.stimulus import STEPS, library_key
@@ -55,7 +55,7 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
     report = ImportReport(library=library)
     with transaction.atomic():
         existing = {s.animation: s for s in Stimulus.objects.filter(library=library, animation__in=[a.id for a, _, _ in items])}
-        for animation, kind, provenance in tqdm(items, desc="importing stimuli", unit="animation", disable=not progress):
+        for animation, kind, provenance in progress_bar(items, desc="importing stimuli", unit="animation", disable=not progress):
             if (kind == Stimulus.Kind.GENERATED) != (library is not None):
                 raise StimulusError(f"stimulus {animation.id}: a {kind} stimulus "
                                     f"{'needs' if library is None else 'cannot have'} a library version; nothing was imported")
