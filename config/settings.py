@@ -139,6 +139,7 @@ AXES_CLIENT_IP_CALLABLE = "study.security.login_throttle.client_address"  # the 
 AXES_VERBOSE = False  # study.security.login_throttle logs each lockout
 
 LOGIN_URL = "login"
+CSRF_FAILURE_VIEW = "study.site.csrf_failure"  # the study's own 403 page, not Django's
 LOGIN_REDIRECT_URL = "/experimenter/"
 
 # Where the REBL-Pepper dataset lives (see README: fetch_rebl). Default: the shared copy beside

@@ -19,3 +19,9 @@ urlpatterns = [
     path("", site.landing, name="landing"),
     path("", include(study_urls.participant_urls)),
 ]
+
+# Every error a visitor can meet is the site's own page, in the study's language (study.site).
+handler400 = "study.site.bad_request"
+handler403 = "study.site.permission_denied"
+handler404 = "study.site.page_not_found"
+handler500 = "study.site.server_error"

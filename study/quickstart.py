@@ -7,13 +7,16 @@ library is imported once, as a new library version that new studies get, while e
 studies, ``demo`` too, keep theirs), creates the experimenter account (its password is set on
 the first run and kept after, unless asked for a new one) and the study ``demo`` (virtual robot)
 with a few unused participant links, and returns what to print. ``python manage.py quickstart``
-checks first that the server's port is free, then starts the development server.
+checks first that the server's port is free, then starts the development server with DEBUG off
+(:func:`serve`), so that participants meet the study's own pages only, never Django's technical ones.
 """
 from __future__ import annotations
 
 import errno
+import os
 import secrets
 import socket
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +33,9 @@ DEMO_SEED = 20210412
 DEMO_USER = "experimenter"
 DEMO_LINKS = 5
 N_DESIGNED, N_GENERATED = 36, 216
+
+
+MANAGE_PY = Path(__file__).resolve().parent.parent / "manage.py"
 
 
 class QuickstartError(Exception):
@@ -158,3 +164,20 @@ def prepare_demo(data_dir: Path | None = None, checkpoint: str | Path | None = N
     if len(unused) < links:
         unused += create_participants(study, links - len(unused))
     return Demo(study, DEMO_USER, password, [p.code for p in unused[:links]], notes)
+
+
+def serve_command(addrport: str) -> tuple[list[str], dict[str, str]]:
+    """The development server's command line and environment: DEBUG off, so every error a
+    participant can meet is the study's own page (``study.site``), with the static files served
+    by WhiteNoise from the apps' folders (``WHITENOISE_USE_FINDERS``)."""
+    return ([sys.executable, str(MANAGE_PY), "runserver", addrport, "--noreload"],
+            {**os.environ, "DEBUG": "false"})
+
+
+def serve(addrport: str) -> None:
+    """Replace this process by the development server of :func:`serve_command`: a new process,
+    so the settings are read with DEBUG off from the start (they cannot change once loaded)."""
+    argv, env = serve_command(addrport)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execve(argv[0], argv, env)

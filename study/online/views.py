@@ -17,9 +17,9 @@ from __future__ import annotations
 import logging
 
 from django.conf import settings
-from django.http import Http404, HttpRequest, HttpResponse
 from django.contrib import messages
 from django.contrib.auth.decorators import login_required
+from django.http import Http404, HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 from django.utils import translation
 from django.views.decorators.cache import never_cache
@@ -31,6 +31,7 @@ from study.models import Study
 from study.online import recruitment
 from study.online.forms import OnlineSettingsForm
 from study.security import ratelimit
+from study.site import error_response
 
 logger = logging.getLogger("study.online.recruitment")
 TEMPLATE_DIR = "study/participant/"
@@ -59,8 +60,7 @@ def join(request: HttpRequest, name: str) -> HttpResponse:
     ip = ratelimit.client_ip(request)
     if ratelimit.guesses(ip) >= int(getattr(settings, "CODE_GUESS_LIMIT", ratelimit.DEFAULT_LIMIT)):
         logger.warning("open link: refused %s (over the code-guess limit)", ip)
-        return HttpResponse("Too many unknown participant links from your address. Please wait.", status=429,
-                            content_type="text/plain; charset=utf-8")
+        return error_response(request, 429)
     study = _open_study(name)
     with translation.override(study.language):  # the study's language, not the browser's
         return _join(request, study)

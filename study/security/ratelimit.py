@@ -23,7 +23,8 @@ from typing import Callable
 from django.conf import settings
 from django.core.cache import cache
 from django.http import Http404, HttpRequest, HttpResponse
-from django.utils.translation import gettext
+
+from study.site import error_response
 
 logger = logging.getLogger("study.security")
 
@@ -84,11 +85,9 @@ def limit_code_guesses(view: Callable[..., HttpResponse]) -> Callable[..., HttpR
         limit = int(getattr(settings, "CODE_GUESS_LIMIT", DEFAULT_LIMIT))
         if guesses(ip) >= limit:
             logger.warning("participant code guessing: refused %s (over %d unknown codes), tried %r", ip, limit, code)
-            # No participant is known here, so no study language: the site's default language.
-            response = HttpResponse(
-                gettext("Too many unknown participant links from your address. Please wait and check the link you were given."),
-                status=429, content_type="text/plain; charset=utf-8",
-            )
+            # The browser's language: looking the code up for its study's would tell a guesser
+            # whether it exists.
+            response = error_response(request, 429, use_database=False)
             response["Retry-After"] = str(int(getattr(settings, "CODE_GUESS_WINDOW", DEFAULT_WINDOW)))
             return response
         try:

@@ -1,13 +1,12 @@
 """python manage.py quickstart [--no-serve] [--addrport HOST:PORT] [--new-password] [--no-download]"""
-from django.core.management import call_command
 from django.core.management.base import BaseCommand, CommandError
 
-from study.quickstart import QuickstartError, check_port, prepare_demo
+from study.quickstart import QuickstartError, check_port, prepare_demo, serve
 
 
 class Command(BaseCommand):
     help = ("Migrate, import the stimuli (downloading the dataset when it is missing), create the demo study "
-            "with participant links and the experimenter login, and start the development server.")
+            "with participant links and the experimenter login, and start the development server (DEBUG off).")
 
     def add_arguments(self, parser):
         parser.add_argument("--no-serve", action="store_true", help="Do everything but start the server.")
@@ -36,6 +35,7 @@ class Command(BaseCommand):
         password = demo.password or "unchanged since it was first printed (--new-password sets a new one)"
         self.stdout.write(f"\nExperimenter pages: {base}/experimenter/  login: {demo.username}  password: {password}")
         if not options["no_serve"]:
-            self.stdout.write("Stop the server with Ctrl+C; run quickstart again (or `python manage.py runserver "
-                              f"{options['addrport']}`) to start it again.")
-            call_command("runserver", options["addrport"], use_reloader=False)
+            self.stdout.write("Stop the server with Ctrl+C; run quickstart again to start it again (it serves with "
+                              "DEBUG off, so participants see the study's own pages; `DEBUG=true python manage.py "
+                              f"runserver {options['addrport']}` serves with Django's debugging pages).")
+            serve(options["addrport"])
