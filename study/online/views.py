@@ -29,6 +29,7 @@ from study import protocol
 from study.experimenter.access import owned_study
 from study.models import Study
 from study.online import recruitment
+from study.online.links import platform_link
 from study.online.forms import OnlineSettingsForm
 from study.security import ratelimit
 from study.site import error_response
@@ -100,5 +101,5 @@ def online_settings(request: HttpRequest, name: str) -> HttpResponse:
         return redirect("experimenter:online_settings", name=study.name)
     return render(request, "study/experimenter/online_settings.html", {
         "study": study, "form": form, "slots": recruitment.slots(study),
-        "join_url": request.build_absolute_uri(f"/s/{study.name}/join/"),
+        "link": platform_link(request.build_absolute_uri(f"/s/{study.name}/join/"), study.id_parameters),
     })

@@ -469,7 +469,7 @@ def test_the_online_settings_page_saves_for_the_owner_only(study):
     assert (study.open_link, study.participant_cap, study.id_parameters, study.abandon_after_minutes,
             study.attention_checks) == (True, 40, ["workerId", "assignmentId"], 90, 1)
     page = owner.get(f"/experimenter/{study.name}/online/").content.decode()
-    assert f"/s/{study.name}/join/?workerId={{workerId}}&amp;assignmentId={{assignmentId}}" in page
+    assert f'value="http://testserver/s/{study.name}/join/"' in page  # MTurk appends its own parameters
     bad = owner.post(f"/experimenter/{study.name}/online/", {**data, "preset": "custom", "id_parameters": "a b"})
     assert bad.status_code == 200 and b"not a query parameter name" in bad.content
 
