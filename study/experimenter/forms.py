@@ -13,9 +13,12 @@ MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a deni
 
 # The counts of ``study.protocol.Protocol`` a study may set, with their labels on the form.
 COUNT_FIELDS = {
-    "godspeed_animations": ("Animations per Godspeed series", "Parts A and C: designed and as many generated animations in each series"),
-    "practice_trials": ("Practice trials", "before Part B"),
-    "trials_per_cell": ("Part B trials per condition", "per v_cond x a_cond cell: 9 cells"),
+    "godspeed_animations": ("Animations per questionnaire series",
+                            "Parts A and C: this many designed and as many generated animations, each rated on the Godspeed questionnaire"),
+    "practice_trials": ("Practice trials", "rated before Part B, not analysed"),
+    "trials_per_cell": ("Part B trials per emotion",
+                        "generated animations per intended emotion: each of the 9 combinations of valence (negative, neutral, "
+                        "positive) and arousal (low, medium, high)"),
 }
 
 
@@ -31,7 +34,17 @@ class StudyForm(forms.ModelForm):
         model = Study
         fields = ["name", "robot_address", "seed", "consent_text", "library"]
         widgets = {"consent_text": forms.Textarea(attrs={"rows": 6, "cols": 80})}
-        labels = {"library": "Stimulus library"}
+        labels = {"library": "Stimulus library", "robot_address": "Robot", "seed": "Randomisation seed"}
+        help_texts = {
+            "name": "It becomes the study's public link, /s/NAME/join/, and its pages' address: lower-case letters, "
+                    "digits and hyphens, e.g. pepper-emotions-2027.",
+            "robot_address": "'virtual' shows the Pepper in each participant's browser (online studies); for a lab robot, "
+                             "its NAOqi address, tcp://HOST:9559.",
+            "seed": "Draws every participant's order of animations; keep it to repeat the study's randomisation.",
+            "consent_text": "Shown on the consent page before anything is asked; empty: the protocol's own text.",
+        }
+        error_messages = {"name": {"invalid": "The name becomes the study's public link (/s/NAME/join/), so it may hold "
+                                              "only letters, digits, hyphens and underscores, e.g. pepper-emotions-2027."}}
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

@@ -19,15 +19,30 @@ class OnlineSettingsForm(forms.ModelForm):
     started (their plans are drawn with them)."""
 
     preset = forms.ChoiceField(choices=PRESET_CHOICES, initial="prolific",
-                               help_text="The recruiting platform, which names the link's query parameters.")
+                               help_text="Where the participants come from; it decides how the link carries their id.")
     id_parameters = forms.CharField(
         required=False, label="Id parameters",
-        help_text="Custom platform only: comma-separated query parameter names; the first is the participant's id.")
+        help_text="Other platforms only: the names the platform gives the values it adds to the link, separated by commas; the first is the participant's id.",
+        widget=forms.TextInput(attrs={"class": "wide"}))
 
     class Meta:
         model = Study
         fields = ["open_link", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
                   "completion_url", "completion_code", "attention_checks"]
+        labels = {"open_link": "Open link on", "participant_cap": "Places", "abandon_after_minutes": "Give a place back after (minutes)"}
+        help_texts = {
+            "open_link": "Anyone who opens the study's link from the platform takes part, until the places are taken.",
+            "participant_cap": "How many people may take part through the link; people who left unfinished and "
+                               "had their place given back do not count.",
+            "abandon_after_minutes": "Someone who has not finished and not been heard from for this long loses their place "
+                                     "to the next arrival (set it above the study's longest expected time).",
+            "completion_url": "Where the last page sends participants, e.g. the platform's completion page; {code} is "
+                              "replaced by the completion code. Empty: the last page shows the code.",
+            "completion_code": "The code the platform expects (Prolific's completion code); empty: each participant gets "
+                               "their own.",
+            "attention_checks": "Trials in Part B that ask for a set answer (every slider fully right), to catch people who "
+                                "do not read; 0 = none, as in the paper.",
+        }
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

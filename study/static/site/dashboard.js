@@ -5,12 +5,14 @@
   "use strict";
   const POLL_MS = 3000, PLOTS_MS = 15000;
 
-  function text(tag, value, cls) {
+  function text(tag, value, cls, sortValue) {
     const el = document.createElement(tag);
     el.textContent = value === null || value === undefined ? "" : String(value);
     if (cls) el.className = cls;
+    if (sortValue !== undefined && sortValue !== null) el.dataset.sort = String(sortValue);  // sortable.js
     return el;
   }
+  const when = (iso) => (window.localTime ? window.localTime(iso) : iso);
   function minutes(s) { return s === null ? "" : (s / 60).toFixed(1) + " min"; }
   function ago(s) {
     if (s === null) return "";
@@ -30,7 +32,7 @@
     robot.append(text("span", r.ok ? "connected" : "not answering", r.ok ? "ok" : "bad"),
                  text("span", " · " + r.detail + (r.checked_age_s !== null ? " · checked " + r.checked_age_s + " s ago" : "")
                       + (r.busy ? " · playing " + r.busy : "")));
-    if (r.last_failure) robot.append(text("div", "Last failure: " + r.last_failure.at + " " + r.last_failure.participant + " " + r.last_failure.reason, "bad"));
+    if (r.last_failure) robot.append(text("div", "Last failure: " + when(r.last_failure.at) + " " + r.last_failure.participant + " " + r.last_failure.reason, "bad"));
     const c = data.counts, labels = data.status_labels;
     document.getElementById("counts").textContent =
       `${c.new} ${labels.new} · ${c.started} ${labels.started} · ${c.completed} ${labels.completed} · ${c.excluded} excluded · ${c.flagged} flagged`
@@ -48,11 +50,12 @@
       const flags = document.createElement("td");
       for (const f of p.flags) flags.append(text("span", `${f.label} (${f.count})`, "flag"));
       tr.append(who, text("td", p.status_label), text("td", where(p.position)),
-                text("td", p.plays, "num"), text("td", minutes(p.time_spent_s), "num"),
-                text("td", ago(p.heartbeat_age_s), p.away ? "bad" : ""), flags);
+                text("td", p.plays, "num"), text("td", minutes(p.time_spent_s), "num", p.time_spent_s),
+                text("td", ago(p.heartbeat_age_s), p.away ? "bad" : "", p.heartbeat_age_s), flags);
+      flags.dataset.sort = String(p.flags.reduce((n, f) => n + f.count, 0));
       body.append(tr);
     }
-    document.getElementById("updated").textContent = "Last update " + data.now;
+    document.getElementById("updated").textContent = "Last update " + when(data.now);
   }
 
   function start() {
