@@ -9,6 +9,7 @@ from django.core.exceptions import ValidationError
 from django.utils import translation
 
 from study.models import Study
+from study.wording import groups
 from study.wording import texts as wording
 
 # Keys whose wording is prose: a text area instead of a line.
@@ -24,8 +25,8 @@ class StudyWordingForm(forms.Form):
     """A study's language and its overrides. ``clean`` returns the overrides as ``wording``."""
 
     language = forms.ChoiceField(choices=settings.LANGUAGES,
-                                 help_text="The language of the participant's pages. Participants who "
-                                           "have already started keep the language they started in.")
+                                 help_text="The language of the participant's pages. It cannot change once a "
+                                           "participant has started.")
 
     def __init__(self, *args, study: Study, frozen: bool = False, **kwargs) -> None:
         kwargs.setdefault("initial", {"language": study.language,
@@ -65,3 +66,18 @@ class StudyWordingForm(forms.Form):
     def wording_fields(self) -> list:
         """The bound wording fields, in the protocol's order (for the template)."""
         return [self[field_name(key)] for key in self.keys]
+
+    def wording_groups(self) -> list[dict]:
+        """The bound fields grouped by the step where participants read them, each with its plain
+        label and a preview of what participants read now (the override, else the default)."""
+        out = []
+        for group in groups.grouped(self.keys):
+            rows = []
+            for key in group.keys:
+                bound = self[field_name(key)]
+                text = (bound.value() or "").strip() or str(bound.field.default)
+                rows.append({"field": bound, "key": key, "label": groups.label(key), "preview": groups.preview(text),
+                             "overridden": bool((bound.value() or "").strip())})
+            out.append({"title": group.title, "rows": rows,
+                        "overrides": sum(r["overridden"] for r in rows)})
+        return out

@@ -12,6 +12,7 @@ from django.views.decorators.http import require_http_methods
 
 from study.experimenter.access import owned_study
 from study.models import Participant
+from study.wording import groups
 from study.wording.forms import StudyWordingForm
 
 
@@ -35,4 +36,5 @@ def study_wording(request: HttpRequest, name: str) -> HttpResponse:
                                   f"wording override(s) saved for study {study.name}.")
         return redirect("experimenter:study_wording", name=study.name)
     return render(request, "study/experimenter/wording.html",
-                  {"study": study, "form": form, "started": started}, status=400 if form.errors else 200)
+                  {"study": study, "form": form, "started": started, "examples": groups.EXAMPLES},
+                  status=400 if form.errors else 200)

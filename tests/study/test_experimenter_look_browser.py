@@ -58,3 +58,24 @@ def test_the_dashboard_table_sorts_by_a_column_and_shows_local_times(browser, li
     page.screenshot(path=str(artifacts_dir / "look-dashboard.png"), full_page=True)
     assert page.problems == [], page.problems
     context.close()
+
+
+def test_the_wording_page_previews_an_override_as_it_is_typed(browser, live_server, django_user_model, artifacts_dir):
+    """Typing an override of the Part B progress line updates "Participants read" under it at once,
+    placeholders filled in; emptying it previews the default again."""
+    create_stimuli(n_frames=3, n_designed=6, longitudes=range(1))
+    owner = django_user_model.objects.create_user("alice")
+    study = create_study("wording", owner_name="alice")
+    context, page = open_page(browser, live_server, {"width": 1280, "height": 900}, user=owner)
+    page.goto(f"{live_server.url}/experimenter/{study.name}/wording/")
+    field = page.locator("#id_w__progress__B")
+    page.locator("summary", has_text="Progress line").click()
+    preview = page.locator('[data-preview-for="id_w__progress__B"] span')
+    assert preview.text_content() == "Part B, trial 4 of 18"
+    field.fill("Durchgang {position} von {total}")
+    assert preview.text_content() == "Durchgang 4 von 18"
+    page.screenshot(path=str(artifacts_dir / "look-wording.png"), full_page=False)
+    field.fill("")
+    assert preview.text_content() == "Part B, trial 4 of 18"
+    assert page.problems == [], page.problems
+    context.close()

@@ -38,3 +38,35 @@ def test_the_dashboard_table_sorts_and_times_are_local(study):
     assert "site/sortable.js" in detail and "site/local_time.js" in detail
     listing = client.get("/experimenter/").content.decode()
     assert re.search(r'<time datetime="\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d', listing)
+
+
+def test_every_wording_key_has_a_step_group_and_a_plain_label():
+    """No wording key falls in "Other"; every label is words, not the dotted key."""
+    from study.wording import groups, texts
+
+    keys = list(texts.defaults())
+    assert all(groups.group_of(k) != "Other" for k in keys), [k for k in keys if groups.group_of(k) == "Other"]
+    assert sum(len(g.keys) for g in groups.grouped(keys)) == len(keys)
+    assert all("." not in groups.label(k) and "_" not in groups.label(k) for k in keys)
+    assert groups.label("godspeed.animacy.dead_alive.left") == "animacy: dead / alive, left end"
+
+
+def test_a_preview_fills_in_the_placeholders_as_a_participant_reads_them():
+    """{n}, {part}, {position}, {total} are shown with example values; a stray brace is shown as written."""
+    from study.wording.groups import preview
+
+    assert preview("Part {part}, trial {position} of {total}") == "Part B, trial 4 of 18"
+    assert preview("Wir zeigen {n} Animationen") == "Wir zeigen 9 Animationen"
+    assert preview("a { stray brace") == "a { stray brace"
+
+
+def test_the_wording_page_groups_the_keys_by_step_and_previews_each_override(study):
+    """The wording page shows one group per step, an override's group open with its count, and
+    under every field what participants read (the override with example values)."""
+    study.wording = {"progress.B": "Teil {part}: Durchgang {position}/{total}"}
+    study.save()
+    html = login_client(study.owner.username).get(f"/experimenter/{study.name}/wording/").content.decode()
+    assert "<strong>Consent page</strong>" in html and "<strong>Progress line (every page)</strong>" in html
+    assert "1 of the study's own" in html
+    assert "Participants read:</small> <span>Teil B: Durchgang 4/18</span>" in html
+    assert html.index("<strong>Consent page</strong>") < html.index("<strong>Debrief (the last page)</strong>")
