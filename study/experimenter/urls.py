@@ -13,6 +13,7 @@ urlpatterns = [
     path("<slug:name>/participants/", views.participants_create, name="participants_create"),
     path("<slug:name>/links/", views.participant_links, name="participant_links"),
     path("<slug:name>/participant/<str:code>/", views.participant_detail, name="participant_detail"),
+    path("<slug:name>/checklist/", views.checklist, name="checklist"),
     path("<slug:name>/export.zip", views.export, name="export"),
     path("<slug:name>/robot/test-play/", views.robot_test_play, name="robot_test_play"),
 ]

@@ -17,6 +17,7 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from study import protocol
 from study.experimenter import dashboard, participant_report, plots as dashboard_plots, quality
 from study.experimenter.access import owned_study
+from study.experimenter.checklist import first_study_steps
 from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
 from study.export import archive as export_zip
 from study.lab import robot as lab_robot
@@ -171,3 +172,11 @@ def robot_test_play(request: HttpRequest, name: str) -> JsonResponse:
     study = owned_study(request, name)
     result = lab_robot.test_play(study, request.POST.get("animation", ""))
     return JsonResponse(result, status=200 if result["ok"] else (409 if result.get("busy") else 502))
+
+
+@login_required
+@require_GET
+def checklist(request: HttpRequest, name: str) -> HttpResponse:
+    """The study's path from creation to analysis, each step with its state and its page."""
+    study = owned_study(request, name)
+    return render(request, "study/experimenter/checklist.html", {"study": study, "steps": first_study_steps(study)})
