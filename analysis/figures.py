@@ -368,7 +368,8 @@ def figure_tasks(data, results: dict, out: Path) -> list[tuple]:
 def all_figures(data, results: dict, out: Path, jobs: int = 1, progress: bool = False) -> dict[str, Path]:
     """Every figure of the report as PNG in ``out`` (``jobs`` processes); {name: path} in
     report order."""
-    from tqdm import tqdm
+    from generator.progress import progress_bar
+
     Path(out).mkdir(parents=True, exist_ok=True)
     tasks = figure_tasks(data, results, out)
     bar = dict(total=len(tasks), desc="figures", unit="fig", disable=not progress)
@@ -377,7 +378,7 @@ def all_figures(data, results: dict, out: Path, jobs: int = 1, progress: bool = 
         # the slow many-panel bar charts first, so that no worker is left with one at the end
         ordered = sorted(tasks, key=lambda t: not t[0].startswith("bars_"))
         with mp.get_context("fork").Pool(jobs) as pool:
-            done = dict(tqdm(pool.imap_unordered(_render, ordered), **bar))
+            done = dict(progress_bar(pool.imap_unordered(_render, ordered), **bar))
     else:
-        done = dict(tqdm(map(_render, tasks), **bar))
+        done = dict(progress_bar(map(_render, tasks), **bar))
     return {t[0]: done[t[0]] for t in tasks}

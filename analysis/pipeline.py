@@ -29,7 +29,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from scipy import stats
-from tqdm import tqdm
+
+from generator.progress import progress_bar
 
 from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
 from .anova import rm_anova_matrix
@@ -288,7 +289,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
         means += m.to_dict("records")
     godspeed = run_godspeed(data.godspeed, data.participants, ci=ci, authors_coding=authors_coding)
     likert = run_likert(ratings, ci=ci, authors_coding=authors_coding)
-    with tqdm(total=10, desc="mixed models", disable=not progress, leave=False) as bar:
+    with progress_bar(total=10, desc="mixed models", disable=not progress, leave=False) as bar:
         def step(label: str) -> None:
             bar.set_postfix_str(label)
             bar.update(1)

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 from scipy import stats
-from tqdm import tqdm
 
 from analysis.aggregate import FACTORS as FACTOR_LEVELS
 from analysis.data import RATINGS
@@ -27,6 +26,7 @@ from analysis.pipeline import run_vad
 from analysis.posthoc import paired_t_matrix
 from analysis.simulate import PAPER_N, SimulationConfig, fit_components, simulate_ratings
 from analysis.tables import Table
+from generator.progress import progress_bar
 
 SCHEMA_VERSION = "power/1"
 TARGET_POWER = 0.8
@@ -114,7 +114,7 @@ def run_power(participants: list[int], reps: int, *, seed: int = 0, jobs: int | 
     tasks = [(seed, n, r) for n in ns for r in range(reps)]
     counts = {n: [dict() for _ in range(2 * len(CONTRASTS))] for n in ns}
     started = time.perf_counter()
-    bar = tqdm(total=len(tasks), desc="power: simulated studies", unit="study", disable=not progress)
+    bar = progress_bar(total=len(tasks), desc="power: simulated studies", unit="study", disable=not progress)
     if jobs == 1:
         _init(config)
         results = map(_replicate, tasks)

@@ -38,6 +38,7 @@ class LineProgress:
         self._started = self._last_line = time.monotonic()
         self._next_tenth = 1
         self._closed = False
+        self.postfix = ""
         self._line("started")
 
     def _line(self, state: str | None = None) -> None:
@@ -46,7 +47,8 @@ class LineProgress:
             if self.total:
                 done += f" ({100 * self.n / self.total:.0f} %)"
             state = done
-        print(f"{self.desc}: {state}", file=self.file, flush=True)
+        print(f"{self.desc}: {state}" + (f" ({self.postfix})" if self.postfix and not self._closed else ""),
+              file=self.file, flush=True)
         self._last_line = time.monotonic()
 
     def _amount(self, value: float) -> str:
@@ -68,6 +70,10 @@ class LineProgress:
                 self._line()
         elif time.monotonic() - self._last_line >= LINE_EVERY_S:
             self._line()
+
+    def set_postfix_str(self, text: str) -> None:
+        """What is being done now, shown with the next line (tqdm's postfix)."""
+        self.postfix = text
 
     def close(self) -> None:
         if not self._closed:
