@@ -32,6 +32,7 @@ from generator.fidelity import markdown as fidelity_markdown
 from generator.interpolate import bspline_path, n_frames_for, steps_for_radius
 from generator.library import A_LEVELS, V_LEVELS, LibraryItem, build_library
 from generator.normalise import to_model_input
+from generator.repair import RULE, repairs_of
 from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, longitude_points
 from robot.animation import Animation
 from robot.pepper import LED_COLUMNS
@@ -158,6 +159,28 @@ def speed_by_radius(gen: Generator, animations: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+REPAIR_COLUMNS = ("animation", "frame", "segment", "joint", "speed", "fraction")
+
+
+def repair_table(designed: list) -> pd.DataFrame:
+    """Every glitch repair of the designed animations (``meta["repairs"]``), in their order."""
+    rows = [r for a in designed for r in repairs_of(a)]
+    return pd.DataFrame(rows, columns=list(REPAIR_COLUMNS))
+
+
+def repairs_markdown(repairs: pd.DataFrame) -> list[str]:
+    """The repairs as a Markdown section (the rule, then one row per repaired frame)."""
+    lines = ["", f"## Repaired recording glitches of the designed animations ({len(repairs)})", "",
+             f"Rule: {RULE}. The dataset's files are unchanged.", ""]
+    if not len(repairs):
+        return lines + ["None of the designed animations has such a glitch.", ""]
+    lines += ["| animation | frame interpolated | segment (frames) | joint | speed (rad/s) | of its URDF maximum |",
+              "|---|---|---|---|---|---|"]
+    lines += [f"| {r.animation} | {r.frame} | {r.segment}-{r.segment + 1} | {r.joint} | {r.speed:.2f} | {r.fraction:.0%} |"
+              for r in repairs.itertuples(index=False)]
+    return lines + [""]
+
+
 @dataclass
 class ConditioningReport:
     """The report's tables and where they were written."""
@@ -169,6 +192,8 @@ class ConditioningReport:
     checkpoint_sha256: str
     fidelity: FidelityReport | None = None
     files: list[Path] = field(default_factory=list)
+    # The designed animations' glitch repairs (generator.repair), one row per repaired frame.
+    repairs: pd.DataFrame = field(default_factory=lambda: pd.DataFrame(columns=REPAIR_COLUMNS))
 
     def monotone_in_radius(self, measure: str, source: str = "library") -> bool:
         """Whether ``measure`` grows strictly from low to medium to high arousal in ``source``."""
@@ -194,7 +219,8 @@ def build_report(checkpoint: str | Path | None, data_dir: str | Path) -> Conditi
               Group("designed", designed, [_level(a.meta["valence"], tuple(V_LEVELS)) for a in designed],
                     [_level(a.meta["arousal"], tuple(A_LEVELS)) for a in designed])]
     return ConditioningReport(animations, level_table(animations), reconstruction_errors(gen, designed),
-                              speed_by_radius(gen, animations), gen.checkpoint_sha256, fidelity_report(groups))
+                              speed_by_radius(gen, animations), gen.checkpoint_sha256, fidelity_report(groups),
+                              repairs=repair_table(designed))
 
 
 def library_group(source: str, items: list[LibraryItem]) -> Group:
@@ -225,6 +251,7 @@ def markdown(report: ConditioningReport) -> str:
               f"MSE (normalised) {rec.mse_normalised.mean():.4g}, joint MAE {rec.joint_mae_deg.mean():.3g} deg, "
               f"LED MAE {rec.led_mae.mean():.3g} (means over animations; worst joint MAE "
               f"{rec.joint_mae_deg.max():.3g} deg, {rec.loc[rec.joint_mae_deg.idxmax(), 'animation']}).", ""]
+    lines += repairs_markdown(report.repairs)
     if report.fidelity is not None:
         lines += [fidelity_markdown(report.fidelity)]
     return "\n".join(lines)
@@ -254,13 +281,14 @@ def figure(report: ConditioningReport, path: Path) -> Path:
 
 def write_report(report: ConditioningReport, out_dir: str | Path) -> list[Path]:
     """Write ``conditioning.csv``, ``animations.csv``, ``reconstruction.csv``, ``speed_by_radius.csv``,
-    ``report.md`` and ``conditioning.png`` to ``out_dir``; with the fidelity section also
+    ``report.md``, ``repairs.csv`` (the designed animations' glitch repairs) and ``conditioning.png`` to ``out_dir``; with the fidelity section also
     ``fidelity_summary.csv``, ``fidelity_levels.csv``, ``fidelity_animations.csv`` and
     ``fidelity.png`` / ``fidelity.svg``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "conditioning.csv", out / "animations.csv", out / "reconstruction.csv",
-             out / "speed_by_radius.csv", out / "report.md"]
+             out / "speed_by_radius.csv", out / "report.md", out / "repairs.csv"]
+    report.repairs.to_csv(files[5], index=False)
     report.levels.to_csv(files[0], index=False)
     report.animations.to_csv(files[1], index=False)
     report.reconstruction.to_csv(files[2], index=False)

@@ -7,6 +7,7 @@ LEDs clipped to [0, 1]; one latent point per frame at 25 fps.
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,22 +51,36 @@ def file_sha256(path: str | Path) -> str:
 
 
 def decode_points(model: CVAE, z: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Decoder outputs for latent points ``z`` (n, 3) with labels ``c`` (n,): (n, 66) in [0, 1]."""
-    z = np.asarray(z, dtype=np.float32)
-    c = np.asarray(c, dtype=np.float32).reshape(-1, 1)
+    """Decoder outputs for latent points ``z`` (n, 3) with labels ``c`` (n,): (n, 66) in [0, 1].
+
+    The same on every CPU: the decoder runs in float64 (a copy of its float32 weights) and the
+    outputs are rounded to float32. In float32 the result depends on the CPU kernel (the matrix
+    products' summation order and fused multiply-adds differ between SSE, AVX2 and AVX-512:
+    one ulp here and there, and a different library); in float64 those differences are about
+    1e-16, far below float32's rounding step, so rounding to float32 removes them (it would
+    flip only a value lying within 1e-16 of a float32 rounding boundary). Inputs are rounded to
+    float32 first for the same reason. ``tests/generator/test_library.py`` pins the library's hash.
+    """
+    z = np.asarray(z, dtype=np.float32).astype(np.float64)
+    c = np.asarray(c, dtype=np.float32).astype(np.float64).reshape(-1, 1)
     out = np.empty((len(z), model.config.input_dim), dtype=np.float64)
-    model.eval()  # dropout off: decoding is deterministic
+    precise = copy.deepcopy(model).to(device="cpu", dtype=torch.float64)
+    precise.eval()  # dropout off: decoding is deterministic
     with torch.no_grad():
         for start in range(0, len(z), CHUNK):
             stop = start + CHUNK
-            out[start:stop] = model.decode(torch.from_numpy(z[start:stop]), torch.from_numpy(c[start:stop])).numpy()
+            decoded = precise.decode(torch.from_numpy(z[start:stop]), torch.from_numpy(c[start:stop]))
+            out[start:stop] = decoded.to(torch.float32).numpy()
     return out
 
 
 def to_frames(decoded: np.ndarray, scaler: JointScaler) -> tuple[np.ndarray, np.ndarray]:
     """(n, 66) decoder outputs -> joints (n, 17) radians within the NAOqi limits, LEDs (n, 48) in [0, 1]."""
     joints, leds, _ = from_model_output(decoded, scaler)
-    return np.clip(joints, _LO, _HI), np.clip(leds, 0.0, 1.0)
+    # In place: np.clip with per-column bounds was 0.5 s of the library's 82,080 frames.
+    np.minimum(np.maximum(joints, _LO, out=joints), _HI, out=joints)
+    leds = np.minimum(np.maximum(leds, 0.0), 1.0)  # a contiguous copy, not a view of the decoder's outputs
+    return joints, leds
 
 
 @dataclass

@@ -3,7 +3,9 @@
 Arousal levels are sampling radii (low 3, medium 4, high 5), valence levels decoder labels
 (negative c = 0, neutral 0.5, positive 1). Ids ``gen_{v_cond}_{a_cond}_{axis}_{longitude}``; each
 item's ``row`` has the columns of ``stimuli.csv`` (``../shared/study-data-format.md``). All 82,080
-latent points are decoded in one batch. The same checkpoint gives a byte-identical library.
+latent points are decoded in one batch. The same checkpoint gives a byte-identical library on any
+machine: the decoder runs in float64 and its outputs are rounded to float32
+(``generator.decode.decode_points``), so the CPU's kernels (SSE, AVX2, AVX-512) do not show.
 
 ``steps`` chooses the time base: ``"radius"`` (the paper's 15 / 20 / 25 interpolation steps per
 segment for radius 3 / 4 / 5, so every radius moves at about the same latent speed and larger tori
@@ -39,6 +41,7 @@ INDEX_NAME = "index.csv"
 STEPS = ("radius", "constant")  # the time-base variants of the library
 CONSTANT_STEPS = 20             # steps per segment of every radius in the "constant" variant (the medium radius's)
 KEY_FORMAT = "pepper-library-key/1"
+DECODE = "float64"  # how the decoder runs (generator.decode.decode_points): float64, rounded to float32
 
 
 def check_steps(steps: str) -> str:
@@ -89,7 +92,7 @@ def build_library(checkpoint: str | Path | None = None, *, steps: str = "radius"
 
 def sampling_settings(steps: str = "radius") -> dict[str, Any]:
     """Everything besides the checkpoint that decides the library's frames."""
-    return {"steps": check_steps(steps),
+    return {"steps": check_steps(steps), "decode": DECODE,
             "steps_per_segment": {a: steps_per_segment(r, steps) for a, r in A_LEVELS.items()},
             "radii": dict(A_LEVELS), "labels": dict(V_LEVELS), "axes": list(AXES),
             "longitudes": N_LONGITUDES, "points_per_longitude": POINTS_PER_CIRCLE,

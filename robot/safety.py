@@ -3,12 +3,17 @@
 - NaN or infinite values are refused (:class:`UnsafeAnimationError` names the frame and column).
 - Joints are clamped to the NAOqi limits, LEDs to [0, 1]; each clamped column is reported.
 - No joint moves faster than ``velocity_fraction`` (default 70 %) of its maximum velocity
-  (``robot.pepper.MAX_VELOCITY``, from the URDF). An animation whose frames would exceed that
-  somewhere is slowed: with ``slow_down="animation"`` (the default) the whole animation is
-  time-scaled by one factor, just enough for its fastest joint (rhythm and shape kept, every
-  frame later by the same ratio); with ``slow_down="segments"`` only the segments that exceed it
-  are stretched, each just enough. Either way the warning (in the play report) says by how much
-  and which joint was the fastest. Joints and LEDs stay together.
+  (``robot.pepper.MAX_VELOCITY``, from the URDF). Where frames would exceed that, the animation
+  is slowed there only (``slow_down="segments"``, the default): a local time warp
+  (:func:`local_warp`) stretches each segment that is too fast just enough, and eases the
+  playback rate into and out of it over ``RAMP_SEGMENTS`` segments on each side with a cosine
+  ramp, so the speed changes smoothly and the rest of the animation keeps its designed timing.
+  The warning (in the play report) names each slowed stretch (frames and seconds), its fastest
+  joint and the seconds it adds. ``slow_down="animation"`` instead time-scales the whole
+  animation by one factor, just enough for its fastest joint. Joints and LEDs stay together.
+- The virtual Pepper plays the same timeline: the page's animation JSON carries the warped
+  frame times (``study.stimuli.served``, from :func:`play_times`), so a browser study and a lab
+  study show a stimulus at the same speed.
 - The robot ramps from its current posture to the first frame: the first key is placed at
   ``ramp`` seconds, long enough that no joint exceeds ``ramp_speed_fraction`` of its maximum
   velocity and at least ``min_ramp`` seconds; NAOqi's interpolation makes the ramp smooth.
@@ -28,7 +33,8 @@ from robot.animation import Animation
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, STAND_INIT
 
 KNEE_MODES = ("animation", "standinit")
-SLOW_DOWN_MODES = ("animation", "segments")
+SLOW_DOWN_MODES = ("segments", "animation")
+RAMP_SEGMENTS = 5  # segments (0.2 s at 25 fps) over which the playback rate eases into and out of a slowed stretch
 DEFAULT_VELOCITY_FRACTION = 0.7  # of the URDF maximum: headroom for NAOqi's interpolation and tracking
 _LOWER = np.array([JOINT_LIMITS[n][0] for n in JOINT_NAMES])
 _UPPER = np.array([JOINT_LIMITS[n][1] for n in JOINT_NAMES])
@@ -45,7 +51,7 @@ class SafetySettings:
 
     knee: str = "animation"
     velocity_fraction: float = DEFAULT_VELOCITY_FRACTION  # of the URDF maximum velocity, within the animation
-    slow_down: str = "animation"       # "animation": one time scale for all of it; "segments": only the fast ones
+    slow_down: str = "segments"        # "segments": a local time warp where too fast; "animation": one scale for all
     ramp_speed_fraction: float = 0.25  # of the maximum velocity, for the ramp to frame 0
     min_ramp: float = 0.5              # seconds
 
@@ -132,29 +138,93 @@ def time_scale(joints: np.ndarray, fps: float, velocity_fraction: float = DEFAUL
     return max(1.0, float(peak))
 
 
+@dataclass(frozen=True)
+class SlowedStretch:
+    """Consecutive segments ``first``..``last`` (frame ``first`` to frame ``last + 1``) that the
+    local time warp lengthens: ``peak`` is the largest factor, ``added`` the seconds it adds, and
+    the fastest joint there moved at ``speed`` rad/s, ``fraction`` of its URDF maximum."""
+
+    first: int
+    last: int
+    peak: float
+    added: float
+    joint: str
+    speed: float
+    fraction: float
+
+    def describe(self, fps: float, velocity_fraction: float) -> str:
+        # Enough digits that a barely-too-fast stretch does not read "x1.00, adding 0.000 s".
+        peak = f"{self.peak:.2f}" if self.peak >= 1.01 else f"{self.peak:.4f}"
+        added = f"{self.added:.3f} s" if self.added >= 5e-4 else f"{self.added * 1000:.2f} ms"
+        return (f"slowed frames {self.first}-{self.last + 1} ({self.first / fps:.2f}-{(self.last + 1) / fps:.2f} s "
+                f"of the animation) by up to x{peak}, adding {added}: {self.joint} moved at "
+                f"{self.speed:.2f} rad/s there, {self.fraction:.0%} of its URDF maximum (the limit is "
+                f"{velocity_fraction:.0%})")
+
+
+def local_warp(joints: np.ndarray, fps: float,
+               velocity_fraction: float = DEFAULT_VELOCITY_FRACTION) -> tuple[np.ndarray, list[SlowedStretch]]:
+    """Seconds of each of the ``n - 1`` segments of ``joints`` (n, 17) at ``fps`` after the local
+    time warp, and the stretches it slowed.
+
+    A segment whose fastest joint needs ``r`` times its nominal 1 / fps to stay within
+    ``velocity_fraction`` of its URDF maximum gets factor ``r``; segment ``s`` at ``d``
+    segments from it gets ``1 + (r - 1) * w(d)``, with the cosine ramp
+    ``w(d) = (1 + cos(pi * d / (RAMP_SEGMENTS + 1))) / 2`` up to ``RAMP_SEGMENTS``; the
+    largest such factor wins. Every factor is at least ``r`` where needed and the rate changes
+    gradually, so the warp only ever slows (never faster than as designed). Hand-written: no
+    library warps a keyframe timeline to a per-segment speed bound.
+    """
+    nominal = 1.0 / fps
+    n_seg = max(len(joints) - 1, 0)
+    if n_seg == 0:
+        return np.zeros(0), []
+    vmax = _VMAX * velocity_fraction
+    steps = np.abs(np.diff(joints, axis=0))                 # (n - 1, 17) radians per segment
+    need = np.maximum(1.0, (steps / vmax).max(axis=1) / nominal)  # factor each segment needs alone
+    factor = np.ones(n_seg)
+    ramp = 0.5 * (1 + np.cos(np.pi * np.arange(RAMP_SEGMENTS + 1) / (RAMP_SEGMENTS + 1)))  # w(0) = 1
+    for k in np.flatnonzero(need > 1.0):
+        lo, hi = max(0, k - RAMP_SEGMENTS), min(n_seg, k + RAMP_SEGMENTS + 1)
+        factor[lo:hi] = np.maximum(factor[lo:hi], 1 + (need[k] - 1) * ramp[np.abs(np.arange(lo, hi) - k)])
+    dt = nominal * factor
+    stretches = []
+    slowed = factor > 1.0
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], slowed, [False]]).astype(int)))
+    for first, stop in zip(edges[::2], edges[1::2]):
+        worst = first + int(np.argmax(need[first:stop]))
+        j = int(np.argmax(steps[worst] / vmax))
+        speed = float(steps[worst, j] * fps)
+        stretches.append(SlowedStretch(int(first), int(stop - 1), float(factor[first:stop].max()),
+                                       float((dt[first:stop] - nominal).sum()), JOINT_NAMES[j], speed,
+                                       speed / float(_VMAX[j])))
+    return dt, stretches
+
+
+def play_times(animation: Animation, settings: "SafetySettings | None" = None) -> np.ndarray:
+    """Seconds of each frame from frame 0 as the robot plays ``animation`` (its safe timeline
+    without the ramp in): what the virtual Pepper follows, so both play the same timeline."""
+    safe = make_safe(animation, settings=settings or SafetySettings())
+    return safe.times - safe.ramp
+
+
 def _segment_durations(joints: np.ndarray, fps: float, settings: SafetySettings, warnings: list[str]) -> np.ndarray:
     """Seconds of each of the ``n - 1`` segments: 1 / fps, slowed as ``settings.slow_down`` says
-    where a joint would exceed ``velocity_fraction`` of its maximum velocity; appends the warning."""
-    vmax = _VMAX * settings.velocity_fraction
-    nominal = np.full(len(joints) - 1, 1.0 / fps)
-    if len(joints) < 2:
-        return nominal
-    steps = np.abs(np.diff(joints, axis=0))            # (n - 1, 17) radians per segment
-    needed = (steps / vmax).max(axis=1)                # seconds each segment needs
-    slowed = np.flatnonzero(needed > nominal)
-    if not len(slowed):
-        return nominal
-    worst = slowed[np.argmax(needed[slowed])]
-    wj = int(np.argmax(steps[worst] / vmax))
-    where = (f"fastest: {JOINT_NAMES[wj]} at {steps[worst, wj] * fps:.2f} rad/s in frames {worst}-{worst + 1}, "
-             f"{settings.velocity_fraction:.0%} of its URDF maximum is {vmax[wj]:.2f} rad/s")
-    if settings.slow_down == "animation":
-        scale = float(needed[worst] * fps)
-        dt = nominal * scale
-        warnings.append(f"slowed the whole animation by x{scale:.3f} ({nominal.sum():.2f} s -> {dt.sum():.2f} s; "
-                        f"{len(slowed)} segments exceeded the velocity limit; {where})")
+    where a joint would exceed ``velocity_fraction`` of its maximum velocity; appends the warnings."""
+    if settings.slow_down == "segments":
+        dt, stretches = local_warp(joints, fps, settings.velocity_fraction)
+        warnings += [s.describe(fps, settings.velocity_fraction) for s in stretches]
         return dt
-    dt = np.maximum(nominal, needed)
-    warnings.append(f"slowed {len(slowed)} segments exceeding the velocity limit, adding "
-                    f"{(dt - nominal).sum():.3f} s ({where})")
+    nominal = np.full(max(len(joints) - 1, 0), 1.0 / fps)
+    scale = time_scale(joints, fps, settings.velocity_fraction)
+    if scale <= 1.0:
+        return nominal
+    vmax = _VMAX * settings.velocity_fraction
+    steps = np.abs(np.diff(joints, axis=0))
+    worst = int(np.argmax((steps / vmax).max(axis=1)))
+    wj = int(np.argmax(steps[worst] / vmax))
+    dt = nominal * scale
+    warnings.append(f"slowed the whole animation by x{scale:.3f} ({nominal.sum():.2f} s -> {dt.sum():.2f} s; "
+                    f"fastest: {JOINT_NAMES[wj]} at {steps[worst, wj] * fps:.2f} rad/s in frames {worst}-{worst + 1}, "
+                    f"{settings.velocity_fraction:.0%} of its URDF maximum is {vmax[wj]:.2f} rad/s)")
     return dt

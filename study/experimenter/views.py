@@ -31,7 +31,7 @@ PLOT_CAPTIONS = [("completion", "Participants started and completed over time"),
 
 def dashboard_context(study: Study) -> dict:
     """What the dashboard page shows besides its forms."""
-    return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(),
+    return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(study.library_id),
             "plots": PLOT_CAPTIONS, "min_interim_n": dashboard_plots.MIN_INTERIM_N}
 
 

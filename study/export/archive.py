@@ -26,6 +26,7 @@ from pathlib import Path
 from django.utils import translation
 from django.utils.text import format_lazy
 
+from generator.repair import RULE as REPAIR_RULE
 from study import protocol
 from study.models import Study
 from study.wording import texts as wording
@@ -112,6 +113,9 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "library": ("string", "", "generated only: the study's library version (checkpoint, sampling, import date)"),
         "steps": ("string", "radius or constant", "generated only: interpolation steps per segment: by radius "
                   "(15/20/25 for radius 3/4/5, the paper's) or the same at every radius"),
+        "repairs": ("string", "frame N (joint speed, share of its URDF maximum); ...",
+                    "designed only: recording glitches repaired in the frames shown (empty: as recorded). "
+                    f"Rule: {REPAIR_RULE}. Every repair is listed in the codebook's section on them"),
         "protocol_version": ("string", "", "protocol version"),
     },
     "presentations.csv": {
@@ -250,6 +254,7 @@ def _codebook_md(study: Study, rows: list[dict]) -> str:
              f"the wording the participants read; {len(study.wording)} item(s) use the study's own wording "
              f"(wording.csv: every string as read, with overridden = true for the study's own).", "",
              "**External ids (personal data).** " + EXTERNAL_IDS_NOTE, ""]
+    lines += _repairs_md(study)
     current = None
     for row in rows:
         if row["file"] != current:
@@ -258,6 +263,19 @@ def _codebook_md(study: Study, rows: list[dict]) -> str:
         cells = [row[k].replace("|", "\\|") for k in ("column", "type", "coding", "meaning")]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _repairs_md(study: Study) -> list[str]:
+    """The codebook's list of the repaired recording glitches of the study's designed stimuli."""
+    from study.export.responses import describe_repairs, stimulus_repairs
+
+    repairs = stimulus_repairs(study)
+    lines = [f"**Repaired recording glitches of the designed animations.** Rule: {REPAIR_RULE}. "
+             "The dataset's files are unchanged; the frames shown (stimuli.csv, sha256) carry the repairs.", ""]
+    if not repairs:
+        return lines + ["The study's designed stimuli are as recorded (no repair).", ""]
+    lines += [f"- {animation}: {describe_repairs(r)}" for animation, r in sorted(repairs.items())]
+    return lines + [""]
 
 
 def protocol_document(study: Study) -> dict:

@@ -43,7 +43,7 @@ HEADERS: dict[str, list[str]] = {
                     *SLIDER_EXTRA, "protocol_version"],
     "godspeed.csv": ["participant", "part", "set", "scale", "item", "score", "answered_at", "protocol_version"],
     "stimuli.csv": ["animation", "kind", "source", "v_cond", "a_cond", "c", "radius", "axis", "longitude",
-                    "n_frames", "fps", "checkpoint", "sha256", "library", "steps", "protocol_version"],
+                    "n_frames", "fps", "checkpoint", "sha256", "library", "steps", "repairs", "protocol_version"],
     "presentations.csv": ["participant", "part", "set", "position", "animation", "protocol_version"],
     "wording.csv": ["key", "language", "text", "english", "overridden", "protocol_version"],
     "plays.csv": ["participant", "part", "set", "position", "trial", "phase", "index", "animation", "robot",
@@ -92,6 +92,24 @@ def _fps(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
 
+def stimulus_repairs(study: Study) -> dict[str, list[dict]]:
+    """The glitch repairs (generator.repair) of the study's designed stimuli, by id: what the
+    frames it showed differ by from the dataset's recording (empty lists are left out)."""
+    rows = Stimulus.of_library(study.library).filter(kind=Stimulus.Kind.DESIGNED).values_list("animation", "animation_json")
+    out = {}
+    for animation, text in rows:
+        repairs = (json.loads(text).get("meta") or {}).get("repairs") or []
+        if repairs:
+            out[animation] = repairs
+    return out
+
+
+def describe_repairs(repairs: list[dict]) -> str:
+    """E.g. "frame 10 (LElbowYaw 10.96 rad/s, 149% of its URDF maximum)"; empty for none."""
+    return "; ".join(f"frame {r['frame']} ({r['joint']} {r['speed']:.2f} rad/s, {r['fraction']:.0%} of its URDF maximum)"
+                     for r in repairs)
+
+
 def tables(study: Study, with_external_ids: bool = False) -> dict[str, list[list]]:
     """The rows of every file (header excluded), read in one transaction; ``external_ids.csv``
     only ``with_external_ids``."""
@@ -123,12 +141,13 @@ def tables(study: Study, with_external_ids: bool = False) -> dict[str, list[list
                                         a.score, a.answered_at, version])
         # The stimuli the study's participants could be shown: the designed ones and its library version's.
         library = study.library
+        repairs = stimulus_repairs(study)
         for s in Stimulus.of_library(library).defer("animation_json").order_by("kind", "animation"):
-            generated = s.library_id is not None
+            generated = s.kind == Stimulus.Kind.GENERATED
             out["stimuli.csv"].append([
                 s.animation, s.kind, s.source, s.v_cond, s.a_cond, s.c, s.radius, s.axis, s.longitude,
                 s.n_frames, _fps(s.fps), s.checkpoint, s.sha256, library.label if generated else "",
-                library.steps if generated else "", version])
+                library.steps if generated else "", describe_repairs(repairs.get(s.animation, [])), version])
         presentations = (Presentation.objects.filter(participant__in=codes).select_related("stimulus")
                          .order_by("participant__started_at", "participant_id", "id"))
         for pr in presentations:

@@ -145,9 +145,10 @@ def robot_state(study: Study) -> dict:
     }
 
 
-def test_play_choices() -> list[Stimulus]:
-    """Animations offered for the test play: the designed ones, shortest first."""
-    return sorted(Stimulus.objects.filter(kind=Stimulus.Kind.DESIGNED).defer("animation_json"),
+def test_play_choices(library: int | None = None) -> list[Stimulus]:
+    """Animations offered for the test play: the designed ones of a study with ``library`` (a
+    version's pk; None: the shared ones), shortest first."""
+    return sorted(Stimulus.of_library(library).filter(kind=Stimulus.Kind.DESIGNED).defer("animation_json"),
                   key=lambda s: s.duration)
 
 
@@ -159,7 +160,7 @@ def test_play(study: Study, animation: str) -> dict:
     # The study's own stimuli: generated ids repeat in every library version.
     stimulus = Stimulus.of_library(study.library_id).filter(animation=animation).first() if animation else None
     if stimulus is None:
-        choices = test_play_choices()
+        choices = test_play_choices(study.library_id)
         if animation or not choices:
             return {"ok": False, "busy": False, "reason": f"no stimulus {animation!r}: import the stimuli first"}
         stimulus = choices[0]

@@ -11,7 +11,12 @@ from robot.animation import Animation
 
 
 STEPS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
-DEFAULT_SAMPLING = {"steps": "radius"}  # the paper's: 15/20/25 interpolation steps for radius 3/4/5
+# The paper's steps (15/20/25 interpolation steps for radius 3/4/5); the decoder run in float64 and
+# rounded to float32, so the frames are the same on every CPU (generator.decode.decode_points);
+# the designed animations with their recording glitches repaired (generator.repair), stored with
+# the version. Versions imported before these two settings existed have "decode": "float32" and
+# "designed": "recorded" (migration 0008): their studies keep the frames they showed.
+DEFAULT_SAMPLING = {"steps": "radius", "decode": "float64", "designed": "repaired"}
 
 
 def full_sampling(sampling: dict | None = None) -> dict:
@@ -91,7 +96,8 @@ class Stimulus(models.Model):
     animation = models.CharField(max_length=100, help_text="Stimulus id, e.g. Happy_4 or gen_neutral_high_LD3_5.")
     kind = models.CharField(max_length=10, choices=Kind.choices)
     library = models.ForeignKey(LibraryVersion, on_delete=models.PROTECT, null=True, blank=True, related_name="stimuli",
-                                help_text="Generated: the library version it belongs to; designed: none.")
+                                help_text="Generated: the library version it belongs to; designed: the version whose "
+                                          "designed stimuli it is, or none (shared by the versions that have none).")
     source = models.CharField(max_length=100, blank=True, help_text="Designed: the dataset's animation id.")
     v_cond = models.CharField(max_length=10, blank=True)
     a_cond = models.CharField(max_length=10, blank=True)
@@ -114,9 +120,9 @@ class Stimulus(models.Model):
             models.UniqueConstraint(fields=["library", "animation"], name="stimulus_once_per_library"),
             models.UniqueConstraint(fields=["animation"], condition=models.Q(library__isnull=True),
                                     name="designed_stimulus_once"),
-            models.CheckConstraint(condition=models.Q(kind="designed", library__isnull=True)
-                                   | models.Q(kind="generated", library__isnull=False),
-                                   name="generated_stimulus_in_a_library"),
+            # Designed stimuli are shared (no version) or, since the glitch repairs, a version's own.
+            models.CheckConstraint(condition=models.Q(kind="designed") | models.Q(kind="generated", library__isnull=False),
+                                   name="generated_stimulus_in_a_library_v2"),
         ]
 
     def __str__(self) -> str:
@@ -124,11 +130,14 @@ class Stimulus(models.Model):
 
     @classmethod
     def of_library(cls, library: "LibraryVersion | int | None") -> models.QuerySet:
-        """The stimuli a study with ``library`` (a version or its pk) can show: every designed one and
-        the version's generated ones (none without a version)."""
-        wanted = models.Q(library__isnull=True)
-        if library is not None:
-            wanted |= models.Q(library=library)
+        """The stimuli a study with ``library`` (a version or its pk) can show: the version's
+        generated ones and its own designed ones (versions imported since the glitch repairs carry
+        them), else the shared designed ones (versions imported before, and no version)."""
+        if library is None:
+            return cls.objects.filter(library__isnull=True)
+        wanted = models.Q(library=library)
+        if not cls.objects.filter(library=library, kind=cls.Kind.DESIGNED).exists():
+            wanted |= models.Q(library__isnull=True)
         return cls.objects.filter(wanted)
 
     @property

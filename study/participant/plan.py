@@ -56,7 +56,8 @@ class Pool:
         the version a new study would get)."""
         if library is None:
             library = LibraryVersion.objects.for_new_study()
-        designed = tuple(Stimulus.objects.filter(kind="designed").order_by("animation").values_list("animation", flat=True))
+        designed = tuple(Stimulus.of_library(library).filter(kind="designed").order_by("animation")
+                         .values_list("animation", flat=True))
         generated: dict[tuple[str, str], list[str]] = {(v, a): [] for v in proto.V_CONDS for a in proto.A_CONDS}
         rows = (Stimulus.objects.filter(kind="generated", library=library).order_by("animation")
                 .values_list("animation", "v_cond", "a_cond")) if library is not None else []

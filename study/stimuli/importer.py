@@ -4,7 +4,9 @@ generated ones of a library built from a generator checkpoint.
 Each generated library is stored as a library version (``LibraryVersion``), keyed by the
 checkpoint's SHA-256 and the sampling settings; a study keeps the version it was created with,
 so a new checkpoint's library is a new version beside the old one and no running study's
-stimuli change. Designed stimuli belong to no version and are shared by all.
+stimuli change. Each version imported since the designed animations' glitch repairs
+(``generator.repair``) also stores the 36 designed ones as its own; older versions (and a study
+without one) use the shared designed stimuli, stored without a version, as they were shown.
 
 Importing is idempotent: an animation already stored (in the same version) with the same frames
 (SHA-256) is left as it is. One whose frames differ is replaced only if no participant has been
@@ -23,7 +25,7 @@ from tqdm import tqdm
 
 from robot.animation import Animation
 from study.models import LibraryVersion, Stimulus
-from study.models.stimulus import STEPS, library_key
+from study.models.stimulus import STEPS, full_sampling, library_key
 from study.stimuli import served as animation_cache
 
 PROVENANCE = ("source", "v_cond", "a_cond", "c", "radius", "axis", "longitude", "checkpoint")
@@ -40,25 +42,29 @@ class ImportReport:
     unchanged: int = 0
     library: LibraryVersion | None = None  # the version imported into (generated stimuli)
     new_library: bool = False
+    designed: "ImportReport | None" = None  # the version's own designed stimuli
+
+    def counts(self) -> str:
+        return f"{self.created} new, {self.replaced} replaced, {self.unchanged} unchanged"
 
     def __str__(self) -> str:
-        counts = f"{self.created} new, {self.replaced} replaced, {self.unchanged} unchanged"
         if self.library is None:
-            return counts
-        return f"{'new ' if self.new_library else ''}library version {self.library.label}: {counts}"
+            return self.counts()
+        designed = f"; its designed stimuli: {self.designed.counts()}" if self.designed is not None else ""
+        return f"{'new ' if self.new_library else ''}library version {self.library.label}: {self.counts()}{designed}"
 
 
 def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True,
                  library: LibraryVersion | None = None) -> ImportReport:
-    """Store ``(animation, kind, provenance)`` items in one transaction: designed ones without
-    ``library``, generated ones in ``library``."""
+    """Store ``(animation, kind, provenance)`` items in one transaction, in ``library`` (generated
+    ones always; designed ones either shared, without, or as the version's own)."""
     report = ImportReport(library=library)
     with transaction.atomic():
         existing = {s.animation: s for s in Stimulus.objects.filter(library=library, animation__in=[a.id for a, _, _ in items])}
         for animation, kind, provenance in tqdm(items, desc="importing stimuli", unit="animation", disable=not progress):
-            if (kind == Stimulus.Kind.GENERATED) != (library is not None):
-                raise StimulusError(f"stimulus {animation.id}: a {kind} stimulus "
-                                    f"{'needs' if library is None else 'cannot have'} a library version; nothing was imported")
+            if kind == Stimulus.Kind.GENERATED and library is None:
+                raise StimulusError(f"stimulus {animation.id}: a generated stimulus needs a library version; "
+                                    "nothing was imported")
             new = Stimulus.from_animation(animation, kind, **{k: provenance.get(k, Stimulus._meta.get_field(k).get_default())
                                                                 for k in PROVENANCE})
             new.library = library
@@ -81,11 +87,18 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
     return report
 
 
-def import_designed(data_dir: str | Path, progress: bool = True) -> ImportReport:
-    """The 36 designed animations of the dataset at ``data_dir`` (DatasetError if it is not valid)."""
+def designed_items(data_dir: str | Path) -> list[tuple[Animation, str, dict]]:
+    """The 36 designed animations of the dataset at ``data_dir``, their recording glitches
+    repaired (generator.repair), as ``save_stimuli`` items (DatasetError if it is not valid)."""
     from generator.designed import designed_animations
 
-    return save_stimuli([(a, "designed", {"source": a.id}) for a in designed_animations(data_dir)], progress)
+    return [(a, "designed", {"source": a.id}) for a in designed_animations(data_dir)]
+
+
+def import_designed(data_dir: str | Path, progress: bool = True) -> ImportReport:
+    """The 36 designed animations of the dataset at ``data_dir``, shared by the library versions
+    that have no designed stimuli of their own (DatasetError if it is not valid)."""
+    return save_stimuli(designed_items(data_dir), progress)
 
 
 def sampling_of(steps: str) -> dict:
@@ -118,15 +131,21 @@ def library_imported(checkpoint: str | Path | None = None, steps: str = "radius"
     return LibraryVersion.objects.filter(key=library_key(checkpoint_sha256(checkpoint), sampling)).first()
 
 
-def import_generated(checkpoint: str | Path | None = None, progress: bool = True, *, steps: str = "radius") -> ImportReport:
+def import_generated(checkpoint: str | Path | None = None, progress: bool = True, *, steps: str = "radius",
+                     data_dir: str | Path | None = None) -> ImportReport:
     """The 216 generated animations of the library built from ``checkpoint`` (default: the
     committed one; CheckpointError if it is missing or unusable) with ``steps`` ("radius", the
     paper's, or "constant"), as the library version of that checkpoint and sampling: a new version
-    the first time, the stored one again after (then nothing changes)."""
+    the first time, the stored one again after (then nothing changes). The version also stores the
+    36 designed animations of ``data_dir`` (default: ``settings.REBL_DATA``; DatasetError if it is
+    not valid) with their glitch repairs, so a study keeps its designed stimuli with its version."""
+    from django.conf import settings
+
     from generator.checkpoint import DEFAULT_CHECKPOINT
     from generator.library import build_library
 
     sampling = sampling_of(steps)
+    designed = designed_items(data_dir if data_dir is not None else settings.REBL_DATA)
     if sampling and "steps" not in inspect.signature(build_library).parameters:
         raise StimulusError(f"steps {steps!r}: this generator samples with the paper's steps only "
                             "(generator.library.build_library has no steps option)")
@@ -138,7 +157,9 @@ def import_generated(checkpoint: str | Path | None = None, progress: bool = True
     with transaction.atomic():
         library, created = LibraryVersion.objects.get_or_create(
             key=library_key(sha, sampling),
-            defaults={"checkpoint": sha, "sampling": {"steps": steps}, "checkpoint_file": str(checkpoint or DEFAULT_CHECKPOINT)})
+            defaults={"checkpoint": sha, "sampling": full_sampling({"steps": steps}),
+                      "checkpoint_file": str(checkpoint or DEFAULT_CHECKPOINT)})
         report = save_stimuli([(item.animation, "generated", item.row) for item in items], progress, library)
+        report.designed = save_stimuli(designed, False, library)
     report.new_library = created
     return report

@@ -8,6 +8,8 @@ the participants arrived (bench/load_study.py, issue 6's load target). So ``stud
 stores the body with the stimulus (``ServedAnimation``), a worker reads it from the database
 once, keeps it (``MAX_CACHED`` bodies: the paper's 252 stimuli fit) and puts only the
 per-position id in. A stimulus stored some other way is encoded at its first fetch and stored.
+Bodies stored before they carried ``times`` stay as they are (the study's stimuli never change
+under it): the page then plays them at their recorded frame rate.
 """
 from __future__ import annotations
 
@@ -15,6 +17,8 @@ import json
 import threading
 from functools import lru_cache
 
+from robot.animation import Animation
+from robot.safety import play_times
 from study.models import ServedAnimation, Stimulus
 
 MAX_CACHED = 256  # all 252 stimuli of the paper's library fit
@@ -23,9 +27,14 @@ _fetching = threading.Lock()
 
 
 def encode(animation_json: str) -> str:
-    """The animation JSON without its id (a placeholder) and provenance."""
+    """The animation JSON without its id (a placeholder) and provenance, with ``times``: each
+    frame's seconds from frame 0 on the robot's timeline (``robot.safety.play_times``: the local
+    time warp where a stretch is too fast for the robot), so the virtual Pepper plays what a lab
+    robot plays."""
     data = json.loads(animation_json)
     data["id"], data["meta"] = _ID, {}  # the conditions and provenance stay hidden
+    # Rounded to the microsecond: shorter bodies, and far below any display's frame time.
+    data["times"] = [round(float(t), 6) for t in play_times(Animation.from_dict(data))]
     return json.dumps(data, separators=(",", ":"))
 
 

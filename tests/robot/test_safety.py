@@ -47,19 +47,42 @@ def test_within_limits_nothing_changes():
     assert safe.warnings == []
 
 
-def test_a_segment_too_fast_is_slowed_and_reported():
-    """With slow_down="segments", a jump that would exceed 70 % of the URDF's maximum velocity
-    gets a longer segment, just enough; the others keep 1/fps."""
-    anim = wave_animation(30, amplitude=0.0)
+def test_a_segment_too_fast_is_slowed_there_only_with_smooth_ramps():
+    """By default a jump that would exceed 70 % of the URDF's maximum velocity is slowed locally:
+    its segment gets just the time it needs, the RAMP_SEGMENTS segments on each side ease the rate
+    in and out (monotonically), the rest keeps 1/fps, and the warning names the frames, the joint
+    and the seconds added."""
+    from robot.safety import RAMP_SEGMENTS
+
+    anim = wave_animation(40, amplitude=0.0)
     j = JOINT_NAMES.index("HipRoll")  # max 2.27032 rad/s: 0.4 rad in 40 ms would be 10 rad/s
-    anim.joints[15:, j] = 0.4
-    safe = make_safe(anim, settings=SafetySettings(slow_down="segments"))
+    anim.joints[20:, j] = 0.4
+    safe = make_safe(anim)
     dt = np.diff(safe.times)
-    assert dt[14] == pytest.approx(0.4 / (0.7 * MAX_VELOCITY["HipRoll"]))
-    np.testing.assert_allclose(np.delete(dt, 14), 1 / 25)
-    assert any("slowed 1 segments" in w and "HipRoll" in w for w in safe.warnings)
+    assert dt[19] == pytest.approx(0.4 / (0.7 * MAX_VELOCITY["HipRoll"]))
+    ramp_in, ramp_out = dt[19 - RAMP_SEGMENTS:20], dt[19:20 + RAMP_SEGMENTS]
+    assert (np.diff(ramp_in) > 0).all() and (np.diff(ramp_out) < 0).all() and (ramp_in > 1 / 25).all()
+    untouched = np.r_[0:19 - RAMP_SEGMENTS, 20 + RAMP_SEGMENTS:len(dt)]
+    np.testing.assert_allclose(dt[untouched], 1 / 25)
+    added = (dt - 1 / 25).sum()
+    [warning] = [w for w in safe.warnings if "slowed" in w]
+    assert f"slowed frames {19 - RAMP_SEGMENTS}-{20 + RAMP_SEGMENTS}" in warning and "HipRoll" in warning
+    assert f"adding {added:.3f} s" in warning
     speeds = np.abs(np.diff(safe.joints, axis=0)) / dt[:, None]
     assert (speeds <= 0.7 * np.array([MAX_VELOCITY[n] for n in JOINT_NAMES]) + 1e-9).all()
+
+
+def test_two_far_apart_glitches_are_two_stretches():
+    """Two too-fast segments far apart are slowed as two stretches, each named in its own warning;
+    the frames between them keep their designed timing."""
+    anim = wave_animation(80, amplitude=0.0)
+    j = JOINT_NAMES.index("HeadYaw")
+    anim.joints[20:, j] = 0.3
+    anim.joints[60:, j] = 0.0
+    safe = make_safe(anim)
+    dt = np.diff(safe.times)
+    assert len([w for w in safe.warnings if "slowed frames" in w]) == 2
+    np.testing.assert_allclose(dt[30:50], 1 / 25)
 
 
 def too_fast_animation(n_frames: int = 100, peak: float = 3.6) -> "Animation":
@@ -74,12 +97,12 @@ def too_fast_animation(n_frames: int = 100, peak: float = 3.6) -> "Animation":
 
 
 def test_too_fast_animation_is_time_scaled_as_a_whole():
-    """By default an animation whose frames exceed 70 % of a joint's URDF velocity limit is
+    """With slow_down="animation", an animation whose frames exceed 70 % of a joint's URDF velocity limit is
     slowed as a whole: every segment lengthened by the same factor, just enough that its fastest
     joint plays at 70 % of its limit; frames, joints and LEDs are unchanged, and the warning
     gives the factor and the joint."""
     anim = too_fast_animation()
-    safe = make_safe(anim)
+    safe = make_safe(anim, settings=SafetySettings(slow_down="animation"))
     vmax = np.array([MAX_VELOCITY[n] for n in JOINT_NAMES])
     dt = np.diff(safe.times)
     scale = dt[0] * anim.fps
@@ -104,14 +127,14 @@ def test_time_scale_is_one_within_the_limit_and_the_factor_beyond():
     slow = wave_animation(100, amplitude=0.2)
     assert time_scale(slow.joints, slow.fps) == 1.0 and make_safe(slow).warnings == []
     fast = too_fast_animation()
-    safe = make_safe(fast)
+    safe = make_safe(fast, settings=SafetySettings(slow_down="animation"))
     assert time_scale(fast.joints, fast.fps) == pytest.approx(np.diff(safe.times)[0] * fast.fps)
     assert time_scale(fast.joints, fast.fps, 1.0) == pytest.approx(time_scale(fast.joints, fast.fps) * 0.7)
 
 
 def test_too_fast_animation_played_slowed_with_the_warning_in_the_report(tmp_path):
-    """The virtual robot plays a too-fast animation time-scaled and its play report carries the
-    warning; the playback lasts the slowed timeline."""
+    """The virtual robot plays a too-fast animation slowed where it is too fast and its play
+    report carries the warning; the playback lasts the slowed timeline."""
     from robot.virtual import VirtualRobot
 
     robot = VirtualRobot(state_path=tmp_path / "state.json")
@@ -119,9 +142,9 @@ def test_too_fast_animation_played_slowed_with_the_warning_in_the_report(tmp_pat
     anim = too_fast_animation(n_frames=10)
     report = robot.play(anim)
     assert report.completed
-    assert any("slowed the whole animation" in w and "HipRoll" in w for w in report.warnings)
+    assert any("slowed frames" in w and "HipRoll" in w for w in report.warnings)
     assert report.nominal == pytest.approx(make_safe(anim).duration)
-    assert report.nominal - make_safe(anim).ramp > 2.0 * (anim.n_frames - 1) / anim.fps
+    assert report.nominal - make_safe(anim).ramp > 1.5 * (anim.n_frames - 1) / anim.fps
 
 
 def test_bad_slow_down_mode_refused():

@@ -49,11 +49,28 @@ export function fadeAt(fade, now, leds) {
   return w >= 1;
 }
 
-/** The pose at t seconds into ``anim`` ({fps, nFrames, joints, leds} flat arrays): frame i is
- * shown at i / fps, linearly interpolated towards frame i + 1; the last frame holds. Writes into
+/** The frame position (fractional index) at t seconds into ``anim``: frame i is shown at
+ * ``anim.times[i]`` when the animation carries its robot timeline (the safety layer's local time
+ * warp, robot/safety.py play_times), else at i / fps; the last frame holds. */
+export function frameAt(anim, t) {
+  const last = anim.nFrames - 1;
+  const times = anim.times;
+  if (!times) return Math.max(0, Math.min(t * anim.fps, last));
+  if (t <= times[0]) return 0;
+  if (t >= times[last]) return last;
+  let lo = 0, hi = last; // times[lo] <= t < times[hi]
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (times[mid] <= t) lo = mid; else hi = mid;
+  }
+  return lo + (t - times[lo]) / (times[hi] - times[lo]);
+}
+
+/** The pose at t seconds into ``anim`` ({fps, nFrames, joints, leds} flat arrays, optional
+ * ``times``): linearly interpolated between the frames around :func:`frameAt`. Writes into
  * ``angles`` (object) and ``leds`` (48 values). */
 export function poseAt(anim, t, angles, leds) {
-  const x = Math.max(0, Math.min(t * anim.fps, anim.nFrames - 1));
+  const x = frameAt(anim, t);
   const i = Math.floor(x);
   const j = Math.min(i + 1, anim.nFrames - 1);
   const w = x - i;

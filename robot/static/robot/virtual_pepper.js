@@ -1,6 +1,9 @@
 // The virtual Pepper: a Pepper drawn with three.js from simple shapes on the real kinematic chain
 // (joint origins and axes of the URDF, carried in pepper_model.js), playing the generator's
-// animation JSON on a time base so that it keeps the animation's duration on any display.
+// animation JSON on a time base so that it keeps the animation's duration on any display. When the
+// JSON carries "times" (the study's stimuli do: study/stimuli/served.py), frame i is shown at
+// times[i], the robot's own timeline with the safety layer's local time warp, so the browser
+// and the lab robot play a stimulus at the same speed.
 //
 // API (docs/architecture.md):
 //   const pepper = new VirtualPepper(container, {view: "participant" | "free"});
@@ -18,6 +21,22 @@
 // fetched from outside the server.
 import { Stage, PepperBody, epochNow, fadeAt, ledIndex, poseAt, PARTICIPANT_EYE } from "./pepper_body.js";
 import { FPS, JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, NEUTRAL_EYES, NEUTRAL_FADE_S, STAND_INIT } from "./pepper_model.js";
+
+/** The frame times (seconds from frame 0) an animation JSON carries: the robot's timeline with
+ * the safety layer's local time warp (robot/safety.py play_times). Checked: n finite numbers,
+ * starting at 0, strictly increasing. */
+function playTimes(times, n, where) {
+  if (!Array.isArray(times) || times.length !== n) {
+    throw new Error(`${where}: "times" must list one time per frame (${n}), got ${Array.isArray(times) ? times.length : typeof times}`);
+  }
+  const out = Float64Array.from(times, Number);
+  for (let i = 0; i < n; i++) {
+    if (!Number.isFinite(out[i]) || (i === 0 ? out[i] !== 0 : out[i] <= out[i - 1])) {
+      throw new Error(`${where}: "times" must start at 0 and increase, frame ${i} has ${times[i]}`);
+    }
+  }
+  return out;
+}
 
 /** The 48 LED values of the neutral eyes. */
 export const NEUTRAL_LEDS = Float32Array.from(LED_COLUMNS, (_, i) => NEUTRAL_EYES[i % 3]);
@@ -128,10 +147,13 @@ export class VirtualPepper {
       for (let j = 0; j < JOINT_NAMES.length; j++) joints[f * JOINT_NAMES.length + j] = data.frames[f][jointIndex[j]];
       for (let l = 0; l < LED_COLUMNS.length; l++) leds[f * LED_COLUMNS.length + l] = data.led_frames[f][ledIdx[l]];
     }
+    const fps = Number(data.fps);
+    const times = data.times === undefined ? null : playTimes(data.times, n, where);
     this.stop();
     this._fade = null;
-    const fps = Number(data.fps);
-    this.animation = { id: data.id, fps, nFrames: n, joints, leds, duration: n / fps };
+    // The last frame holds for one frame, on the robot's timeline as on the recording's.
+    const duration = times ? times[n - 1] + 1 / fps : n / fps;
+    this.animation = { id: data.id, fps, nFrames: n, joints, leds, times, duration };
     poseAt(this.animation, 0, this._angles, this._leds);
     this._pushPose();
     return this.animation;

@@ -19,10 +19,11 @@ class Command(BaseCommand):
 
     def handle(self, *args, **options):
         from generator.checkpoint import CheckpointError
+        from generator.dataset import DatasetError
 
         try:
             report = import_generated(options["checkpoint"], steps=options["steps"])
-        except (StimulusError, CheckpointError) as exc:
+        except (StimulusError, CheckpointError, DatasetError) as exc:
             raise CommandError(str(exc)) from None
         self.stdout.write(str(report))
         default = LibraryVersion.objects.for_new_study()
