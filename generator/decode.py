@@ -119,11 +119,13 @@ class Generator:
         return joints[0], leds[0]
 
     def torus_animation(self, valence: float, radius: float, axis: str = "LD1", longitude: int = 0,
-                        animation_id: str | None = None) -> Animation:
-        """One longitude of the horn torus of ``radius`` around ``axis``, decoded with c = ``valence``."""
+                        animation_id: str | None = None, steps_per_segment: int | None = None) -> Animation:
+        """One longitude of the horn torus of ``radius`` around ``axis``, decoded with c = ``valence``,
+        ``steps_per_segment`` interpolation steps (default: the paper's for the radius)."""
         valence, radius = check_valence(valence), check_radius(radius)
         check_axis(axis), check_longitude(longitude)
-        path = bspline_path(longitude_points(radius, axis, longitude), steps_for_radius(radius))
+        steps = steps_per_segment if steps_per_segment is not None else steps_for_radius(radius)
+        path = bspline_path(longitude_points(radius, axis, longitude), steps)
         meta = {"kind": "generated", "mode": "torus", "c": valence, "radius": radius, "axis": axis,
                 "longitude": int(longitude), "checkpoint": self.checkpoint_sha256}
         name = animation_id or f"gen_c{valence:g}_r{radius:g}_{axis}_{longitude}"

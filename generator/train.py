@@ -10,6 +10,7 @@ initialisation, dropout (if any) and the reparameterisation noise (torch), and t
 from __future__ import annotations
 
 import platform
+import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -38,7 +39,10 @@ DEFAULT_THREADS = 1
 HISTORY_KEYS = ("train_loss", "train_recon", "train_kl", "val_loss", "val_recon", "val_kl")
 
 
-def resolve_device(device: str = "auto") -> torch.device:
+DEFAULT_DEVICE = "cpu"  # the paper's configuration: the committed checkpoint was trained on the CPU
+
+
+def resolve_device(device: str = DEFAULT_DEVICE) -> torch.device:
     """``auto``: CUDA when present, else the CPU; ``cpu``/``cuda`` as asked."""
     if device == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -69,7 +73,7 @@ def evaluate(model: CVAE, x: torch.Tensor, beta: float) -> tuple[float, float, f
 
 
 def fit(x_train: np.ndarray, x_val: np.ndarray, config: CVAEConfig | None = None, seed: int = 0,
-        device: str = "auto", progress: bool = True, threads: int | None = None,
+        device: str = DEFAULT_DEVICE, progress: bool = True, threads: int | None = None,
         reference_loop: bool = False) -> FitResult:
     """Train a fresh CVAE on ``x_train`` (n, 66) in [0, 1], validating on ``x_val`` every epoch.
 
@@ -172,6 +176,47 @@ def library_versions() -> dict[str, str]:
             "pandas": str(pandas.__version__)}
 
 
+def compute_facts(device: torch.device, threads: int) -> dict[str, Any]:
+    """What decides a training run's float rounding besides the code and the seed: the CPU and
+    the kernels torch picks for it, the maths libraries, the thread count and the device. Two
+    runs agree byte for byte only where these agree (``meta["compute"]``; README, Reproducibility)."""
+    config = torch.__config__.show()
+    blas = [line.strip(" -") for line in config.splitlines()
+            if any(word in line for word in ("Math Kernel Library", "OpenBLAS", "MKL-DNN"))]
+    blas += re.findall(r"\b(?:BLAS_INFO|LAPACK_INFO)=[^,\s]+", config)
+    return {
+        "device": str(device),
+        "cpu": platform.processor() or platform.machine(),
+        "cpu_model": _cpu_model(),
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),  # the ATen kernels in use: DEFAULT, AVX2, AVX512
+        "torch_blas": blas,
+        "numpy_blas": _numpy_blas(),
+        "threads": threads,
+        "interop_threads": torch.get_num_interop_threads(),
+        "cuda": torch.version.cuda,
+    }
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def _numpy_blas() -> str:
+    """numpy's BLAS (name and version), from ``numpy.show_config``'s build information."""
+    try:
+        info = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        return f"{info.get('name', '?')} {info.get('version', '')}".strip()
+    except (TypeError, KeyError, AttributeError):  # numpy < 1.26 has no mode="dicts"
+        return "unknown"
+
+
 def parse_seeds(text: str) -> list[int]:
     """``"0,1,2"`` -> ``[0, 1, 2]``; ValueError naming the problem for an empty list, a value that
     is not an integer or a seed given twice."""
@@ -215,7 +260,7 @@ def inactive_warning(collapse: CollapseReport) -> str | None:
 
 
 def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: int | None = None,
-               seed: int = 0, split: str = "frames", device: str = "auto",
+               seed: int = 0, split: str = "frames", device: str = DEFAULT_DEVICE,
                config: CVAEConfig | None = None, dropout: float | None = None, mirror_eye_leds: bool = False,
                progress: bool = True, threads: int | None = None,
                reference_loop: bool = False) -> tuple[CVAE, dict[str, Any]]:
@@ -233,7 +278,7 @@ def train_cvae(data_dir: str | Path, out: str | Path | None = None, *, epochs: i
 
 
 def train_best_seed(data_dir: str | Path, out: str | Path | None, seeds: list[int], *, epochs: int | None = None,
-                    split: str = "frames", device: str = "auto", config: CVAEConfig | None = None,
+                    split: str = "frames", device: str = DEFAULT_DEVICE, config: CVAEConfig | None = None,
                     dropout: float | None = None, mirror_eye_leds: bool = False, progress: bool = True,
                     threads: int | None = None, reference_loop: bool = False) -> tuple[CVAE, dict[str, Any]]:
     """Train one model per seed (each exactly what ``train_cvae(seed=s)`` trains: the seed drives
@@ -325,6 +370,7 @@ def _meta(dataset: ReblDataset, config: CVAEConfig, seed: int, split: str, parts
                   "n_val": int(parts.val.size), "val_animations": val_animations},
         "device": str(dev),
         "threads": threads or DEFAULT_THREADS,
+        "compute": compute_facts(dev, threads or DEFAULT_THREADS),
         "loop": "reference (autograd)" if reference_loop else "hand-written step (generator/fast_step.py)",
         "history": result.history,
         "final": {k: result.history[k][-1] for k in HISTORY_KEYS},

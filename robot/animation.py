@@ -113,9 +113,10 @@ class Animation:
     def to_csv(self) -> str:
         out = io.StringIO()
         out.write("," + ",".join(JOINT_NAMES + LED_COLUMNS) + "\n")
-        values = np.hstack([self.joints, self.leds])
-        for i, row in enumerate(values):
-            out.write(f"{i}," + ",".join(repr(float(v)) for v in row) + "\n")
+        # Python floats from tolist() and map(repr): the shortest text that reads back as the same
+        # float64, without a numpy scalar per value (the library's 5.3 million values).
+        for i, row in enumerate(np.hstack([self.joints, self.leds]).tolist()):
+            out.write(f"{i}," + ",".join(map(repr, row)) + "\n")
         return out.getvalue()
 
     @classmethod

@@ -39,6 +39,10 @@ class StimulusSource(Protocol):
     def libraries(self) -> list[tuple[int, str]]:
         """(key, label) of every library version, newest first."""
 
+    def study_library(self, study: str, owner: str | None = None) -> int | None:
+        """The key of the library version study ``study`` (of ``owner``) uses; LookupError naming
+        what is missing or ambiguous."""
+
 
 _source: StimulusSource | None = None
 
@@ -57,6 +61,15 @@ def _stimuli() -> StimulusSource | None:
 def library_choices() -> list[tuple[int, str]]:
     """(key, label) of every library version, newest first; empty without a catalogue."""
     return _source.libraries() if _source is not None and _source.available() else []
+
+
+def study_library(study: str, owner: str | None = None) -> int | None:
+    """The library version (key) that study ``study`` draws its stimuli from, for
+    :func:`find_animation`; CatalogueError without a registered catalogue, LookupError for an
+    unknown or ambiguous study."""
+    if _source is None:
+        raise CatalogueError(f"study {study!r}: no stimulus catalogue is registered (the study app is not installed)")
+    return _source.study_library(study, owner)
 
 
 _designed_source: Callable[[], list[Animation]] | None = None

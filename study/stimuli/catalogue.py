@@ -10,7 +10,7 @@ from typing import Any
 from django.db import DatabaseError
 
 from robot.animation import Animation
-from study.models import LibraryVersion, Stimulus
+from study.models import LibraryVersion, Stimulus, find_study
 
 
 class StimulusCatalogue:
@@ -37,3 +37,6 @@ class StimulusCatalogue:
 
     def libraries(self) -> list[tuple[int, str]]:
         return list(LibraryVersion.objects.values_list("pk", "label"))
+
+    def study_library(self, study: str, owner: str | None = None) -> int | None:
+        return find_study(study, owner).library_id

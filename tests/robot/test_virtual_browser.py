@@ -211,3 +211,29 @@ def test_twin_view_mirrors_the_fake_pepper(logged_in_page, live_server, fake_pep
     page.wait_for_function("() => window.pepper && Math.abs(window.pepper.angles.HeadYaw - 0.5) < 1e-6", timeout=15000)
     fake_pepper.joints[JOINT_NAMES.index("HeadYaw")] = -0.3
     page.wait_for_function("() => Math.abs(window.pepper.angles.HeadYaw + 0.3) < 1e-6", timeout=10000)
+
+
+def test_the_virtual_pepper_follows_the_robots_timeline(page, rebl_dir):
+    """Given the served JSON of a designed animation the robot slows locally (Loving_01), the
+    virtual Pepper lasts what the robot's timeline lasts (plus the held last frame) and shows at
+    each moment the pose the robot's timeline has then (its keys interpolated linearly)."""
+    from generator.designed import designed_animations
+    from robot.safety import make_safe
+    from study.stimuli.served import encode
+
+    anim = next(a for a in designed_animations(rebl_dir) if a.id == "Loving_01")
+    safe = make_safe(anim)
+    assert any("slowed frames" in w for w in safe.warnings)
+    body = encode(anim.to_json())
+    moments = [0.0, 1.0, 3.9, 4.0, 4.1, 4.2, float(safe.times[-1] - safe.ramp) - 0.01]
+    result = page.evaluate("""async ([body, moments]) => {
+        const { poseAt } = await import('/static/robot/pepper_body.js');
+        const anim = pepper.load(body);
+        const out = [];
+        for (const t of moments) { const a = {}; poseAt(anim, t, a, new Float32Array(48)); out.push(a); }
+        return { duration: anim.duration, poses: out };
+    }""", [body, moments])
+    assert result["duration"] == pytest.approx(safe.times[-1] - safe.ramp + 1 / anim.fps, abs=1e-6)
+    for t, pose in zip(moments, result["poses"]):
+        joints, _ = safe.posture_at(t + safe.ramp)
+        np.testing.assert_allclose([pose[n] for n in JOINT_NAMES], joints, atol=1e-5)

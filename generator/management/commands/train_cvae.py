@@ -3,7 +3,7 @@ from django.core.management.base import BaseCommand, CommandError
 
 from generator.dataset import DatasetError
 from generator.split import SPLITS
-from generator.train import parse_seeds, seed_table, train_best_seed
+from generator.train import DEFAULT_DEVICE, parse_seeds, seed_table, train_best_seed
 
 
 class Command(BaseCommand):
@@ -24,7 +24,10 @@ class Command(BaseCommand):
                                  "effective model, whose TensorFlow dropout was never applied)")
         parser.add_argument("--split", choices=SPLITS, default="frames",
                             help="frames: the paper's shuffled 80%% split; animation: whole animations")
-        parser.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda")
+        parser.add_argument("--device", default=DEFAULT_DEVICE,
+                            help="cpu (default: the paper's configuration, as the committed checkpoint was trained), "
+                                 "cuda, or auto (CUDA when present); another device trains a statistically "
+                                 "equivalent model, not the same bytes")
         parser.add_argument("--threads", type=int, default=None,
                             help="torch CPU threads (default 1: results independent of the core count; reproducible per seed and thread count)")
         parser.add_argument("--reference-loop", action="store_true",
