@@ -55,7 +55,11 @@ def test_posterior_collapse_detected():
 
 
 def test_device_resolution():
-    """auto picks the CPU without a GPU; an unknown device is refused."""
+    """The default device is the CPU (the paper's configuration, whatever GPU there is); auto
+    picks the CPU without a GPU; an unknown device is refused."""
+    from generator.train import DEFAULT_DEVICE
+
+    assert resolve_device().type == "cpu" and DEFAULT_DEVICE == "cpu"
     if not torch.cuda.is_available():
         assert resolve_device("auto").type == "cpu"
         with pytest.raises(ValueError, match="no CUDA GPU"):
@@ -78,6 +82,13 @@ def test_train_cvae_command(rebl_dir, tmp_path):
     assert meta["data"]["sha256"] == load_rebl(rebl_dir).sha256
     assert "collapsed" in meta["posterior_collapse"] and meta["threads"] >= 1
     assert np.isfinite(meta["final"]["val_loss"])
+    # What decides the float rounding besides code and seed (README, Reproducibility): the CPU
+    # kernels torch uses, the maths libraries, the threads and the device, by default the CPU.
+    compute = meta["compute"]
+    assert compute["device"] == meta["device"] == "cpu" and compute["threads"] == meta["threads"]
+    assert compute["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    assert any("BLAS_INFO=" in line for line in compute["torch_blas"]) and compute["numpy_blas"]
+    assert compute["cpu_model"]
 
 
 def test_train_cvae_command_errors(tmp_path):
