@@ -5,10 +5,13 @@ no dropout layers) on the same 8,118 training frames of mirrored REBL-Pepper, in
 one after the other and alternating, for a few epochs each; it prints seconds per epoch, the
 projection to 250 epochs and the speed-up (baseline time / project time); and, as the floor of
 any loop of this model in torch, the time of its matrix products alone. The baseline is the
-textbook loop: ``DataLoader(TensorDataset, batch_size=64, shuffle=True)``, ``nn.Module``,
-``torch.optim.Adam``, on torch's default threads and on 1. The project's runs are ``train_cvae``'s
-default loop (the hand-written step, on ``--threads``, default 1 as ``train_cvae``) and on 2
-threads, and ``--reference-loop`` (autograd) on 1.
+straightforward PyTorch loop: the training tensor indexed by a shuffled permutation in batches
+of 64 (no DataLoader), ``nn.Module``, autograd, ``torch.optim.Adam``, on torch's default threads
+and on 1. Beside it, the textbook ``DataLoader(TensorDataset, batch_size=64, shuffle=True)``
+loop, whose per-batch collation costs more and so flatters a ratio against it. The project's
+runs are ``train_cvae``'s default loop (the hand-written step, on ``--threads``, default 1 as
+``train_cvae``) and on 2 threads, and ``--reference-loop`` (autograd) on 1. The matrix-products
+floor bounds the ratio any loop can reach against the baseline: baseline time / floor time.
 
     python bench/train_speed.py [--epochs 4] [--rounds 2] [--data DIR] [--threads N]
 """
@@ -36,7 +39,34 @@ PAPER_EPOCHS = 250
 
 
 def baseline(x_train, x_val, config: CVAEConfig, seed: int) -> list[float]:
-    """The straightforward loop; returns the per-epoch training loss."""
+    """The straightforward loop: a shuffled tensor indexed in batches, autograd, Adam; returns the
+    per-epoch training loss."""
+    torch.manual_seed(seed)
+    model = CVAE(config)
+    optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
+    xt = torch.tensor(x_train, dtype=torch.float32)
+    xv = torch.tensor(x_val, dtype=torch.float32)
+    shuffle = torch.Generator().manual_seed(seed)
+    losses = []
+    for _ in range(config.epochs):
+        model.train()
+        total = 0.0
+        order = torch.randperm(len(xt), generator=shuffle)
+        for start in range(0, len(xt), config.batch_size):
+            batch = xt[order[start:start + config.batch_size]]
+            optimiser.zero_grad()
+            recon, mu, logvar = model(batch)
+            loss, _, _ = cvae_loss(recon, batch, mu, logvar, config.beta)
+            loss.backward()
+            optimiser.step()
+            total += loss.item() * batch.shape[0]
+        losses.append(total / len(x_train))
+        evaluate(model, xv, config.beta)
+    return losses
+
+
+def dataloader_baseline(x_train, x_val, config: CVAEConfig, seed: int) -> list[float]:
+    """The textbook loop through ``DataLoader(TensorDataset)``; returns the per-epoch training loss."""
     torch.manual_seed(seed)
     model = CVAE(config)
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
@@ -119,6 +149,8 @@ def main() -> None:
                      lambda: on_threads(default_threads, lambda: baseline(x_train, x_val, config, seed=0))),
         "baseline1": ("straightforward loop, 1 thread",
                       lambda: on_threads(1, lambda: baseline(x_train, x_val, config, seed=0))),
+        "dataloader1": ("DataLoader(TensorDataset) loop, 1 thread",
+                        lambda: on_threads(1, lambda: dataloader_baseline(x_train, x_val, config, seed=0))),
         "default": (f"train_cvae default loop ({args.threads} thread(s))", project(args.threads)),
         "default2": (f"train_cvae default loop --threads {default_threads}", project(default_threads)),
         "reference": ("train_cvae --reference-loop (1 thread)", project(1, reference_loop=True)),
@@ -140,11 +172,12 @@ def main() -> None:
         loss = "" if first_loss[key] != first_loss[key] else f"epoch-1 training loss {first_loss[key]:.6f}"
         print(f"{name:50s} {best[key]:7.3f} s/epoch   {PAPER_EPOCHS} epochs: {best[key] * PAPER_EPOCHS:7.1f} s   {loss}")
     for key in ("default", "default2"):
-        print(f"{runs[key][0]}: {best['baseline'] / best[key]:.2f}x the straightforward loop on torch's default "
-              f"threads, {best['baseline1'] / best[key]:.2f}x it on 1 thread (same process; target 2.75x); "
-              f"matrix-products floor on the same threads: "
-              f"{best['baseline' if key == 'default2' else 'baseline1'] / best['floor2' if key == 'default2' else 'floor']:.2f}x")
+        base, floor = ("baseline", "floor2") if key == "default2" else ("baseline1", "floor")
+        print(f"{runs[key][0]}: {best[base] / best[key]:.2f}x the straightforward (tensor-indexing) loop on the same "
+              f"threads (target 2.75x); the matrix-products floor allows at most {best[base] / best[floor]:.2f}x; "
+              f"{best['dataloader1'] / best[key]:.2f}x the DataLoader loop on 1 thread")
     print(f"--reference-loop: {best['baseline1'] / best['reference']:.2f}x the straightforward loop on 1 thread")
+    print(f"load average {' / '.join(f'{x:.1f}' for x in os.getloadavg())} (1/5/15 min) at the end")
 
 
 if __name__ == "__main__":

@@ -115,7 +115,7 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None, downloa
     from generator.dataset import DatasetError
 
     notes = []
-    if Stimulus.objects.filter(kind="designed", library__isnull=True).count() < N_DESIGNED:
+    if Stimulus.objects.filter(kind="designed", library__isnull=True, glitch_repair=True).count() < N_DESIGNED:
         if not (Path(data_dir) / "original_animations" / "data_raw.csv").exists():
             notes.append(fetch_dataset(Path(data_dir), download))
         try:

@@ -321,7 +321,7 @@ def library_document(study: Study) -> dict | None:
     if v is None:
         return None
     return {"label": v.label, "checkpoint": v.checkpoint, "sampling": v.sampling_settings,
-            "imported_at": v.imported_at.isoformat(), "n_generated": v.stimuli.count()}
+            "imported_at": v.imported_at.isoformat(), "n_generated": v.stimuli.filter(kind="generated").count()}
 
 
 def plans_document(study: Study) -> dict:

@@ -13,8 +13,8 @@ from robot.animation import Animation
 STEPS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
 # The paper's steps (15/20/25 interpolation steps for radius 3/4/5); the decoder run in float64 and
 # rounded to float32, so the frames are the same on every CPU (generator.decode.decode_points);
-# the designed animations with their recording glitches repaired (generator.repair), stored with
-# the version. Versions imported before these two settings existed have "decode": "float32" and
+# the designed animations shown with their recording glitches repaired (generator.repair: the
+# shared designed set with glitch_repair true). Versions imported before these two settings existed have "decode": "float32" and
 # "designed": "recorded" (migration 0008): their studies keep the frames they showed.
 DEFAULT_SAMPLING = {"steps": "radius", "decode": "float64", "designed": "repaired"}
 
@@ -96,8 +96,10 @@ class Stimulus(models.Model):
     animation = models.CharField(max_length=100, help_text="Stimulus id, e.g. Happy_4 or gen_neutral_high_LD3_5.")
     kind = models.CharField(max_length=10, choices=Kind.choices)
     library = models.ForeignKey(LibraryVersion, on_delete=models.PROTECT, null=True, blank=True, related_name="stimuli",
-                                help_text="Generated: the library version it belongs to; designed: the version whose "
-                                          "designed stimuli it is, or none (shared by the versions that have none).")
+                                help_text="Generated: the library version it belongs to; designed: none.")
+    glitch_repair = models.BooleanField(
+        default=True, help_text="Designed: its frames carry the recording-glitch repairs of generator.repair (false: "
+                                "stored as recorded, before the repairs; shown by the library versions before them).")
     source = models.CharField(max_length=100, blank=True, help_text="Designed: the dataset's animation id.")
     v_cond = models.CharField(max_length=10, blank=True)
     a_cond = models.CharField(max_length=10, blank=True)
@@ -118,11 +120,12 @@ class Stimulus(models.Model):
         indexes = [models.Index(fields=["kind", "v_cond", "a_cond"])]
         constraints = [
             models.UniqueConstraint(fields=["library", "animation"], name="stimulus_once_per_library"),
-            models.UniqueConstraint(fields=["animation"], condition=models.Q(library__isnull=True),
-                                    name="designed_stimulus_once"),
-            # Designed stimuli are shared (no version) or, since the glitch repairs, a version's own.
-            models.CheckConstraint(condition=models.Q(kind="designed") | models.Q(kind="generated", library__isnull=False),
-                                   name="generated_stimulus_in_a_library_v2"),
+            # Once per designed set: as recorded (stored before the glitch repairs) and repaired.
+            models.UniqueConstraint(fields=["animation", "glitch_repair"], condition=models.Q(library__isnull=True),
+                                    name="designed_stimulus_once_per_set"),
+            models.CheckConstraint(condition=models.Q(kind="designed", library__isnull=True)
+                                   | models.Q(kind="generated", library__isnull=False),
+                                   name="generated_stimulus_in_a_library"),
         ]
 
     def __str__(self) -> str:
@@ -130,14 +133,16 @@ class Stimulus(models.Model):
 
     @classmethod
     def of_library(cls, library: "LibraryVersion | int | None") -> models.QuerySet:
-        """The stimuli a study with ``library`` (a version or its pk) can show: the version's
-        generated ones and its own designed ones (versions imported since the glitch repairs carry
-        them), else the shared designed ones (versions imported before, and no version)."""
-        if library is None:
-            return cls.objects.filter(library__isnull=True)
-        wanted = models.Q(library=library)
-        if not cls.objects.filter(library=library, kind=cls.Kind.DESIGNED).exists():
-            wanted |= models.Q(library__isnull=True)
+        """The stimuli a study with ``library`` (a version or its pk) can show: the designed set
+        the version names (``sampling["designed"]``: repaired, or as recorded for versions imported
+        before the repairs; without a version the repaired one) and the version's generated ones."""
+        repaired = True
+        if library is not None:
+            version = library if isinstance(library, LibraryVersion) else LibraryVersion.objects.filter(pk=library).first()
+            repaired = version is None or version.sampling_settings["designed"] == "repaired"
+        wanted = models.Q(library__isnull=True, glitch_repair=repaired)
+        if library is not None:
+            wanted |= models.Q(library=library)
         return cls.objects.filter(wanted)
 
     @property

@@ -4,9 +4,9 @@ generated ones of a library built from a generator checkpoint.
 Each generated library is stored as a library version (``LibraryVersion``), keyed by the
 checkpoint's SHA-256 and the sampling settings; a study keeps the version it was created with,
 so a new checkpoint's library is a new version beside the old one and no running study's
-stimuli change. Each version imported since the designed animations' glitch repairs
-(``generator.repair``) also stores the 36 designed ones as its own; older versions (and a study
-without one) use the shared designed stimuli, stored without a version, as they were shown.
+stimuli change. Designed stimuli belong to no version and are shared: the versions imported
+since the designed animations' glitch repairs (``generator.repair``; sampling ``"designed":
+"repaired"``) show the repaired set, the versions before (``"recorded"``) the set as it was stored.
 
 Importing is idempotent: an animation already stored (in the same version) with the same frames
 (SHA-256) is left as it is. One whose frames differ is replaced only if no participant has been
@@ -42,29 +42,28 @@ class ImportReport:
     unchanged: int = 0
     library: LibraryVersion | None = None  # the version imported into (generated stimuli)
     new_library: bool = False
-    designed: "ImportReport | None" = None  # the version's own designed stimuli
-
-    def counts(self) -> str:
-        return f"{self.created} new, {self.replaced} replaced, {self.unchanged} unchanged"
 
     def __str__(self) -> str:
+        counts = f"{self.created} new, {self.replaced} replaced, {self.unchanged} unchanged"
         if self.library is None:
-            return self.counts()
-        designed = f"; its designed stimuli: {self.designed.counts()}" if self.designed is not None else ""
-        return f"{'new ' if self.new_library else ''}library version {self.library.label}: {self.counts()}{designed}"
+            return counts
+        return f"{'new ' if self.new_library else ''}library version {self.library.label}: {counts}"
 
 
 def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True,
                  library: LibraryVersion | None = None) -> ImportReport:
-    """Store ``(animation, kind, provenance)`` items in one transaction, in ``library`` (generated
-    ones always; designed ones either shared, without, or as the version's own)."""
+    """Store ``(animation, kind, provenance)`` items in one transaction: designed ones without
+    ``library``, generated ones in ``library``."""
     report = ImportReport(library=library)
     with transaction.atomic():
-        existing = {s.animation: s for s in Stimulus.objects.filter(library=library, animation__in=[a.id for a, _, _ in items])}
+        # Shared designed stimuli: the repaired set only (the set stored as recorded, before the
+        # glitch repairs, stays as it was for the versions that show it).
+        stored = Stimulus.objects.filter(library=library, animation__in=[a.id for a, _, _ in items])
+        existing = {s.animation: s for s in (stored if library is not None else stored.filter(glitch_repair=True))}
         for animation, kind, provenance in tqdm(items, desc="importing stimuli", unit="animation", disable=not progress):
-            if kind == Stimulus.Kind.GENERATED and library is None:
-                raise StimulusError(f"stimulus {animation.id}: a generated stimulus needs a library version; "
-                                    "nothing was imported")
+            if (kind == Stimulus.Kind.GENERATED) != (library is not None):
+                raise StimulusError(f"stimulus {animation.id}: a {kind} stimulus "
+                                    f"{'needs' if library is None else 'cannot have'} a library version; nothing was imported")
             new = Stimulus.from_animation(animation, kind, **{k: provenance.get(k, Stimulus._meta.get_field(k).get_default())
                                                                 for k in PROVENANCE})
             new.library = library
@@ -87,18 +86,13 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
     return report
 
 
-def designed_items(data_dir: str | Path) -> list[tuple[Animation, str, dict]]:
-    """The 36 designed animations of the dataset at ``data_dir``, their recording glitches
-    repaired (generator.repair), as ``save_stimuli`` items (DatasetError if it is not valid)."""
+def import_designed(data_dir: str | Path, progress: bool = True) -> ImportReport:
+    """The 36 designed animations of the dataset at ``data_dir`` (DatasetError if it is not valid),
+    their recording glitches repaired (generator.repair), as the shared designed set of the
+    versions with ``"designed": "repaired"``; the set stored as recorded is left as it is."""
     from generator.designed import designed_animations
 
-    return [(a, "designed", {"source": a.id}) for a in designed_animations(data_dir)]
-
-
-def import_designed(data_dir: str | Path, progress: bool = True) -> ImportReport:
-    """The 36 designed animations of the dataset at ``data_dir``, shared by the library versions
-    that have no designed stimuli of their own (DatasetError if it is not valid)."""
-    return save_stimuli(designed_items(data_dir), progress)
+    return save_stimuli([(a, "designed", {"source": a.id}) for a in designed_animations(data_dir)], progress)
 
 
 def sampling_of(steps: str) -> dict:
@@ -131,21 +125,15 @@ def library_imported(checkpoint: str | Path | None = None, steps: str = "radius"
     return LibraryVersion.objects.filter(key=library_key(checkpoint_sha256(checkpoint), sampling)).first()
 
 
-def import_generated(checkpoint: str | Path | None = None, progress: bool = True, *, steps: str = "radius",
-                     data_dir: str | Path | None = None) -> ImportReport:
+def import_generated(checkpoint: str | Path | None = None, progress: bool = True, *, steps: str = "radius") -> ImportReport:
     """The 216 generated animations of the library built from ``checkpoint`` (default: the
     committed one; CheckpointError if it is missing or unusable) with ``steps`` ("radius", the
     paper's, or "constant"), as the library version of that checkpoint and sampling: a new version
-    the first time, the stored one again after (then nothing changes). The version also stores the
-    36 designed animations of ``data_dir`` (default: ``settings.REBL_DATA``; DatasetError if it is
-    not valid) with their glitch repairs, so a study keeps its designed stimuli with its version."""
-    from django.conf import settings
-
+    the first time, the stored one again after (then nothing changes)."""
     from generator.checkpoint import DEFAULT_CHECKPOINT
     from generator.library import build_library
 
     sampling = sampling_of(steps)
-    designed = designed_items(data_dir if data_dir is not None else settings.REBL_DATA)
     if sampling and "steps" not in inspect.signature(build_library).parameters:
         raise StimulusError(f"steps {steps!r}: this generator samples with the paper's steps only "
                             "(generator.library.build_library has no steps option)")
@@ -160,6 +148,5 @@ def import_generated(checkpoint: str | Path | None = None, progress: bool = True
             defaults={"checkpoint": sha, "sampling": full_sampling({"steps": steps}),
                       "checkpoint_file": str(checkpoint or DEFAULT_CHECKPOINT)})
         report = save_stimuli([(item.animation, "generated", item.row) for item in items], progress, library)
-        report.designed = save_stimuli(designed, False, library)
     report.new_library = created
     return report

@@ -136,3 +136,37 @@ def test_generate_bad_arguments_give_clear_errors(options, message, tmp_path):
         call_command("generate", out=str(out), **options)
     assert message in str(info.value)
     assert not out.exists()
+
+
+def test_xar_goes_through_the_safety_layer_unless_raw(rebl_dir, tmp_path):
+    """A .xar is what the robot plays: the recording of Joy_1 (its glitch unrepaired) exported as a
+    timeline moves no joint beyond 70 % of its URDF limit (the stretch slowed, so a little
+    longer), while --raw keeps the frames as they are, glitch and all."""
+    from generator.xar import MAX_ERROR_DEG
+    from robot.pepper import JOINT_NAMES, MAX_VELOCITY
+
+    vmax = np.array([MAX_VELOCITY[n] for n in JOINT_NAMES])
+    joy = next(a for a in designed_animations(rebl_dir, repair=False) if a.id == "Joy_1")
+    safe = read_xar(export_animation(joy, tmp_path / "safe.xar", max_error_deg=0.01))
+    raw = read_xar(export_animation(joy, tmp_path / "raw.xar", max_error_deg=0.01, raw=True))
+    # Keys are kept within 0.01 degree, so speeds read back are within 2 x 0.01 degree per frame.
+    slack = 2 * np.deg2rad(0.01) * joy.fps
+    assert (np.abs(np.diff(safe.joints, axis=0)) * safe.fps <= 0.7 * vmax + slack).all()
+    assert safe.n_frames > joy.n_frames
+    assert raw.n_frames == joy.n_frames and (np.abs(np.diff(raw.joints, axis=0)) * raw.fps > vmax).any()
+    assert MAX_ERROR_DEG == 0.5  # the default tolerance the command uses
+
+
+def test_export_animation_command_raw_and_steps(checkpoint, tmp_path):
+    """`--steps constant` exports a library id on the constant time base (380 frames at every
+    radius, as build_library's constant variant); the command prints the safety layer's changes
+    for a .xar and none with --raw."""
+    from io import StringIO
+
+    out = tmp_path / "c.json"
+    call_command("export_animation", "gen_positive_high_LD3_7", out=str(out), checkpoint=str(checkpoint), steps="constant")
+    assert load_animation(out).n_frames == 380
+    stdout = StringIO()
+    call_command("export_animation", "gen_positive_high_LD3_7", out=str(tmp_path / "c.xar"), checkpoint=str(checkpoint),
+                 raw=True, stdout=stdout)
+    assert "safety layer" not in stdout.getvalue()
