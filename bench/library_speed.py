@@ -5,7 +5,9 @@ splines, all 82,080 latent points decoded in one batch in float64, frames and ro
 the 216 CSV files and the index (``write_library``). This prints each part's seconds, best of
 ``--rounds``, as wall time and as this process's CPU time (on a shared machine the CPU time is
 the better guide to what an idle one takes), the load average, and the whole against the target:
-the library in at most 5 s on an idle 2-core machine. ``--baseline`` also times decoding the same
+the library in at most 5 s on an idle 2-core machine. The CPU time counts every thread and the
+CSV-writing processes: on an idle 2-core machine the wall time is about that divided by the
+share of the two cores each part keeps busy (decode and CSV writing: both). ``--baseline`` also times decoding the same
 216 paths one animation at a time, as a straightforward loop would.
 
     python bench/library_speed.py [--checkpoint FILE] [--rounds 3] [--baseline]
@@ -44,13 +46,19 @@ def baseline(gen: Generator) -> list:
     return out
 
 
+def cpu_seconds() -> float:
+    """CPU seconds of this process (all its threads) and of its finished child processes."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def best_of(rounds: int, fn) -> tuple[float, float, object]:
     """(best wall seconds, best CPU seconds, result) of ``rounds`` calls of ``fn``."""
     wall, cpu, result = float("inf"), float("inf"), None
     for _ in range(rounds):
-        start, start_cpu = time.perf_counter(), time.process_time()
+        start, start_cpu = time.perf_counter(), cpu_seconds()
         result = fn()
-        wall, cpu = min(wall, time.perf_counter() - start), min(cpu, time.process_time() - start_cpu)
+        wall, cpu = min(wall, time.perf_counter() - start), min(cpu, cpu_seconds() - start_cpu)
     return wall, cpu, result
 
 

@@ -129,19 +129,51 @@ def index_csv(items: list[LibraryItem]) -> str:
     return out.getvalue()
 
 
-def write_library(items: list[LibraryItem], out_dir: str | Path, *, progress: bool = True) -> Path:
+def write_library(items: list[LibraryItem], out_dir: str | Path, *, progress: bool = True,
+                  workers: int | None = None) -> Path:
     """Write ``{id}.csv`` per animation (the dataset's column layout) and ``index.csv`` to ``out_dir``.
 
     Each file is written beside its name and renamed, and the index comes last, so an index
-    always describes files that are complete.
+    always describes files that are complete. The CSV text is formatted in ``workers`` processes
+    (default: one per CPU, at most ``WRITE_WORKERS``): formatting 5.3 million floats exactly
+    (``repr``) is most of ``generate_library``'s time and holds the GIL, so threads would not help.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for item in tqdm(items, desc="writing library", unit="animation", disable=not progress):
-        _write_atomic(out_dir / f"{item.animation.id}.csv", item.animation.to_csv())
+    workers = workers or min(WRITE_WORKERS, os.cpu_count() or 1)
+    jobs = [(out_dir / f"{item.animation.id}.csv", item.animation) for item in items]
+    with tqdm(total=len(jobs), desc="writing library", unit="animation", disable=not progress) as bar:
+        if workers <= 1 or len(jobs) < 2 * workers:
+            for path, animation in jobs:
+                _write_csv(path, animation)
+                bar.update()
+        else:
+            from concurrent.futures import ProcessPoolExecutor
+            import multiprocessing
+
+            # fork where there is one: the children only format and write (no torch), and start at once.
+            methods = multiprocessing.get_all_start_methods()
+            context = multiprocessing.get_context("fork" if "fork" in methods else None)
+            with ProcessPoolExecutor(workers, mp_context=context) as pool:
+                chunks = [jobs[k::workers] for k in range(workers)]
+                for done in pool.map(_write_csvs, chunks):
+                    bar.update(done)
     index = out_dir / INDEX_NAME
     _write_atomic(index, index_csv(items))
     return index
+
+
+WRITE_WORKERS = 2  # processes formatting the CSVs (the machine the paper's library is built on has 2 cores)
+
+
+def _write_csv(path: Path, animation: Animation) -> None:
+    _write_atomic(path, animation.to_csv())
+
+
+def _write_csvs(jobs: list[tuple[Path, Animation]]) -> int:
+    for path, animation in jobs:
+        _write_csv(path, animation)
+    return len(jobs)
 
 
 def _write_atomic(path: Path, text: str) -> None:

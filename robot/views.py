@@ -10,6 +10,7 @@ from django.urls import reverse
 
 from robot.animation import AnimationError
 from robot.catalogue import FILTERS, CatalogueError, filter_choices, find_animation, library_choices, list_animations
+from robot.safety import UnsafeAnimationError, play_times
 
 
 def virtual(request: HttpRequest) -> HttpResponse:
@@ -49,8 +50,12 @@ def viewer(request: HttpRequest) -> HttpResponse:
 
 @login_required
 def animation_json(request: HttpRequest, animation_id: str) -> JsonResponse:
-    """One animation in the generator's JSON format (what VirtualPepper.load takes)."""
+    """One animation in the generator's JSON format (what VirtualPepper.load takes), with ``times``:
+    the robot's timeline (``robot.safety.play_times``), so the viewer shows what a robot plays."""
     try:
-        return JsonResponse(find_animation(animation_id, _library(request)).to_dict())
-    except (CatalogueError, AnimationError) as exc:
+        animation = find_animation(animation_id, _library(request))
+        data = animation.to_dict()
+        data["times"] = [round(float(t), 6) for t in play_times(animation)]
+        return JsonResponse(data)
+    except (CatalogueError, AnimationError, UnsafeAnimationError) as exc:
         raise Http404(str(exc)) from None

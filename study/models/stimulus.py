@@ -33,7 +33,8 @@ def library_label(checkpoint: str, sampling: dict | None, imported_at) -> str:
     """E.g. "CVAE 3f2a9c1b… · steps by radius · imported 2026-12-15"."""
     sampling = full_sampling(sampling)
     words = [f"CVAE {checkpoint[:8]}…", STEPS.get(sampling["steps"], f"steps {sampling['steps']}")]
-    words += [f"{k} {v}" for k, v in sorted(sampling.items()) if k != "steps"]
+    # Settings at their current default go unsaid (every new version has them).
+    words += [f"{k} {v}" for k, v in sorted(sampling.items()) if k != "steps" and v != DEFAULT_SAMPLING.get(k)]
     return " · ".join([*words, f"imported {imported_at:%Y-%m-%d}"])
 
 

@@ -96,6 +96,16 @@ def test_generate_library_command_writes_the_dataset_layout_and_an_index(checkpo
         assert back.sha256() == item.row["sha256"]
 
 
+def test_writing_in_two_processes_gives_the_same_files(library, tmp_path):
+    """The CSVs formatted in two worker processes are byte-identical to those written in one."""
+    one, two = tmp_path / "one", tmp_path / "two"
+    write_library(library[:12], one, progress=False, workers=1)
+    write_library(library[:12], two, progress=False, workers=2)
+    names = sorted(p.name for p in one.iterdir())
+    assert names == sorted(p.name for p in two.iterdir()) and len(names) == 13
+    assert all((one / n).read_bytes() == (two / n).read_bytes() for n in names)
+
+
 def test_write_library_leaves_no_partial_files(library, tmp_path):
     """write_library writes each file whole (no .part files left) and the index last."""
     index = write_library(library[:5], tmp_path, progress=False)
