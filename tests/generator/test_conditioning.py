@@ -87,9 +87,13 @@ def test_report_tables_and_figure_are_written(report, tmp_path):
     reconstruction errors of the 36 designed animations, Markdown and a PNG figure."""
     files = write_report(report, tmp_path)
     assert [f.name for f in files] == ["conditioning.csv", "animations.csv", "reconstruction.csv",
-                                       "speed_by_radius.csv", "report.md", "conditioning.png",
+                                       "speed_by_radius.csv", "report.md", "repairs.csv", "conditioning.png",
                                        "fidelity_summary.csv", "fidelity_levels.csv", "fidelity_animations.csv",
                                        "fidelity.png", "fidelity.svg"]
+    # The designed animations' glitch repairs are listed, with the rule in the report.
+    repairs = pd.read_csv(tmp_path / "repairs.csv")
+    assert {"Joy_1", "Loving_01"} <= set(repairs.animation) and (repairs.fraction > 1).all()
+    assert "Repaired recording glitches of the designed animations" in (tmp_path / "report.md").read_text()
     levels = pd.read_csv(tmp_path / "conditioning.csv")
     assert set(levels.source) == {"library", "paper", "designed"} and set(levels.factor) == {"a_cond", "v_cond"}
     assert set(MEASURES) <= set(levels.columns)

@@ -17,7 +17,8 @@ from study.models import LibraryVersion, Participant, ServedAnimation, Stimulus
 from study.participant.plan import create_participants, start_participant
 from study.stimuli.importer import import_designed, library_imported, save_stimuli
 from tests.study.conftest import SMALL
-from tests.study.factories import create_stimuli, create_study, test_library
+from tests.study.factories import create_stimuli, create_study, make_animation
+from tests.study.factories import test_library as library_version
 
 pytestmark = pytest.mark.django_db
 
@@ -69,7 +70,7 @@ def test_a_new_version_shows_the_repaired_set_with_the_repairs_in_its_export(reb
     lists each repair in stimuli.csv (repairs column, designed rows only) and in codebook.md."""
     recorded_state(rebl_dir)
     import_designed(rebl_dir, progress=False)
-    new = test_library("ef" * 32)
+    new = library_version("ef" * 32)
     assert new.sampling_settings["designed"] == "repaired"
     create_stimuli(n_frames=4, n_designed=0, library=new)
     study = create_study(name="after", counts=SMALL, library=new)
@@ -106,9 +107,12 @@ def test_the_migration_marks_what_was_stored_as_recorded_and_float32():
         OldStimulus, OldVersion = apps.get_model("study", "Stimulus"), apps.get_model("study", "LibraryVersion")
         version = OldVersion.objects.create(checkpoint="12" * 32, sampling={"steps": "radius"}, label="CVAE old",
                                             key=f"{'12' * 32}/" + '{"steps":"radius"}')
-        row = Stimulus.from_animation(designed_animations_first(), "designed", source="Happy_4")
+        row = Stimulus.from_animation(make_animation("Happy_4", seed=3), "designed", source="Happy_4")
         fields = [f.name for f in OldStimulus._meta.concrete_fields if f.name not in ("id", "imported_at", "library")]
         stored = OldStimulus.objects.create(**{f: getattr(row, f) for f in fields})
+        if connection.vendor == "postgresql":  # deferred foreign-key checks must run before ALTER TABLE
+            with connection.cursor() as cursor:
+                cursor.execute("SET CONSTRAINTS ALL IMMEDIATE")
         executor = MigrationExecutor(connection)
         executor.migrate(after)
         new = executor.loader.project_state(after).apps
@@ -123,12 +127,6 @@ def test_the_migration_marks_what_was_stored_as_recorded_and_float32():
     finally:
         executor = MigrationExecutor(connection)
         executor.migrate(executor.loader.graph.leaf_nodes())
-
-
-def designed_animations_first():
-    from tests.study.factories import make_animation
-
-    return make_animation("Happy_4", seed=3)
 
 
 def test_library_imported_does_not_take_an_old_version_for_the_current_one(tmp_path):

@@ -7,7 +7,8 @@ from django.core.management import CommandError, call_command
 
 from robot.animation import load_animation
 from study.models import Stimulus
-from tests.study.factories import create_stimuli, create_study, test_library
+from tests.study.factories import create_stimuli, create_study
+from tests.study.factories import test_library as library_version
 
 pytestmark = pytest.mark.django_db
 
@@ -16,7 +17,7 @@ pytestmark = pytest.mark.django_db
 def two_studies():
     """A study on a constant-steps version and one on a paper's-steps version, the same ids with
     other frames (and other lengths)."""
-    constant, radius = test_library("aa" * 32, "constant"), test_library("bb" * 32, "radius")
+    constant, radius = library_version("aa" * 32, "constant"), library_version("bb" * 32, "radius")
     create_stimuli(n_frames=6, n_designed=2, library=constant, seed=10)
     create_stimuli(n_frames=4, n_designed=0, library=radius, seed=20)
     return create_study(name="constant-study", library=constant), create_study(name="paper-study", library=radius)
