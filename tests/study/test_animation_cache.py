@@ -78,7 +78,8 @@ def test_a_stimulus_re_imported_with_other_frames_is_served_afresh(monkeypatch):
 @pytest.mark.django_db(transaction=True)
 def test_the_migration_encodes_the_stimuli_already_stored():
     """A database with stimuli from before the bodies were stored gets every body on migrate,
-    made as study.stimuli.served.encode makes it."""
+    made as study.stimuli.served.encode makes it but for the robot's frame times (``times``, added
+    since: a body stored then plays at its frame rate, as it did)."""
     from django.db.migrations.executor import MigrationExecutor
 
     before, after = [("study", "0002_set_order_counts")], [("study", "0003_served_animations")]
@@ -92,7 +93,9 @@ def test_the_migration_encodes_the_stimuli_already_stored():
         executor = MigrationExecutor(connection)
         executor.migrate(after)
         served = ServedAnimation.objects.get(stimulus_id=old.pk)
-        assert served.sha256 == old.sha256 and served.body == animation_cache.encode(old.animation_json)
+        expected = json.loads(animation_cache.encode(old.animation_json))
+        del expected["times"]
+        assert served.sha256 == old.sha256 and json.loads(served.body) == expected
     finally:
         executor = MigrationExecutor(connection)
         executor.migrate(executor.loader.graph.leaf_nodes())
