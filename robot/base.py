@@ -100,10 +100,16 @@ class Robot(abc.ABC):
         """Stop any motion and LED animation now, eyes to the neutral colour
         (``robot.pepper.NEUTRAL_EYES``); callable from another thread or a signal handler."""
 
+    def abandon(self) -> None:
+        """Stop waiting on the robot (an operator's second Ctrl-C): waits end at once and
+        :meth:`rest` only restores what it can without waiting. Nothing to do for a robot that
+        never makes anyone wait."""
+
     @abc.abstractmethod
-    def rest(self) -> None:
+    def rest(self) -> str | None:
         """End a session: the robot rests (motors off) and its autonomous life is set back to
-        what :meth:`prepare` found. The next play prepares it again."""
+        what :meth:`prepare` found. The next play prepares it again. Returns what was seen of
+        the robot, when it reports it; raises RobotError saying what failed."""
 
     @abc.abstractmethod
     def status(self) -> RobotStatus:

@@ -1,6 +1,6 @@
 """A simulated Pepper that speaks NAOqi over libqi.
 
-It serves ALMotion, ALLeds, ALRobotPosture and ALAutonomousLife with NAOqi's method names and
+It serves ALMotion, ALLeds, ALRobotPosture, ALAutonomousLife and ALMemory with NAOqi's method names and
 argument lists, checks its arguments as NAOqi does (unknown joint or LED names, lists of different
 lengths, times not strictly increasing: an error), plays timelines on its own clock in real time
 or ``speed`` times faster, and records every call. It can be told to fail: ``drop_after`` seconds
@@ -8,8 +8,13 @@ into each ``angleInterpolation`` it drops every connection (and accepts new ones
 delays every answer; ``freeze_after`` seconds into each ``angleInterpolation`` it hangs
 (:meth:`FakePepper.freeze`: connections stay open, nothing is answered, its clock stops, as a
 NAOqi process that is stopped); :meth:`FakePepper.restart` is a reboot on the same port (every
-connection dropped, back asleep with autonomous life on). :meth:`FakePepper.snapshot` is its current posture and eye LEDs
-(the digital twin shown by the viewer page).
+connection dropped, back asleep with autonomous life on). Three more faults of a stop: ``serial``
+names services that run one call at a time (a call waits until the one before it, a running
+``angleInterpolation`` included, has ended: the stop's ``killTasksUsingResources`` then waits for
+the whole motion); ``cancel_delay`` keeps a motion going that many seconds after it was killed (the
+kill itself answers at once); ``drop_on`` drops every connection when a call of a method arrives
+(``{"ALMotion.rest": 2}``: the first two ``rest`` calls, not executed). :meth:`FakePepper.snapshot`
+is its current posture and eye LEDs (the digital twin shown by the viewer page).
 
 Motion between keys is linear here (NAOqi uses smooth curves); timing and values at the keys
 are what the tests and the bench check.
@@ -17,7 +22,9 @@ are what the tests and the bench check.
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
+import queue
 import threading
 import time
 from dataclasses import dataclass, field
@@ -84,6 +91,9 @@ class _Track:
         return prev_v + (self.values[i] - prev_v) * (t - prev_t) / (self.times[i] - prev_t)
 
 
+_TASK_IDS = itertools.count(1)
+
+
 @dataclass
 class _Task:
     """One running timeline (a motion or an LED fade) with the reply to give at its end."""
@@ -94,19 +104,31 @@ class _Task:
     end: float  # seconds on the timeline
     reply: Deferred
     resources: set[int] = field(default_factory=set)
+    name: str = ""  # the method that started it (what ALMotion.getTaskList names)
+    id: int = field(default_factory=lambda: next(_TASK_IDS))
 
 
 class FakePepper:
     """The simulated robot. ``serve(url)`` starts it; ``close()`` stops it."""
 
     def __init__(self, speed: float = 1.0, latency: float = 0.0, drop_after: float | None = None,
-                 freeze_after: float | None = None):
+                 freeze_after: float | None = None, serial: tuple[str, ...] = (), cancel_delay: float = 0.0,
+                 drop_on: dict[str, int] | None = None):
         if not speed > 0:
             raise ValueError(f"speed must be positive, got {speed!r}")
+        if cancel_delay < 0:
+            raise ValueError(f"cancel_delay must not be negative, got {cancel_delay!r}")
+        unknown = set(serial) - set(SERVICES)
+        if unknown:
+            raise ValueError(f"serial: unknown services {sorted(unknown)}; known: {sorted(SERVICES)}")
         self.speed = speed
         self.latency = latency
         self.drop_after = drop_after
         self.freeze_after = freeze_after
+        self.serial = tuple(serial)
+        self.cancel_delay = cancel_delay  # wall-clock seconds a killed motion keeps going
+        self.drop_on = dict(drop_on or {})  # "Service.method" -> connections still to drop on it
+        self._queues: dict[str, queue.Queue] = {}  # the serial services' calls, in order
         self.frozen = False
         self._unanswered: list[Deferred] = []  # replies a frozen robot never gives (kept alive:
         # a dropped qi.Promise would answer with an error)
@@ -131,11 +153,9 @@ class FakePepper:
 
     # --- lifecycle ------------------------------------------------------------------------
     def serve(self, url: str = "tcp://127.0.0.1:0") -> str:
-        """Listen on ``url`` and serve the four NAOqi services; returns the bound endpoint."""
-        for name, service in (("ALMotion", ALMotion(self)), ("ALLeds", ALLeds(self)),
-                              ("ALRobotPosture", ALRobotPosture(self)),
-                              ("ALAutonomousLife", ALAutonomousLife(self))):
-            self._host.register(name, service)
+        """Listen on ``url`` and serve the five NAOqi services; returns the bound endpoint."""
+        for name, service in SERVICES.items():
+            self._host.register(name, service(self))
         self.endpoint = self._host.listen(url)
         self.listening.set()
         self._running = True
@@ -153,6 +173,8 @@ class FakePepper:
                 reply.set_error("robot shut down")
             self._unanswered.clear()
             self._wake.notify_all()
+            for q in self._queues.values():
+                q.put(None)
         self._host.close()
         if self._clock:
             self._clock.join(timeout=2)
@@ -205,13 +227,13 @@ class FakePepper:
         """Seconds on the robot's timeline clock (``speed`` times wall-clock)."""
         return time.monotonic() * self.speed
 
-    def _start(self, kind: str, tracks: list[_Track], end: float) -> Deferred:
+    def _start(self, kind: str, tracks: list[_Track], end: float, name: str = "") -> Deferred:
         reply = Deferred()
         with self._lock:
             resources = {tr.index for tr in tracks}
             for other in [t for t in self._tasks if t.kind == kind and t.resources & resources]:
                 other.tracks = [tr for tr in other.tracks if tr.index not in resources]
-            self._tasks.append(_Task(kind, tracks, self._now(), end, reply, resources))
+            self._tasks.append(_Task(kind, tracks, self._now(), end, reply, resources, name))
             self._wake.notify_all()
         return reply
 
@@ -237,6 +259,14 @@ class FakePepper:
                 self._wake.wait(0.005)
 
     def _cancel(self, kind: str, indices: set[int] | None = None) -> None:
+        if kind == "motion" and self.cancel_delay > 0:  # a robot slow to cancel: it keeps moving a while
+            timer = threading.Timer(self.cancel_delay, self._cancel_now, (kind, indices))
+            timer.daemon = True
+            timer.start()
+            return
+        self._cancel_now(kind, indices)
+
+    def _cancel_now(self, kind: str, indices: set[int] | None = None) -> None:
         with self._lock:
             for task in list(self._tasks):
                 if task.kind == kind and (indices is None or task.resources & indices):
@@ -253,7 +283,36 @@ class FakePepper:
             if self.frozen:
                 self._unanswered.append(Deferred())
                 return self._unanswered[-1].future
+            if self.drop_on.get(f"{service}.{method}", 0) > 0:
+                # The connection goes as the call arrives; the call is not executed.
+                self.drop_on[f"{service}.{method}"] -= 1
+                threading.Thread(target=self.drop_connections, daemon=True).start()
+                self._unanswered.append(Deferred())
+                return self._unanswered[-1].future
+        if service in self.serial:
+            return self._enqueue(service, fn, f"{service}::{method}")
         return answer(fn, f"{service}::{method}", self.latency)
+
+    def _enqueue(self, service: str, fn: Callable[[], Any], where: str) -> Any:
+        """Run ``fn`` after every earlier call of ``service`` has ended (its reply given)."""
+        reply = Deferred()
+        with self._lock:
+            if service not in self._queues:
+                self._queues[service] = queue.Queue()
+                threading.Thread(target=self._run_serial, args=(self._queues[service],),
+                                 name=f"fake-pepper-{service}", daemon=True).start()
+            self._queues[service].put((fn, where, reply))
+        return reply.future
+
+    def _run_serial(self, calls: queue.Queue) -> None:
+        while (item := calls.get()) is not None:
+            fn, where, reply = item
+            future = answer(fn, where, self.latency)
+            future.wait()  # one call at a time: the next waits for this one's end
+            if future.hasError():
+                reply.set_error(future.error())
+            else:
+                reply.set_value(future.value())
 
     # --- behaviour behind the services --------------------------------------------------------
     def joint_indices(self, names: Any, where: str) -> list[int]:
@@ -296,7 +355,7 @@ class FakePepper:
                 base = 0.0 if is_absolute else self.joints[idx]
                 values = [min(hi, max(lo, base + float(a))) for a in angles]  # NAOqi clamps to limits
                 tracks.append(_Track(idx, self.joints[idx], times, values))
-        reply = self._start("motion", tracks, max(tr.times[-1] for tr in tracks))
+        reply = self._start("motion", tracks, max(tr.times[-1] for tr in tracks), "angleInterpolation")
         for after, fault in ((self.drop_after, self.drop_connections), (self.freeze_after, self.freeze)):
             if after is not None:
                 timer = threading.Timer(after, fault)
@@ -307,7 +366,7 @@ class FakePepper:
     def go_to(self, posture: dict[str, float], seconds: float) -> Deferred:
         with self._lock:
             tracks = [_Track(i, self.joints[i], [seconds], [posture[n]]) for i, n in enumerate(JOINT_NAMES)]
-        return self._start("motion", tracks, seconds)
+        return self._start("motion", tracks, seconds, "goToPosture")
 
     def fade_list(self, name: Any, colours: Any, times: Any) -> Deferred:
         where = "fadeListRGB"
@@ -386,6 +445,19 @@ class ALMotion(_Service):
             self._robot.awake = False
             self._robot.stiffness = [0.0] * len(JOINT_NAMES)
         return self._do("rest", (), run)
+
+    def getStiffnesses(self, jointName):
+        def run():
+            indices = self._robot.joint_indices(jointName, "getStiffnesses")
+            return [self._robot.stiffness[i] for i in indices]
+        return self._do("getStiffnesses", (jointName,), run)
+
+    def getTaskList(self):
+        def run():
+            # NAOqi: one [name, motionID] per motion task that runs (LED fades are ALLeds').
+            with self._robot._lock:
+                return [[t.name, t.id] for t in self._robot._tasks if t.kind == "motion"]
+        return self._do("getTaskList", (), run)
 
     def robotIsWakeUp(self):
         return self._do("robotIsWakeUp", (), lambda: self._robot.awake)
@@ -477,3 +549,30 @@ class ALAutonomousLife(_Service):
                 raise ValueError(f"getAutonomousAbilityEnabled: unknown ability {abilityName!r}")
             return self._robot.abilities[abilityName]
         return self._do("getAutonomousAbilityEnabled", (abilityName,), run)
+
+
+class ALMemory(_Service):
+    """The two keys the robot layer reads: ALMotion's ``robotIsWakeUp`` and ALAutonomousLife's
+    ``AutonomousLife/State``."""
+
+    name = "ALMemory"
+
+    def _value(self, key: Any) -> Any:
+        values = {"robotIsWakeUp": self._robot.awake, "AutonomousLife/State": self._robot.life_state}
+        if key not in values:
+            raise ValueError(f"getData: there is no key {key!r} in ALMemory")
+        return values[key]
+
+    def getData(self, key):
+        return self._do("getData", (key,), lambda: self._value(key))
+
+    def getListData(self, keys):
+        def run():
+            if not isinstance(keys, (list, tuple)):
+                raise ValueError("getListData: expected a list of keys")
+            return [self._value(k) for k in keys]
+        return self._do("getListData", (keys,), run)
+
+
+SERVICES: dict[str, type[_Service]] = {"ALMotion": ALMotion, "ALLeds": ALLeds, "ALRobotPosture": ALRobotPosture,
+                                       "ALAutonomousLife": ALAutonomousLife, "ALMemory": ALMemory}

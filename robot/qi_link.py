@@ -14,6 +14,13 @@ import qi
 
 from robot.base import RobotError
 
+# libqi warns "qi.path.sdklayout: No Application was created, trying to deduce paths" on the first
+# session of any process without a qi.Application (which would take over sys.argv and the
+# process's signals): a line on every `manage.py play` that says nothing about the robot. Only
+# that category is silenced; libqi's other warnings and errors (a lost connection, a refused
+# endpoint) still print, and QI_LOG_LEVEL / QI_LOG_FILTERS work as libqi documents.
+qi.logging.setFilters("-qi.path.sdklayout")
+
 
 class LinkError(RobotError):
     """The robot could not be reached, dropped the connection, or did not answer in time."""
@@ -74,12 +81,15 @@ class Link:
     def connected(self) -> bool:
         return self._session is not None and self._session.isConnected() and not self.dropped.is_set()
 
-    def connect(self) -> "Link":
-        """Open the connection or raise :class:`LinkError` within ``connect_timeout`` seconds."""
+    def connect(self, timeout: float | None = None) -> "Link":
+        """Open the connection or raise :class:`LinkError` within ``timeout`` (default
+        ``connect_timeout``) seconds."""
+        timeout = self.connect_timeout if timeout is None else timeout
         session = qi.Session()
         future = session.connect(self.url, _async=True)
         try:
-            future.value(_ms(self.connect_timeout))
+            Pending(future, "connect").done(timeout)  # in slices: Ctrl-C is handled meanwhile
+            future.value(0)
         except RuntimeError as exc:
             try:
                 future.cancel()
@@ -87,7 +97,7 @@ class Link:
             except RuntimeError:
                 pass
             if "timeout" in str(exc).lower():
-                raise LinkError(f"no answer from the robot at {self.url} within {self.connect_timeout:g} s") from None
+                raise LinkError(f"no answer from the robot at {self.url} within {timeout:g} s") from None
             raise LinkError(f"cannot connect to the robot at {self.url}: {exc}") from None
         self.dropped.clear()
         session.disconnected.connect(lambda reason: self.dropped.set())

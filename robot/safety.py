@@ -30,6 +30,7 @@ from robot.pepper import JOINT_LIMITS, JOINT_NAMES, LED_COLUMNS, MAX_VELOCITY, S
 KNEE_MODES = ("animation", "standinit")
 SLOW_DOWN_MODES = ("animation", "segments")
 DEFAULT_VELOCITY_FRACTION = 0.7  # of the URDF maximum: headroom for NAOqi's interpolation and tracking
+CLAMP_NOISE_RAD = 1e-6  # a clamp by less is float32 rounding, not reported (the report shows 1e-4 rad)
 _LOWER = np.array([JOINT_LIMITS[n][0] for n in JOINT_NAMES])
 _UPPER = np.array([JOINT_LIMITS[n][1] for n in JOINT_NAMES])
 _VMAX = np.array([MAX_VELOCITY[n] for n in JOINT_NAMES])  # rad/s (hands: fraction/s)
@@ -106,10 +107,12 @@ def make_safe(animation: Animation, current: Mapping[str, float] | None = None,
     warnings: list[str] = []
 
     joints = np.clip(animation.joints, _LOWER, _UPPER)
-    for j in np.flatnonzero((joints != animation.joints).any(axis=0)):
-        excess = np.abs(joints[:, j] - animation.joints[:, j])
-        warnings.append(f"{JOINT_NAMES[j]} clamped to its limits in {(excess > 0).sum()} frames "
-                        f"(by up to {excess.max():.4f} rad)")
+    excess = np.abs(joints - animation.joints)
+    # Every value is clamped, but only clamps beyond float32 rounding are reported: the dataset
+    # stores angles recorded at a limit as float32, up to 4e-8 rad past the float64 limit.
+    for j in np.flatnonzero((excess > CLAMP_NOISE_RAD).any(axis=0)):
+        warnings.append(f"{JOINT_NAMES[j]} clamped to its limits in {(excess[:, j] > CLAMP_NOISE_RAD).sum()} frames "
+                        f"(by up to {excess[:, j].max():.4f} rad)")
     if settings.knee == "standinit":
         joints[:, JOINT_NAMES.index("KneePitch")] = STAND_INIT["KneePitch"]
     leds = np.clip(animation.leds, 0.0, 1.0)
@@ -151,10 +154,24 @@ def _segment_durations(joints: np.ndarray, fps: float, settings: SafetySettings,
     if settings.slow_down == "animation":
         scale = float(needed[worst] * fps)
         dt = nominal * scale
-        warnings.append(f"slowed the whole animation by x{scale:.3f} ({nominal.sum():.2f} s -> {dt.sum():.2f} s; "
+        warnings.append(f"slowed the whole animation by x{_factor(scale)} ({_seconds(nominal.sum(), dt.sum())}; "
                         f"{len(slowed)} segments exceeded the velocity limit; {where})")
         return dt
     dt = np.maximum(nominal, needed)
     warnings.append(f"slowed {len(slowed)} segments exceeding the velocity limit, adding "
                     f"{(dt - nominal).sum():.3f} s ({where})")
     return dt
+
+
+def _factor(scale: float) -> str:
+    """``scale`` (> 1) with the decimals it takes not to read as 1.000 (x1.00017, x2.135)."""
+    decimals = 3
+    while round(scale, decimals) == 1.0 and decimals < 8:
+        decimals += 1
+    return f"{scale:.{decimals}f}"
+
+
+def _seconds(before: float, after: float) -> str:
+    """``before -> after`` in seconds, with the added time in ms when it would not show."""
+    text = f"{before:.2f} s -> {after:.2f} s"
+    return text if round(after - before, 2) else f"{text}, +{(after - before) * 1000:.1f} ms"

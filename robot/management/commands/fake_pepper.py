@@ -8,7 +8,7 @@ from robot.fake_pepper import FakePepper
 
 
 class Command(BaseCommand):
-    help = ("Serve a simulated Pepper (ALMotion, ALLeds, ALRobotPosture, ALAutonomousLife) over NAOqi's "
+    help = ("Serve a simulated Pepper (ALMotion, ALLeds, ALRobotPosture, ALAutonomousLife, ALMemory) over NAOqi's "
             "protocol; connect the study or `play --robot` to the address it prints.")
 
     def add_arguments(self, parser):
@@ -19,10 +19,15 @@ class Command(BaseCommand):
         parser.add_argument("--freeze-after", type=float, default=None,
                             help="stop answering anything (connections stay open) this many seconds into each angleInterpolation")
         parser.add_argument("--latency", type=float, default=0.0, help="delay every answer by this many seconds")
+        parser.add_argument("--serial", nargs="*", default=(), metavar="SERVICE",
+                            help="services that run one call at a time (e.g. ALMotion: a stop waits for the motion's end)")
+        parser.add_argument("--cancel-delay", type=float, default=0.0,
+                            help="a killed motion keeps going this many seconds (a robot slow to cancel)")
 
     def handle(self, *args, **options):
         try:
-            pepper = FakePepper(options["speed"], options["latency"], options["drop_after"], options["freeze_after"])
+            pepper = FakePepper(options["speed"], options["latency"], options["drop_after"], options["freeze_after"],
+                                serial=tuple(options["serial"]), cancel_delay=options["cancel_delay"])
             endpoint = pepper.serve(options["listen"])
         except (RobotError, ValueError) as exc:
             raise CommandError(str(exc)) from None
