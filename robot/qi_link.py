@@ -30,6 +30,7 @@ def _ms(seconds: float) -> int:
     return max(1, int(seconds * 1000))
 
 
+DROP_GRACE = 0.2  # seconds
 WAIT_SLICE = 0.1  # seconds: long waits return to Python this often, so Ctrl-C and SIGTERM are handled
 
 
@@ -145,6 +146,9 @@ class Link:
                 raise LinkError(f"{p.what} on {self.url}: no answer within {timeout:g} s")
         for p in pending:
             if p.error() is not None:
+                # libqi may fail a call ("Service removed") just before it reports the
+                # disconnection: a failed call waits that long to tell a drop from a refusal.
+                self.dropped.wait(DROP_GRACE)
                 if self.dropped.is_set() or self._session is None or not self._session.isConnected():
                     raise LinkError(f"connection to {self.url} lost during {p.what}: {p.error()}")
                 raise RobotError(f"{p.what} on {self.url} failed: {p.error()}")

@@ -44,7 +44,8 @@ def test_motion_timeline_equals_the_clamped_animation(fake_pepper, naoqi_robot):
 
 def test_led_timelines_equal_the_animation(fake_pepper, naoqi_robot):
     """Each of the 16 eye LEDs receives the animation's colours (to 1/255) at the motion's key
-    times, counted from the motion's start."""
+    times, counted from the motion's start, then one more key: the neutral colour NEUTRAL_FADE_S
+    after the last frame (the eyes' fade on the robot's own timeline)."""
     anim = wave_animation()
     assert naoqi_robot.play(anim).completed
     (motion,) = fake_pepper.calls_to("ALMotion.angleInterpolation")
@@ -55,18 +56,21 @@ def test_led_timelines_equal_the_animation(fake_pepper, naoqi_robot):
         eye, k = ("R" if group.startswith("Right") else "L"), int(group[-1]) - 1
         cols = [LED_COLUMNS.index(f"{eye}{k}{c}") for c in "RGB"]
         decoded = np.array([int_rgb(int(c)) for c in colours])
-        np.testing.assert_allclose(decoded, np.round(anim.leds[:, cols] * 255) / 255, atol=1e-6)
+        np.testing.assert_allclose(decoded[:-1], np.round(anim.leds[:, cols] * 255) / 255, atol=1e-6)
+        assert decoded[-1] == pytest.approx(NEUTRAL_EYES)
+        assert times[-1] - times[-2] == pytest.approx(NEUTRAL_FADE_S)
         # Timed from the motion's start: the same keys, earlier by how long after the motion
         # this list was sent (well under the 0.5 s ramp).
-        offset = np.array(motion["args"][2][0]) - np.array(times)
+        offset = np.array(motion["args"][2][0]) - np.array(times[:-1])
         np.testing.assert_allclose(offset, offset[0], atol=1e-6)
         assert 0 <= offset[0] < 0.5
 
 
 def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
     """prepare() turns autonomy off, wakes and goes to StandInit; play() of a prepared robot sends
-    22 calls (2 state queries, getAngles, the motion, 16 LED lists, StandInit and the eyes'
-    fade to neutral) and ends in StandInit."""
+    20 calls (one ALMemory query for wake and life state, getAngles, the motion, 16 LED lists
+    ending in the neutral colour, StandInit), counted as the simulated Pepper received them, and
+    ends in StandInit with the eyes neutral."""
     naoqi_robot.prepare()
     assert fake_pepper.life_state == "disabled"
     assert not any(fake_pepper.abilities[a] for a in AUTONOMOUS_ABILITIES)
@@ -76,11 +80,13 @@ def test_standinit_before_and_after_and_few_calls(fake_pepper, naoqi_robot):
     assert report.completed
     played = _methods(fake_pepper)
     assert "ALRobotPosture.goToPosture" in played[:before][-2:]
-    assert set(played[before:][-2:]) == {"ALRobotPosture.goToPosture", "ALLeds.fadeRGB"}
+    assert played[before:] == ["ALMemory.getListData", "ALMotion.getAngles", "ALMotion.angleInterpolation",
+                               *["ALLeds.fadeListRGB"] * 16, "ALRobotPosture.goToPosture"]
     assert fake_pepper.calls_to("ALRobotPosture.goToPosture")[-1]["args"][0] == "StandInit"
-    assert report.calls == len(played) - before == 22
-    posture = fake_pepper.snapshot()["posture"]
-    assert all(abs(posture[n] - STAND_INIT[n]) < 1e-6 for n in JOINT_NAMES)
+    assert report.calls == len(played) - before == 20
+    snapshot = fake_pepper.snapshot()
+    assert all(abs(snapshot["posture"][n] - STAND_INIT[n]) < 1e-6 for n in JOINT_NAMES)
+    np.testing.assert_allclose(snapshot["leds"], list(NEUTRAL_EYES) * 16)
 
 
 def test_timing_follows_the_robot_clock(fake_pepper, naoqi_robot):
@@ -145,8 +151,8 @@ def test_unreachable_and_silent_robots_fail_within_the_connect_timeout():
 
 
 def test_stop_cancels_motion_and_leds(fake_pepper, naoqi_robot):
-    """stop() from another thread ends the play as "stopped", kills the robot's motion task and
-    fades its eyes to the neutral colour."""
+    """stop() from another thread kills the robot's motion task and fades its eyes to the neutral
+    colour; the play ends as "stopped" once the robot showed no motion task and still joints."""
     fake_pepper.speed = 1.0
     threading.Timer(0.5, naoqi_robot.stop).start()
     t0 = time.monotonic()
@@ -155,6 +161,8 @@ def test_stop_cancels_motion_and_leds(fake_pepper, naoqi_robot):
     assert time.monotonic() - t0 < 2.0
     methods = _methods(fake_pepper)
     assert "ALMotion.killTasksUsingResources" in methods
+    assert methods.index("ALMotion.killTasksUsingResources") < methods.index("ALMotion.getTaskList")
+    assert methods.count("ALMotion.getTaskList") >= 2  # the joints were seen still twice
     assert fake_pepper.calls_to("ALLeds.fadeRGB")[-1]["args"] == ("FaceLeds", *NEUTRAL_EYES, NEUTRAL_FADE_S)
     assert not fake_pepper.snapshot()["playing"]
 

@@ -47,7 +47,8 @@ def _wait_for(predicate, timeout: float, what: str) -> None:
 def test_a_signal_during_play_stops_the_robot_and_exits_with_one_line(fake_pepper, tmp_path, signum):
     """SIGINT (Ctrl-C) or SIGTERM a moment into `manage.py play` cancels the robot's motion task,
     fades its eyes to neutral, rests it with autonomous life restored, and exits with 128 + the
-    signal's number and one line naming the signal (no traceback)."""
+    signal's number and one line (no traceback, no libqi log line) naming the signal and what was
+    seen: the robot stopped, rests with its stiffness off, autonomous life back."""
     fake_pepper.speed = 1.0  # real time: the 11.9 s timeline is still running when the signal comes
     path = tmp_path / "wave.json"
     path.write_text(wave_animation(285).to_json())
@@ -63,9 +64,11 @@ def test_a_signal_during_play_stops_the_robot_and_exits_with_one_line(fake_peppe
     finally:
         process.kill()
     assert process.returncode == 128 + signum, err
-    lines = [line for line in err.splitlines() if line.strip() and not line.startswith("[")]  # libqi's log lines
+    lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and "Traceback" not in err, err
     assert f"interrupted by {signal.Signals(signum).name}" in lines[0] and "into wave" in lines[0]
+    assert ("stopped (no motion task left, joints still); it rests (stiffness off); "
+            "autonomous life 'solitary' restored") in lines[0]
     after = [f"{c['service']}.{c['method']}" for c in fake_pepper.calls[signalled:]]
     assert "ALMotion.killTasksUsingResources" in after
     assert fake_pepper.calls_to("ALLeds.fadeRGB")[-1]["args"] == ("FaceLeds", *NEUTRAL_EYES, NEUTRAL_FADE_S)
@@ -107,13 +110,14 @@ def test_a_robot_that_rested_itself_is_prepared_again(fake_pepper, naoqi_robot):
 
 
 def test_a_ready_robot_is_only_asked_not_prepared_again(fake_pepper, naoqi_robot):
-    """Before each play a prepared robot gets two state queries, and nothing else of prepare()."""
+    """Before each play a prepared robot gets one state query (ALMemory: wake and autonomous life
+    state), and nothing else of prepare()."""
     naoqi_robot.prepare()
     naoqi_robot.play(wave_animation(50))
     report = naoqi_robot.play(wave_animation(50))
     assert report.completed and not any("prepared again" in w for w in report.warnings)
     assert len(fake_pepper.calls_to("ALMotion.wakeUp")) == 1
-    assert len(fake_pepper.calls_to("ALMotion.robotIsWakeUp")) == 2
+    assert [c["args"] for c in fake_pepper.calls_to("ALMemory.getListData")] == [(["robotIsWakeUp", "AutonomousLife/State"],)] * 2
 
 
 def test_the_eyes_fade_to_neutral_after_each_play(fake_pepper, naoqi_robot):
@@ -147,9 +151,10 @@ def test_rest_restores_autonomous_life_as_prepare_found_it(fake_pepper, naoqi_ro
 
 def test_a_frozen_robot_is_given_up_within_timeline_plus_margins(fake_pepper):
     """A robot that stops answering 0.3 s into the motion (connection open, nothing answered):
-    the report fails at the timeline + end_margin + cancel_timeout (the two cancel calls wait
-    together, not call_timeout each), and rest() then gives up at once."""
-    robot = NaoqiRobot(fake_pepper.endpoint, connect_timeout=1.0, call_timeout=2.0, end_margin=1.0, cancel_timeout=0.5)
+    the report fails at the timeline + end_margin + stop_timeout, says the stop was not
+    confirmed, and rest() then does not wait on its motion: it only tries autonomous life, for
+    stop_timeout, and says both."""
+    robot = NaoqiRobot(fake_pepper.endpoint, connect_timeout=1.0, call_timeout=2.0, end_margin=1.0, stop_timeout=0.5)
     robot.prepare()
     fake_pepper.speed = 1.0
     fake_pepper.freeze_after = 0.3
@@ -157,12 +162,15 @@ def test_a_frozen_robot_is_given_up_within_timeline_plus_margins(fake_pepper):
     report = robot.play(wave_animation(25))
     elapsed = time.monotonic() - t0
     assert not report.completed and "did not finish" in report.reason
+    assert "the robot did not confirm the stop within 0.5 s: use the robot's chest button" in report.reason
     assert report.nominal + 1.0 <= elapsed < report.nominal + 1.0 + 0.5 + 0.5
     assert fake_pepper.calls_to("ALMotion.killTasksUsingResources")  # it was asked to stop
     t1 = time.monotonic()
-    with pytest.raises(RobotError, match="did not answer"):
+    with pytest.raises(RobotError, match="not put to rest: .* did not answer when it was last stopped; "
+                                         "ALAutonomousLife.setAutonomousAbilityEnabled .* no answer within 0.5 s"):
         robot.rest()
-    assert time.monotonic() - t1 < 0.2
+    assert time.monotonic() - t1 < 1.0
+    assert fake_pepper.calls_to("ALMotion.rest") == []
     robot.close()
 
 
