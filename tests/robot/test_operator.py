@@ -197,3 +197,39 @@ def test_the_robot_layer_imports_nothing_from_the_study_app():
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             offenders += [f"{path.relative_to(ROOT)}: {n}" for n in names if n == "study" or n.startswith("study.")]
     assert offenders == []
+
+
+def test_a_second_sigint_stops_waiting_with_one_line_and_restores_autonomous_life(fake_pepper, tmp_path):
+    """`manage.py play` on a robot whose ALMotion answers one call at a time (the stop cannot be
+    confirmed while the motion runs): the first SIGINT starts the stop, the second one ends the
+    waiting at once. One line, no traceback, exit 130; it says the stop was not confirmed and
+    names the chest button, and autonomous life is restored all the same."""
+    fake_pepper.speed = 1.0
+    fake_pepper.serial = ("ALMotion",)
+    path = tmp_path / "wave.json"
+    path.write_text(wave_animation(285).to_json())
+    process = subprocess.Popen([sys.executable, "manage.py", "play", str(path), "--robot", fake_pepper.endpoint],
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        _wait_for(lambda: fake_pepper.calls_to("ALMotion.angleInterpolation"), 60, "the motion to start")
+        time.sleep(0.5)
+        process.send_signal(signal.SIGINT)
+        _wait_for(lambda: fake_pepper.calls_to("ALMotion.killTasksUsingResources"), 10, "the stop")
+        time.sleep(0.3)
+        process.send_signal(signal.SIGINT)
+        second = time.monotonic()
+        out, err = process.communicate(timeout=20)
+        left = time.monotonic() - second
+    finally:
+        process.kill()
+    assert process.returncode == 130, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert "interrupted by SIGINT, then SIGINT (stopped waiting on the robot)" in lines[0]
+    assert ("the operator stopped waiting before the robot confirmed the stop: use the robot's chest button"
+            in lines[0])
+    assert "not put to rest (the operator stopped waiting); autonomous life 'solitary' restored" in lines[0]
+    assert left < 3.0  # not the 2 s stop timeout plus the rest of the 11.9 s motion
+    assert fake_pepper.life_state == "solitary" and all(fake_pepper.abilities.values())
+    assert fake_pepper.snapshot()["playing"]  # it is honest: the motion was still running
