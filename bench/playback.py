@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT))
 from robot.animation import Animation  # noqa: E402
 from robot.fake_pepper import FakePepper  # noqa: E402
 from robot.naoqi import NaoqiRobot  # noqa: E402
-from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT, led_group  # noqa: E402
+from robot.pepper import JOINT_NAMES, LED_COLUMNS, NEUTRAL_FADE_S, STAND_INIT, led_group  # noqa: E402
 from robot.qi_link import Link  # noqa: E402
 
 N_FRAMES, FPS = 285, 25.0
@@ -80,10 +80,13 @@ def bench_fake_pepper(runs: int) -> None:
         leds_lag.append(max(led_ends) - motion["end"])
         calls.append(report.calls)
     print(f"fake Pepper, NaoqiRobot.play (one angleInterpolation + 16 fadeListRGB), {runs} runs:")
-    print(f"  calls per animation: {calls[0]} (incl. getAngles before and goToPosture after)")
+    print(f"  calls per animation: {calls[0]} (incl. the state query and getAngles before, goToPosture after)")
     print(f"  motion timeline duration error vs nominal ({motion['nominal']:.3f} s incl. ramp): "
           f"mean {1000 * statistics.mean(errors):+.1f} ms, max |{1000 * max(map(abs, errors)):.1f}| ms")
-    print(f"  last LED list ends after the motion by: mean {1000 * statistics.mean(leds_lag):+.1f} ms")
+    # The LED lists end by fading to neutral NEUTRAL_FADE_S after the last frame, by design.
+    print(f"  last LED list (its {NEUTRAL_FADE_S:g} s fade to neutral included) ends after the motion by: "
+          f"mean {1000 * statistics.mean(leds_lag):+.1f} ms ({1000 * (statistics.mean(leds_lag) - NEUTRAL_FADE_S):+.1f} ms "
+          f"beyond the fade)")
     link = Link(endpoint).connect()
     base_calls, base_seconds = per_frame_baseline(link, animation)
     link.close()

@@ -1,15 +1,19 @@
-"""How long an operator waits on a faulty robot: NaoqiRobot with its default timeouts on the fake
-Pepper over libqi, in real time, with the 285-frame animation (11.9 s timeline with its ramp).
+"""How long an operator waits on a faulty robot, and what the robot layer then says: NaoqiRobot
+with its default timeouts on the fake Pepper over libqi, in real time, with the 285-frame
+animation (11.9 s timeline with its ramp).
 
 1. A frozen robot (it stops answering 1 s into the motion, connection open): seconds from
    play() to the failed report, against the documented bound timeline + end_margin (3 s) +
-   cancel_timeout (1 s); baseline in the same process: the earlier cancel, two calls one after
-   the other, each waiting call_timeout (5 s).
-2. stop() 1 s into the motion (what Ctrl-C does in ``manage.py play``): seconds to the report.
-3. A robot restarted between two plays (asleep, autonomous life on): the extra seconds of the
+   stop_timeout (2 s); then rest(), which does not wait on its motion.
+2. stop() 1 s into the motion (what Ctrl-C does in ``manage.py play``): seconds to the report,
+   on a robot that cancels at once, one slow to cancel (its motion goes on 0.5 s), one whose
+   ALMotion answers one call at a time (the stop cannot be confirmed: bound stop_timeout), and
+   one that drops the connection as the cancel arrives; and what each report says.
+3. rest() on a robot that drops the connection on its first two ALMotion.rest calls.
+4. A robot restarted between two plays (asleep, autonomous life on): the extra seconds of the
    play that prepares it again, against a play on a ready robot.
 
-Run: python bench/robot_faults.py   (about 50 s, mostly waiting)
+Run: python bench/robot_faults.py   (about 60 s, mostly waiting)
 """
 from __future__ import annotations
 
@@ -23,53 +27,65 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from playback import bench_animation  # noqa: E402
+from robot.base import RobotError  # noqa: E402
 from robot.fake_pepper import FakePepper  # noqa: E402
 from robot.naoqi import NaoqiRobot  # noqa: E402
-from robot.pepper import JOINT_NAMES  # noqa: E402
-from robot.qi_link import Link  # noqa: E402
-from robot.base import RobotError  # noqa: E402
 
 
-class SerialCancel(NaoqiRobot):
-    """The baseline: the earlier cancel, each call waiting up to ``call_timeout`` in turn."""
-
-    def _cancel(self, link: Link) -> int:
-        for service, method, args in (("ALMotion", "killTasksUsingResources", (list(JOINT_NAMES),)),
-                                      ("ALLeds", "reset", ("FaceLeds",))):
-            try:
-                link.call(service, method, *args)
-            except RobotError:
-                pass
-        return 2
-
-
-def frozen(cls: type[NaoqiRobot]) -> tuple[float, float]:
-    """(seconds to the failed report, nominal timeline seconds) on a robot that freezes."""
-    pepper = FakePepper(speed=1.0)
+def _pepper(**faults) -> FakePepper:
+    pepper = FakePepper(speed=1.0, **faults)
     pepper.serve("tcp://127.0.0.1:0")
-    robot = cls(pepper.endpoint)
+    return pepper
+
+
+def frozen() -> tuple[float, float, float, str]:
+    """(seconds to the failed report, nominal timeline seconds, seconds of rest(), what rest said)."""
+    pepper = _pepper()
+    robot = NaoqiRobot(pepper.endpoint)
     try:
         robot.prepare()
         pepper.freeze_after = 1.0
         t0 = time.monotonic()
         report = robot.play(bench_animation())
         assert not report.completed
-        return time.monotonic() - t0, report.nominal
+        failed = time.monotonic() - t0
+        t1 = time.monotonic()
+        try:
+            said = robot.rest()
+        except RobotError as exc:
+            said = str(exc)
+        return failed, report.nominal, time.monotonic() - t1, said
     finally:
         robot.close()
         pepper.close()
 
 
-def stopped() -> float:
-    pepper = FakePepper(speed=1.0)
-    pepper.serve("tcp://127.0.0.1:0")
+def stopped(**faults) -> tuple[float, str]:
+    """(seconds from stop() 1 s into the motion to the report, the report's reason)."""
+    pepper = _pepper()
     robot = NaoqiRobot(pepper.endpoint)
     try:
         robot.prepare()
-        threading.Timer(1.0, robot.stop).start()
+        for name, value in faults.items():  # after prepare(): the faults are the stop's
+            setattr(pepper, name, value)
+        when: list[float] = []
+        threading.Timer(1.0, lambda: (when.append(time.monotonic()), robot.stop())).start()
         report = robot.play(bench_animation())
-        assert report.reason == "stopped"
-        return report.duration - 1.0
+        return time.monotonic() - when[0], report.reason
+    finally:
+        robot.close()
+        pepper.close()
+
+
+def rest_with_drops() -> tuple[float, str]:
+    pepper = _pepper()
+    robot = NaoqiRobot(pepper.endpoint)
+    try:
+        robot.prepare()
+        pepper.drop_on = {"ALMotion.rest": 2}
+        t0 = time.monotonic()
+        said = robot.rest()
+        return time.monotonic() - t0, said
     finally:
         robot.close()
         pepper.close()
@@ -95,13 +111,18 @@ def restarted() -> tuple[float, float]:
 
 def main() -> None:
     robot = NaoqiRobot("tcp://127.0.0.1:9559")
-    now, nominal = frozen(NaoqiRobot)
-    before, _ = frozen(SerialCancel)
-    bound = nominal + robot.end_margin + robot.cancel_timeout
-    print(f"frozen robot, {nominal:.1f} s timeline: failed report after {now:.2f} s "
-          f"(bound timeline + {robot.end_margin:g} + {robot.cancel_timeout:g} = {bound:.1f} s); "
-          f"serial cancel baseline {before:.2f} s; {before / now:.2f}x")
-    print(f"stop() 1 s into the motion: report {stopped():.3f} s later")
+    failed, nominal, rest_s, said = frozen()
+    bound = nominal + robot.end_margin + robot.stop_timeout
+    print(f"frozen robot, {nominal:.1f} s timeline: failed report after {failed:.2f} s "
+          f"(bound timeline + {robot.end_margin:g} + {robot.stop_timeout:g} = {bound:.1f} s); "
+          f"rest() {rest_s:.2f} s: {said}")
+    for label, faults in (("cancels at once", {}), ("slow to cancel (0.5 s)", {"cancel_delay": 0.5}),
+                          ("ALMotion one call at a time", {"serial": ("ALMotion",)}),
+                          ("drops the connection on the cancel", {"drop_on": {"ALMotion.killTasksUsingResources": 1}})):
+        seconds, reason = stopped(**faults)
+        print(f"stop() 1 s into the motion, robot {label}: report {seconds:.3f} s later: {reason}")
+    seconds, said = rest_with_drops()
+    print(f"rest() with the first two ALMotion.rest calls dropped: {seconds:.2f} s: {said}")
     ready, again = restarted()
     print(f"play at 4x speed on a ready robot {ready:.2f} s; after a restart (prepared again) {again:.2f} s "
           f"(+{again - ready:.2f} s)")

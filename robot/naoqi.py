@@ -341,8 +341,8 @@ class NaoqiRobot(Robot):
         """End of a session: ``ALMotion.rest()`` (the robot goes to its rest posture, motors
         off, checked by its stiffness), then autonomous life and its abilities as :meth:`prepare`
         found them (checked by its state; on a real Pepper, ``solitary`` or ``interactive`` wakes
-        it again under its own control). A dropped connection is opened again and the step tried
-        again for up to ``rest_retry`` seconds. The motion's rest is skipped for a robot that
+        it again under its own control). After a dropped connection each of the two steps is
+        tried again for up to ``rest_retry`` seconds. The motion's rest is skipped for a robot that
         answered nothing when last stopped, or after :meth:`abandon`; autonomous life is still
         restored when the robot answers. Returns what was seen; RobotError says it when a step
         failed."""
@@ -353,7 +353,6 @@ class NaoqiRobot(Robot):
             self._busy = ""
 
     def _rest(self) -> str:
-        deadline = time.monotonic() + self.rest_retry
         seen: list[str] = []
         failed = False
         steps = []
@@ -372,6 +371,9 @@ class NaoqiRobot(Robot):
             steps.append(lambda link: self._restore_life(
                 link, self.stop_timeout if short or self._abandon.is_set() else self.posture_timeout))
         for step in steps:
+            # Each step has its own bound: autonomous life is tried again after a dropped
+            # connection even when the motion's rest used up its time.
+            deadline = time.monotonic() + self.rest_retry
             drops = 0
             while True:
                 try:

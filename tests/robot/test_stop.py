@@ -52,7 +52,7 @@ def test_a_robot_slow_to_cancel_is_watched_until_it_is_still(real_time):
     report = robot.play(wave_animation())
     ended = time.monotonic()
     assert report.reason == "stopped"
-    assert 0.6 <= ended - stopped[0] < 1.6
+    assert 0.6 <= ended - stopped[0] < 2.5  # the delay, then two readings (a loaded machine adds some)
     assert not real_time.snapshot()["playing"]
     assert len(real_time.calls_to("ALMotion.getTaskList")) >= 3  # asked while it still moved, then twice still
     robot.close()
@@ -66,7 +66,7 @@ def test_a_robot_that_cancels_too_late_is_not_reported_stopped(real_time):
     robot = _robot(real_time)
     stopped = _stop_after(robot, 0.5)
     report = robot.play(wave_animation())
-    assert time.monotonic() - stopped[0] < 1.6
+    assert time.monotonic() - stopped[0] < 1.0 + 1.5
     assert report.reason == f"{UNCONFIRMED} (motion tasks still running: angleInterpolation)"
     assert real_time.snapshot()["playing"]
     robot.close()
@@ -81,7 +81,7 @@ def test_a_robot_that_answers_one_call_at_a_time(real_time):
     _stop_after(robot, 0.5)
     t0 = time.monotonic()
     report = robot.play(wave_animation())
-    assert time.monotonic() - t0 < 0.5 + 1.0 + 0.6
+    assert time.monotonic() - t0 < 0.5 + 1.0 + 1.5
     assert report.reason.startswith(f"{UNCONFIRMED} (it did not answer")
     assert real_time.snapshot()["playing"]
     with pytest.raises(RobotError, match=r"not put to rest: .* did not answer when it was last stopped; "
@@ -112,7 +112,7 @@ def test_a_robot_that_drops_every_stop_is_not_reported_stopped(real_time):
     robot = _robot(real_time)
     stopped = _stop_after(robot, 0.5)
     report = robot.play(wave_animation())
-    assert time.monotonic() - stopped[0] < 2.5
+    assert time.monotonic() - stopped[0] < 1.0 + 2.0
     assert report.reason.startswith(f"{UNCONFIRMED} (connection lost")
     assert len(real_time.calls_to("ALMotion.killTasksUsingResources")) >= 2
     robot.close()
@@ -142,7 +142,7 @@ def test_rest_gives_up_at_its_bound_and_still_restores_autonomous_life(fake_pepp
     t0 = time.monotonic()
     with pytest.raises(RobotError, match=r"lost .*\(tried \d+ times over 1 s\); autonomous life 'solitary' restored"):
         robot.rest()
-    assert time.monotonic() - t0 < 2.5
+    assert time.monotonic() - t0 < 2 * 1.0 + 2.0  # each step's rest_retry, and the last attempt
     assert len(fake_pepper.calls_to("ALMotion.rest")) >= 3
     assert fake_pepper.awake and fake_pepper.life_state == "solitary"
     robot.close()

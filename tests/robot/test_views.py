@@ -75,7 +75,7 @@ def test_play_command_plays_a_file_on_the_fake_pepper(fake_pepper, tmp_path, cap
     path.write_text(wave_animation(60).to_json())
     call_command("play", str(path), robot=fake_pepper.endpoint)
     out = capsys.readouterr().out
-    assert "wave on tcp://" in out and "completed" in out and "calls sent: 22" in out
+    assert "wave on tcp://" in out and "completed" in out and "calls sent: 20" in out
     assert [c["args"] for c in fake_pepper.calls_to("ALAutonomousLife.setState")] == [("disabled",), ("solitary",)]
     assert len(fake_pepper.calls_to("ALMotion.rest")) == 1
     assert fake_pepper.life_state == "solitary" and not fake_pepper.awake
