@@ -306,7 +306,7 @@ class NaoqiRobot(Robot):
                 break
             except LinkError as exc:
                 lost = link is None or not link.connected
-                seen = f"connection lost: {exc}" if lost else f"it did not answer ({exc})"
+                seen = f"connection lost: {exc}" if lost else f"it did not answer: {exc}"
                 self._forget_link()
                 link = None
                 if not lost:
