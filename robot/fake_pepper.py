@@ -129,6 +129,7 @@ class FakePepper:
         self.cancel_delay = cancel_delay  # wall-clock seconds a killed motion keeps going
         self.drop_on = dict(drop_on or {})  # "Service.method" -> connections still to drop on it
         self._queues: dict[str, queue.Queue] = {}  # the serial services' calls, in order
+        self.memory_missing: set[str] = set()  # ALMemory keys not raised yet (as after a boot)
         self.frozen = False
         self._unanswered: list[Deferred] = []  # replies a frozen robot never gives (kept alive:
         # a dropped qi.Promise would answer with an error)
@@ -442,6 +443,7 @@ class ALMotion(_Service):
 
     def rest(self):
         def run():
+            self._robot._cancel_now("motion")  # the rest posture supersedes any motion, as in NAOqi
             self._robot.awake = False
             self._robot.stiffness = [0.0] * len(JOINT_NAMES)
         return self._do("rest", (), run)
@@ -559,7 +561,7 @@ class ALMemory(_Service):
 
     def _value(self, key: Any) -> Any:
         values = {"robotIsWakeUp": self._robot.awake, "AutonomousLife/State": self._robot.life_state}
-        if key not in values:
+        if key not in values or key in self._robot.memory_missing:
             raise ValueError(f"getData: there is no key {key!r} in ALMemory")
         return values[key]
 

@@ -174,10 +174,20 @@ class NaoqiRobot(Robot):
         """Ask whether the robot is awake with autonomous life off (one ALMemory query); prepare
         it again when not (a robot that rebooted comes back asleep, autonomous life on). The calls
         sent, and a warning when it had to be prepared again."""
-        awake, state = self._await(link, [link.start("ALMemory", "getListData", READY_KEYS)], self.call_timeout)[0]
+        sent = 1
+        try:
+            awake, state = self._await(link, [link.start("ALMemory", "getListData", READY_KEYS)], self.call_timeout)[0]
+        except (_Stopped, _Abandoned, LinkError):
+            raise
+        except RobotError:
+            # A robot whose memory lacks a key (never raised since it booted): ask the two
+            # services themselves (two calls more).
+            awake, state = self._await(link, [link.start("ALMotion", "robotIsWakeUp"),
+                                              link.start("ALAutonomousLife", "getState")], self.call_timeout)
+            sent += 2
         if awake and state == LIFE_OFF:
-            return 1, None
-        sent = 1 + self._prepare(link)
+            return sent, None
+        sent += self._prepare(link)
         return sent, (f"the robot was {'awake' if awake else 'asleep'} with autonomous life {state!r} "
                       "(restarted or rested?): prepared again before playing")
 

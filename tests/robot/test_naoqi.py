@@ -202,3 +202,17 @@ def test_status_reads_posture_and_leds(fake_pepper, naoqi_robot):
     assert status.connected and len(status.leds) == 48
     assert status.leds[LED_COLUMNS.index("L3G")] == 0.75
     assert status.posture["RShoulderPitch"] == pytest.approx(STAND_INIT["RShoulderPitch"])
+
+
+def test_a_robot_without_the_memory_keys_is_asked_directly(fake_pepper, naoqi_robot):
+    """A robot whose ALMemory holds no robotIsWakeUp key yet (never raised since it booted):
+    the check before the play asks ALMotion and ALAutonomousLife instead (22 calls) and the
+    play completes without preparing the ready robot again."""
+    naoqi_robot.prepare()
+    fake_pepper.memory_missing = {"robotIsWakeUp"}
+    before = len(fake_pepper.calls)
+    report = naoqi_robot.play(wave_animation(50))
+    assert report.completed and not any("prepared again" in w for w in report.warnings)
+    played = _methods(fake_pepper)[before:]
+    assert played[:3] == ["ALMemory.getListData", "ALMotion.robotIsWakeUp", "ALAutonomousLife.getState"]
+    assert report.calls == len(played) == 22
