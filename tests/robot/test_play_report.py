@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from generator.designed import designed_animations
 from robot.animation import Animation
