@@ -68,14 +68,16 @@ class NaoqiRobot(Robot):
 
     def __init__(self, address: str, connect_timeout: float = 5.0, call_timeout: float = 5.0,
                  end_margin: float = 3.0, posture_timeout: float = 15.0, stop_timeout: float = 2.0,
-                 rest_retry: float = 20.0, safety: SafetySettings = SafetySettings()):
+                 rest_retry: float = 10.0, safety: SafetySettings = SafetySettings()):
         self.address = address
         self.connect_timeout = connect_timeout
         self.call_timeout = call_timeout
         self.end_margin = end_margin
         self.posture_timeout = posture_timeout
         self.stop_timeout = stop_timeout  # cancelling and watching the robot until it is seen still
-        self.rest_retry = rest_retry      # how long rest() keeps trying after dropped connections
+        # How long each step of rest() keeps trying after a dropped connection: short enough that
+        # a lab session's end (under the robot lock, LOCK_MARGIN_S 30 s) is not held much longer.
+        self.rest_retry = rest_retry
         self.safety = safety
         self.found_life: tuple[str, dict[str, bool]] | None = None
         self._link: Link | None = None
@@ -84,6 +86,7 @@ class NaoqiRobot(Robot):
         self._abandon = threading.Event()
         self._busy = ""  # "preparing", "playing" or "resting" while one of them runs
         self._answering = True  # False once the robot answered nothing while a stop watched it
+        self._reached = False  # True once connected: a later failure to connect is a dropped connection
 
     # --- connection ---------------------------------------------------------------------------
     def _connected(self, within: float | None = None) -> Link:
@@ -96,6 +99,7 @@ class NaoqiRobot(Robot):
             timeout = self.connect_timeout if within is None else max(min(self.connect_timeout, within), 0.05)
             self._link = Link(self.address, self.connect_timeout, self.call_timeout).connect(timeout)
             self._answering = True
+            self._reached = True
         return self._link
 
     def _forget_link(self) -> None:
@@ -396,7 +400,8 @@ class NaoqiRobot(Robot):
                 except LinkError as exc:
                     lost = self._link is None or not self._link.connected
                     self._forget_link()
-                    if lost and time.monotonic() + RETRY_PAUSE < deadline and not self._abandon.is_set():
+                    # Tried again only after a dropped connection: a robot never reached is not.
+                    if lost and self._reached and time.monotonic() + RETRY_PAUSE < deadline and not self._abandon.is_set():
                         drops += 1
                         time.sleep(RETRY_PAUSE)
                         continue

@@ -3,6 +3,7 @@ simulated Pepper over libqi, a robot slow to cancel, one whose ALMotion answers 
 time, one that drops the connection mid-stop or mid-rest, and an operator who stops waiting."""
 from __future__ import annotations
 
+import socket
 import threading
 import time
 
@@ -166,3 +167,17 @@ def test_abandon_ends_the_stop_at_once(real_time):
         robot.rest()
     assert real_time.life_state == "solitary"
     robot.close()
+
+
+def test_rest_of_a_robot_never_reached_is_not_retried():
+    """rest() of a robot that this object never reached (nobody listens) fails at once, naming
+    the address, instead of retrying for rest_retry seconds: only a dropped connection is retried."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    robot = NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=0.5, rest_retry=5.0)
+    robot.found_life = ("solitary", {})
+    t0 = time.monotonic()
+    with pytest.raises(RobotError, match=f"cannot connect to the robot at tcp://127.0.0.1:{port}"):
+        robot.rest()
+    assert time.monotonic() - t0 < 1.0

@@ -1,5 +1,6 @@
 """``python manage.py play ANIMATION [--robot tcp://HOST:PORT | --study NAME]``: play one
-animation on a robot, print the report. Ctrl-C or SIGTERM stops the robot and exits 130 / 143."""
+animation on a robot, print the report. Ctrl-C or SIGTERM stops the robot, says what was seen of
+the stop and the rest, and exits 130 / 143; a second one stops waiting on the robot."""
 from django.core.management.base import BaseCommand, CommandError
 
 from robot.animation import AnimationError
@@ -11,7 +12,8 @@ from study.lab.plays import configured_study
 
 class Command(BaseCommand):
     help = ("Play one animation on a robot (prepared first: autonomous life off, awake, StandInit; "
-            "rested after, autonomous life restored) and print the playback report. Ctrl-C stops the robot.")
+            "rested after, autonomous life restored) and print the playback report. Ctrl-C stops the robot "
+            "and reports what it saw; a second Ctrl-C stops waiting on it.")
 
     def add_arguments(self, parser):
         parser.add_argument("animation", help="a stimulus id (e.g. Happy_4, gen_neutral_high_LD3_5) or a .json/.csv animation file")
