@@ -30,7 +30,7 @@ def _ms(seconds: float) -> int:
     return max(1, int(seconds * 1000))
 
 
-DROP_GRACE = 0.2  # seconds
+DROP_GRACE = 0.2  # seconds a failed call waits for libqi to report a disconnection
 WAIT_SLICE = 0.1  # seconds: long waits return to Python this often, so Ctrl-C and SIGTERM are handled
 
 

@@ -158,13 +158,14 @@ def _segment_durations(joints: np.ndarray, fps: float, settings: SafetySettings,
                         f"{len(slowed)} segments exceeded the velocity limit; {where})")
         return dt
     dt = np.maximum(nominal, needed)
-    warnings.append(f"slowed {len(slowed)} segments exceeding the velocity limit, adding "
-                    f"{(dt - nominal).sum():.3f} s ({where})")
+    added = float((dt - nominal).sum())
+    shown = f"{added:.3f} s" if round(added, 3) else f"{added * 1000:.2f} ms"  # never "adding 0.000 s"
+    warnings.append(f"slowed {len(slowed)} segments exceeding the velocity limit, adding {shown} ({where})")
     return dt
 
 
 def _factor(scale: float) -> str:
-    """``scale`` (> 1) with the decimals it takes not to read as 1.000 (x1.00017, x2.135)."""
+    """``scale`` (> 1) with the decimals it takes not to read as 1.000 (1.0002, 2.135)."""
     decimals = 3
     while round(scale, decimals) == 1.0 and decimals < 8:
         decimals += 1

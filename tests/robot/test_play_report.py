@@ -61,7 +61,8 @@ def test_float32_rounding_past_a_limit_is_clamped_without_a_warning():
 
 def test_a_slowdown_too_small_for_three_decimals_shows_its_digits():
     """An animation one segment of which needs 0.02 % more time than recorded reads
-    "x1.0002" and the added milliseconds, not "x1.000" and an unchanged duration."""
+    "x1.0002" and the added milliseconds, not "x1.000" and an unchanged duration; slowed by
+    segments, it reads the added milliseconds, not "adding 0.000 s"."""
     name = "HeadYaw"
     j = JOINT_NAMES.index(name)
     anim = _still()
@@ -69,6 +70,8 @@ def test_a_slowdown_too_small_for_three_decimals_shows_its_digits():
     anim.joints[25:, j] += step
     (warning,) = make_safe(anim, settings=SafetySettings(slow_down="animation")).warnings
     assert "x1.0002 (1.96 s -> 1.96 s, +0.4 ms;" in warning and not UNIT_FACTOR.search(warning)
+    (warning,) = make_safe(anim, settings=SafetySettings(slow_down="segments")).warnings
+    assert "adding 0.01 ms" in warning and "0.000 s" not in warning
 
 
 def test_play_report_on_the_robot_has_no_noise(fake_pepper):
