@@ -94,7 +94,7 @@ class _Track:
 _TASK_IDS = itertools.count(1)
 
 
-@dataclass
+@dataclass(eq=False)  # a task is itself: removed and looked up by identity
 class _Task:
     """One running timeline (a motion or an LED fade) with the reply to give at its end."""
 
@@ -261,7 +261,9 @@ class FakePepper:
 
     def _cancel(self, kind: str, indices: set[int] | None = None) -> None:
         if kind == "motion" and self.cancel_delay > 0:  # a robot slow to cancel: it keeps moving a while
-            timer = threading.Timer(self.cancel_delay, self._cancel_now, (kind, indices))
+            with self._lock:
+                doomed = [t for t in self._tasks if t.kind == kind and (indices is None or t.resources & indices)]
+            timer = threading.Timer(self.cancel_delay, self._end_tasks, (doomed,))  # not a motion started since
             timer.daemon = True
             timer.start()
             return
@@ -269,8 +271,12 @@ class FakePepper:
 
     def _cancel_now(self, kind: str, indices: set[int] | None = None) -> None:
         with self._lock:
-            for task in list(self._tasks):
-                if task.kind == kind and (indices is None or task.resources & indices):
+            self._end_tasks([t for t in self._tasks if t.kind == kind and (indices is None or t.resources & indices)])
+
+    def _end_tasks(self, tasks: list[_Task]) -> None:
+        with self._lock:
+            for task in tasks:
+                if task in self._tasks:
                     self._tasks.remove(task)
                     task.reply.set_value(None)  # a killed task returns, as in NAOqi
 
