@@ -392,6 +392,8 @@ class NaoqiRobot(Robot):
             while True:
                 try:
                     seen.append(step(self._connected(max(deadline - time.monotonic(), 0.1))))
+                    if drops:
+                        seen[-1] += f" (after {drops} dropped connection{'s' * (drops > 1)})"
                     break
                 except _Abandoned:  # the motion's rest is not waited for: on to autonomous life
                     seen.append("not put to rest (the operator stopped waiting)")
@@ -403,7 +405,7 @@ class NaoqiRobot(Robot):
                     # Tried again only after a dropped connection: a robot never reached is not.
                     if lost and self._reached and time.monotonic() + RETRY_PAUSE < deadline and not self._abandon.is_set():
                         drops += 1
-                        time.sleep(RETRY_PAUSE)
+                        self._abandon.wait(RETRY_PAUSE)
                         continue
                     tries = f" (tried {drops + 1} times over {self.rest_retry:g} s)" if drops else ""
                     seen.append(f"{exc}{tries}")
@@ -413,8 +415,6 @@ class NaoqiRobot(Robot):
                     seen.append(str(exc))
                     failed = True
                     break
-            if drops and not failed:
-                seen[-1] += f" (after {drops} dropped connection{'s' * (drops > 1)})"
         if failed:
             raise RobotError("; ".join(seen))
         return "; ".join(seen)
