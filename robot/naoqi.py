@@ -148,7 +148,8 @@ class NaoqiRobot(Robot):
             raise
         except (_Stopped, _Abandoned):
             _, seen = self._halt(self._link)
-            raise RobotError(f"{self.address}: stopped while preparing: {seen}") from None
+            seen = "no motion task left, joints still" if seen == "stopped" else seen
+            raise RobotError(f"{self.address}: stopped while preparing ({seen})") from None
         finally:
             self._busy = ""
 
