@@ -181,3 +181,16 @@ def test_rest_of_a_robot_never_reached_is_not_retried():
     with pytest.raises(RobotError, match=f"cannot connect to the robot at tcp://127.0.0.1:{port}"):
         robot.rest()
     assert time.monotonic() - t0 < 1.0
+
+
+def test_a_stop_while_preparing_halts_the_robot_and_says_what_was_seen(real_time):
+    """stop() while prepare() waits on goToPosture (2 s at half speed): the posture motion is
+    killed, the robot watched until still, and prepare() raises saying so, at once."""
+    robot = NaoqiRobot(real_time.endpoint, connect_timeout=1.0, call_timeout=1.0, stop_timeout=1.0)
+    stopped = _stop_after(robot, 0.3)  # prepare() takes over 2 s: the stop comes while it runs
+    with pytest.raises(RobotError, match=r"stopped while preparing \(no motion task left, joints still\)"):
+        robot.prepare()
+    assert time.monotonic() - stopped[0] < 1.5
+    assert real_time.calls_to("ALMotion.killTasksUsingResources")
+    assert not real_time.snapshot()["playing"]
+    robot.close()
