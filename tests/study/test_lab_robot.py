@@ -106,7 +106,8 @@ def test_whole_participant_run_on_the_simulated_pepper(lab_study, pepper):
     assert len(pepper.calls_to("ALMotion.angleInterpolation")) == n
     # prepare() took autonomous life off; the end of the session rested the robot and gave it back.
     assert [c["args"] for c in pepper.calls_to("ALAutonomousLife.setState")] == [("disabled",), ("solitary",)]
-    assert len(pepper.calls_to("ALMotion.rest")) == 1 and pepper.calls[-1]["method"] == "setState"
+    # The last calls: autonomous life set back, then read back to check it.
+    assert len(pepper.calls_to("ALMotion.rest")) == 1 and [c["method"] for c in pepper.calls[-2:]] == ["setState", "getState"]
     assert pepper.snapshot()["life_state"] == "solitary" and not pepper.snapshot()["awake"]
     data = login_client("alice").get("/experimenter/lab/dashboard.json").json()
     assert data["robot"]["ok"] and data["robot"]["busy"] is None and data["robot"]["heartbeat"]
