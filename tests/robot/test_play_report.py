@@ -71,7 +71,7 @@ def test_a_slowdown_too_small_for_three_decimals_shows_its_digits():
     (warning,) = make_safe(anim, settings=SafetySettings(slow_down="animation")).warnings
     assert "x1.0002 (1.96 s -> 1.96 s, +0.4 ms;" in warning and not UNIT_FACTOR.search(warning)
     (warning,) = make_safe(anim, settings=SafetySettings(slow_down="segments")).warnings
-    assert "adding 0.01 ms" in warning and "0.000 s" not in warning
+    assert re.search(r"by up to x1\.0002, adding 0\.\d\d ms", warning) and "0.000 s" not in warning
 
 
 def test_play_report_on_the_robot_has_no_noise(fake_pepper):
