@@ -49,6 +49,8 @@ def describe_step(step: dict, counts: proto.Protocol) -> str:
     words = STEP_WORDS[kind]
     if kind in ("watch", "godspeed"):
         return f"{PART_NAMES[part]} · series {step['position']} of {len(proto.SETS)} · {words}"
+    if part == "attention":  # an instructed-response check between two Part B trials
+        return f"Part B · attention check {step['position']} · {words}"
     if kind in ("rate", "likert"):
         total = counts.practice_trials if part == "practice" else counts.rating_trials
         return f"{PART_NAMES[part]} · trial {step['position']} of {total} · {words}"

@@ -16,6 +16,9 @@ from study.export.responses import cell
 from study.models import GodspeedAnswer, Participant, Presentation, Trial
 
 PART_ORDER = {"A": 0, "practice": 1, "B": 2, "C": 3}
+# Rating-kind trials in the order the plan shows them: an attention check sits among Part B's
+# trials, so it is sorted by the plan's steps, not by part (a check has no part order of its own).
+RATE_PARTS = ("practice", "B", "attention")
 CSV_HEADER = ["participant", "part", "set", "position", "animation", "v_cond", "a_cond", "item", "value",
               "plays_rating", "plays_likert", "shown_at", "rated_at", "answered_at"]
 
@@ -45,17 +48,27 @@ def godspeed_table(participant: Participant) -> dict:
     return {"series": series, "items": items}
 
 
+def shown_order(participant: Participant) -> dict[tuple[str, int], int]:
+    """(part, position) of each rating-kind step -> its index among the plan's steps."""
+    return {(s["part"], s["position"]): i for i, s in enumerate(participant.steps)
+            if s["kind"] == "rate" and s.get("part") in RATE_PARTS}
+
+
 def rating_rows(participant: Participant) -> list[dict]:
-    """The rating trials (practice, then Part B) in order with the stimulus, its conditions, the
-    sliders, the Likert items, play counts and times (``seconds_to_rate``: from the trial shown to
-    the sliders submitted)."""
+    """The rating trials (practice, then Part B with its attention checks where they were shown)
+    in order with the stimulus, its conditions, the sliders, the Likert items (none on an
+    attention check), play counts and times (``seconds_to_rate``: from the trial shown to the
+    sliders submitted); ``attention_passed`` is set on attention checks only."""
     trials = list(participant.trials.filter(kind=Trial.Kind.RATING).select_related("stimulus")
                   .defer("stimulus__animation_json"))
-    trials.sort(key=lambda t: (PART_ORDER[t.part], t.position))
+    order = shown_order(participant)
+    trials.sort(key=lambda t: (order.get((t.part, t.position), len(order)), t.part, t.position))
     rows = []
     for t in trials:
+        sliders = [getattr(t, name) for name, _, _ in protocol.SLIDERS]
         rows.append({
             "part": t.part, "position": t.position, "animation": t.stimulus.animation,
+            "attention_passed": (protocol.attention_passed(sliders) if t.part == "attention" and t.rated_at else None),
             "v_cond": t.stimulus.v_cond, "a_cond": t.stimulus.a_cond,
             **{name: getattr(t, name) for name, _, _ in protocol.SLIDERS},
             **{name: getattr(t, name) for name, _ in protocol.LIKERT_ITEMS},

@@ -156,3 +156,31 @@ def test_median_time_per_part_and_completion_plot(stimuli):
     assert f">{medians['B'][0]:.1f}<" in svg and "n = 3" in svg
     completion = client.get("/experimenter/s1/plots/completion.svg").content.decode()
     assert "started (4)" in completion and "completed (3)" in completion
+
+
+def test_participant_page_and_csv_of_a_study_with_attention_checks(study):
+    """In a study with attention checks, a started participant's experimenter page and its CSV
+    answer 200 (they once raised KeyError 'attention'); the page lists each answered check
+    among the Part B trials where it was shown, passed or failed, and the CSV holds its sliders."""
+    from tests.study.helpers import advance, run_to
+    from tests.study.test_online import attention_study, client as browser_client, run_all
+
+    attention_study(study, 2)
+    p = start_participant(create_participants(study, 1)[0])
+    c = browser_client()
+    run_to(c, p, "rate", "attention")  # started, no check answered yet
+    experimenter = login_client(study.owner.username)
+    page = f"/experimenter/{study.name}/participant/{p.code}/"
+    assert experimenter.get(page).status_code == 200
+    assert experimenter.get(page + "?format=csv").status_code == 200
+    run_all(c, p, [1.0, 0.2])
+    html = experimenter.get(page).content.decode()
+    assert "Attention check 1 (passed)" in html and "Attention check 2 (failed)" in html
+    rows = list(csv.DictReader(io.StringIO(experimenter.get(page + "?format=csv").content.decode())))
+    checks = [(r["position"], r["item"], r["value"]) for r in rows if r["part"] == "attention"]
+    assert ("2", "valence", "0.2") in checks and ("1", "dominance", "1.0") in checks
+    # Where it was shown: after the Part B trial the plan placed it behind.
+    from study.experimenter.participant_report import rating_rows
+    order = [(r["part"], r["position"]) for r in rating_rows(p)]
+    after = p.plan["attention"][0]["after"]
+    assert order.index(("attention", 1)) == order.index(("B", after)) + 1
