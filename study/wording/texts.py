@@ -23,6 +23,14 @@ from study import protocol
 MAX_LENGTH = 200
 MAX_PROSE_LENGTH = 5000
 PROSE_PREFIXES = ("consent.text", "intro.", "debrief.about", "demographics.robot_experience")
+# Every protocol string together, placeholders filled in, in characters: no page shows more than
+# all of them, so this bounds every participant page's text (the defaults are ~2,700 characters;
+# an intro repeating {sliders} a thousand times is refused).
+MAX_WORDING_CHARS = 60_000
+# What a placeholder can stand for at most when the size is judged: counts and positions are
+# bounded numbers (study.protocol), a part's name is a short word; the slider words are measured.
+_WIDEST_NUMBER = "9" * 6
+_WIDEST_PART = "x" * 40
 
 
 @cache
@@ -35,6 +43,21 @@ def defaults() -> dict[str, object]:
 def placeholders(text: str) -> set[str]:
     """The ``{name}`` fields of ``text`` (str.format syntax); raises ValueError on a stray brace."""
     return {name for _, name, _, _ in string.Formatter().parse(text) if name is not None}
+
+
+def fill(text: str, values: dict[str, object]) -> str:
+    """``text`` with each plain ``{name}`` replaced by ``values[name]`` (``{{``/``}}`` are braces).
+
+    Not ``str.format``: a format spec or conversion (``{n:>100000000}``, ``{n!z}``) in wording
+    stored before overrides were checked is ignored rather than obeyed or raised on, and a name
+    without a value stays as written, so a participant page never fails on a study's wording.
+    Raises ValueError on a stray brace (``placeholders`` refuses those on input)."""
+    out = []
+    for literal, name, _spec, _conversion in string.Formatter().parse(text):
+        out.append(literal)
+        if name is not None:
+            out.append(str(values[name]) if name in values else "{" + name + "}")
+    return "".join(out)
 
 
 def _placeholders_of_default(key: str) -> set[str]:
@@ -66,8 +89,41 @@ def validate_overrides(value) -> None:
                                           code="wording_length", params={"key": key, "n": len(text), "max": max_length(key)}))
         else:
             errors += placeholder_errors(key, text)
+    if not errors:
+        errors += size_errors(value)
     if errors:
         raise ValidationError(errors)
+
+
+def filled_sizes(overrides: dict[str, str]) -> dict[str, int]:
+    """Characters of every protocol string (English defaults, the overrides in their place) with
+    its placeholders filled in as widely as they can be: what the pages of a study can show."""
+    with translation.override("en"):
+        texts = {key: str(default) for key, default in defaults().items()}
+    texts.update(overrides)
+
+    def words(field: str) -> str:
+        return f"{texts[f'slider.{field}.left']} – {texts[f'slider.{field}.right']}"
+
+    values = {"n": _WIDEST_NUMBER, "total": _WIDEST_NUMBER, "position": _WIDEST_NUMBER, "part": _WIDEST_PART,
+              "sliders": ", ".join(words(name) for name, _, _ in protocol.SLIDERS),
+              "valence": words("valence"), "arousal": words("arousal")}
+    return {key: len(fill(text, values)) for key, text in texts.items()}
+
+
+def size_errors(overrides: dict[str, str]) -> list[ValidationError]:
+    """A refusal when the wording with ``overrides`` would exceed ``MAX_WORDING_CHARS`` once its
+    placeholders are filled in (naming the override that adds the most), else none."""
+    sizes = filled_sizes(overrides)
+    total = sum(sizes.values())
+    if total <= MAX_WORDING_CHARS:
+        return []
+    key = max(overrides, key=lambda k: sizes[k])
+    return [ValidationError(
+        "the wording would make the participant's pages too large: %(total)d characters with the placeholders "
+        "filled in, at most %(max)d; the wording of %(key)r alone makes %(size)d (a placeholder repeated "
+        "many times multiplies its text)", code="wording_page_size",
+        params={"key": key, "total": total, "max": MAX_WORDING_CHARS, "size": sizes[key]})]
 
 
 def placeholder_errors(key: str, text: str) -> list[ValidationError]:
@@ -81,6 +137,13 @@ def placeholder_errors(key: str, text: str) -> list[ValidationError]:
     except ValueError as exc:
         return [ValidationError("the wording of %(key)r has a stray brace (%(error)s); write {{ or }} for a brace",
                                 code="wording_brace", params={"key": key, "error": exc})]
+    fields = [(name, spec, conversion) for _, name, spec, conversion in string.Formatter().parse(text)
+              if name is not None]
+    formatted = sorted({"{%s%s%s}" % (n, "!" + c if c else "", ":" + f if f else "") for n, f, c in fields if f or c})
+    if formatted:
+        return [ValidationError("the wording of %(key)r uses %(fields)s: a placeholder is written {name}, "
+                                "without a format spec (:...) or conversion (!...)", code="wording_format",
+                                params={"key": key, "fields": ", ".join(formatted)})]
     unknown = sorted(used - expected)
     if unknown or any(not n.isidentifier() for n in used):
         return [ValidationError("the wording of %(key)r uses %(unknown)s; it may use only %(expected)s",
@@ -120,7 +183,10 @@ class Wording:
 
     def format(self, key: str, **values) -> str:
         """The text of ``key`` with its placeholders filled in."""
-        return self[key].format(**values)
+        try:
+            return fill(self[key], values)
+        except ValueError:  # a stray brace in wording stored before it was checked: the protocol's text
+            return fill(str(self._defaults[key]), values)
 
     def keys(self):
         return self._defaults.keys()

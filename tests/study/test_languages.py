@@ -227,6 +227,12 @@ def _walk_kinds(client, participant, kinds):
     ({"intro.A.1": "Zwei Serien von {count} Animationen"}, "'intro.A.1' uses {count}; it may use only {n}"),
     ({"intro.A.1": "Zwei Serien von {n Animationen"}, "'intro.A.1' has a stray brace"),
     ({"likert.emotion": "   "}, "'likert.emotion' must be non-empty text"),
+    ({"intro.A.1": "Zwei Serien von {n:s} Animationen"}, "'intro.A.1' uses {n:s}: a placeholder is written {name}"),
+    ({"intro.A.1": "Zwei Serien von {n!z} Animationen"}, "'intro.A.1' uses {n!z}: a placeholder is written {name}"),
+    ({"intro.A.1": "Zwei Serien von {n!r} Animationen"}, "'intro.A.1' uses {n!r}: a placeholder is written {name}"),
+    ({"intro.B.1": "{n:>100000000}"}, "'intro.B.1' uses {n:>100000000}"),
+    ({"progress.B": "{position[0]} / {total}"}, "'progress.B' uses {position[0]}"),
+    ({"slider.valence.left": "v" * 200, "intro.practice.2": "{sliders}" * 555}, "too large"),
 ])
 def test_an_invalid_override_is_refused_naming_the_key(german, overrides, message):
     """The model's validator refuses an unknown key, an over-long text, a placeholder the
@@ -235,6 +241,48 @@ def test_an_invalid_override_is_refused_naming_the_key(german, overrides, messag
     with pytest.raises(Exception) as exc:
         german.full_clean()
     assert message in str(exc.value)
+
+
+def test_the_page_size_bound_counts_filled_placeholders_and_names_the_override():
+    """An override within its own length is refused when, its placeholders filled in, the
+    protocol's wording would exceed MAX_WORDING_CHARS; the error names the override that adds
+    the most; the same text with fewer repeats is accepted."""
+    from django.core.exceptions import ValidationError
+
+    long_slider = {"slider.valence.left": "v" * 200, "slider.valence.right": "w" * 200}
+    wording.validate_overrides({**long_slider, "intro.practice.2": "{sliders} " * 100})
+    with pytest.raises(ValidationError) as exc:
+        wording.validate_overrides({**long_slider, "intro.practice.2": "{sliders} " * 140, "button.begin": "Go"})
+    error = exc.value.error_list[0]
+    assert error.code == "wording_page_size" and error.params["key"] == "intro.practice.2"
+    assert error.params["total"] > wording.MAX_WORDING_CHARS
+
+
+def test_wording_stored_before_the_checks_does_not_break_a_page(german):
+    """A study whose stored wording has a format spec, a conversion or a stray brace (saved
+    before overrides were checked) still shows its pages: the spec is ignored, the text filled
+    in plainly, never a 500 or a 100 MB page."""
+    Study.objects.filter(pk=german.pk).update(wording={"intro.A.1": "Serien {n:>100000000} / {n!z}",
+                                                       "intro.B.1": "Jetzt {n Durchgänge"})
+    german.refresh_from_db()
+    with translation.override("de"):
+        words = wording.for_study(german)
+        title, paragraphs = words.intro("A", german.protocol)
+        assert paragraphs[0] == f"Serien {german.protocol.godspeed_animations} / {german.protocol.godspeed_animations}"
+        _, b = words.intro("B", german.protocol)
+        assert "{" not in b[0] and str(german.protocol.rating_trials) in b[0]
+    p = start_participant(create_participants(german, 1)[0])
+    client = Client()
+    for _ in range(40):
+        p.refresh_from_db()
+        response = client.get(url(p))
+        assert response.status_code == 200 and len(response.content) < 200_000
+        if p.current_step["kind"] == "intro" and p.current_step["part"] == "A":
+            assert "Serien " in response.content.decode()
+            break
+        assert advance(client, p).status_code == 302
+    else:
+        raise AssertionError("never reached the intro of Part A")
 
 
 def test_the_wording_page_saves_language_and_overrides_and_refuses_bad_ones(german):
