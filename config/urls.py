@@ -5,11 +5,12 @@ from django.contrib.auth import views as auth_views
 from django.urls import include, path
 
 from study import site, urls as study_urls
+from study.experimenter.accounts import LoginView
 from study.participant import beacon
 
 urlpatterns = [
     path("admin/", admin.site.urls),
-    path("experimenter/login/", auth_views.LoginView.as_view(), name="login"),
+    path("experimenter/login/", LoginView.as_view(), name="login"),
     path("experimenter/logout/", auth_views.LogoutView.as_view(next_page="login"), name="logout"),
     path("experimenter/", include(study_urls.experimenter_urls)),
     path("p/<str:code>/visibility/", beacon.visibility, name="visibility_beacon"),

@@ -93,6 +93,11 @@ DEFAULT_CONSENT_TEXT = gettext_noop(
 )
 
 
+# Largest value of any count (a sanity bound: the stimulus library limits them long before,
+# study.participant.plan.count_errors; a count is also a loop bound of every plan draw).
+MAX_COUNT = 100
+
+
 @dataclass(frozen=True)
 class Protocol:
     """The counts of the protocol; the defaults are the paper's."""
@@ -111,8 +116,8 @@ class Protocol:
         for key, value in overrides.items():
             if key not in known:
                 raise ValueError(f"unknown protocol count {key!r}: expected one of {sorted(known)}")
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"protocol count {key!r} must be a whole number >= 1, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_COUNT:
+                raise ValueError(f"protocol count {key!r} must be a whole number from 1 to {MAX_COUNT}, got {value!r}")
         return cls(**overrides)
 
     def as_dict(self) -> dict:

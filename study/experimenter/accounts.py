@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import secrets
 
-from django.contrib.auth import get_user_model
+from django.contrib.auth import get_user_model, views as auth_views
 from django.contrib.auth.password_validation import validate_password
 from django.core.exceptions import ValidationError
 
@@ -29,3 +29,11 @@ def create_experimenter(username: str, password: str | None = None) -> tuple[obj
     user.set_password(password)
     user.save()
     return user, password
+
+
+class LoginView(auth_views.LoginView):
+    """Django's login page, answering 400 when the form is refused (wrong password, bad input),
+    as every other form of the site does, so a client can tell a refusal from the page."""
+
+    def form_invalid(self, form):
+        return self.render_to_response(self.get_context_data(form=form), status=400)

@@ -38,7 +38,7 @@ class StudyForm(forms.ModelForm):
         paper = protocol.Protocol()
         for name, (label, help_text) in COUNT_FIELDS.items():
             self.fields[name] = forms.IntegerField(
-                label=label, min_value=1, initial=getattr(paper, name),
+                label=label, min_value=1, max_value=protocol.MAX_COUNT, initial=getattr(paper, name),
                 help_text=f"{help_text}; the paper's: {getattr(paper, name)}.")
         # The counts first after the robot, as the protocol reads; the consent text last.
         order = ["name", "robot_address", "seed", *COUNT_FIELDS, "library", "consent_text"]

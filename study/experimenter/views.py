@@ -51,7 +51,8 @@ def study_create(request: HttpRequest) -> HttpResponse:
         study = form.save()
         messages.success(request, f"Study {study.name} created. Add participant links below.")
         return redirect("experimenter:study_detail", name=study.name)
-    return render(request, "study/experimenter/study_form.html", {"form": form})
+    # An invalid post answers 400 (the form with its errors), so a client can tell it was refused.
+    return render(request, "study/experimenter/study_form.html", {"form": form}, status=400 if form.errors else 200)
 
 
 @never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
@@ -140,7 +141,7 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
         messages.success(request, f"Participant {participant.code} is now {state}.")
         return redirect("experimenter:participant_detail", name=study.name, code=participant.code)
     flags = quality.participant_flags(participant)
-    return render(request, "study/experimenter/participant_detail.html", {
+    return render(request, "study/experimenter/participant_detail.html", status=400 if form.errors else 200, context={
         "study": study, "participant": participant, "form": form, "flags": flags,
         "row": dashboard.participant_row(participant, flags, plays=participant.plays.count(),
                                          last_play=tuple(Participant.objects.filter(pk=participant.pk)

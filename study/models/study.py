@@ -13,6 +13,16 @@ from study import protocol
 from study.models.stimulus import LibraryVersion
 from study.wording.texts import validate_overrides
 
+# Sane bounds of the integer settings (whatever the database's column would hold): a cap beyond
+# any recruiting batch, abandonment within a week (the export computes now - this), a seed that
+# every random generator takes.
+MAX_PARTICIPANT_CAP = 100_000
+MAX_ABANDON_MINUTES = 7 * 24 * 60
+MAX_SEED = 2**63 - 1
+# Free text of the experimenter's (characters): a consent form of a few pages, a reason of a line.
+MAX_CONSENT_LENGTH = 20_000
+MAX_REASON_LENGTH = 500
+
 # Unambiguous lower-case letters and digits: codes are read aloud and typed from paper.
 CODE_ALPHABET = "abcdefghjkmnpqrstuvwxyz23456789"
 CODE_LENGTH = 20  # 31**20 ~ 2**99: not enumerable
@@ -46,6 +56,17 @@ def validate_robot_address(value: str) -> None:
         resolve_robot_address(value)
     except RobotAddressRefused as exc:
         raise ValidationError("%(reason)s", code="robot_address_refused", params={"reason": str(exc)}) from None
+
+
+def validate_study_name(value: str) -> None:
+    """Not a fixed segment of the experimenter's routes (study.experimenter.reserved)."""
+    from study.experimenter.reserved import reserved_study_names
+
+    if value in reserved_study_names():
+        raise ValidationError(
+            "%(value)r cannot be a study's name: /experimenter/%(value)s/ is another page "
+            "(names taken by the site: %(names)s)", code="reserved_name",
+            params={"value": value, "names": ", ".join(sorted(reserved_study_names()))})
 
 
 def default_id_parameters() -> list[str]:
@@ -84,9 +105,10 @@ class Study(models.Model):
 
     # Unique per experimenter, not across them: a name taken by another experimenter must not be
     # refused, or the form would tell who has which study (issue 13).
-    name = models.SlugField(max_length=100)
+    name = models.SlugField(max_length=100, validators=[validate_study_name])
     owner = models.ForeignKey(settings.AUTH_USER_MODEL, on_delete=models.PROTECT, related_name="studies")
-    seed = models.BigIntegerField(default=new_seed, help_text="Seed of every participant's randomisation plan.")
+    seed = models.BigIntegerField(default=new_seed, validators=[MinValueValidator(0), MaxValueValidator(MAX_SEED)],
+                                  help_text="Seed of every participant's randomisation plan.")
     robot_address = models.CharField(
         max_length=200, default="virtual", validators=[validate_robot_address],
         help_text="'virtual' (the Pepper in the participant's browser) or 'tcp://HOST:PORT' (NAOqi).",
@@ -95,7 +117,7 @@ class Study(models.Model):
         default=dict, blank=True, validators=[validate_counts],
         help_text="Overrides of the protocol's counts, e.g. {\"godspeed_animations\": 9}; empty = the paper's.",
     )
-    consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT)
+    consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT, max_length=MAX_CONSENT_LENGTH)
     language = models.CharField(
         max_length=10, choices=settings.LANGUAGES, default="en",
         help_text="The language of the participant's pages (and of the protocol's wording).",
@@ -116,12 +138,12 @@ class Study(models.Model):
     # the platform's query parameters, abandonment, the completion URL; and attention checks.
     open_link = models.BooleanField(default=False, help_text="Let anyone with /s/<study>/join/ take part, up to the cap.")
     participant_cap = models.PositiveIntegerField(
-        default=0, help_text="Open-link participants at most (abandoned ones do not count); 0 = the open link is closed.")
+        default=0, validators=[MaxValueValidator(MAX_PARTICIPANT_CAP)], help_text="Open-link participants at most (abandoned ones do not count); 0 = the open link is closed.")
     id_parameters = models.JSONField(
         default=default_id_parameters, blank=True, validators=[validate_id_parameters],
         help_text="Query parameters of the open link: the first is the participant's platform id, the others are kept with it.")
     abandon_after_minutes = models.PositiveIntegerField(
-        default=120, validators=[MinValueValidator(1)],
+        default=120, validators=[MinValueValidator(1), MaxValueValidator(MAX_ABANDON_MINUTES)],
         help_text="An open-link participant not heard from for this long (and not finished) frees their slot.")
     completion_url = models.CharField(
         max_length=500, blank=True, validators=[validate_completion_url],
@@ -190,7 +212,7 @@ class Participant(models.Model):
     age = models.PositiveSmallIntegerField(null=True, blank=True)
     robot_experience = models.PositiveSmallIntegerField(null=True, blank=True, help_text="0-10, self-rated.")
     excluded = models.BooleanField(default=False)
-    exclusion_reason = models.TextField(blank=True)
+    exclusion_reason = models.TextField(blank=True, max_length=MAX_REASON_LENGTH)
     language = models.CharField(max_length=10, blank=True, help_text="The language of the participant's pages, set at Start.")
     abandoned_at = models.DateTimeField(
         null=True, blank=True, help_text="Open link: when the participant was found gone for longer than the study allows "

@@ -30,6 +30,7 @@ from django.utils.translation import gettext as _
 
 from study import protocol
 from study.models import ExternalId, OpenLinkSlots, Participant, Study
+from study.models.study import MAX_ABANDON_MINUTES
 
 ARRIVAL_ATTEMPTS = 3  # an arrival that lost the race for its id reads the winner's participant
 
@@ -122,7 +123,9 @@ def free_abandoned(study: Study, now: datetime | None = None) -> int:
     study allows as abandoned, and give their slots back; returns how many. Safe to run at once
     in several requests: a participant is marked (and counted) by one UPDATE only."""
     now = now or timezone.now()
-    cutoff = now - timedelta(minutes=study.abandon_after_minutes)
+    # Bounded as the field is (MAX_ABANDON_MINUTES): a value stored before the bound existed
+    # would put the cutoff before year 1 (OverflowError).
+    cutoff = now - timedelta(minutes=min(study.abandon_after_minutes, MAX_ABANDON_MINUTES))
     with transaction.atomic():
         freed = (Participant.objects.filter(study=study, external__isnull=False, abandoned_at__isnull=True)
                  .exclude(status=Participant.Status.COMPLETED)

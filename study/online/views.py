@@ -101,4 +101,4 @@ def online_settings(request: HttpRequest, name: str) -> HttpResponse:
     return render(request, "study/experimenter/online_settings.html", {
         "study": study, "form": form, "slots": recruitment.slots(study),
         "join_url": request.build_absolute_uri(f"/s/{study.name}/join/"),
-    })
+    }, status=400 if form.errors else 200)

@@ -604,7 +604,8 @@ def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url,
     attacker = Client(REMOTE_ADDR="203.0.113.9")
     with caplog.at_level(logging.WARNING, logger="study.security"):
         for _ in range(limit - 1):
-            assert _login(attacker, url, "experimenter", "wrong").status_code == 200
+            # A refused login: 400 on the experimenter's page, 200 on the admin's (Django's own)
+            assert _login(attacker, url, "experimenter", "wrong").status_code == (400 if url.startswith("/exp") else 200)
         locked = _login(attacker, url, "experimenter", "wrong")
     assert locked.status_code == 429 and b"Too many failed logins" in locked.content
     assert any("login locked out" in r.getMessage() and "'experimenter'" in r.getMessage() and "203.0.113.9" in r.getMessage()
@@ -641,7 +642,7 @@ def test_a_successful_login_clears_the_failures(fast_hasher, settings):
     assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
     client.post("/experimenter/logout/")
     for _ in range(limit - 1):
-        assert _login(client, "/experimenter/login/", "bob", "typo").status_code == 200
+        assert _login(client, "/experimenter/login/", "bob", "typo").status_code == 400
     assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
 
 
