@@ -46,6 +46,8 @@ MIDDLEWARE = [
     "django.middleware.security.SecurityMiddleware",
     "study.security.csp.ContentSecurityPolicyMiddleware",  # before WhiteNoise: static files carry it too (the worker's)
     "whitenoise.middleware.WhiteNoiseMiddleware",
+    # Before anything reads the input: NUL bytes and deep JSON get 400 on every database.
+    "study.security.input_guard.InputGuardMiddleware",
     "django.contrib.sessions.middleware.SessionMiddleware",
     "django.middleware.common.CommonMiddleware",
     "django.middleware.csrf.CsrfViewMiddleware",

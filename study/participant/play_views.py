@@ -60,8 +60,10 @@ def animation(request: HttpRequest, code: str, trial: int, index: int) -> HttpRe
 def _body(request: HttpRequest) -> dict:
     try:
         body = json.loads(request.body or b"{}")
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, UnicodeDecodeError):
         raise ValueError("the request body is not JSON") from None
+    except RecursionError:  # study.security.input_guard refuses it first; this holds without it
+        raise ValueError("the request body is nested too deeply") from None
     if not isinstance(body, dict):
         raise ValueError("the request body must be a JSON object")
     return body
