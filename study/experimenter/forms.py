@@ -10,6 +10,26 @@ from study.participant import plan
 
 MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a denial of service
 
+# What a checkbox (or a client speaking for one) may send; Django's BooleanField takes any other
+# text as ticked, so a stray value would silently exclude a participant or open a link.
+TICKED = ("on", "true", "1", "yes")
+UNTICKED = ("", "off", "false", "0", "no")
+
+
+class StrictBooleanField(forms.BooleanField):
+    """A checkbox that refuses a value no checkbox sends (a ValidationError naming it)."""
+
+    def to_python(self, value):
+        if isinstance(value, bool) or value is None:
+            return bool(value)
+        text = str(value).strip().lower()
+        if text in TICKED:
+            return True
+        if text in UNTICKED:
+            return False
+        raise ValidationError("%(value)s is not a checkbox's value: expected on or off", code="boolean",
+                              params={"value": repr(str(value)[:40])})
+
 
 # The counts of ``study.protocol.Protocol`` a study may set, with their labels on the form.
 COUNT_FIELDS = {
@@ -91,6 +111,7 @@ class ExclusionForm(forms.ModelForm):
         model = Participant
         fields = ["excluded", "exclusion_reason"]
         widgets = {"exclusion_reason": forms.TextInput(attrs={"size": 60})}
+        field_classes = {"excluded": StrictBooleanField}
 
     def clean(self) -> dict:
         data = super().clean()

@@ -171,4 +171,5 @@ def robot_test_play(request: HttpRequest, name: str) -> JsonResponse:
     """Play one animation on the study's robot now (when no participant's play holds it)."""
     study = owned_study(request, name)
     result = lab_robot.test_play(study, request.POST.get("animation", ""))
-    return JsonResponse(result, status=200 if result["ok"] else (409 if result.get("busy") else 502))
+    status = 200 if result["ok"] else 400 if result.get("refused") else 409 if result.get("busy") else 502
+    return JsonResponse(result, status=status)

@@ -153,15 +153,18 @@ def test_play_choices() -> list[Stimulus]:
 
 def test_play(study: Study, animation: str) -> dict:
     """Play ``animation`` (a stimulus id; empty: the shortest designed one) on the study's robot,
-    through the robot lock. Returns ``ok``, ``reason``, ``busy``, ``duration_s``, ``calls``."""
+    through the robot lock. Returns ``ok``, ``reason``, ``busy``, ``duration_s``, ``calls``
+    (``refused``: the request itself cannot be played, not the robot's failure)."""
     if not study.uses_server_robot:
-        return {"ok": False, "busy": False, "reason": "this study uses the virtual Pepper in the participant's browser"}
+        return {"ok": False, "busy": False, "refused": True,
+                "reason": "this study uses the virtual Pepper in the participant's browser"}
     # The study's own stimuli: generated ids repeat in every library version.
     stimulus = Stimulus.of_library(study.library_id).filter(animation=animation).first() if animation else None
     if stimulus is None:
         choices = test_play_choices()
         if animation or not choices:
-            return {"ok": False, "busy": False, "reason": f"no stimulus {animation!r}: import the stimuli first"}
+            return {"ok": False, "busy": False, "refused": True,
+                    "reason": f"no stimulus {animation!r}: import the stimuli first"}
         stimulus = choices[0]
     address = study.robot_address
     if in_session_elsewhere(address, study.owner_id):

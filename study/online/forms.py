@@ -7,6 +7,7 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
+from study.experimenter.forms import StrictBooleanField
 from study.models import Participant, Study
 
 PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),
@@ -28,6 +29,7 @@ class OnlineSettingsForm(forms.ModelForm):
         model = Study
         fields = ["open_link", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
                   "completion_url", "completion_code", "attention_checks"]
+        field_classes = {"open_link": StrictBooleanField}
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

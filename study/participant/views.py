@@ -145,6 +145,17 @@ def show(request: HttpRequest, participant: Participant) -> HttpResponse:
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording))
 
 
+def refused(request: HttpRequest, participant: Participant, message: str) -> HttpResponse:
+    """The current step again, with ``message`` as its error and status 400; nothing is stored."""
+    step = participant.current_step
+    handler = HANDLERS[step["kind"]]
+    trial = trial_of(participant, step)
+    wording = for_study(participant.study)
+    form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None}, wording=wording)
+    form.add_error(None, message)
+    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording), status=400)
+
+
 def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
     """Answer the current step: validate, store with the step's advance in one transaction, redirect."""
     try:
@@ -159,8 +170,9 @@ def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
         messages.info(request, _("Please press Start to begin."))
         return redirect("study:participant", code=code)
     if posted_step is None or posted_step > participant.step:
-        messages.error(request, _("That answer does not belong to this page and was not stored."))
-        return redirect("study:participant", code=code)
+        # No page of the site sends this (a page names its own step): refused with 400 and the
+        # current page, so a client can tell the answer was not stored.
+        return refused(request, participant, _("That answer does not belong to this page and was not stored."))
     step = participant.current_step
     if posted_step < participant.step or step["kind"] == "debrief":
         # Already answered (double submit, back button, second tab): answers are final.
