@@ -5,31 +5,11 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
+from study.checkbox import StrictBooleanField
 from study.models import LibraryVersion, Participant, Study
 from study.participant import plan
 
 MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a denial of service
-
-# What a checkbox (or a client speaking for one) may send; Django's BooleanField takes any other
-# text as ticked, so a stray value would silently exclude a participant or open a link.
-TICKED = ("on", "true", "1", "yes")
-UNTICKED = ("", "off", "false", "0", "no")
-
-
-class StrictBooleanField(forms.BooleanField):
-    """A checkbox that refuses a value no checkbox sends (a ValidationError naming it)."""
-
-    def to_python(self, value):
-        if isinstance(value, bool) or value is None:
-            return bool(value)
-        text = str(value).strip().lower()
-        if text in TICKED:
-            return True
-        if text in UNTICKED:
-            return False
-        raise ValidationError("%(value)s is not a checkbox's value: expected on or off", code="boolean",
-                              params={"value": repr(str(value)[:40])})
-
 
 # The counts of ``study.protocol.Protocol`` a study may set, with their labels on the form.
 COUNT_FIELDS = {

@@ -7,7 +7,7 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
-from study.experimenter.forms import StrictBooleanField
+from study.checkbox import StrictBooleanField
 from study.models import Participant, Study
 
 PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),

@@ -10,6 +10,7 @@ from django.utils.translation import gettext as _
 from django.utils.translation import gettext_lazy
 
 from study import protocol
+from study.checkbox import StrictBooleanField
 from study.wording.texts import Wording
 
 MAX_TOUCH_MS = 24 * 3600 * 1000  # a first touch later than a day after the view was shown is not plausible
@@ -38,8 +39,9 @@ class ContinueForm(StepForm):
 
 
 class ConsentForm(StepForm):
-    agree = forms.BooleanField(
-        error_messages={"required": gettext_lazy("Please tick the box to agree before continuing.")},
+    agree = StrictBooleanField(  # only a ticked box agrees (any other text is refused, not taken as a tick)
+        error_messages={"required": gettext_lazy("Please tick the box to agree before continuing."),
+                        "invalid": gettext_lazy("Please tick the box to agree before continuing.")},
     )
 
     def __init__(self, *args, **kwargs) -> None:

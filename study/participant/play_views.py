@@ -69,10 +69,22 @@ def _body(request: HttpRequest) -> dict:
     return body
 
 
+# Ids and indexes are database integers: a larger number would overflow the query (SQLite
+# raises OverflowError on a Python int beyond 64 bits) instead of matching nothing.
+MAX_INT = 2**63 - 1
+# What the page sends as an unfinished play's reason (participant.js): nothing else is a reason.
+END_REASONS = ("stopped",)
+
+
+def _shown(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _int(body: dict, key: str) -> int:
     value = body.get(key)
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{key!r} must be a whole number, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_INT:
+        raise ValueError(f"{key!r} must be a whole number from 0 to {MAX_INT}, got {_shown(value)}")
     return value
 
 
@@ -91,7 +103,7 @@ def play(request: HttpRequest, code: str) -> HttpResponse:
         body = _body(request)
         event = body.get("event")
         if event not in ("start", "end", "robot"):
-            raise ValueError(f"'event' must be start, end or robot, got {event!r}")
+            raise ValueError(f"'event' must be start, end or robot, got {_shown(event)}")
         server_robot = participant.study.uses_server_robot
         if (event == "robot") != server_robot:
             raise ValueError("this study plays on " + ("the lab robot" if server_robot else "the virtual Pepper"))
@@ -108,11 +120,11 @@ def play(request: HttpRequest, code: str) -> HttpResponse:
                                        index=index, robot="virtual", started_at=timezone.now())
 
         ended = body.get("ended")
-        if ended is None:
+        if "ended" not in body:
             return JsonResponse({"play": start().pk, "duration": stimulus.duration})
         try:
             if not isinstance(ended, dict):
-                raise ValueError(f"'ended' must be a JSON object, got {ended!r}")
+                raise ValueError(f"'ended' must be a JSON object, got {_shown(ended)}")
             with transaction.atomic():
                 closed = _close(participant, ended)
                 p = start()
@@ -135,11 +147,17 @@ def _close(participant: Participant, body: dict) -> bool:
     play_id = _int(body, "play")
     completed = body.get("completed")
     if not isinstance(completed, bool):
-        raise ValueError(f"'completed' must be true or false, got {completed!r}")
+        raise ValueError(f"'completed' must be true or false, got {_shown(completed)}")
+    tab_hidden = body.get("tab_hidden", False)
+    if not isinstance(tab_hidden, bool):
+        raise ValueError(f"'tab_hidden' must be true or false, got {_shown(tab_hidden)}")
+    reason = body.get("reason", "")
+    if not isinstance(reason, str) or reason not in ("", *END_REASONS):
+        raise ValueError(f"'reason' must be empty or one of {', '.join(END_REASONS)}, got {_shown(reason)}")
+    reason = reason or END_REASONS[0]
     # Only the participant's own open play can be closed, once.
     return bool(Play.objects.filter(pk=play_id, participant=participant, ended_at__isnull=True, robot="virtual").update(
-        ended_at=timezone.now(), completed=completed, tab_hidden=bool(body.get("tab_hidden", False)),
-        reason="" if completed else str(body.get("reason", "stopped"))[:200],
+        ended_at=timezone.now(), completed=completed, tab_hidden=tab_hidden, reason="" if completed else reason,
     ))
 
 

@@ -152,7 +152,7 @@ def refused(request: HttpRequest, participant: Participant, message: str) -> Htt
     trial = trial_of(participant, step)
     wording = for_study(participant.study)
     form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None}, wording=wording)
-    form.add_error(None, message)
+    messages.error(request, message)  # shown on the page rendered now
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording), status=400)
 
 
@@ -169,7 +169,7 @@ def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
     if participant.status == Participant.Status.NEW:
         messages.info(request, _("Please press Start to begin."))
         return redirect("study:participant", code=code)
-    if posted_step is None or posted_step > participant.step:
+    if posted_step is None or not 0 <= posted_step <= participant.step:
         # No page of the site sends this (a page names its own step): refused with 400 and the
         # current page, so a client can tell the answer was not stored.
         return refused(request, participant, _("That answer does not belong to this page and was not stored."))

@@ -21,11 +21,13 @@ def study_wording(request: HttpRequest, name: str) -> HttpResponse:
     """Show and change the study's language and its own wording of the protocol's strings."""
     study = owned_study(request, name)
     started = study.participants.exclude(status=Participant.Status.NEW).count()
+    form = StudyWordingForm(request.POST or None, study=study, frozen=bool(started))
     if request.method == "POST" and started:
+        # Refused (409: the study's state forbids it), the page shown again with the reason.
         messages.error(request, f"Nothing saved: {started} participant(s) of study {study.name} have started, so its "
                                 f"language and wording are frozen. Create a new study to change them.")
-        return redirect("experimenter:study_wording", name=study.name)
-    form = StudyWordingForm(request.POST or None, study=study, frozen=bool(started))
+        return render(request, "study/experimenter/wording.html",
+                      {"study": study, "form": StudyWordingForm(study=study, frozen=True), "started": started}, status=409)
     if request.method == "POST" and form.is_valid():
         study.language = form.cleaned_data["language"]
         study.wording = form.cleaned_data["wording"]

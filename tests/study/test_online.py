@@ -471,7 +471,7 @@ def test_the_online_settings_page_saves_for_the_owner_only(study):
     page = owner.get(f"/experimenter/{study.name}/online/").content.decode()
     assert f"/s/{study.name}/join/?workerId={{workerId}}&amp;assignmentId={{assignmentId}}" in page
     bad = owner.post(f"/experimenter/{study.name}/online/", {**data, "preset": "custom", "id_parameters": "a b"})
-    assert bad.status_code == 200 and b"not a query parameter name" in bad.content
+    assert bad.status_code == 400 and b"not a query parameter name" in bad.content
 
 
 def test_an_open_link_name_names_one_study(study):
@@ -487,7 +487,7 @@ def test_an_open_link_name_names_one_study(study):
     data = {"open_link": "on", "participant_cap": 10, "preset": "prolific", "id_parameters": "",
             "abandon_after_minutes": 120, "completion_url": "", "completion_code": "", "attention_checks": 0}
     page = login_client(other.owner.username).post(f"/experimenter/{other.name}/online/", data)
-    assert page.status_code == 200 and b"has an open link" in page.content
+    assert page.status_code == 400 and b"has an open link" in page.content
     other.refresh_from_db()
     assert not other.open_link
     # the address still names the first study

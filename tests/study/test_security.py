@@ -16,6 +16,7 @@ from django.contrib.auth import get_user_model
 from django.contrib.auth.models import Permission
 from django.core.cache import cache
 from django.test import Client
+from django.utils import timezone
 from django.urls import URLPattern, URLResolver, get_resolver
 
 from study.models import Participant, Stimulus
@@ -354,7 +355,7 @@ def test_robot_addresses_outside_the_allowed_networks_are_refused(settings):
     for i, address in enumerate(["tcp://169.254.169.254:80", "tcp://localhost:22", "tcp://127.0.0.1:9559",
                                  "tcp://127.1:9559", "tcp://0.0.0.0:9559", "tcp://8.8.8.8:9559", "tcp://192.168.1.10:0"]):
         response = _study_form(client, f"refused-{i}", address)
-        assert response.status_code == 200, address
+        assert response.status_code == 400, address
         assert "robot_address" in response.context["form"].errors, address
         if not address.endswith(":0"):
             assert "ROBOT_ALLOWED_NETWORKS" in response.content.decode(), address
@@ -556,7 +557,10 @@ def test_free_text_is_neutralised_in_the_export_and_read_back_unchanged(tmp_path
     play_id = start.json()["play"]
     end = Client().post(f"/p/{p.code}/play/", json.dumps({"event": "end", "play": play_id, "completed": False,
                                                            "reason": FORMULA}), content_type="application/json")
-    assert end.status_code == 200 and Play.objects.get(pk=play_id).reason == FORMULA
+    # The page's reasons are a fixed vocabulary now (issue 20): a formula is refused there, and
+    # one stored before (or a robot's failure text) is still neutralised in the export.
+    assert end.status_code == 400 and Play.objects.get(pk=play_id).reason == ""
+    Play.objects.filter(pk=play_id).update(ended_at=timezone.now(), completed=False, reason=FORMULA)
     archive = zipfile.ZipFile(io.BytesIO(login_client("alice").get("/experimenter/csv/export.zip").content))
     plays = list(csv.DictReader(io.StringIO(archive.read("plays.csv").decode())))
     assert [r["reason"] for r in plays if r["reason"].endswith('"x")')] == ["'" + FORMULA]
@@ -697,7 +701,7 @@ def test_a_study_name_taken_by_another_experimenter_is_not_revealed():
     form = {"robot_address": "virtual", "seed": "1", **SMALL_COUNTS, "consent_text": "x"}
     assert bob.post("/experimenter/new/", {"name": "pilot", **form}).status_code == 302
     again = bob.post("/experimenter/new/", {"name": "pilot", **form})
-    assert again.status_code == 200 and b"You have a study named pilot already" in again.content
+    assert again.status_code == 400 and b"You have a study named pilot already" in again.content
     assert get_user_model().objects.get(username="bob").studies.count() == 1
     assert login_client("alice").get("/experimenter/pilot/").context["study"].owner.username == "alice"
     assert bob.get("/experimenter/pilot/").context["study"].owner.username == "bob"

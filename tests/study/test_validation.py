@@ -195,10 +195,11 @@ def test_a_series_serves_each_of_its_animations_in_order_and_no_other(participan
                             content_type="application/json")
         assert Play.objects.get(pk=start.json()["play"]).stimulus_id == stimulus.pk
     assert client.get(f"/p/{participant.code}/trial/{trial.pk}/animation/{len(series)}.json").status_code == 404
-    for index in (len(series), -1):
+    # Past the series: no such animation (404); a negative index is no index at all (400).
+    for index, status in ((len(series), 404), (-1, 400)):
         start = client.post(f"/p/{participant.code}/play/", json.dumps({"event": "start", "trial": trial.pk, "index": index}),
                             content_type="application/json")
-        assert start.status_code == 404
+        assert start.status_code == status
 
 
 def test_a_start_carries_the_end_of_the_series_previous_play(participant):
