@@ -4,15 +4,16 @@ The study's export has ``attention.csv`` (one row per attention check answered, 
 true/false) when the study ran attention checks. ``exclude_failed_attention`` copies an export
 directory and marks every participant with a failed check as excluded in the copy's
 ``participants.csv`` (``excluded`` true, the reason in ``exclusion_reason``), so the loader
-(``analysis.io.load_study_dir``) drops them and states each one in the report's notes. Only the
-two exclusion cells change; every other byte of the export is copied as it is.
+(``analysis.io.load_study_dir``) drops them and states each one in the report's notes
+(``analysis.exclusion.copy_with_exclusions``).
 """
 from __future__ import annotations
 
 import csv
-import shutil
 from collections import defaultdict
 from pathlib import Path
+
+from analysis.exclusion import copy_with_exclusions
 
 ATTENTION_FILE = "attention.csv"
 
@@ -43,28 +44,7 @@ def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str
         raise ValueError(f"{source}: no {ATTENTION_FILE}, so no attention check to exclude by (the study ran "
                          f"none, or was exported before they existed); drop --exclude-failed-attention")
     failed = failed_attention(source / ATTENTION_FILE)
-    shutil.copytree(source, target, dirs_exist_ok=True)
-    with (source / "participants.csv").open(newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        header = list(reader.fieldnames or [])
-        rows = list(reader)
-    for column in ("excluded", "exclusion_reason"):
-        if column not in header:
-            header.insert(header.index("protocol_version") if "protocol_version" in header else len(header), column)
-    lines = []
-    for row in rows:
-        row.setdefault("excluded", "false")
-        row["excluded"] = row.get("excluded") or "false"
-        row["exclusion_reason"] = row.get("exclusion_reason") or ""
-        if row["participant"] in failed:
-            n_failed, n = failed[row["participant"]]
-            why = f"failed {n_failed} of {n} attention checks"
-            row["excluded"] = "true"
-            row["exclusion_reason"] = f"{row['exclusion_reason']}; {why}" if row["exclusion_reason"] else why
-            lines.append(f"excluded {row['participant']}: {why} (--exclude-failed-attention)")
-    with (target / "participants.csv").open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
+    reasons = {p: f"failed {n_failed} of {n} attention checks" for p, (n_failed, n) in failed.items()}
+    lines = copy_with_exclusions(source, target, reasons, "--exclude-failed-attention")
     lines.append(f"--exclude-failed-attention: {len(lines)} participant(s) excluded for failed attention checks")
     return lines

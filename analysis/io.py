@@ -104,7 +104,9 @@ SCHEMA: dict[str, dict[str, Col]] = {
 }
 # Extra columns this package reads when present (the format allows added columns).
 EXTRA: dict[str, dict[str, Col]] = {
-    "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True)},
+    "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True),
+                         # the data-quality flags (analysis.flags) and active time, in exports since issue 20
+                         "flags": Col("str", optional=True), "active_minutes": Col("float", lo=0.0, optional=True)},
 }
 SIMULATED = Col("bool")  # a `simulated` column may be on every file
 KEYS = {  # what identifies a row: a second row with the same key is a duplicate

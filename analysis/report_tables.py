@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from analysis.data import A_LEVELS, V_LEVELS
+from analysis.flags import codes_of, flag_counts
 from analysis.tables import Table, fmt_num, fmt_p
 
 NOT_ESTIMABLE = "not estimable"
@@ -22,9 +23,16 @@ def demographics(participants: pd.DataFrame) -> dict:
         x = participants[col].astype(float)
         return {"mean": float(x.mean()), "sd": float(x.std(ddof=1)) if len(x) > 1 else None,
                 "min": float(x.min()), "max": float(x.max())}
-    return {"n": int(len(participants)),
-            "sex": {k: int(v) for k, v in participants["sex"].value_counts().sort_index().items()},
-            "age": describe("age"), "robot_experience": describe("robot_experience")}
+    out = {"n": int(len(participants)),
+           "sex": {k: int(v) for k, v in participants["sex"].value_counts().sort_index().items()},
+           "age": describe("age"), "robot_experience": describe("robot_experience")}
+    flags = flag_counts(participants)  # exports since issue 20: the data-quality flags
+    if flags is not None:
+        out["flags"] = flags
+        out["flagged"] = int(sum(bool(codes_of(c)) for c in participants["flags"]))
+    if "active_minutes" in participants.columns and participants["active_minutes"].notna().any():
+        out["active_minutes"] = describe("active_minutes")
+    return out
 
 
 def _cap(level: str) -> str:
@@ -43,8 +51,17 @@ def demographics_table(d: dict) -> Table:
         s = d[key]
         rows.append([label, f"{fmt_num(s['mean'])} (SD {fmt_num(s['sd'])})",
                      f"min {s['min']:g}, max {s['max']:g}"])
+    described = [k for k in ("age", "robot_experience", "active_minutes") if k in d]
+    if "active_minutes" in d:
+        s = d["active_minutes"]
+        rows.append(["active time (minutes)", f"{fmt_num(s['mean'])} (SD {fmt_num(s['sd'])})",
+                     f"min {s['min']:g}, max {s['max']:g}"])
+    if "flags" in d:
+        flagged = ", ".join(f"{code}: {n}" for code, n in d["flags"].items() if n) or "none"
+        rows.append(["with a data-quality flag", str(d["flagged"]), flagged])
     raw = [{"n": d["n"], **{f"sex_{k}": v for k, v in d["sex"].items()},
-            **{f"{k}_{s}": d[k][s] for k in ("age", "robot_experience") for s in ("mean", "sd", "min", "max")}}]
+            **{f"{k}_{s}": d[k][s] for k in described for s in ("mean", "sd", "min", "max")},
+            **({"flagged": d["flagged"], **{f"flag_{k}": v for k, v in d["flags"].items()}} if "flags" in d else {})}]
     return Table("demographics", "Participants", ["", "value", "detail"], rows, raw)
 
 

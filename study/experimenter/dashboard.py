@@ -1,4 +1,4 @@
-"""What the live dashboard shows: every participant's position, plays, time spent and heartbeat,
+"""What the live dashboard shows: every participant's position, plays, active time and heartbeat,
 their data-quality flags, and the robot's state. Plain dicts, so the page and its JSON poll
 render the same thing."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ from django.db.models import Count, Max
 from django.utils import timezone
 
 from study import protocol as proto
-from study.experimenter import quality
+from study.experimenter import active_time, quality
 from study.lab import robot as lab_robot
 from study.models import Participant, Study
 from study.online import recruitment
@@ -83,11 +83,12 @@ def position(participant: Participant) -> dict:
 
 
 def participant_row(participant: Participant, flags: list[quality.Flag], plays: int,
-                    now: datetime | None = None, last_play: tuple[datetime | None, ...] = ()) -> dict:
+                    now: datetime | None = None, last_play: tuple[datetime | None, ...] = (),
+                    active_s: float | None = None) -> dict:
     """One line of the dashboard; ``last_play``: the times of the participant's latest play
-    start and end (``LAST_PLAY``)."""
+    start and end (``LAST_PLAY``); ``active_s``: their active time (``active_time``), shown as
+    ``active_minutes``."""
     now = now or timezone.now()
-    end = participant.completed_at or (now if participant.started_at else None)
     seen = last_heard(participant, *last_play)
     return {
         "participant": participant.code,
@@ -95,7 +96,7 @@ def participant_row(participant: Participant, flags: list[quality.Flag], plays: 
         "status_label": participant.get_status_display(),
         "position": position(participant),
         "plays": plays,
-        "time_spent_s": _seconds(participant.started_at, end),
+        "active_minutes": active_time.minutes(active_s),
         "heartbeat_age_s": _seconds(seen, now),
         "away": participant.status == Participant.Status.STARTED
                 and (seen is None or (now - seen).total_seconds() > AWAY_AFTER_S),
@@ -121,8 +122,9 @@ def study_dashboard(study: Study) -> dict:
     now = timezone.now()
     participants = list(study.participants.annotate(n_plays=Count("plays"), **LAST_PLAY).order_by("created_at", "id"))
     flags = quality.study_flags(study)
-    rows = [participant_row(p, flags.get(p.id, []), p.n_plays, now, (p.last_play_started, p.last_play_ended))
-            for p in participants]
+    active = active_time.active_by_participant(study.participants.all())
+    rows = [participant_row(p, flags.get(p.id, []), p.n_plays, now, (p.last_play_started, p.last_play_ended),
+                            active.get(p.id)) for p in participants]
     counts = {s.value: 0 for s in Participant.Status}
     for p in participants:
         counts[p.status] += 1

@@ -33,18 +33,34 @@ FIRST_TOUCH_SHARE = 0.5
 SLIDERS = ("valence", "arousal", "dominance")
 
 
+# Where a flag points: (part, set, position) of a trial, a questionnaire or an attention check.
+Where = tuple[str, str, int]
+
+
 @dataclass(frozen=True)
 class Flag:
     """One kind of concern about one participant: ``code`` (stable, for programs), ``label`` (for
-    people), ``count`` of the trials/questionnaires/plays concerned and ``detail`` naming them."""
+    people), ``count`` of the trials/questionnaires/plays concerned, ``detail`` naming them and
+    ``trials``, each trial concerned as (part, set, position) (the export's per-trial rows)."""
 
     code: str
     label: str
     count: int
     detail: str
+    trials: tuple[Where, ...] = ()
 
     def as_dict(self) -> dict:
         return {"code": self.code, "label": self.label, "count": self.count, "detail": self.detail}
+
+
+# Every flag's code and what it means, for the export's codebook (one source with the labels above).
+CODES = {
+    "rated_early": "a Part B rating submitted before its animation could have ended (or never played)",
+    "straightlined": "a Godspeed questionnaire answered with the same score on every item",
+    "first_touch": f"the three sliders left at their first touch in more than {FIRST_TOUCH_SHARE:.0%} of the Part B trials",
+    "tab_hidden": "the browser tab was hidden during a play",
+    "attention_failed": "an attention check answered without every slider fully to the right",
+}
 
 
 def rated_before_end(rated_at: datetime | None, first_play_start: datetime | None, duration_s: float) -> bool:
@@ -69,7 +85,7 @@ def left_at_first_touch(trial: dict) -> bool:
     )
 
 
-def _flags(trials: list[dict], first_starts: dict[int, datetime], godspeed: dict[int, list[int]],
+def _flags(trials: list[dict], first_starts: dict[int, datetime], godspeed: dict[Where, list[int]],
            hidden_plays: list[dict], checks: list[dict] = ()) -> list[Flag]:
     """The flags of one participant from their rating trials, first play start per trial,
     Godspeed scores per trial, plays with a hidden tab and answered attention checks."""
@@ -78,24 +94,30 @@ def _flags(trials: list[dict], first_starts: dict[int, datetime], godspeed: dict
     early = [t for t in rated if rated_before_end(t["rated_at"], first_starts.get(t["id"]), t["duration"])]
     if early:
         flags.append(Flag("rated_early", "rated before the animation could have ended", len(early),
-                          "Part B trials " + ", ".join(str(t["position"]) for t in early)))
+                          "Part B trials " + ", ".join(str(t["position"]) for t in early),
+                          tuple(("B", "", t["position"]) for t in early)))
     lines = [(label, scores) for label, scores in godspeed.items() if straightlined(scores)]
     if lines:
         flags.append(Flag("straightlined", "Godspeed answers all in one column", len(lines),
-                          "; ".join(f"{label}: all {scores[0]}" for label, scores in lines)))
+                          "; ".join(f"{label[0]}/{label[1]}: all {scores[0]}" for label, scores in lines),
+                          tuple(label for label, _ in lines)))
     touched = [t for t in rated if left_at_first_touch(t)]
     if rated and len(touched) > FIRST_TOUCH_SHARE * len(rated):
         flags.append(Flag("first_touch", "sliders left at their first touch", len(touched),
-                          f"{len(touched)} of {len(rated)} Part B trials"))
+                          f"{len(touched)} of {len(rated)} Part B trials",
+                          tuple(("B", "", t["position"]) for t in touched)))
     if hidden_plays:
         flags.append(Flag("tab_hidden", "tab hidden during a play", len(hidden_plays),
                           ", ".join(f"{p['trial__part']}{p['trial__set'] and '/' + p['trial__set']} #{p['trial__position']}"
-                                    for p in hidden_plays)))
+                                    for p in hidden_plays),
+                          tuple(dict.fromkeys((p["trial__part"], p["trial__set"], p["trial__position"])
+                                              for p in hidden_plays))))
     failed = [c for c in checks if not protocol.attention_passed([c[s] for s in SLIDERS])]
     if failed:
         flags.append(Flag("attention_failed", "failed an attention check", len(failed),
                           f"{len(failed)} of {len(checks)} attention checks: "
-                          + ", ".join(f"#{c['position']}" for c in failed)))
+                          + ", ".join(f"#{c['position']}" for c in failed),
+                          tuple(("attention", "", c["position"]) for c in failed)))
     return flags
 
 
@@ -113,10 +135,11 @@ def flags_by_participant(participants) -> dict[int, list[Flag]]:
     for p in (Play.objects.filter(participant_id__in=ids, trial__part="B", phase="rating")
               .order_by("started_at").values("trial_id", "started_at")):
         first_starts.setdefault(p["trial_id"], p["started_at"])
-    godspeed: dict[int, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
-    for a in (GodspeedAnswer.objects.filter(trial__participant_id__in=ids)
-              .values("trial__participant_id", "trial__part", "trial__set", "score")):
-        godspeed[a["trial__participant_id"]][f"{a['trial__part']}/{a['trial__set']}"].append(a["score"])
+    godspeed: dict[int, dict[Where, list[int]]] = defaultdict(lambda: defaultdict(list))
+    for a in (GodspeedAnswer.objects.filter(trial__participant_id__in=ids).order_by("trial_id", "id")
+              .values("trial__participant_id", "trial__part", "trial__set", "trial__position", "score")):
+        where = (a["trial__part"], a["trial__set"], a["trial__position"])
+        godspeed[a["trial__participant_id"]][where].append(a["score"])
     hidden: dict[int, list[dict]] = defaultdict(list)
     for p in (Play.objects.filter(participant_id__in=ids, tab_hidden=True)
               .values("participant_id", "trial__part", "trial__set", "trial__position")):

@@ -15,7 +15,7 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from study import protocol
-from study.experimenter import dashboard, participant_report, plots as dashboard_plots, quality
+from study.experimenter import active_time, dashboard, participant_report, plots as dashboard_plots, quality
 from study.experimenter.access import owned_study
 from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
 from study.export import archive as export_zip
@@ -145,12 +145,14 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
         "study": study, "participant": participant, "form": form, "flags": flags,
         "row": dashboard.participant_row(participant, flags, plays=participant.plays.count(),
                                          last_play=tuple(Participant.objects.filter(pk=participant.pk)
-                                                         .aggregate(**dashboard.LAST_PLAY).values())),
+                                                         .aggregate(**dashboard.LAST_PLAY).values()),
+                                         active_s=active_time.active_by_participant(
+                                             Participant.objects.filter(pk=participant.pk))[participant.pk]),
         "plan_rows": participant_report.plan_rows(participant),
         "godspeed": participant_report.godspeed_table(participant),
         "ratings": participant_report.rating_rows(participant),
         "sliders": protocol.SLIDERS, "likert_items": protocol.LIKERT_ITEMS,
-        "order": participant.plan.get("order", {}),
+        "order": participant.plan.get("order", {}), "idle_gap_min": round(active_time.IDLE_GAP_S / 60),
     })
 
 

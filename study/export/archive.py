@@ -27,6 +27,7 @@ from django.utils import translation
 from django.utils.text import format_lazy
 
 from study import protocol
+from study.experimenter import active_time, quality
 from study.models import Study
 from study.wording import texts as wording
 
@@ -51,6 +52,12 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "study": ("string", "", "the study's name"),
         "language": ("string", "en = English, de = German (settings.LANGUAGES)",
                      "the language of the participant's pages (the study's when they started); wording.csv has what they read"),
+        "active_minutes": ("float", "minutes, one decimal; empty before Start",
+                           "active time on task: the gaps between the moments the steps store (start, consent, trials "
+                           "shown, plays, ratings, answers, end) summed, each gap longer than "
+                           f"{active_time.IDLE_GAP_S / 60:g} minutes left out as idle (not the time since Start)"),
+        "flags": ("string", "flag codes separated by ';', empty = none: " + ", ".join(quality.CODES),
+                  "the participant's data-quality flags (flags.csv has each with its trials; the codes are described there)"),
         "protocol_version": ("string", "", "version of the protocol (study/protocol.py) the answers were collected under"),
     },
     "wording.csv": {
@@ -152,6 +159,23 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "plays_rating": ("integer", ">= 1", "times the animation was played before the sliders were submitted"),
         "shown_at": ("timestamp", _TS, "check shown"),
         "rated_at": ("timestamp", _TS, "sliders submitted"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "flags.csv": {
+        "participant": ("string", "", _P),
+        "flag": ("string", "; ".join(f"{code} = {meaning}" for code, meaning in quality.CODES.items()),
+                 "which data-quality flag (computed from the stored data; a sign for the experimenter to judge, "
+                 "not an exclusion)"),
+        "scope": ("string", "participant or trial",
+                  "participant: the flag as raised on the participant (count, detail); trial: one trial, questionnaire "
+                  "or attention check it concerns"),
+        "part": ("string", "A, C (Godspeed questionnaires), B, attention; empty on participant rows",
+                 "the part of the trial concerned"),
+        "set": ("string", "designed, generated or empty", "the Godspeed set of a questionnaire concerned"),
+        "trial": ("integer", "1-based; empty on participant rows",
+                  "the trial's position in its part (as ratings.csv's trial, attention.csv's check, godspeed's series)"),
+        "count": ("integer", ">= 1; empty on trial rows", "how many trials, questionnaires or plays the flag concerns"),
+        "detail": ("string", "", "the flag's detail as the dashboard shows it"),
         "protocol_version": ("string", "", "protocol version"),
     },
     "external_ids.csv": {

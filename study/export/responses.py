@@ -9,7 +9,9 @@ animation, practice.csv, the practice trials' answers in ratings.csv's columns (
 format; the analysis does not read it), wording.csv, every protocol string as the study's
 participants read it (its translation, or the study's override), and attention.csv, every
 attention check answered (never in ratings.csv: they are not ratings). ``external_ids.csv`` (the
-recruiting platform's ids: personal data) only on request. Participants
+recruiting platform's ids: personal data) only on request; flags.csv, the data-quality flags per
+participant and per trial (``study.experimenter.quality``), which participants.csv lists as
+``flags`` beside each participant's ``active_minutes`` (``study.experimenter.active_time``). Participants
 who never pressed Start are left out; ratings.csv holds the Part B trials answered to the end.
 Everything is read first and each file is written beside its name and renamed, so a failed
 export leaves no half-written file.
@@ -27,17 +29,21 @@ from django.db import transaction
 from django.utils import translation
 
 from study import protocol
+from study.experimenter import active_time, quality
 from study.models import GodspeedAnswer, Participant, Play, Presentation, Stimulus, Study, Trial
 from study.wording import texts as wording
 
 FILES = ("participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv",
-         "practice.csv", "wording.csv", "attention.csv")
+         "practice.csv", "wording.csv", "attention.csv", "flags.csv")
+# participants.csv's flags cell: the participant's flag codes, in this separator.
+FLAG_SEPARATOR = ";"
 # Personal data (the recruiting platform's ids): written only when asked for (``with_external_ids``).
 EXTERNAL_IDS = "external_ids.csv"
 SLIDER_EXTRA = [f"{name}_{suffix}" for name, _, _ in protocol.SLIDERS for suffix in ("touch_ms", "first")]
 HEADERS: dict[str, list[str]] = {
     "participants.csv": ["participant", "sex", "age", "robot_experience", "started_at", "completed_at", "completed",
-                         "excluded", "exclusion_reason", "abandoned", "study", "language", "protocol_version"],
+                         "excluded", "exclusion_reason", "abandoned", "study", "language", "active_minutes", "flags",
+                         "protocol_version"],
     "ratings.csv": ["participant", "trial", "animation", "v_cond", "a_cond", "valence", "arousal", "dominance",
                     "attention", "emotion", "plays_rating", "plays_likert", "shown_at", "rated_at", "answered_at",
                     *SLIDER_EXTRA, "protocol_version"],
@@ -50,6 +56,7 @@ HEADERS: dict[str, list[str]] = {
                   "started_at", "ended_at", "completed", "reason", "tab_hidden", "protocol_version"],
     "attention.csv": ["participant", "check", "after_trial", "animation", "valence", "arousal", "dominance", "passed",
                       "plays_rating", "shown_at", "rated_at", "protocol_version"],
+    "flags.csv": ["participant", "flag", "scope", "part", "set", "trial", "count", "detail", "protocol_version"],
 }
 # Written only on request (personal data), so not among the default files above.
 PERSONAL_HEADERS: dict[str, list[str]] = {
@@ -100,14 +107,19 @@ def tables(study: Study, with_external_ids: bool = False) -> dict[str, list[list
     version = study.protocol_version
     free_abandoned(study)  # participants gone too long are marked (and their slots freed) before the export
     with transaction.atomic():
-        participants = list(study.participants.exclude(status=Participant.Status.NEW).order_by("started_at", "id"))
+        started = study.participants.exclude(status=Participant.Status.NEW)
+        participants = list(started.order_by("started_at", "id"))
         codes = {p.pk: p.code for p in participants}
+        flags = quality.flags_by_participant(started)
+        active = active_time.active_by_participant(started)
         out: dict[str, list[list]] = {name: [] for name in FILES}
         for p in participants:
             out["participants.csv"].append([
                 p.code, p.sex, p.age, p.robot_experience, p.started_at, p.completed_at,
                 p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, p.abandoned_at is not None,
-                study.name, p.language or study.language, version])
+                study.name, p.language or study.language, active_time.minutes(active[p.pk]),
+                FLAG_SEPARATOR.join(f.code for f in flags[p.pk]), version])
+        out["flags.csv"] = flag_rows(flags, codes, version)
         trials = (Trial.objects.filter(participant__in=codes, part__in=("B", "practice"), answered_at__isnull=False)
                   .select_related("stimulus").order_by("participant__started_at", "participant_id", "position"))
         for t in trials:
@@ -162,6 +174,18 @@ def wording_rows(study: Study, languages: set[str]) -> list[list]:
             words = wording.for_study(study)
             for key in words.keys():
                 rows.append([key, language, words[key], english_text[key], words.is_overridden(key)])
+    return rows
+
+
+def flag_rows(flags: dict, codes: dict[int, str], version: str) -> list[list]:
+    """The quality flags (``study.experimenter.quality``): per flag of a participant, one row of
+    scope ``participant`` (its count and detail), then one of scope ``trial`` per trial,
+    questionnaire or attention check it concerns (part, set, position)."""
+    rows = []
+    for pid, code in codes.items():
+        for f in flags[pid]:
+            rows.append([code, f.code, "participant", "", "", "", f.count, f.detail, version])
+            rows += [[code, f.code, "trial", part, set_, position, "", "", version] for part, set_, position in f.trials]
     return rows
 
 

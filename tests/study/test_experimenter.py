@@ -50,9 +50,10 @@ def test_create_a_study_with_robot_seed_counts_and_consent(stimuli):
     ("trials_per_cell", "two", "Enter a whole number"),
     ("name", "has spaces", "Enter a valid"),
     # The library of the fixture: 18 designed, 6 generated per cell (54).
-    ("trials_per_cell", "100000", "100000 is too many for the stored library: at most 5 (Part B draws"),
-    ("godspeed_animations", "1000", "1000 is too many for the stored library: at most 9 (Parts A and C"),
-    ("practice_trials", "100000", "100000 is too many for the stored library: at most 43 (the practice"),
+    ("trials_per_cell", "100", "100 is too many for the stored library: at most 5 (Part B draws"),
+    ("godspeed_animations", "100", "100 is too many for the stored library: at most 9 (Parts A and C"),
+    ("practice_trials", "100", "100 is too many for the stored library: at most 43 (the practice"),
+    ("practice_trials", "100000", "less than or equal to 100"),
     ("godspeed_animations", "10", "(18 in the library)"),
     # Each possible alone, not together: 9 x 5 + 3 + 2 x 9 = 66 generated needed, 54 stored.
     ("trials_per_cell", "5", "Together these counts need 66 distinct generated animations"),
@@ -63,7 +64,7 @@ def test_bad_study_form_is_refused_with_a_message(stimuli, field, value, message
     says what was wrong."""
     client = login_client("alice")
     response = client.post("/experimenter/new/", {**STUDY_FORM, field: value})
-    assert response.status_code == 200
+    assert response.status_code == 400
     assert message in response.content.decode()
     assert not Study.objects.exists()
 
@@ -73,7 +74,7 @@ def test_counts_posted_as_json_are_refused(stimuli):
     nothing and name the missing fields."""
     data = {k: v for k, v in STUDY_FORM.items() if k not in ("godspeed_animations", "practice_trials", "trials_per_cell")}
     response = login_client("alice").post("/experimenter/new/", {**data, "counts": '{"trials_per_cell": 100000}'})
-    assert response.status_code == 200 and response.content.decode().count("This field is required.") == 3
+    assert response.status_code == 400 and response.content.decode().count("This field is required.") == 3
     assert not Study.objects.exists()
 
 
@@ -82,7 +83,7 @@ def test_study_form_without_a_library_says_to_import_it():
     (none possible) and stores nothing."""
     response = login_client("alice").post("/experimenter/new/", STUDY_FORM)
     page = response.content.decode()
-    assert response.status_code == 200 and "No stimuli are stored yet" in page and "quickstart --no-serve" in page
+    assert response.status_code == 400 and "No stimuli are stored yet" in page and "quickstart --no-serve" in page
     assert page.count("none possible") == 3
     assert not Study.objects.exists()
 
@@ -144,7 +145,7 @@ def test_dashboard_hears_a_page_by_its_play_reports(stimuli):
 
 
 def test_dashboard_json_shows_position_plays_time_and_heartbeat(stimuli):
-    """The dashboard poll lists every participant with status, part and trial, plays, time spent,
+    """The dashboard poll lists every participant with status, part and trial, plays, active time,
     heartbeat age and flags, and counts them."""
     study = create_study("s1", owner_name="alice")
     fresh = create_participants(study, 1)[0]
@@ -157,9 +158,9 @@ def test_dashboard_json_shows_position_plays_time_and_heartbeat(stimuli):
     assert rows[fresh.code]["status"] == "new" and rows[fresh.code]["position"]["kind"] == "not started"
     pos = rows[started.code]["position"]
     assert (pos["kind"], pos["part"], pos["trial"]) == ("rate", "B", 4)
-    assert rows[started.code]["heartbeat_age_s"] is not None and rows[started.code]["time_spent_s"] >= 0
+    assert rows[started.code]["heartbeat_age_s"] is not None and rows[started.code]["active_minutes"] >= 0
     assert rows[done.code]["status"] == "completed" and rows[done.code]["plays"] == 18 + 3 + 4 * 9
-    assert rows[done.code]["time_spent_s"] > 0
+    assert rows[done.code]["active_minutes"] > 0
     assert [f["code"] for f in rows[done.code]["flags"]] == ["straightlined"]
     assert data["counts"] == {"new": 1, "started": 1, "completed": 1, "excluded": 0, "flagged": 1}
     assert data["robot"]["address"] == "virtual"
@@ -182,7 +183,7 @@ def test_exclusion_needs_a_reason_and_reaches_the_participant(stimuli):
     page = client.get(url).content.decode()
     assert "rated before the animation could have ended" in page
     response = client.post(url, {"excluded": "on", "exclusion_reason": "  "})
-    assert response.status_code == 200 and "give the reason" in response.content.decode()
+    assert response.status_code == 400 and "give the reason" in response.content.decode()
     assert not Participant.objects.get(pk=p.pk).excluded
     assert client.post(url, {"excluded": "on", "exclusion_reason": "rated too fast"}).status_code == 302
     p.refresh_from_db()

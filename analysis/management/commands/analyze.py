@@ -3,8 +3,10 @@ import tempfile
 
 from django.core.management.base import BaseCommand, CommandError
 
+from analysis.attention import exclude_failed_attention
 from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.equivalence import DEFAULT_BOUND
+from analysis.flags import FLAG_CODES, exclude_flagged, parse_kinds
 from analysis.io import StudyDataError
 from analysis.report import DEMO_STUDY, analyze
 
@@ -38,13 +40,19 @@ class Command(BaseCommand):
                                  "dropped), to compare with the paper's tables; see docs/analysis-vs-authors.md")
         parser.add_argument("--exclude-failed-attention", action="store_true",
                             help="leave out participants who failed an attention check (attention.csv), each listed")
+        parser.add_argument("--exclude-flagged", metavar="KIND,...", default=None,
+                            help="leave out participants with any of these data-quality flags (participants.csv's "
+                                 f"flags), each listed: {', '.join(FLAG_CODES)}")
 
     def handle(self, *args, **o):
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], f"{tmp}/export")
+                kinds = parse_kinds(o["exclude_flagged"]) if o["exclude_flagged"] is not None else None
                 if o["exclude_failed_attention"]:
-                    source = self._exclude_failed_attention(source, tmp)
+                    source = self._exclude(exclude_failed_attention, source, f"{tmp}/attention-checked")
+                if kinds:
+                    source = self._exclude(exclude_flagged, source, f"{tmp}/flag-checked", kinds)
                 paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"],
                                 equivalence_bound=o["equivalence_bound"], boot_draws=o["boot_draws"],
                                 seed=o["seed"], authors_coding=o["authors_coding"])
@@ -53,14 +61,11 @@ class Command(BaseCommand):
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
                           f"{paths['tables']}/ and {paths['figures']}/ in {paths['elapsed_s']:.1f} s")
 
-    def _exclude_failed_attention(self, source: str, tmp: str) -> str:
-        from pathlib import Path
-
-        from analysis.attention import exclude_failed_attention
-        target = Path(tmp) / "attention-checked"
-        for line in exclude_failed_attention(source, target):
+    def _exclude(self, rule, source: str, target: str, *args) -> str:
+        """Apply an exclusion rule (a plain function of analysis/) to a copy; list whom it left out."""
+        for line in rule(source, target, *args):
             self.stdout.write(line)
-        return str(target)
+        return target
 
     def _export(self, name: str, directory: str) -> str:
         from study.export.responses import export_responses  # the only Django the analysis touches

@@ -11,7 +11,8 @@
     if (cls) el.className = cls;
     return el;
   }
-  function minutes(s) { return s === null ? "" : (s / 60).toFixed(1) + " min"; }
+  // Active time, in minutes as the server rounded it (the participant page and the export show the same).
+  function minutes(m) { return m === null ? "" : m.toFixed(1) + " min"; }
   function ago(s) {
     if (s === null) return "";
     if (s < 120) return s.toFixed(0) + " s ago";
@@ -48,7 +49,7 @@
       const flags = document.createElement("td");
       for (const f of p.flags) flags.append(text("span", `${f.label} (${f.count})`, "flag"));
       tr.append(who, text("td", p.status_label), text("td", where(p.position)),
-                text("td", p.plays, "num"), text("td", minutes(p.time_spent_s), "num"),
+                text("td", p.plays, "num"), text("td", minutes(p.active_minutes), "num"),
                 text("td", ago(p.heartbeat_age_s), p.away ? "bad" : ""), flags);
       body.append(tr);
     }
