@@ -113,3 +113,45 @@ def test_visibility_beacon_marks_the_running_play(study):
     assert not Play.objects.get(pk=done.pk).tab_hidden
     assert not Play.objects.get(pk=theirs.pk).tab_hidden
     assert client.post("/p/nosuchcode/visibility/", {"state": "hidden", "csrfmiddlewaretoken": token}).status_code == 404
+
+
+def test_the_flags_are_in_the_export_and_its_codebook(study, tmp_path):
+    """participants.csv lists each participant's flag codes (empty when none); flags.csv has a
+    participant row per flag with its count and detail and a trial row per trial it concerns
+    (here: Part B trial 1 for the hidden tab, both questionnaires of each Godspeed part for the
+    straightlining); the codebook describes every new column and each flag code; the format's
+    columns are unchanged."""
+    import csv
+    import io
+    import zipfile
+
+    from study.export import archive
+    from study.export.responses import HEADERS
+
+    careful = answered_participant(study)
+    flagged = answered_participant(study, hidden_play=True, straightline=True)
+    buffer = io.BytesIO()
+    archive.write_study_zip(study, buffer)
+    zf = zipfile.ZipFile(buffer)
+    people = {r["participant"]: r for r in csv.DictReader(io.StringIO(zf.read("participants.csv").decode()))}
+    assert people[careful.code]["flags"] == "" and people[flagged.code]["flags"] == "straightlined;tab_hidden"
+    rows = list(csv.DictReader(io.StringIO(zf.read("flags.csv").decode())))
+    assert {r["participant"] for r in rows} == {flagged.code}
+    mine = [(r["flag"], r["scope"], r["part"], r["set"], r["trial"]) for r in rows]
+    assert ("tab_hidden", "participant", "", "", "") in mine and ("tab_hidden", "trial", "B", "", "1") in mine
+    straight = sorted(m[2:] for m in mine if m[0] == "straightlined" and m[1] == "trial")
+    series = sorted((t.part, t.set, str(t.position)) for t in flagged.trials.filter(kind="godspeed"))
+    assert straight == series and len(series) == 4
+    count = next(r for r in rows if r["flag"] == "straightlined" and r["scope"] == "participant")
+    assert count["count"] == "4" and "all 3" in count["detail"]
+    codebook = list(csv.DictReader(io.StringIO(zf.read("codebook.csv").decode())))
+    described = {(r["file"], r["column"]): r for r in codebook}
+    for column in HEADERS["flags.csv"]:
+        assert ("flags.csv", column) in described
+    assert ("participants.csv", "flags") in described and ("participants.csv", "active_minutes") in described
+    for code in quality.CODES:
+        assert code in described[("flags.csv", "flag")]["coding"]
+    # The format's own columns keep their names and order (additions sit between them and protocol_version).
+    header = next(csv.reader(io.StringIO(zf.read("participants.csv").decode())))
+    assert header[:7] == ["participant", "sex", "age", "robot_experience", "started_at", "completed_at", "completed"]
+    assert header[-1] == "protocol_version"
