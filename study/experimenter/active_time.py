@@ -15,6 +15,8 @@ from __future__ import annotations
 from collections import defaultdict
 from datetime import datetime
 
+from django.core.cache import cache
+
 from study.models import GodspeedAnswer, Participant, Play, Trial
 
 # Longest gap between two stored moments that still counts as working on the study (seconds):
@@ -41,23 +43,38 @@ def minutes(seconds: float | None) -> float | None:
 def moments_by_participant(ids: list[int]) -> dict[int, list[datetime]]:
     """Every stored moment of each participant in ``ids``, in four queries whatever their number."""
     moments: dict[int, list[datetime]] = defaultdict(list)
-    for pid, *times in Participant.objects.filter(pk__in=ids).values_list("pk", "started_at", "consented_at",
+    # order_by(): the models' default orderings would join the participant and study tables only to sort.
+    for pid, *times in Participant.objects.filter(pk__in=ids).order_by().values_list("pk", "started_at", "consented_at",
                                                                           "completed_at"):
         moments[pid] += times
-    for pid, *times in Trial.objects.filter(participant_id__in=ids).values_list("participant_id", "shown_at",
+    for pid, *times in Trial.objects.filter(participant_id__in=ids).order_by().values_list("participant_id", "shown_at",
                                                                                  "rated_at", "answered_at"):
         moments[pid] += times
-    for pid, *times in Play.objects.filter(participant_id__in=ids).values_list("participant_id", "started_at",
+    for pid, *times in Play.objects.filter(participant_id__in=ids).order_by().values_list("participant_id", "started_at",
                                                                                 "ended_at"):
         moments[pid] += times
-    for pid, answered in (GodspeedAnswer.objects.filter(trial__participant_id__in=ids)
+    for pid, answered in (GodspeedAnswer.objects.filter(trial__participant_id__in=ids).order_by()
                           .values_list("trial__participant_id", "answered_at").distinct()):
         moments[pid].append(answered)
     return moments
 
 
+def _cache_key(code: str, completed_at: datetime) -> str:
+    return f"active-time/{IDLE_GAP_S:g}/{code}/{completed_at.isoformat()}"
+
+
 def active_by_participant(participants) -> dict[int, float | None]:
-    """Active seconds of every participant of the queryset ``participants`` (None before Start)."""
-    ids = list(participants.values_list("id", flat=True))
-    moments = moments_by_participant(ids)
-    return {pid: active_seconds(moments.get(pid, [])) for pid in ids}
+    """Active seconds of every participant of the queryset ``participants`` (None before Start).
+
+    A finished participant's moments never change (answers are final), so their figure is kept
+    in Django's cache, keyed by code and completion time: the dashboard's poll then reads only
+    the moments of those still at work (bench/dashboard_poll.py)."""
+    rows = list(participants.order_by().values_list("id", "code", "completed_at"))
+    keys = {pid: _cache_key(code, done) for pid, code, done in rows if done is not None}
+    cached = cache.get_many(list(keys.values()))
+    known = {pid: cached[key] for pid, key in keys.items() if key in cached}
+    todo = [pid for pid, _, _ in rows if pid not in known]
+    moments = moments_by_participant(todo) if todo else {}
+    fresh = {pid: active_seconds(moments.get(pid, [])) for pid in todo}
+    cache.set_many({keys[pid]: seconds for pid, seconds in fresh.items() if pid in keys}, timeout=None)
+    return {pid: known[pid] if pid in known else fresh[pid] for pid, _, _ in rows}
