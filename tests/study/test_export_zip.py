@@ -19,7 +19,7 @@ from tests.study.factories import create_stimuli, create_study
 pytestmark = pytest.mark.django_db
 
 CSVS = ["participants.csv", "ratings.csv", "godspeed.csv", "stimuli.csv", "presentations.csv", "plays.csv",
-        "practice.csv", "wording.csv", "attention.csv"]
+        "practice.csv", "wording.csv", "attention.csv", "flags.csv"]
 
 
 @pytest.fixture
