@@ -94,7 +94,7 @@ def check_request(request: HttpRequest) -> None:
 
 class InputGuardMiddleware:
     """Answers 400 with the reason (JSON for a JSON request, else plain text) to a request
-    ``check_request`` refuses."""
+    ``check_request`` refuses, and gives a wrong method's 405 its reason."""
 
     def __init__(self, get_response: Callable[[HttpRequest], HttpResponse]) -> None:
         self.get_response = get_response
@@ -107,4 +107,10 @@ class InputGuardMiddleware:
             if (request.content_type or "").endswith("json") or request.path.endswith(".json"):
                 return JsonResponse({"error": message}, status=400)
             return HttpResponse(message, status=400, content_type="text/plain; charset=utf-8")
-        return self.get_response(request)
+        response = self.get_response(request)
+        if response.status_code == 405 and not response.content:
+            # Django's require_http_methods answers a wrong method with an empty body: say why.
+            response.content = (f"Refused: {request.method} is not accepted here "
+                                f"(allowed: {response.get('Allow', 'none')}).").encode()
+            response["Content-Type"] = "text/plain; charset=utf-8"
+        return response

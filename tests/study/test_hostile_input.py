@@ -206,6 +206,21 @@ def test_nul_bytes_and_deep_json_are_refused_on_every_route(world, attack):
     assert snapshot() == before
 
 
+@pytest.mark.parametrize("kind", ["huge", "format_spec", "out_of_range", "deep_json"])
+def test_hostile_path_parameters_are_refused_on_every_route(world, kind):
+    """A route's parameter (study name, participant code, trial, index, plot kind, animation id)
+    replaced by a huge string, a format spec, an out-of-range number or a deep bracket string
+    answers 4xx with a message (not found or not matched), on GET and POST, and nothing is stored."""
+    before = snapshot()
+    for name, route in routes().items():
+        if "<" not in route:
+            continue
+        url = url_of(name, route, world, hostile_param=HOSTILE[kind])
+        for method in (world["client"].get, world["client"].post):
+            assert_refused(method(url), f"{kind} in the path of {name}")
+    assert snapshot() == before
+
+
 @pytest.mark.parametrize("kind", sorted(HOSTILE))
 def test_every_form_refuses_hostile_values_in_all_its_fields(world, kind):
     """Each form endpoint posted with the hostile value in every one of its fields (and in the
