@@ -95,6 +95,18 @@ NO_INPUT = {
 SKIPPED_PREFIXES = ("admin/",)
 
 
+@pytest.fixture(autouse=True)
+def no_guess_limit(settings):
+    """Hostile codes in paths count as code guesses (study.security.ratelimit): lift the limit
+    here, and forget the count afterwards so that no later test of the process is refused."""
+    from django.core.cache import cache
+
+    settings.CODE_GUESS_LIMIT = 10**9
+    cache.clear()
+    yield
+    cache.clear()
+
+
 def routes() -> dict[str, str]:
     """URL name -> route text of every route of the URL configuration (admin left out)."""
     found = {}
