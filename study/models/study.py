@@ -6,7 +6,7 @@ import secrets
 
 from django.conf import settings
 from django.core.exceptions import ValidationError
-from django.core.validators import MaxValueValidator, MinValueValidator
+from django.core.validators import MaxLengthValidator, MaxValueValidator, MinValueValidator
 from django.db import models
 
 from study import protocol
@@ -117,7 +117,10 @@ class Study(models.Model):
         default=dict, blank=True, validators=[validate_counts],
         help_text="Overrides of the protocol's counts, e.g. {\"godspeed_animations\": 9}; empty = the paper's.",
     )
-    consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT, max_length=MAX_CONSENT_LENGTH)
+    # A validator, not max_length: the bound is the form's, and the column stays as it was (on
+    # SQLite a max_length change would rebuild the table).
+    consent_text = models.TextField(default=protocol.DEFAULT_CONSENT_TEXT,
+                                    validators=[MaxLengthValidator(MAX_CONSENT_LENGTH)])
     language = models.CharField(
         max_length=10, choices=settings.LANGUAGES, default="en",
         help_text="The language of the participant's pages (and of the protocol's wording).",
@@ -212,7 +215,7 @@ class Participant(models.Model):
     age = models.PositiveSmallIntegerField(null=True, blank=True)
     robot_experience = models.PositiveSmallIntegerField(null=True, blank=True, help_text="0-10, self-rated.")
     excluded = models.BooleanField(default=False)
-    exclusion_reason = models.TextField(blank=True, max_length=MAX_REASON_LENGTH)
+    exclusion_reason = models.TextField(blank=True, validators=[MaxLengthValidator(MAX_REASON_LENGTH)])
     language = models.CharField(max_length=10, blank=True, help_text="The language of the participant's pages, set at Start.")
     abandoned_at = models.DateTimeField(
         null=True, blank=True, help_text="Open link: when the participant was found gone for longer than the study allows "

@@ -93,6 +93,10 @@ def test_a_new_version_shows_the_repaired_set_with_the_repairs_in_its_export(reb
     assert json.loads(joy.animation_json)["meta"]["repairs"][0]["frame"] == 10
 
 
+# Outside a test transaction: on SQLite a schema editor cannot run inside one once a statement has
+# written (each migration unapplied is recorded), so migrating back over more than one migration
+# (0009_input_bounds came after this one) needs the transaction of each migration only.
+@pytest.mark.django_db(transaction=True)
 def test_the_migration_marks_what_was_stored_as_recorded_and_float32():
     """Migration 0008: the designed stimuli stored before become the recorded set, the versions
     say "designed": "recorded" and "decode": "float32" in their sampling (with the key to match),
