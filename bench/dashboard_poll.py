@@ -6,8 +6,9 @@ of a study with N finished participants (the paper's counts), and its parts alon
 Builds an in-memory SQLite test database with the paper's counts (18 Part B trials, 2 x 9
 Godspeed animations per part, every play and answer stored, as tests/study/experimenter_helpers
 writes them) and times, best of ``--rounds``: the whole poll through Django's test client, the
-active time of every participant (``active_time.active_by_participant``) and the flags
-(``quality.study_flags``). Prints milliseconds per poll.
+active time of every participant (``active_time.active_by_participant``) computed from the
+stored moments (cold: cache cleared) and read back for finished participants (cached), and the
+flags (``quality.study_flags``). Prints milliseconds per poll.
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ import django  # noqa: E402
 
 django.setup()
 
+from django.core.cache import cache  # noqa: E402
 from django.db import connection  # noqa: E402
 from django.test.utils import setup_test_environment  # noqa: E402
 
@@ -52,15 +54,17 @@ def main() -> None:
     connection.creation.create_test_db(verbosity=0)
     create_stimuli(n_frames=50, n_designed=36, longitudes=range(8))
     client = login_client("bench")
-    print("participants  poll ms  active time ms  flags ms")
+    print("participants  poll ms  active time ms (cold / cached)  flags ms")
     for n in args.participants:
         study = create_study(name=f"bench-{n}", owner_name="bench")
         for _ in range(n):
             answered_participant(study)
         poll = best_ms(lambda: client.get(f"/experimenter/{study.name}/dashboard.json"), args.rounds)
-        active = best_ms(lambda: active_time.active_by_participant(study.participants.all()), args.rounds)
+        cold = best_ms(lambda: (cache.clear(), active_time.active_by_participant(study.participants.all())),
+                       args.rounds)
+        cached = best_ms(lambda: active_time.active_by_participant(study.participants.all()), args.rounds)
         flags = best_ms(lambda: quality.study_flags(study), args.rounds)
-        print(f"{n:12d}  {poll:7.1f}  {active:14.1f}  {flags:8.1f}")
+        print(f"{n:12d}  {poll:7.1f}  {cold:15.1f} / {cached:6.1f}  {flags:8.1f}")
 
 
 if __name__ == "__main__":
