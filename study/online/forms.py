@@ -7,6 +7,7 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
+from study.checkbox import StrictBooleanField
 from study.models import Participant, Study
 
 PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),
@@ -43,6 +44,7 @@ class OnlineSettingsForm(forms.ModelForm):
             "attention_checks": "Trials in Part B that ask for a set answer (every slider fully right), to catch people who "
                                 "do not read; 0 = none, as in the paper.",
         }
+        field_classes = {"open_link": StrictBooleanField}
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

@@ -102,4 +102,4 @@ def online_settings(request: HttpRequest, name: str) -> HttpResponse:
     return render(request, "study/experimenter/online_settings.html", {
         "study": study, "form": form, "slots": recruitment.slots(study),
         "link": platform_link(request.build_absolute_uri(f"/s/{study.name}/join/"), study.id_parameters),
-    })
+    }, status=400 if form.errors else 200)

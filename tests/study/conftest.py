@@ -16,6 +16,16 @@ socketserver.StreamRequestHandler.disable_nagle_algorithm = True
 SMALL = {"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1}
 
 
+@pytest.fixture(autouse=True)
+def fresh_cache():
+    """Every test starts with an empty cache: code guesses counted by one test (all from the test
+    client's 127.0.0.1) must not refuse another's requests."""
+    from django.core.cache import cache
+
+    cache.clear()
+    yield
+
+
 @pytest.fixture
 def stimuli(db):
     """6 designed and 27 generated (one per axis and cell) stimuli of 3 frames: enough for SMALL."""

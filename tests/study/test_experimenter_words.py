@@ -25,7 +25,7 @@ def test_a_name_that_cannot_be_a_link_is_refused_saying_it_becomes_the_link(stud
     """A study name with spaces is refused with a message that the name becomes the public link."""
     client = login_client(study.owner.username)
     response = client.post("/experimenter/new/", {"name": "my study", "robot_address": "virtual", "seed": "1"})
-    assert response.status_code == 200
+    assert response.status_code == 400
     assert "becomes the study&#x27;s public link" in response.content.decode()
 
 
