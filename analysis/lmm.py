@@ -30,11 +30,13 @@ deviance), both by central differences, as lmerTest does with numDeriv.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pandas as pd
 from scipy import linalg, optimize, stats
 
+from . import satterthwaite
 from .threads import one_blas_thread
 from .ordinal import check_columns, make_design
 
@@ -126,8 +128,8 @@ def _beta_vcov(cr: _Cross, theta: np.ndarray, sigma: float | None = None):
 
 def _polish(cr: _Cross, theta: np.ndarray, h: float = 1e-5) -> np.ndarray:
     """Newton steps on the profiled criterion (finite-difference derivatives) over the
-    components off the boundary, from the L-BFGS-B optimum: lme4's bobyqa converges to ~1e-7
-    in theta, L-BFGS-B on numerical gradients stops earlier."""
+    components off the boundary: L-BFGS-B on numerical gradients stops at ~1e-6 in theta, lme4's
+    bobyqa at ~1e-7; these steps reach the optimum to ~1e-9."""
     theta = theta.copy()
     for _ in range(10):
         free = np.flatnonzero(theta > 1e-6)
@@ -158,6 +160,59 @@ def _polish(cr: _Cross, theta: np.ndarray, h: float = 1e-5) -> np.ndarray:
     return theta
 
 
+# Relative SDs tried along a zero component's own direction before a boundary optimum is accepted
+BOUNDARY_PROBES = (1e-3, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0)
+
+
+def _minimise(cr: _Cross, k: int) -> tuple[np.ndarray, int]:
+    """The REML optimum over theta >= 0, and the number of criterion evaluations.
+
+    The criterion depends on theta only through theta^2, so its gradient at theta_k = 0 is
+    exactly 0: a gradient method that reaches the bound in theta cannot see that leaving it
+    would lower the criterion. L-BFGS-B therefore runs on phi = theta^2 >= 0, where the
+    derivative at 0 is the true one-sided slope; then Newton steps polish the free components,
+    and each component at 0 is probed along its own direction (``BOUNDARY_PROBES``): if any
+    probe lowers the criterion, the search restarts from there."""
+    evals = 0
+
+    def crit(phi):
+        return reml_deviance(cr, np.sqrt(np.maximum(phi, 0.0)))
+
+    def run(theta0):
+        nonlocal evals
+        res = optimize.minimize(crit, np.asarray(theta0) ** 2, method="L-BFGS-B", bounds=[(0, None)] * k,
+                                options={"ftol": 1e-15, "gtol": 1e-11, "eps": 1e-9, "maxiter": 500})
+        evals += int(res.nfev)
+        return _polish(cr, np.sqrt(np.clip(res.x, 0, None)))
+
+    best = None
+    for start in (np.ones(k), np.full(k, 0.3)):        # lme4 starts at theta = 1
+        theta = run(start)
+        if best is None or reml_deviance(cr, theta) < reml_deviance(cr, best):
+            best = theta
+    for _ in range(k):                                 # each restart frees at least one component
+        f0, moved = reml_deviance(cr, best), None
+        for i in np.flatnonzero(best < 1e-6):
+            for t in BOUNDARY_PROBES:
+                probe = best.copy()
+                probe[i] = t
+                evals += 1
+                if reml_deviance(cr, probe) < f0 - 1e-12:
+                    moved = probe
+                    break
+            if moved is not None:
+                break
+        if moved is None:
+            break
+        theta = run(moved)
+        if reml_deviance(cr, theta) < f0:
+            best = theta
+        else:
+            break
+    best[best < 1e-7] = 0.0
+    return best, evals
+
+
 @dataclass
 class LmmFit:
     """A fitted LMM: fixed effects, their covariance, variance components, REML criterion."""
@@ -174,6 +229,8 @@ class LmmFit:
     cross: _Cross
     order: list[int]                # the factors in the cross-product's order (larger first)
     info: dict
+    design: object = None           # analysis.ordinal.Design of the fixed effects
+    interaction: tuple | None = None
 
     @property
     def variances(self) -> dict[str, float]:
@@ -185,41 +242,40 @@ class LmmFit:
     def singular(self) -> bool:
         return bool(np.any(self.theta < SINGULAR_THETA))
 
-    def satterthwaite(self, L: np.ndarray, step: float = 1e-4) -> list[tuple[float, float, float]]:
-        """(estimate, SE, Satterthwaite df) of each contrast L_r beta (L: (r, p), or one row).
-
-        A = 2 H^-1 of the unprofiled REML deviance and the Jacobian of vcov(beta) in (theta,
-        sigma), both by central differences, computed once for all rows."""
-        L = np.atleast_2d(L)
+    @cached_property
+    def _varpar_derivatives(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A, dV): A = 2 H^+ of the unprofiled REML deviance in varpar = (theta, sigma), dV the
+        (k, p, p) derivatives of vcov(beta) in varpar (lmerTest's ``vcov_varpar`` and
+        ``Jac_list``), by Richardson-extrapolated central differences."""
         varpar = np.concatenate([self.theta[self.order], [self.sigma]])
-        k = len(varpar)
-        h = step * np.maximum(np.abs(varpar), 0.1)
-        eye = np.eye(k) * h
+        H = satterthwaite.hessian(lambda v: _deviance_full(self.cross, v), varpar)
+        dV = satterthwaite.jacobian(lambda v: _beta_vcov(self.cross, v[:-1], v[-1])[1], varpar)
+        return satterthwaite.varpar_covariance(H), dV
 
-        def dev(v):   # even in each theta: steps across the boundary 0 are fine
-            return _deviance_full(self.cross, v)
+    def satterthwaite(self, L: np.ndarray) -> list[tuple[float, float, float]]:
+        """(estimate, SE, Satterthwaite df) of each contrast L_r beta (L: (r, p), or one row)."""
+        A, dV = self._varpar_derivatives
+        return [satterthwaite.contest1d(row, self.beta, self.vcov, dV, A) for row in np.atleast_2d(L)]
 
-        H = np.zeros((k, k))
-        f0 = dev(varpar)
-        for i in range(k):
-            for j in range(i, k):
-                ei, ej = eye[i], eye[j]
-                if i == j:
-                    H[i, i] = (dev(varpar + ei) - 2 * f0 + dev(varpar - ei)) / h[i] ** 2
-                else:
-                    H[i, j] = H[j, i] = (dev(varpar + ei + ej) - dev(varpar + ei - ej)
-                                         - dev(varpar - ei + ej) + dev(varpar - ei - ej)) / (4 * h[i] * h[j])
-        A = 2 * np.linalg.pinv(H)
-        # d vcov(beta) / d varpar_i, (k, p, p)
-        dV = np.array([(_beta_vcov(self.cross, np.abs(varpar[:-1] + eye[i][:-1]), varpar[-1] + eye[i][-1])[1]
-                        - _beta_vcov(self.cross, np.abs(varpar[:-1] - eye[i][:-1]), varpar[-1] - eye[i][-1])[1])
-                       / (2 * h[i]) for i in range(k)])
-        out = []
-        for row in L:
-            g = np.einsum("p,kpq,q->k", row, dV, row)
-            v = float(row @ self.vcov @ row)
-            out.append((float(row @ self.beta), float(np.sqrt(v)), float(2 * v * v / (g @ A @ g))))
-        return out
+    def f_test(self, L: np.ndarray) -> tuple[float, int, float]:
+        """(F, numerator df, Satterthwaite denominator df) of H0: L beta = 0, as lmerTest's
+        ``contestMD`` (``anova(m, type = 3)`` for the rows of one term)."""
+        A, dV = self._varpar_derivatives
+        return satterthwaite.contest_md(L, self.beta, self.vcov, dV, A)
+
+
+def model_matrix(design, df: pd.DataFrame, interaction: tuple[str, str] | None) -> tuple[np.ndarray, list[str]]:
+    """R's ``model.matrix(~ a * b)`` (treatment coding) of ``design`` on ``df``: intercept, main
+    effects, then the products of the two factors' columns (a's levels varying fastest)."""
+    X = design.matrix(df)
+    names = list(design.columns)
+    if interaction is not None:
+        a, b = interaction
+        ia = [i for i, t in enumerate(design.term_of) if t == a]
+        ib = [i for i, t in enumerate(design.term_of) if t == b]
+        X = np.hstack([X] + [X[:, [i]] * X[:, [j]] for j in ib for i in ia])
+        names += [f"{design.columns[i]}:{design.columns[j]}" for j in ib for i in ia]
+    return np.hstack([np.ones((len(df), 1)), X]), ["(Intercept)"] + names
 
 
 @one_blas_thread
@@ -240,16 +296,7 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
     if np.ptp(y) == 0:
         raise ValueError(f"not estimable: zero variance (every {response} rating is {y[0]:g})")
     design = make_design(df, terms, levels)
-    X = design.matrix(df)
-    names = list(design.columns)
-    if interaction is not None:
-        a, b = interaction
-        ia = [i for i, t in enumerate(design.term_of) if t == a]
-        ib = [i for i, t in enumerate(design.term_of) if t == b]
-        X = np.hstack([X] + [X[:, [i]] * X[:, [j]] for j in ib for i in ia])
-        names += [f"{design.columns[i]}:{design.columns[j]}" for j in ib for i in ia]
-    X = np.hstack([np.ones((len(df), 1)), X])
-    names = ["(Intercept)"] + names
+    X, names = model_matrix(design, df, interaction)
     if np.linalg.matrix_rank(X) < X.shape[1]:
         raise ValueError("not estimable: the fixed-effects design is rank deficient (an empty "
                          "cell of the design)")
@@ -265,14 +312,7 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
     g2 = codes[order[1]] if len(groups) == 2 else None
     cr = _cross(y, X, g1, n_levels[order[0]], g2, n_levels[order[1]] if g2 is not None else 0)
     k = len(groups)
-    best = None
-    for start in (np.ones(k), np.full(k, 0.3)):        # lme4 starts at theta = 1
-        res = optimize.minimize(lambda t: reml_deviance(cr, t), start, method="L-BFGS-B",
-                                bounds=[(0, None)] * k, options={"ftol": 1e-15, "gtol": 1e-11, "eps": 1e-8})
-        if best is None or res.fun < best.fun:
-            best = res
-    theta = _polish(cr, np.clip(best.x, 0, None))
-    theta[theta < 1e-7] = 0.0
+    theta, evals = _minimise(cr, k)
     beta, vcov, s2 = _beta_vcov(cr, theta)
     if s2 <= 0:
         raise ValueError("not estimable: no residual variance")
@@ -280,37 +320,5 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
     for pos, i in enumerate(order):
         theta_out[i] = theta[pos]
     return LmmFit(names, beta, vcov, theta_out, float(np.sqrt(s2)), list(groups), n_levels,
-                  reml_deviance(cr, theta), len(y), cr, order, {"evaluations": int(best.nfev)})
-
-
-@one_blas_thread
-def lmm_report(df: pd.DataFrame, response: str, *, levels: dict, groups: list[str],
-               interaction: tuple[str, str]) -> dict:
-    """The report of ``lmer(response ~ a * b + (1 | g1) + (1 | g2))``: fixed effects (estimate,
-    SE, Satterthwaite df, t, p), variance components (variance and SD per random factor and the
-    residual), ICCs (each random factor's share of the total variance), REML criterion. A model
-    that cannot be estimated gives ``{"formula", "error"}``."""
-    a, b = interaction
-    formula = f"{response} ~ {a} * {b} + " + " + ".join(f"(1 | {g})" for g in groups)
-    try:
-        fit = lmer(df, response, [a, b], groups, levels=levels, interaction=interaction)
-    except ValueError as exc:
-        msg = str(exc)
-        return {"formula": formula, "error": msg if msg.startswith("not estimable") else f"not estimable: {msg}"}
-    fixed = []
-    for name, (est, se, ddf) in zip(fit.names, fit.satterthwaite(np.eye(len(fit.beta)))):
-        t = est / se
-        fixed.append({"name": name, "estimate": est, "se": se, "df": ddf, "t": t,
-                      "p": float(2 * stats.t.sf(abs(t), ddf))})
-    var = fit.variances
-    total = sum(var.values())
-    components = [{"group": g, "variance": v, "sd": float(np.sqrt(v)),
-                   "icc": v / total if g != "Residual" else None} for g, v in var.items()]
-    return {"formula": formula, "n": fit.n, "method": "REML", "df_method": "Satterthwaite",
-            "n_levels": dict(zip(fit.groups, fit.n_levels)), "fixed_effects": fixed,
-            "variance_components": components,
-            "icc": {g: var[g] / total for g in fit.groups}, "remlcrit": fit.remlcrit,
-            "singular": fit.singular,
-            "warning": "singular fit: a random-intercept variance is estimated at 0 "
-                       f"({', '.join(g for g, t in zip(fit.groups, fit.theta) if t < SINGULAR_THETA)})"
-            if fit.singular else None}
+                  reml_deviance(cr, theta), len(y), cr, order, {"evaluations": evals}, design,
+                  interaction)

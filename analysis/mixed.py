@@ -25,7 +25,7 @@ from .clmm import clmm_report
 from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
 from .hypotheses import h3_verdict
-from .lmm import lmm_report
+from .lmm_contrasts import lmm_report
 from .tables import apa_p
 
 ALPHA = 0.05

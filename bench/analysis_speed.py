@@ -31,7 +31,7 @@ from analysis.clmm import clmm_report  # noqa: E402
 from analysis.data import GROUPS  # noqa: E402
 from analysis.godspeed import run_godspeed  # noqa: E402
 from analysis.likert import run_likert  # noqa: E402
-from analysis.lmm import lmm_report  # noqa: E402
+from analysis.lmm_contrasts import lmm_report  # noqa: E402
 from analysis.mixed import LEVELS  # noqa: E402
 from analysis.pipeline import run_analysis, run_vad  # noqa: E402
 from analysis.power import run_power, unresolved_statement  # noqa: E402

@@ -16,7 +16,7 @@ from numpy.testing import assert_allclose
 from analysis.anova2 import rm_anova2
 from analysis.clmm import clmm, clmm_report
 from analysis.equivalence import h3_equivalence, tost_paired
-from analysis.lmm import lmm_report
+from analysis.lmm_contrasts import lmm_report
 from analysis.ordinal import clm
 
 DATA = Path(__file__).parent / "data"

@@ -1,0 +1,119 @@
+"""Satterthwaite's denominator degrees of freedom for a linear mixed model, as ``lmerTest``.
+
+For a contrast L beta (one row), ``df = 2 (L V L')^2 / (g' A g)`` with V = vcov(beta) as a
+function of the variance parameters varpar = (theta, sigma), g the gradient of L V L' in varpar
+and A = 2 H^-1 (H the Hessian of the unprofiled REML deviance, its Moore-Penrose inverse over
+the eigenvalues above 1e-8, as lmerTest). An F test of several rows (``contestMD``) decomposes
+L V L' into eigenvectors, one df per eigenvector, and combines them as lmerTest's
+``get_Fstat_ddf``.
+
+The derivatives are central differences refined by Richardson extrapolation, as lmerTest's
+numDeriv (``method = "Richardson"``). Hand-written: SciPy's ``scipy.differentiate`` adapts the
+step per element and needs vectorised callables, statsmodels' ``approx_hess3`` is one central
+difference (its error O(h^2) is what put the old df 3 % off lmerTest). The base step is 1 % of
+each parameter (0.01 at 0; the deviance is even in each theta, so stepping across 0 is fine),
+halved ``RICHARDSON_LEVELS - 1`` times: the error is O(h^6), about 1e-12 relative, far above
+rounding in a deviance of size 1e5.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+RICHARDSON_LEVELS = 3
+BASE_STEP = 1e-2
+EIGEN_TOL = 1e-8       # lmerTest: eigenvalues of the Hessian below this are left out of A
+
+
+def _steps(x: np.ndarray) -> np.ndarray:
+    return BASE_STEP * np.where(np.abs(x) > 1e-6, np.abs(x), 1.0)
+
+
+def _extrapolate(table: list) -> np.ndarray:
+    """Richardson extrapolation of estimates at steps h, h/2, h/4, ... of an O(h^2) method."""
+    est = [np.asarray(t, dtype=float) for t in table]
+    for m in range(1, len(est)):
+        f = 4.0 ** m
+        est = [(f * est[i + 1] - est[i]) / (f - 1) for i in range(len(est) - 1)]
+    return est[0]
+
+
+def hessian(f: Callable[[np.ndarray], float], x: np.ndarray) -> np.ndarray:
+    """Hessian of a scalar function by extrapolated central differences."""
+    x = np.asarray(x, dtype=float)
+    k, f0 = len(x), f(x)
+    table = []
+    for level in range(RICHARDSON_LEVELS):
+        h = _steps(x) / 2 ** level
+        H = np.zeros((k, k))
+        for i in range(k):
+            ei = np.zeros(k)
+            ei[i] = h[i]
+            H[i, i] = (f(x + ei) - 2 * f0 + f(x - ei)) / h[i] ** 2
+            for j in range(i):
+                ej = np.zeros(k)
+                ej[j] = h[j]
+                H[i, j] = H[j, i] = (f(x + ei + ej) - f(x + ei - ej) - f(x - ei + ej)
+                                     + f(x - ei - ej)) / (4 * h[i] * h[j])
+        table.append(H)
+    return _extrapolate(table)
+
+
+def jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray:
+    """Derivatives of an array-valued function, (k, *shape), by extrapolated central differences."""
+    x = np.asarray(x, dtype=float)
+    out = []
+    for i in range(len(x)):
+        table = []
+        for level in range(RICHARDSON_LEVELS):
+            e = np.zeros(len(x))
+            e[i] = _steps(x)[i] / 2 ** level
+            table.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * e[i]))
+        out.append(_extrapolate(table))
+    return np.array(out)
+
+
+def varpar_covariance(H: np.ndarray) -> np.ndarray:
+    """A = 2 H^+ over the eigenvalues above ``EIGEN_TOL`` (lmerTest's ``vcov_varpar``)."""
+    w, U = np.linalg.eigh(H)
+    pos = w > EIGEN_TOL
+    return 2 * (U[:, pos] / w[pos]) @ U[:, pos].T
+
+
+def contest1d(row: np.ndarray, beta: np.ndarray, vcov: np.ndarray, dV: np.ndarray,
+              A: np.ndarray) -> tuple[float, float, float]:
+    """(estimate, SE, df) of ``row @ beta`` (lmerTest's ``contest1D``). ``dV``: (k, p, p)."""
+    v = float(row @ vcov @ row)
+    g = np.einsum("p,kpq,q->k", row, dV, row)
+    return float(row @ beta), float(np.sqrt(v)), float(2 * v * v / (g @ A @ g))
+
+
+def fstat_ddf(nu: np.ndarray) -> float:
+    """lmerTest's ``get_Fstat_ddf``: one df from the df of each eigen-contrast."""
+    nu = np.asarray(nu, dtype=float)
+    if len(nu) == 1:
+        return float(nu[0])
+    if np.all(np.abs(np.diff(nu)) < 1e-8):
+        return float(nu.mean())
+    if np.any(nu <= 2):
+        return 2.0
+    E = float(np.sum(nu / (nu - 2)))
+    return 2 * E / (E - len(nu))
+
+
+def contest_md(L: np.ndarray, beta: np.ndarray, vcov: np.ndarray, dV: np.ndarray,
+               A: np.ndarray) -> tuple[float, int, float]:
+    """(F, numerator df, Satterthwaite denominator df) of H0: L beta = 0 (lmerTest's
+    ``contestMD``)."""
+    L = np.atleast_2d(L)
+    VL = L @ vcov @ L.T
+    d, P = np.linalg.eigh(VL)
+    d, P = d[::-1], P[:, ::-1]                         # descending, as R's eigen
+    pos = d > max(np.finfo(float).eps ** 0.5 * d[0], 0)
+    q = int(pos.sum())
+    PtL = (P.T @ L)[:q]
+    t2 = (PtL @ beta) ** 2 / d[:q]
+    nu = [2 * d[m] ** 2 / (g @ A @ g) for m in range(q)
+          for g in [np.einsum("p,kpq,q->k", PtL[m], dV, PtL[m])]]
+    return float(t2.sum() / q), q, fstat_ddf(np.array(nu))

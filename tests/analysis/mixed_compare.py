@@ -1,0 +1,163 @@
+"""The project's mixed models against the R numbers of the reference studies, with the tolerances
+of issue 22. Used by ``tests/analysis/test_mixed_vs_r.py`` (a subset) and ``bench/mixed_vs_r.py``
+(all). Each compare returns ``{"fits", "agree", "worst": {quantity: largest difference /
+tolerance}, "notes", "failures"}``; a fit agrees when every quantity is within its tolerance."""
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+import pandas as pd
+
+from analysis.clmm import clmm_report
+from analysis.data import GROUPS, SCALES
+from analysis.lmm_contrasts import lmm_report
+from analysis.mixed import LEVELS
+from tests.analysis.mixed_reference import fingerprint, reference, study
+
+# issue 22: logLik never more than 1e-6 below R's; estimates and SEs 1e-6 relative; df and p 1e-5
+LOGLIK_BELOW = 1e-6
+REL = 1e-6
+DF_REL = 1e-5
+P_ABS = 1e-5
+DVS = ("valence", "arousal", "dominance")
+EMM_NAMES = {"v_cond": ("negative - neutral", "negative - positive", "neutral - positive"),
+             "a_cond": ("low - medium", "low - high", "medium - high")}
+
+
+def _parse(key: str) -> tuple[int, int, str]:
+    s, n, v = key.split("_")
+    return int(s[1:]), int(n[1:]), v
+
+
+def _table(ref: pd.DataFrame) -> dict:
+    out: dict = defaultdict(dict)
+    for r in ref.itertuples(index=False):
+        out[(r.study, r.model)][(r.quantity, r.name)] = r.value
+    return out
+
+
+class _Worst:
+    """Each quantity's largest |difference| / tolerance; a fit fails when any exceeds 1."""
+
+    def __init__(self):
+        self.worst: dict = defaultdict(float)
+        self.bad = False
+
+    def check(self, quantity: str, got: float, want: float, tol: float, scale: float = 1.0) -> None:
+        r = abs(float(got) - float(want)) / (tol * scale)
+        self.worst[quantity] = max(self.worst[quantity], r)
+        self.bad |= not r <= 1.0
+
+    def below(self, quantity: str, got: float, want: float, tol: float) -> None:
+        """``got`` may exceed ``want`` (a better optimum), not fall more than ``tol`` below it."""
+        r = max(0.0, float(want) - float(got)) / tol
+        self.worst[quantity] = max(self.worst[quantity], r)
+        self.bad |= not r <= 1.0
+
+
+def compare_lmm(studies: list[str] | None = None, big: bool = False) -> dict:
+    """lmm_report of every DV of each study against lme4/lmerTest/emmeans."""
+    ref = _table(reference("lmm_reference"))
+    keys = sorted({s for s, _ in ref}) if studies is None else studies
+    keys = [k for k in keys if big or "_n2000_" not in k]
+    worst, fits, agree, failures = defaultdict(float), 0, 0, []
+    for k in keys:
+        ratings, _ = study(*_parse(k))
+        rows, total = fingerprint(ratings)
+        data = ref[(k, "data")]
+        if rows != data[("rows", "")] or abs(total - data[("sum", "")]) > 1e-6:
+            raise AssertionError(f"{k}: the simulated study changed (rows {rows}, sum {total}; R saw "
+                                 f"{data[('rows', '')]}, {data[('sum', '')]}); regenerate the reference "
+                                 "(tests/analysis/data/mixed_studies_reference.R)")
+        for dv in DVS:
+            r = ref[(k, dv)]
+            rep = lmm_report(ratings, dv, levels=LEVELS, groups=["participant", "animation"],
+                             interaction=("v_cond", "a_cond"))
+            w = _Worst()
+            w.below("REML logLik (below R)", -rep["remlcrit"] / 2, -r[("remlcrit", "")] / 2, LOGLIK_BELOW)
+            for f in rep["fixed_effects"]:
+                se = r[("Std. Error", f["name"])]
+                w.check("fixed estimate (rel.)", f["estimate"], r[("Estimate", f["name"])], REL,
+                        max(abs(r[("Estimate", f["name"])]), se))
+                w.check("fixed SE (rel.)", f["se"], se, REL, se)
+                w.check("fixed df (rel.)", f["df"], r[("df", f["name"])], DF_REL, r[("df", f["name"])])
+                w.check("fixed p", f["p"], r[("Pr(>|t|)", f["name"])], P_ABS)
+            for c in rep["variance_components"]:
+                v = r[("variance", c["group"])]
+                w.check("variance (rel. to residual)", c["variance"], v, REL, r[("variance", "Residual")])
+            for a in rep["anova"]:
+                w.check("F (rel.)", a["F"], r[("F value", a["term"])], REL, max(1.0, r[("F value", a["term"])]))
+                w.check("F den. df (rel.)", a["den_df"], r[("DenDF", a["term"])], DF_REL, r[("DenDF", a["term"])])
+                w.check("F p", a["p"], r[("Pr(>F)", a["term"])], P_ABS)
+            for factor, names in EMM_NAMES.items():
+                got = {c["contrast"]: c for c in rep["emmeans"][factor]}
+                for name in names:
+                    c, se = got[name], r[("emm_SE", name)]
+                    w.check("EMM contrast (rel.)", c["estimate"], r[("emm_estimate", name)], REL,
+                            max(abs(r[("emm_estimate", name)]), se))
+                    w.check("EMM SE (rel.)", c["se"], se, REL, se)
+                    w.check("EMM df (rel.)", c["df"], r[("emm_df", name)], DF_REL, r[("emm_df", name)])
+                    w.check("EMM p", c["p"], r[("emm_p.value", name)], P_ABS)
+            fits += 1
+            agree += not w.bad
+            if w.bad:
+                failures.append(f"{k} {dv}")
+            for q, x in w.worst.items():
+                worst[q] = max(worst[q], x)
+    return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
+            "notes": ["worst: largest |difference| / tolerance (<= 1 agrees)"] + failures[:10]}
+
+
+def r_fitted(r: dict) -> bool:
+    """R fitted the model cleanly: no error, |gradient| < 1e-4 (clmm's own convergence check
+    is 1e-6 relative; 1e-4 absolute leaves its inner-loop stops aside) and a finite Hessian."""
+    return ("loglik", "") in r and r[("maxgrad", "")] < 1e-4 and np.isfinite(r[("condH", "")])
+
+
+def compare_clmm(studies: list[str] | None = None, big: bool = False) -> dict:
+    """clmm_report of the Likert items (Laplace) and the Godspeed group models (Laplace and
+    AGQ-10) against ordinal::clmm with tight control. Where R fitted cleanly, the fit must
+    exist and its logLik agree to 1e-6 (never below R's by more); where R stopped short, ours
+    must be at least R's logLik; estimates and SEs are compared where R's gradient is < 1e-6."""
+    ref = _table(reference("clmm_reference"))
+    keys = sorted({s for s, _ in ref}) if studies is None else studies
+    keys = [k for k in keys if big or "_n2000_" not in k]
+    worst, fits, agree, failures, r_failed = defaultdict(float), 0, 0, [], 0
+    for k in keys:
+        ratings, med = study(*_parse(k))
+        models = [(f"{item}_q1", ratings, item, ["v_cond", "a_cond"], LEVELS, [1, 2, 3, 4, 5], 1)
+                  for item in ("attention", "emotion") if (k, f"{item}_q1") in ref]
+        for scale in SCALES:
+            rows = med[med["scale"] == scale]
+            for q in (1, 10):
+                models.append((f"{scale}_q{q}", rows, "median", ["group"], {"group": list(GROUPS)},
+                               sorted(rows["median"].unique()), q))
+        for name, data, response, terms, levels, rl, q in models:
+            r = ref[(k, name)]
+            rep = clmm_report(data, response, terms, "participant", levels=levels, response_levels=rl, nagq=q)
+            fits += 1
+            w = _Worst()
+            if not r_fitted(r):
+                r_failed += 1
+                if ("loglik", "") in r and not rep.get("error"):
+                    w.below("logLik where R stopped short", rep["loglik"], r[("loglik", "")], LOGLIK_BELOW)
+            elif rep.get("error"):
+                w.bad = True
+                failures.append(f"{k} {name}: {rep['error']}")
+            else:
+                w.check("logLik (R fitted)", rep["loglik"], r[("loglik", "")], LOGLIK_BELOW)
+                if r[("maxgrad", "")] < 1e-6:
+                    for c in rep["coefficients"] + rep["thresholds"]:
+                        se = r[("se", c["name"])]
+                        w.check("estimate (rel. to max(|est|, SE))", c["estimate"], r[("estimate", c["name"])],
+                                1e-4, max(abs(r[("estimate", c["name"])]), se))
+                        w.check("SE (rel.)", c["se"], se, 1e-3, se)
+            agree += not w.bad
+            if w.bad and not rep.get("error"):
+                failures.append(f"{k} {name}")
+            for qn, x in w.worst.items():
+                worst[qn] = max(worst[qn], x)
+    return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
+            "notes": [f"R (tight control) did not fit {r_failed} of {fits} cleanly "
+                      "(error, |gradient| >= 1e-4 or singular Hessian)"] + failures[:10]}
