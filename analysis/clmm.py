@@ -12,8 +12,8 @@ No Python library fits these (statsmodels has no cumulative link mixed model; it
 ``BinomialBayesMixedGLM`` is variational Bayes and binary only), so it is written here on
 NumPy/SciPy. Writing b = sigma v with v ~ N(0, 1), one group's log-likelihood is
 ``log int exp(h(v)) dv - log(2 pi) / 2`` with ``h(v) = sum_i log P_i(v) - v^2 / 2``. The modes are
-found by vectorised Newton steps (h is concave: the logistic cell probabilities are
-log-concave in a common shift), and the gradient of the quadrature approximation is analytic,
+found by vectorised Newton steps safeguarded by bisection (h is concave: the logistic cell
+probabilities are log-concave in a common shift, so h' is monotone and each mode is bracketed), and the gradient of the quadrature approximation is analytic,
 including how the mode and the curvature move with the parameters (implicit differentiation:
 ``dv^/dphi = -h'_phi / h''``), which is what makes 2,000 participants fast. SEs come from the
 Hessian of the log-likelihood by central differences of that gradient (clmm also
@@ -100,16 +100,33 @@ class _Likelihood:
             out["dl2"] = -f2l / P + (P2 / P) * fl / P - 2 * G1 * dl1
         return out, sigma
 
-    def _modes(self, psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each group's conditional mode of h (vectorised Newton) and h'' there."""
-        d, v = self.d, self.mode.copy()
-        for _ in range(100):
-            r, sigma = self._rows(psi, v[d.group], order=2)
+    def _modes(self, psi: np.ndarray) -> np.ndarray:
+        """Each group's conditional mode of h, by Newton steps safeguarded by bisection.
+
+        h'(v) = -sigma sum_i G1_i(sigma v) - v is strictly decreasing (h is concave) and, as
+        |G1| <= 1 for the logit link, positive at v = -(sigma n_g + 1) and negative at
+        sigma n_g + 1: each group's root lies in that bracket. A Newton step that leaves the
+        current bracket is replaced by its midpoint, and the bracket shrinks at every step, so
+        the iteration cannot cycle (undamped Newton steps did, issue 22). Hand-written:
+        ``scipy.optimize`` brackets one scalar root at a time, and there is one per group."""
+        d = self.d
+        sigma = np.exp(psi[-1])
+        width = sigma * np.bincount(d.group, minlength=d.n_groups) + 1.0
+        lo, hi = -width, width.copy()
+        v = np.clip(self.mode, lo, hi)
+        for _ in range(200):
+            r, _ = self._rows(psi, v[d.group], order=2)
             h1 = -sigma * (d.S @ r["G1"]) - v
             h2 = sigma * sigma * (d.S @ r["G2"]) - 1.0
-            step = np.clip(h1 / h2, -5.0, 5.0)
-            v = v - step
-            if np.max(np.abs(step)) < 1e-11:
+            lo = np.where(h1 > 0, v, lo)
+            hi = np.where(h1 < 0, v, hi)
+            cand = v - h1 / h2
+            inside = (cand > lo) & (cand < hi)
+            new = np.where(inside, cand, 0.5 * (lo + hi))
+            new = np.where(h1 == 0, v, new)
+            step = np.abs(new - v)
+            v = new
+            if np.max(step) < 1e-11 or np.max(hi - lo) < 1e-11:
                 break
         else:
             raise OrdinalFitError("the conditional modes of the random effects did not converge")
