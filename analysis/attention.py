@@ -14,12 +14,14 @@ import shutil
 from collections import defaultdict
 from pathlib import Path
 
+from .io import ATTENTION_MARK
+
 ATTENTION_FILE = "attention.csv"
 
 
-def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
-    """Participant -> (checks failed, checks answered), for those who failed at least one.
-    Raises ValueError naming the row whose ``passed`` is not true/false."""
+def attention_counts(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
+    """Participant -> (checks failed, checks answered), for everyone in the file. Raises
+    ValueError naming the row whose ``passed`` is not true/false."""
     counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])
     with Path(attention_csv).open(newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
@@ -32,7 +34,12 @@ def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
             c = counts[row["participant"]]
             c[0] += row["passed"] == "false"
             c[1] += 1
-    return {p: (f, n) for p, (f, n) in counts.items() if f}
+    return {p: (f, n) for p, (f, n) in counts.items()}
+
+
+def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
+    """Participant -> (checks failed, checks answered), for those who failed at least one."""
+    return {p: (f, n) for p, (f, n) in attention_counts(attention_csv).items() if f}
 
 
 def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str]:
@@ -42,7 +49,8 @@ def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str
     if not (source / ATTENTION_FILE).is_file():
         raise ValueError(f"{source}: no {ATTENTION_FILE}, so no attention check to exclude by (the study ran "
                          f"none, or was exported before they existed); drop --exclude-failed-attention")
-    failed = failed_attention(source / ATTENTION_FILE)
+    counts = attention_counts(source / ATTENTION_FILE)
+    failed = {p: c for p, c in counts.items() if c[0]}
     shutil.copytree(source, target, dirs_exist_ok=True)
     with (source / "participants.csv").open(newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
@@ -58,13 +66,18 @@ def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str
         row["exclusion_reason"] = row.get("exclusion_reason") or ""
         if row["participant"] in failed:
             n_failed, n = failed[row["participant"]]
-            why = f"failed {n_failed} of {n} attention checks"
+            why = f"failed {n_failed} of {n} attention checks {ATTENTION_MARK}"
             row["excluded"] = "true"
             row["exclusion_reason"] = f"{row['exclusion_reason']}; {why}" if row["exclusion_reason"] else why
-            lines.append(f"excluded {row['participant']}: {why} (--exclude-failed-attention)")
+            lines.append(f"excluded {row['participant']}: {why}")
     with (target / "participants.csv").open("w", newline="", encoding="utf-8") as f:
         writer = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
-    lines.append(f"--exclude-failed-attention: {len(lines)} participant(s) excluded for failed attention checks")
+    n_excluded = len(lines)
+    unknown = sorted(set(counts) - {row["participant"] for row in rows})
+    if unknown:
+        lines.append(f"WARNING: {ATTENTION_FILE} has attention checks of {len(unknown)} participant(s) not in "
+                     f"participants.csv ({', '.join(unknown[:10])}{' ...' if len(unknown) > 10 else ''}): ignored")
+    lines.append(f"--exclude-failed-attention: {n_excluded} participant(s) excluded for failed attention checks")
     return lines

@@ -339,12 +339,14 @@ def figure_tasks(data, results: dict, out: Path) -> list[tuple]:
     tasks = []
     vad = results["vad"]
     for key, analysis in vad["analyses"].items():
+        if not analysis["participants"]:       # not estimable: no complete participant to draw
+            continue
         name = key.replace("~", "_by_")
         tasks.append((f"box_{name}", anova_boxplot, (analysis, vad["means"]), out / f"box_{name}.png"))
         tasks.append((f"qq_{name}", qq_plot, (analysis, vad["means"]), out / f"qq_{name}.png"))
     gs = results.get("godspeed")
     if gs:
-        for scale in GODSPEED_ITEMS:
+        for scale in [s for s in GODSPEED_ITEMS if any(m["scale"] == s for m in gs["medians"])]:
             tasks.append((f"bars_godspeed_{scale}", godspeed_bars, (data.godspeed, gs["medians"], scale),
                           out / f"bars_godspeed_{scale}.png"))
         for kind, what in (("group", "designed vs generated, pre and post"), ("phase", "pretest vs posttest"),

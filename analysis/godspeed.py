@@ -117,6 +117,9 @@ def run_godspeed(godspeed: pd.DataFrame, participants: pd.DataFrame, *, ci: str 
                     "decision": "items collapsed into the median" if ok else
                     "WARNING: alpha not above 0.7; items collapsed into the median anyway, as the "
                     "paper's design requires, but the scale's consistency is questionable"})
+        if rec.get("missing_note"):
+            log.append({"check": "reliability: incomplete questionnaires", "target": rec["scale"],
+                        "result": rec["missing_note"], "decision": "pairwise-complete covariances, as psych"})
     med = medians(godspeed)
     expected = med["scale"].map({k: len(v) for k, v in GODSPEED_ITEMS.items()})
     short = med[med["n_items"] != expected]

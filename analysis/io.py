@@ -22,6 +22,7 @@ from analysis.data import A_LEVELS, GODSPEED_ITEMS, LIKERT_ITEMS, RATINGS, SCALE
 REQUIRED_FILES = ("participants.csv", "ratings.csv", "godspeed.csv")
 OPTIONAL_FILES = ("stimuli.csv", "presentations.csv")
 MAX_LISTED = 10  # problems listed in one error message; the rest are counted
+ATTENTION_MARK = "(--exclude-failed-attention)"   # in exclusion_reason: written by analysis.attention
 
 
 class StudyDataError(ValueError):
@@ -125,13 +126,20 @@ class _Problems:
 
     def __init__(self) -> None:
         self.items: list[str] = []
+        self.unlisted = 0          # problems found but not worded (past MAX_LISTED per check)
 
     def add(self, message: str) -> None:
         self.items.append(message)
 
+    def each(self, mask: np.ndarray, limit: int = MAX_LISTED) -> np.ndarray:
+        """The first ``limit`` row indices where ``mask`` holds; the rest are counted."""
+        idx = np.flatnonzero(mask)
+        self.unlisted += max(0, len(idx) - limit)
+        return idx[:limit]
+
     def rows(self, fname: str, df: pd.DataFrame, mask: np.ndarray, column: str, what: str) -> None:
         """Report each row of ``df`` where ``mask`` holds: ``what`` describes the expectation."""
-        for idx in np.flatnonzero(mask)[: MAX_LISTED + 1]:
+        for idx in self.each(mask, MAX_LISTED + 1):
             value = df[column].iloc[idx]
             self.add(f"{fname}, line {idx + 2}, column '{column}': {value!r}; expected {what}")
 
@@ -139,7 +147,7 @@ class _Problems:
         if not self.items:
             return
         shown = self.items[:MAX_LISTED]
-        more = len(self.items) - len(shown)
+        more = len(self.items) - len(shown) + self.unlisted
         tail = f"\n  ... and {more} more" if more > 0 else ""
         raise StudyDataError(f"invalid study data in {path}:\n  " + "\n  ".join(shown) + tail)
 
@@ -228,7 +236,7 @@ def _read(path: Path, fname: str, problems: _Problems) -> pd.DataFrame | None:
         return None
     key = list(KEYS[fname])
     dup = out.duplicated(key, keep="first").to_numpy()
-    for idx in np.flatnonzero(dup)[:MAX_LISTED]:
+    for idx in problems.each(dup):
         first = out.index[(out[key] == out[key].iloc[idx]).all(axis=1)][0]
         problems.add(f"{fname}, line {idx + 2}: duplicate row for "
                      + ", ".join(f"{k}={str(out[k].iloc[idx])!r}" for k in key)
@@ -240,7 +248,7 @@ def _check_godspeed_items(g: pd.DataFrame, problems: _Problems) -> None:
     """Each item must belong to its scale (``artificial_lifelike`` is on both)."""
     ok = np.array([item in GODSPEED_ITEMS[scale] for scale, item in zip(g["scale"], g["item"])],
                   dtype=bool)
-    for idx in np.flatnonzero(~ok)[:MAX_LISTED]:
+    for idx in problems.each(~ok):
         scale = g["scale"].iloc[idx]
         problems.add(f"godspeed.csv, line {idx + 2}, column 'item': {g['item'].iloc[idx]!r} is not "
                      f"an item of {scale}; expected one of {', '.join(GODSPEED_ITEMS[scale])}")
@@ -249,7 +257,7 @@ def _check_godspeed_items(g: pd.DataFrame, problems: _Problems) -> None:
 def _check_participants(p: pd.DataFrame, problems: _Problems) -> None:
     """A completed participant has a completion time."""
     bad = (p["completed"] & p["completed_at"].isna()).to_numpy()
-    for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+    for idx in problems.each(bad):
         problems.add(f"participants.csv, line {idx + 2}, column 'completed_at': empty although "
                      f"completed is true; expected the completion time")
 
@@ -262,7 +270,7 @@ def _check_ids(frames: dict[str, pd.DataFrame], problems: _Problems) -> None:
             continue
         df = frames[fname]
         bad = ~df["participant"].isin(known).to_numpy()
-        for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+        for idx in problems.each(bad):
             problems.add(f"{fname}, line {idx + 2}, column 'participant': "
                          f"{df['participant'].iloc[idx]!r} is not in participants.csv")
     stimuli = frames.get("stimuli.csv")
@@ -274,7 +282,7 @@ def _check_ids(frames: dict[str, pd.DataFrame], problems: _Problems) -> None:
             continue
         df = frames[fname]
         bad = ~df["animation"].isin(by_id.index).to_numpy()
-        for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+        for idx in problems.each(bad):
             problems.add(f"{fname}, line {idx + 2}, column 'animation': "
                          f"{df['animation'].iloc[idx]!r} is not in stimuli.csv")
     r = frames["ratings.csv"]
@@ -282,7 +290,7 @@ def _check_ids(frames: dict[str, pd.DataFrame], problems: _Problems) -> None:
     for column in ("v_cond", "a_cond"):
         listed = r["animation"].map(by_id[column])
         bad = known_anim & (listed != r[column]).to_numpy()
-        for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+        for idx in problems.each(bad):
             problems.add(f"ratings.csv, line {idx + 2}, column '{column}': {r[column].iloc[idx]!r} "
                          f"but stimuli.csv gives {listed.iloc[idx]!r} for {r['animation'].iloc[idx]!r}")
 
@@ -360,7 +368,10 @@ def _exclusions(participants: pd.DataFrame, notes: list[str]) -> list[str]:
                                reasons[participants["excluded"]]):
             dropped.append(pid)
             why = f": {reason}" if isinstance(reason, str) and reason else ""
-            notes.append(f"excluded {pid}: marked excluded by the experimenter{why}")
+            if isinstance(reason, str) and ATTENTION_MARK in reason:   # analysis.attention wrote it
+                notes.append(f"excluded {pid}: {reason}")
+            else:
+                notes.append(f"excluded {pid}: marked excluded by the experimenter{why}")
     for pid in participants.loc[~participants["completed"], "participant"]:
         if pid not in dropped:
             dropped.append(pid)

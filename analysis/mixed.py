@@ -24,14 +24,13 @@ from .anova2 import rm_anova2
 from .clmm import clmm_report
 from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
-from .hypotheses import h3_verdict
+from .hypotheses import H3_PAIRS, contrast_label, h3_verdict
 from .lmm_contrasts import lmm_report
 from .tables import apa_p
 
 ALPHA = 0.05
 MIN_CLUSTERS = 20   # below this, random-effect variances (and clustered SEs) are poorly estimated
 LEVELS = {"v_cond": list(V_LEVELS), "a_cond": list(A_LEVELS)}
-H3_PAIRS = ({"designed_pre", "generated_pre"}, {"designed_post", "generated_post"})
 
 
 def _fit_log(log: list, check: str, target: str, rep: dict) -> None:
@@ -145,8 +144,8 @@ def h3_mixed(mixed: dict, godspeed_models: dict) -> dict:
             rec = {"scale": scale}
             m = mixed_c.get(key)
             if m is None:
-                rec.update(contrast=None, verdict="not tested",
-                           reason=mm.get("error", "no mixed group model"))
+                rec.update(contrast=contrast_label(pair), verdict="not tested",
+                           reason=mm.get("error") or f"the mixed group model has no {contrast_label(pair)} contrast")
             else:
                 rec.update(contrast=m["contrast"], estimate=m["estimate"], se=m["se"], z=m["z"],
                            p_adj=m["p_adj"], p_unadjusted=float(2 * stats.norm.sf(abs(m["z"]))),

@@ -32,11 +32,11 @@ from scipy import stats
 from tqdm import tqdm
 
 from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
-from .anova import rm_anova_matrix
+from .anova import not_estimable, rm_anova_matrix
 from .data import RATINGS, StudyData
 from .effect_sizes import DEFAULT_DRAWS, ges_bootstrap_ci
 from .godspeed import run_godspeed
-from .hypotheses import h3, vad_hypotheses
+from .hypotheses import h3, lmm_hypothesis, vad_hypotheses
 from .likert import run_likert
 from .equivalence import DEFAULT_BOUND
 from .mixed import h3_mixed, run_mixed
@@ -73,6 +73,7 @@ def _wide_means(ratings: pd.DataFrame, factor: str) -> tuple[dict[str, pd.DataFr
                                       "repeated-measures ANOVA needs complete cases"})
         out[dv] = pd.DataFrame(means[complete], index=pd.Index(pids[complete].astype(str), name="participant"),
                                columns=pd.Index(levels, name=factor))
+        out[dv].attrs["empty_levels"] = [lvl for lvl, c in zip(levels, counts.sum(axis=0)) if c == 0]
     return out, dropped
 
 
@@ -90,8 +91,19 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
     x = wide.to_numpy(dtype=float)
     ids = [str(i) for i in wide.index]
     if len(ids) < MIN_PARTICIPANTS:
-        raise ValueError(f"{target}: {len(ids)} complete participant(s); the repeated-measures "
-                         f"ANOVA needs at least {MIN_PARTICIPANTS}")
+        # e.g. a condition nobody saw: this analysis is not estimable, the rest goes on
+        empty = wide.attrs.get("empty_levels", [])
+        detail = (f"no participant has a {dv} rating in {factor} level(s) {empty}" if empty
+                  else f"{len(ids)} complete participant(s), fewer than {MIN_PARTICIPANTS}")
+        anova = not_estimable(len(ids), len(levels), "too few complete participants", detail)
+        anova["levels"] = levels
+        reason = f"no post hoc tests: the ANOVA is {anova['error']}"
+        log.append({"check": "repeated-measures ANOVA", "target": target, "result": anova["error"],
+                    "decision": "not estimable: outliers, normality, ANOVA, post hoc tests and effect "
+                                "sizes not reported; the rest of the analysis goes on"})
+        return {"rating": dv, "factor": factor, "levels": levels, "participants": ids, "n": len(ids),
+                "outliers": [], "normality": [], "anova": anova, "posthoc_run": False,
+                "posthoc_reason": reason, "posthoc": [], "pairwise": []}
     outliers = []
     out, ext = boxplot_flags(x)                 # per column: complete cases have no NaN
     for i, j in zip(*np.nonzero(out)):
@@ -296,6 +308,8 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
                           equivalence_bound=equivalence_bound, progress=step)
     log = completeness_log + list(vad["log"]) + godspeed.pop("log") + likert["log"] + mixed.pop("log")
     hypotheses = dict(vad["hypotheses"])
+    for name, dv in (("H1", "valence"), ("H2", "arousal")):
+        hypotheses[name]["lmm"] = lmm_hypothesis(name, mixed["lmm"][dv])
     hypotheses["H3"] = h3_mixed(mixed, godspeed["models"])
     hypotheses["H3"]["naive_only"] = h3(godspeed["models"])
     log.append({"check": "H3 basis", "target": "H3",
@@ -304,7 +318,8 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
                           f"±{equivalence_bound:g}): {mixed['equivalence']['verdict']}",
                 "decision": "the verdict uses the cumulative link mixed model: " + hypotheses["H3"]["why"]})
     log.append({"check": "hypotheses", "target": "H1, H2, H3",
-                "result": "; ".join(f"{k}: {v['verdict']}" for k, v in hypotheses.items()),
+                "result": "; ".join(f"{k}: {v['verdict']}" + (f" (linear mixed model: {v['lmm']['verdict']})"
+                                                               if "lmm" in v else "") for k, v in hypotheses.items()),
                 "decision": "stated in the report contrast by contrast"})
     result = {
         "schema_version": SCHEMA_VERSION,

@@ -21,28 +21,37 @@ class NotEstimable(ValueError):
 
 
 def cronbach_alpha(items: pd.DataFrame, ci: float = 0.95) -> dict:
-    """Alpha of ``items`` (rows = responses, columns = items; complete rows only, as psych's
-    ``use = "complete.obs"``): ``alpha``, ``conf_low``, ``conf_high``, ``n``, ``k``.
-
-    The Feldt interval uses n = the complete rows; psych (and pingouin) use every row, so with
-    incomplete rows their interval is narrower. With complete data they agree."""
-    complete = items.dropna()
-    n, k = complete.shape
+    """Alpha of ``items`` (rows = responses, columns = items) from the pairwise-complete
+    covariances, as ``psych::alpha`` (its default ``use = "pairwise"``) and pingouin's default:
+    ``alpha``, ``conf_low``, ``conf_high``, ``n`` (responses with any item answered),
+    ``n_complete``, ``n_incomplete``, ``k``, and a ``missing_note`` when some responses are
+    incomplete. The Feldt interval uses n, as psych and pingouin do."""
+    items = items.dropna(how="all")
+    n, k = items.shape
     if k < 2:
         raise ValueError(f"Cronbach's alpha needs at least 2 items, got {k}")
+    n_complete = int(len(items.dropna()))
     if n < 3:
-        raise ValueError(f"Cronbach's alpha needs at least 3 complete responses, got {n}")
-    values = complete.to_numpy(dtype=float)
-    if values.sum(axis=1).var() == 0 or (values.var(axis=0) == 0).all():
+        raise ValueError(f"Cronbach's alpha needs at least 3 responses, got {n}")
+    cov = items.astype(float).cov()
+    if cov.isna().to_numpy().any():
+        raise NotEstimable("too few responses", "some pair of items is never answered together")
+    if cov.to_numpy().sum() == 0 or (pd.Series(cov.to_numpy().diagonal()) == 0).all():
         # alpha = k/(k-1) (1 - sum var_i / var_total) is 0/0: no consistency to measure
         raise NotEstimable(ZERO_VARIANCE, f"the {n} responses give every item the same score")
-    alpha, _ = pg.cronbach_alpha(data=complete.astype(float), ci=ci)
+    alpha, _ = pg.cronbach_alpha(data=items.astype(float), ci=ci, nan_policy="pairwise")
     df1, df2 = n - 1, (n - 1) * (k - 1)
     tail = (1 - ci) / 2
-    return {"alpha": float(alpha), "n": int(n), "k": int(k), "ci_level": ci, "ci_method": "Feldt",
-            "conf_low": float(1 - (1 - alpha) * stats.f.isf(tail, df1, df2)),
-            "conf_high": float(1 - (1 - alpha) * stats.f.isf(1 - tail, df1, df2)),
-            "acceptable": bool(alpha > THRESHOLD), "estimable": True}
+    out = {"alpha": float(alpha), "n": int(n), "n_complete": n_complete, "n_incomplete": int(n - n_complete),
+           "k": int(k), "ci_level": ci, "ci_method": "Feldt", "missing": "pairwise",
+           "conf_low": float(1 - (1 - alpha) * stats.f.isf(tail, df1, df2)),
+           "conf_high": float(1 - (1 - alpha) * stats.f.isf(1 - tail, df1, df2)),
+           "acceptable": bool(alpha > THRESHOLD), "estimable": True}
+    if n > n_complete:
+        out["missing_note"] = (f"{n - n_complete} of {n} questionnaires incomplete: alpha from the "
+                               "pairwise-complete item covariances (psych::alpha's default), not "
+                               "listwise")
+    return out
 
 
 def scale_items(godspeed: pd.DataFrame, scale: str, by: list[str]) -> pd.DataFrame:
@@ -50,7 +59,7 @@ def scale_items(godspeed: pd.DataFrame, scale: str, by: list[str]) -> pd.DataFra
     group), one column per item."""
     rows = godspeed[godspeed["scale"] == scale]
     if rows.empty:
-        raise ValueError(f"godspeed: no responses for scale {scale!r}")
+        raise NotEstimable("no responses", f"no Godspeed answers for scale {scale!r}")
     return rows.pivot_table(index=by, columns="item", values="score", aggfunc="first")
 
 
@@ -60,7 +69,12 @@ def scale_reliability(godspeed: pd.DataFrame, scales: tuple[str, ...]) -> list[d
     ``warning`` when alpha <= 0.7."""
     out = []
     for scale in scales:
-        wide = scale_items(godspeed, scale, ["participant", "group"])
+        try:
+            wide = scale_items(godspeed, scale, ["participant", "group"])
+        except NotEstimable as exc:
+            out.append({"scale": scale, "group": "all", "alpha": None, "n": 0, "k": 0, "estimable": False,
+                        "reason": exc.reason, "note": str(exc), "acceptable": False})
+            continue
         parts = [("all", wide)] + [(g, w) for g, w in wide.groupby(level="group")]
         for group, table in parts:
             rec = {"scale": scale, "group": str(group)}

@@ -103,8 +103,8 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
     if gaps:
         b.append(("p", "Incomplete data, participant by participant:"))
         b.append(("list", gaps))
-    unestimable = [f"{x['target']}: {x['result']}" for x in r["log"]
-                   if "not estimable" in x["result"] and not x["check"].startswith("proportional")]
+    unestimable = list(dict.fromkeys(f"{x['target']}: {x['result']}" for x in r["log"]  # once each
+                                     if "not estimable" in x["result"] and not x["check"].startswith("proportional")))
     if unestimable:
         b.append(("warn", "Some models are not estimable on these data; the tables say so and the "
                           "rest of the analysis goes on: " + "; ".join(unestimable)))
@@ -135,6 +135,14 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
     b.append(("h2", "Hypotheses H1 and H2"))
     for h in ("H1", "H2"):
         b.append(("p", r["hypotheses"][h]["statement"]))
+        if "lmm" in r["hypotheses"][h]:
+            b.append(("p", r["hypotheses"][h]["lmm"]["statement"]))
+    if any("lmm" in r["hypotheses"][h] for h in ("H1", "H2")):
+        b.append(("p", "The first statement of each is the paper's test (RM ANOVA on participant means, "
+                       "then Bonferroni paired t tests where the paper's rule runs them); the second, "
+                       "its own verdict, tests the same contrasts in the trial-level linear mixed model "
+                       "with crossed participant and animation intercepts, which the participant means "
+                       "ignore. \"not tested\" means the test did not run (the reason is given)."))
     b.append(("table", "hypotheses"))
 
     if "godspeed" in r:

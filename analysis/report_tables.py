@@ -169,7 +169,9 @@ def godspeed_alpha(r: dict) -> Table:
         raw.append(x)
     return Table("godspeed_alpha", "Internal consistency of the Godspeed scales (Cronbach's alpha)",
                  ["Scale", "Group", "Items", "n", "α", "95 % CI", "α > 0.7"], rows, raw,
-                 note="Confidence interval by Feldt's method.")
+                 note="Confidence interval by Feldt's method. Alpha from the pairwise-complete item "
+                      "covariances, as psych::alpha's default: an incomplete questionnaire counts in n "
+                      "and its answered items are used (the count of incomplete ones is in the log).")
 
 
 def _olr_rows(dv: str, model: dict, clustered: bool) -> tuple[list, list]:

@@ -63,8 +63,9 @@ def test_h3_verdict_rests_on_the_mixed_model(results):
         assert c["verdict"] == ("difference detected" if m["p_adj"] < 0.05 else "no difference detected")
         assert c["naive"]["z"] == naive[(c["scale"], c["contrast"])]["z"]
         assert c["clustered"]["se"] != c["naive"]["se"]
-    detected = any(c["verdict"] == "difference detected" for c in h3["contrasts"])
-    assert h3["verdict"] == ("not supported" if detected else "consistent")
+    detected = sum(c["verdict"] == "difference detected" for c in h3["contrasts"])
+    assert h3["verdict"] == ("supported" if not detected else "not supported" if detected == 4
+                             else "partly supported")
     assert "naive z" in h3["statement"] and "clustered z" in h3["statement"] and "mixed z" in h3["statement"]
     basis = [e for e in results["log"] if e["check"] == "H3 basis"]
     assert len(basis) == 1 and basis[0]["decision"].startswith("the verdict uses the cumulative link mixed model")

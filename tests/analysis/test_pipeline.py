@@ -1,6 +1,8 @@
 """run_analysis and run_vad: the whole analysis on a small synthetic study, as one JSON dict."""
 from __future__ import annotations
 
+import dataclasses
+
 import json
 
 import numpy as np
@@ -133,8 +135,12 @@ def test_bad_input_is_a_clear_error():
         run_vad(bad)
     with pytest.raises(ValueError, match="missing column"):
         run_vad(study.ratings.drop(columns="dominance"))
+    two = study.ratings[study.ratings["participant"].isin(["P00", "P01"])]
     with pytest.raises(ValueError, match="at least 3"):
-        run_vad(study.ratings[study.ratings["participant"].isin(["P00", "P01"])])
+        run_analysis(dataclasses.replace(study, ratings=two))
+    # run_vad alone (the power engine) reports each analysis as not estimable instead
+    assert all(not a["anova"]["estimable"] and "fewer than 3" in a["anova"]["error"]
+               for a in run_vad(two)["analyses"].values())
     with pytest.raises(ValueError, match="ci must be"):
         run_analysis(study, ci="bootstrap")
 

@@ -11,12 +11,26 @@ from analysis.reliability import cronbach_alpha, scale_reliability
 
 
 def test_alpha_equals_psych():
-    """pingouin's cronbach_wide_missing data, complete rows: alpha equals psych's."""
+    """pingouin's cronbach_wide_missing data (12 responses, 3 incomplete): alpha from the
+    pairwise-complete covariances, as psych::alpha's default, and the incomplete responses are
+    counted and named in a note rather than dropped silently."""
     data = pg.read_dataset("cronbach_wide_missing")
+    # R: C <- cov(x, use = "pairwise"); k <- ncol(x); k / (k - 1) * (1 - sum(diag(C)) / sum(C))
+    #    (psych::alpha(x)$total$raw_alpha's formula with its default use = "pairwise")
+    res = cronbach_alpha(data)
+    assert_allclose(res["alpha"], 0.732660835214447, rtol=1e-9)
+    assert (res["n"], res["n_complete"], res["n_incomplete"], res["k"]) == (12, 9, 3, 11)
+    assert "3 of 12 questionnaires incomplete" in res["missing_note"] and "pairwise" in res["missing_note"]
+
+
+def test_alpha_listwise_when_complete():
+    """On the complete rows alone, alpha is psych's use = "complete.obs" value and there is no
+    missing-data note."""
+    data = pg.read_dataset("cronbach_wide_missing").dropna()
     # R: psych::alpha(data, use = "complete.obs")$total$raw_alpha (value from pingouin's docs)
     res = cronbach_alpha(data)
     assert_allclose(res["alpha"], 0.8016949152542373, rtol=1e-6)
-    assert (res["n"], res["k"]) == (9, 11)
+    assert res["n_incomplete"] == 0 and "missing_note" not in res
 
 
 def test_feldt_interval_on_complete_data():
@@ -55,8 +69,8 @@ def test_low_alpha_warns():
 
 
 def test_too_few_items_or_rows_is_an_error():
-    """One item or fewer than three complete responses is a ValueError."""
+    """One item or fewer than three responses is a ValueError."""
     with pytest.raises(ValueError, match="at least 2 items"):
         cronbach_alpha(pd.DataFrame({"a": [1, 2, 3, 4]}))
-    with pytest.raises(ValueError, match="at least 3 complete"):
+    with pytest.raises(ValueError, match="at least 3 responses"):
         cronbach_alpha(pd.DataFrame({"a": [1, 2], "b": [2, 3]}))

@@ -1,14 +1,31 @@
 # The R numbers of tests/analysis/test_mixed_vs_r.py and bench/mixed_vs_r.py (issue 22), on the
 # seeded synthetic studies of tests/analysis/mixed_reference.py. Run from the repository root:
 #   python bench/mixed_vs_r.py --write-studies /tmp/mixed_studies [--big]
-#   Rscript tests/analysis/data/mixed_studies_reference.R /tmp/mixed_studies tests/analysis/data
+#   Rscript tests/analysis/data/mixed_studies_reference.R /tmp/mixed_studies tests/analysis/data lmm
+#   Rscript tests/analysis/data/mixed_studies_reference.R /tmp/mixed_studies tests/analysis/data clmm 101:106
+# "lmm": the LMMs of every study; "clmm": the CLMMs (seconds per fit in R) of the balanced
+# studies of the given seeds (default 101:106).
 # R 4.2.2, lme4 1.1.31, lmerTest 3.1.3, ordinal 2022.11.16, emmeans 1.8.4.1.
 # Writes lmm_reference.csv and clmm_reference.csv (long: study, model, quantity, name, value).
 suppressMessages({library(ordinal); library(lme4); library(lmerTest); library(emmeans)})
 emm_options(lmerTest.limit = 1e6, pbkrtest.limit = 0)
 args <- commandArgs(trailingOnly = TRUE)
 src <- args[1]; out <- args[2]
+what <- args[3]
+clmm_seeds <- if (length(args) > 3) eval(parse(text = args[4])) else 101:106
 studies <- sub("_ratings.csv$", "", list.files(src, "_ratings.csv$"))
+flush_rows <- function() {     # append each study's rows as it finishes
+  if (!length(rows)) return(invisible())
+  res <- do.call(rbind, rows)
+  res$value <- ifelse(is.na(res$value), NA, sprintf("%.15g", res$value))
+    for (f in c("lmm", "clmm")) {
+    part <- res[if (f == "lmm") lmm else !lmm, ]
+    path <- file.path(out, paste0(f, "_reference.csv"))
+    if (nrow(part)) write.table(part, path, sep = ",", row.names = FALSE, qmethod = "double",
+                                col.names = !file.exists(path), append = file.exists(path))
+  }
+  rows <<- list()
+}
 rows <- list()
 add <- function(study, model, quantity, name, value)
   rows[[length(rows) + 1]] <<- data.frame(study = study, model = model, quantity = quantity,
@@ -40,9 +57,11 @@ for (s in studies) {
   d$v_cond <- factor(d$v_cond, levels = c("negative", "neutral", "positive"))
   d$a_cond <- factor(d$a_cond, levels = c("low", "medium", "high"))
   d$participant <- factor(d$participant); d$animation <- factor(d$animation)
+  seed <- as.integer(sub("^s([0-9]+)_.*", "\\1", s))
+  if (what == "clmm" && (!grepl("_balanced$", s) || !(seed %in% clmm_seeds))) next
   add(s, "data", "rows", "", nrow(d))
   add(s, "data", "sum", "", sum(d$valence + d$arousal + d$dominance))
-  for (dv in c("valence", "arousal", "dominance")) {
+  if (what == "lmm") for (dv in c("valence", "arousal", "dominance")) {
     d$rating <- d[[dv]]
     m <- lmerTest::lmer(rating ~ v_cond * a_cond + (1 | participant) + (1 | animation), data = d,
                         REML = TRUE, control = lctrl)
@@ -61,7 +80,7 @@ for (s in studies) {
         add(s, dv, paste0("emm_", q), as.character(e$contrast), e[[q]])
     }
   }
-  if (!grepl("_balanced$", s)) next
+  if (what == "lmm") { flush_rows(); cat(s, "\n"); next }
   big <- nrow(d) > 10000
   if (!big) for (item in c("attention", "emotion")) {
     d$y <- factor(d[[item]], ordered = TRUE)
@@ -74,10 +93,5 @@ for (s in studies) {
     x$y <- factor(x$median, levels = sort(unique(x$median)), ordered = TRUE)
     fit_clmm(s, paste0(scale, "_q", q), y ~ group + (1 | participant), x, q)
   }
-  cat(s, "\n")
+  flush_rows(); cat(s, "\n")
 }
-res <- do.call(rbind, rows)
-lmm <- res$model %in% c("data", "valence", "arousal", "dominance")
-res$value <- ifelse(is.na(res$value), NA, sprintf("%.15g", res$value))
-write.csv(res[lmm, ], file.path(out, "lmm_reference.csv"), row.names = FALSE)
-write.csv(res[!lmm, ], file.path(out, "clmm_reference.csv"), row.names = FALSE)
