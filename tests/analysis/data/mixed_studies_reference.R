@@ -18,12 +18,9 @@ flush_rows <- function() {     # append each study's rows as it finishes
   if (!length(rows)) return(invisible())
   res <- do.call(rbind, rows)
   res$value <- ifelse(is.na(res$value), NA, sprintf("%.15g", res$value))
-    for (f in c("lmm", "clmm")) {
-    part <- res[if (f == "lmm") lmm else !lmm, ]
-    path <- file.path(out, paste0(f, "_reference.csv"))
-    if (nrow(part)) write.table(part, path, sep = ",", row.names = FALSE, qmethod = "double",
-                                col.names = !file.exists(path), append = file.exists(path))
-  }
+  path <- file.path(out, paste0(what, "_reference.csv"))
+  write.table(res, path, sep = ",", row.names = FALSE, qmethod = "double",
+              col.names = !file.exists(path), append = file.exists(path))
   rows <<- list()
 }
 rows <- list()
