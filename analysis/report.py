@@ -73,6 +73,13 @@ def _caption(name: str, results: dict | None = None) -> str:
     return CAPTIONS["prob_likert"].format(item=parts[1].capitalize())
 
 
+def not_estimable_entries(log: list[dict]) -> list[str]:
+    """"target: result" of each log entry saying a model is not estimable, once each (several
+    checks may log the same model), in log order."""
+    return list(dict.fromkeys(f"{x['target']}: {x['result']}" for x in log
+                              if "not estimable" in x["result"] and not x["check"].startswith("proportional")))
+
+
 def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -> list[tuple]:
     """The report as an ordered list of blocks: ("h1"|"h2"|"p"|"warn", text), ("table", name),
     ("figure", name), ("list", [texts]). Markdown and HTML are rendered from the same list."""
@@ -103,8 +110,7 @@ def _blocks(results: dict, tables: dict[str, Table], figures: dict[str, Path]) -
     if gaps:
         b.append(("p", "Incomplete data, participant by participant:"))
         b.append(("list", gaps))
-    unestimable = list(dict.fromkeys(f"{x['target']}: {x['result']}" for x in r["log"]  # once each
-                                     if "not estimable" in x["result"] and not x["check"].startswith("proportional")))
+    unestimable = not_estimable_entries(r["log"])
     if unestimable:
         b.append(("warn", "Some models are not estimable on these data; the tables say so and the "
                           "rest of the analysis goes on: " + "; ".join(unestimable)))

@@ -41,6 +41,16 @@ def test_failed_participants_are_excluded_and_listed(tmp_path):
     assert len(full.participants) == len(data.participants) + 1
 
 
+def test_unknown_ids_in_attention_csv_are_warned_about(tmp_path):
+    """Attention checks of a participant not in participants.csv are named in a warning, not
+    ignored silently."""
+    src = with_attention(tmp_path, [("S0001", 1, "true"), ("S9999", 1, "false")])
+    lines = exclude_failed_attention(src, tmp_path / "out")
+    warning = [x for x in lines if x.startswith("WARNING")]
+    assert len(warning) == 1 and "S9999" in warning[0] and "not in participants.csv" in warning[0]
+    assert "0 participant(s) excluded" in lines[-1]
+
+
 def test_a_bad_passed_cell_is_named(tmp_path):
     """attention.csv's passed must be true/false; the error names the file and line."""
     src = with_attention(tmp_path, [("S0001", 1, "yes")])

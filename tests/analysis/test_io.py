@@ -118,7 +118,9 @@ def test_many_problems_are_listed_together(study_dir):
     with pytest.raises(StudyDataError) as err:
         load_study_dir(study_dir)
     assert str(err.value).count("column 'valence'") == 10
-    assert re.search(r"\.\.\. and \d+ more", str(err.value))
+    # every bad row is counted (4 participants x 18 trials = 72), not only the ones worded
+    n_rows = len(pd.read_csv(study_dir / "ratings.csv"))
+    assert re.search(rf"\.\.\. and {n_rows - 10} more", str(err.value)), str(err.value)[-80:]
 
 
 def test_protocol_version_mix_is_refused(study_dir):
@@ -187,6 +189,20 @@ def test_excluded_participant_is_removed_and_stated(study_dir):
     for table in (data.ratings, data.godspeed, data.presentations):
         assert "S0002" not in set(table["participant"])
     assert data.notes == ["excluded S0002: marked excluded by the experimenter: fell asleep"]
+
+
+def test_attention_exclusion_is_not_called_the_experimenter_s(study_dir):
+    """A participant excluded by --exclude-failed-attention is stated as such, one excluded by
+    hand as marked by the experimenter."""
+    def change(df):
+        df["excluded"] = ["true", "true"] + ["false"] * (len(df) - 2)
+        df["exclusion_reason"] = ["failed 1 of 3 attention checks (--exclude-failed-attention)", "fell asleep"] \
+            + [""] * (len(df) - 2)
+        return df
+    edit(study_dir, "participants.csv", change)
+    notes = load_study_dir(study_dir).notes
+    assert "excluded S0001: failed 1 of 3 attention checks (--exclude-failed-attention)" in notes
+    assert "excluded S0002: marked excluded by the experimenter: fell asleep" in notes
 
 
 def test_incomplete_participant_is_removed_and_stated(study_dir):

@@ -205,3 +205,14 @@ def test_dropped_participant_is_named_in_the_report():
     md = report_module._markdown(report_module._blocks(results, tables, {}), tables)
     assert "Participants dropped from an ANOVA (complete cases):" in md
     assert re.search(r"- S0002 \(valence ~ v_cond\): no valence rating in v_cond level\(s\) \['negative'\]", md)
+
+
+def test_not_estimable_banner_lists_each_entry_once():
+    """A model logged as not estimable by two checks appears once in the banner, in log order."""
+    from analysis.report import not_estimable_entries
+    log = [{"check": "ordinal model fit", "target": "animacy: median ~ group", "result": "not estimable: x"},
+           {"check": "mixed ordinal model fit (clmm)", "target": "animacy: median ~ group", "result": "not estimable: x"},
+           {"check": "repeated-measures ANOVA", "target": "valence ~ v_cond", "result": "not estimable: y"},
+           {"check": "proportional odds (nominal_test LRT)", "target": "t", "result": "not estimable: z"}]
+    assert not_estimable_entries(log) == ["animacy: median ~ group: not estimable: x",
+                                          "valence ~ v_cond: not estimable: y"]
