@@ -31,6 +31,13 @@ from .tables import apa_p
 ALPHA = 0.05
 MIN_CLUSTERS = 20   # below this, random-effect variances (and clustered SEs) are poorly estimated
 LEVELS = {"v_cond": list(V_LEVELS), "a_cond": list(A_LEVELS)}
+# The Godspeed CLMMs default to adaptive Gauss-Hermite quadrature: with four medians per
+# participant and a random-intercept SD of 2-4 logits, the Laplace approximation's logLik is
+# 0.2-0.4 below the integral (issue 22); 10 nodes come within 1e-3 of it.
+GODSPEED_NAGQ = 10
+GODSPEED_NAGQ_WHY = ("four medians per participant and a participant SD of several logits make the "
+                     "Laplace approximation of the likelihood poor (its logLik 0.2-0.4 below the "
+                     "integral); 10 adaptive Gauss-Hermite nodes come within 1e-3 of it")
 
 
 def _fit_log(log: list, check: str, target: str, rep: dict) -> None:
@@ -42,13 +49,16 @@ def _fit_log(log: list, check: str, target: str, rep: dict) -> None:
 
 
 def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.DataFrame | None = None, *,
-              nagq: int = 1, equivalence_bound: float = DEFAULT_BOUND, progress=None) -> dict:
+              nagq: int = 1, godspeed_nagq: int = GODSPEED_NAGQ, equivalence_bound: float = DEFAULT_BOUND,
+              progress=None) -> dict:
     """The ``mixed_models`` block: ``{"settings", "clmm": {"likert", "godspeed"}, "lmm",
     "anova2", "equivalence", "log"}``. ``ratings`` one row per trial (participant, animation,
     v_cond, a_cond, the sliders and Likert items), ``medians`` one row per participant, scale
     and group (:func:`analysis.godspeed.medians`); with ``participants`` (participant, sex) also
     the between-subject sex effect, ``median ~ sex + (1 | participant)``, per scale
-    (``clmm.godspeed_sex``). ``progress`` (optional) is called with a label before each model."""
+    (``clmm.godspeed_sex``). ``nagq``: quadrature nodes of the Likert CLMMs (1 = Laplace, R's
+    default); ``godspeed_nagq`` of the Godspeed ones (default 10, see ``GODSPEED_NAGQ``).
+    ``progress`` (optional) is called with a label before each model."""
     step = progress or (lambda label: None)
     log: list[dict] = []
     ratings = ratings.assign(participant=ratings["participant"].astype(str))
@@ -70,7 +80,7 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
         step(f"CLMM {scale}")
         rows = medians[medians["scale"] == scale]
         rep = clmm_report(rows, "median", ["group"], "participant", levels={"group": list(GROUPS)},
-                          response_levels=sorted(rows["median"].unique()), nagq=nagq)
+                          response_levels=sorted(rows["median"].unique()), nagq=godspeed_nagq)
         clmm_godspeed[scale] = rep
         _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
     clmm_sex = {}
@@ -82,7 +92,7 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
             rows = sex[sex["scale"] == scale]
             levels = [s for s in ("F", "M", "X") if (rows["sex"] == s).any()]
             rep = clmm_report(rows, "median", ["sex"], "participant", levels={"sex": levels},
-                              response_levels=sorted(rows["median"].unique()), nagq=nagq)
+                              response_levels=sorted(rows["median"].unique()), nagq=godspeed_nagq)
             clmm_sex[scale] = rep
             _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
     lmm, anova2 = {}, {}
@@ -117,7 +127,9 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
     for d in equivalence["dropped"]:
         log.append({"check": "complete pairs", "target": f"TOST {d['scale']} {d['phase']}",
                     "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
-    return {"settings": {"nagq": int(nagq), "equivalence_bound": float(equivalence_bound),
+    return {"settings": {"nagq": int(nagq), "godspeed_nagq": int(godspeed_nagq),
+                         "godspeed_nagq_why": GODSPEED_NAGQ_WHY if godspeed_nagq > 1 else None,
+                         "equivalence_bound": float(equivalence_bound),
                          "lmm_df": "Satterthwaite", "n_participants": int(n_part)},
             "clmm": {"likert": clmm_likert, "godspeed": clmm_godspeed, "godspeed_sex": clmm_sex},
             "lmm": lmm, "anova2": anova2,

@@ -39,7 +39,7 @@ from .godspeed import run_godspeed
 from .hypotheses import h3, lmm_hypothesis, vad_hypotheses
 from .likert import run_likert
 from .equivalence import DEFAULT_BOUND
-from .mixed import h3_mixed, run_mixed
+from .mixed import GODSPEED_NAGQ, h3_mixed, run_mixed
 from .normality import shapiro_columns
 from .outliers import boxplot_flags
 from .posthoc import paired_t_matrix, posthoc_decision
@@ -263,21 +263,23 @@ def posthoc_listing(vad: dict, godspeed: dict | None, likert: dict | None) -> li
     return out
 
 
-def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
+def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1, godspeed_nagq: int = GODSPEED_NAGQ,
                  equivalence_bound: float = DEFAULT_BOUND, progress: bool = False,
                  boot_draws: int = DEFAULT_DRAWS, seed: int = 0, authors_coding: bool = False) -> dict:
     """Every statistic of the paper's analysis on ``data`` (see the module docstring for the
     keys). ``ci`` chooses the ordinal models' 95 % intervals: ``"profile"`` (likelihood, as
-    ``confint(clm)``) or ``"wald"``; ``nagq`` the mixed ordinal models' quadrature nodes (1 =
-    Laplace, R's default); ``equivalence_bound`` H3's TOST bound in scale points; ``progress``
+    ``confint(clm)``) or ``"wald"``; ``nagq`` the Likert mixed ordinal models' quadrature nodes
+    (1 = Laplace, R's default), ``godspeed_nagq`` the Godspeed ones' (default 10);
+    ``equivalence_bound`` H3's TOST bound in scale points; ``progress``
     shows a bar over the mixed models; ``boot_draws`` and ``seed`` set the bootstrap of the eta
     squared intervals; ``authors_coding`` fits the ordinal models as the authors' R scripts do
     (polynomial contrasts for v_cond/a_cond, half-point medians recoded to ranks), to compare
     with the paper's tables (docs/analysis-vs-authors.md)."""
     if ci not in ("profile", "wald"):
         raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
-    if isinstance(nagq, bool) or not isinstance(nagq, (int, np.integer)) or nagq < 1:
-        raise ValueError(f"nAGQ must be a positive integer (1 = Laplace), got {nagq!r}")
+    for q in (nagq, godspeed_nagq):
+        if isinstance(q, bool) or not isinstance(q, (int, np.integer)) or q < 1:
+            raise ValueError(f"nAGQ must be a positive integer (1 = Laplace), got {q!r}")
     if not (isinstance(equivalence_bound, (int, float)) and equivalence_bound > 0):
         raise ValueError(f"equivalence bound must be a positive number of scale points, got {equivalence_bound!r}")
     if int(boot_draws) < 1:
@@ -305,6 +307,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
             bar.set_postfix_str(label)
             bar.update(1)
         mixed = run_mixed(ratings, pd.DataFrame(godspeed["medians"]), data.participants, nagq=nagq,
+                          godspeed_nagq=godspeed_nagq,
                           equivalence_bound=equivalence_bound, progress=step)
     log = completeness_log + list(vad["log"]) + godspeed.pop("log") + likert["log"] + mixed.pop("log")
     hypotheses = dict(vad["hypotheses"])
@@ -331,6 +334,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
         "ci_method": ci,
         "settings": {"ci": ci, "boot_draws": int(boot_draws), "seed": int(seed),
                      "authors_coding": bool(authors_coding), "nagq": int(nagq),
+                     "godspeed_nagq": int(godspeed_nagq),
                      "equivalence_bound": float(equivalence_bound)},
         "participants": participant_profile(data.participants),
         "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],

@@ -23,6 +23,7 @@ from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.equivalence import DEFAULT_BOUND
 from analysis.figures import DPI, SCREEN_DPI, all_figures, sample_note
 from analysis.io import load_study_dir
+from analysis.mixed import GODSPEED_NAGQ
 from analysis.pipeline import run_analysis
 from analysis.report_tables import all_tables, demographics
 from analysis.tables import Table
@@ -235,9 +236,34 @@ def _mixed_blocks(r: dict) -> list[tuple]:
                f"of the sliders with crossed participant and animation intercepts, and the two-way "
                f"v_cond x a_cond repeated-measures ANOVA. {mm['settings']['n_participants']} "
                f"participants.")]
+    st = mm["settings"]
+    if st.get("godspeed_nagq_why"):
+        b.append(("p", f"The Godspeed CLMMs use adaptive Gauss-Hermite quadrature with "
+                       f"{st['godspeed_nagq']} nodes, not the Laplace approximation, because "
+                       f"{st['godspeed_nagq_why']}."))
+    sds = [rep["random_intercept_sd"] for rep in mm["clmm"]["godspeed"].values() if not rep.get("error")]
+    if sds:
+        b.append(("p", "CLMM coefficients are conditional (subject-specific) log odds: the effect for one "
+                       "participant, not the population-averaged effect the paper's naive ordinal "
+                       "logit estimates. With a participant SD of " + ", ".join(f"{x:.2f}" for x in sds)
+                       + " (Godspeed) they are about " + ", ".join(f"{attenuation(x):.2f}" for x in sds)
+                       + " times the population-averaged ones (sqrt(1 + 0.346^2 SD^2), Zeger, Liang and "
+                         "Albert 1988), so larger than the naive coefficients without meaning a larger "
+                         "effect."))
+    b.append(("p", "The linear mixed models have random intercepts only: by-participant random slopes for "
+                   "v_cond and a_cond (Barr et al. 2013) are not fitted by this analysis; the two-way "
+                   "repeated-measures ANOVA on cell means, which allows every participant-by-condition "
+                   "deviation, stands beside them."))
     for t in ("mixed_clmm", "mixed_contrasts", "mixed_lmm", "mixed_variance", "vad_anova2"):
         b.append(("table", t))
     return b
+
+
+def attenuation(sd: float) -> float:
+    """How much larger a logit CLMM's conditional coefficient is than the population-averaged one
+    at random-intercept SD ``sd`` (Zeger, Liang and Albert 1988: c = 16 sqrt(3) / (15 pi))."""
+    c = 16 * 3 ** 0.5 / (15 * 3.141592653589793)
+    return (1 + c * c * sd * sd) ** 0.5
 
 
 def _markdown(blocks: list[tuple], tables: dict[str, Table], results: dict | None = None) -> str:
@@ -364,17 +390,18 @@ def write_report(data: StudyData, results: dict, out: str | os.PathLike, *, jobs
 
 
 def analyze(source: str | os.PathLike | StudyData, out: str | os.PathLike, *, ci: str = "profile",
-            jobs: int = 2, progress: bool = True, nagq: int = 1,
+            jobs: int = 2, progress: bool = True, nagq: int = 1, godspeed_nagq: int = GODSPEED_NAGQ,
             equivalence_bound: float = DEFAULT_BOUND, boot_draws: int = DEFAULT_DRAWS,
             seed: int = 0, authors_coding: bool = False) -> dict[str, Path]:
     """Load (a directory in the export format) or take ``source``, analyse it and write the
-    report into ``out``. ``nagq``: quadrature nodes of the mixed ordinal models (1 = Laplace);
+    report into ``out``. ``nagq``: quadrature nodes of the Likert mixed ordinal models (1 =
+    Laplace), ``godspeed_nagq`` of the Godspeed ones (default 10);
     ``equivalence_bound``: H3's TOST bound in scale points; ``boot_draws`` and ``seed`` set the
     bootstrap of the eta squared intervals; ``authors_coding`` fits the ordinal models as the
     authors' R scripts did. Raises ``StudyDataError`` / ``ValueError`` on bad input."""
     started = time.perf_counter()
     data = source if isinstance(source, StudyData) else load_study_dir(source)
-    results = run_analysis(data, ci=ci, nagq=nagq, equivalence_bound=equivalence_bound, progress=progress,
+    results = run_analysis(data, ci=ci, nagq=nagq, godspeed_nagq=godspeed_nagq, equivalence_bound=equivalence_bound, progress=progress,
                            boot_draws=boot_draws, seed=seed, authors_coding=authors_coding)
     paths = write_report(data, results, out, jobs=jobs, progress=progress)
     paths["elapsed_s"] = time.perf_counter() - started

@@ -10,9 +10,16 @@ MIXED_NOTE = ("Cumulative link mixed models (logit link) with a participant rand
               "negative, low, designed_pre.")
 
 
-def _method(r: dict) -> str:
-    q = r["mixed_models"]["settings"]["nagq"]
+def _one_method(q: int) -> str:
     return "the Laplace approximation (nAGQ = 1)" if q == 1 else f"adaptive Gauss-Hermite quadrature (nAGQ = {q})"
+
+
+def _method(r: dict) -> str:
+    st = r["mixed_models"]["settings"]
+    q, g = st["nagq"], st.get("godspeed_nagq", st["nagq"])
+    if q == g:
+        return _one_method(q)
+    return f"{_one_method(q)} for Attention and Emotion, {_one_method(g)} for the Godspeed scales"
 
 
 def _clmm_models(r: dict):

@@ -9,7 +9,7 @@ from django.core.management import CommandError, call_command
 
 from analysis.clmm import clmm_report
 from analysis.godspeed import medians as godspeed_medians
-from analysis.mixed import MIN_CLUSTERS, run_mixed
+from analysis.mixed import GODSPEED_NAGQ_WHY, MIN_CLUSTERS, run_mixed
 from analysis.pipeline import SCHEMA_VERSION, run_analysis
 from analysis.report_mixed import mixed_tables
 from analysis.simulate import simulate_study, write_simulated_study
@@ -31,13 +31,15 @@ def test_results_hold_the_mixed_models(results):
     the LMMs and two-way ANOVAs of the three sliders, and the TOST per scale and phase."""
     assert SCHEMA_VERSION == "2.0" and results["schema_version"] == "2.0"
     mm = results["mixed_models"]
-    assert mm["settings"] == {"nagq": 1, "equivalence_bound": 0.5, "lmm_df": "Satterthwaite",
-                              "n_participants": 24}
+    assert mm["settings"] == {"nagq": 1, "godspeed_nagq": 10, "godspeed_nagq_why": GODSPEED_NAGQ_WHY,
+                              "equivalence_bound": 0.5, "lmm_df": "Satterthwaite", "n_participants": 24}
     assert set(mm["clmm"]["likert"]) == {"attention", "emotion"}
     assert set(mm["clmm"]["godspeed"]) == set(mm["clmm"]["godspeed_sex"]) == {"anthropomorphism", "animacy"}
     assert mm["clmm"]["godspeed_sex"]["animacy"]["coefficients"][0]["term"] == "sex"
-    for rep in list(mm["clmm"]["likert"].values()) + list(mm["clmm"]["godspeed"].values()):
+    for rep in mm["clmm"]["likert"].values():
         assert rep["random_intercept_sd"] > 0 and rep["loglik"] < 0 and rep["nagq"] == 1
+    for rep in mm["clmm"]["godspeed"].values():      # AGQ by default (issue 22)
+        assert rep["random_intercept_sd"] > 0 and rep["loglik"] < 0 and rep["nagq"] == 10
     assert set(mm["lmm"]) == set(mm["anova2"]) == {"valence", "arousal", "dominance"}
     assert all(len(r["fixed_effects"]) == 9 for r in mm["lmm"].values())
     assert all([e["effect"] for e in r["effects"]] == ["v_cond", "a_cond", "v_cond:a_cond"]

@@ -6,6 +6,7 @@ from django.core.management.base import BaseCommand, CommandError
 from analysis.equivalence import DEFAULT_BOUND
 from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.io import StudyDataError
+from analysis.mixed import GODSPEED_NAGQ
 from analysis.report import DEMO_STUDY, analyze
 
 
@@ -24,7 +25,10 @@ class Command(BaseCommand):
         parser.add_argument("--jobs", type=int, default=2, help="processes drawing the figures (default 2)")
         parser.add_argument("--nagq", type=int, default=1,
                             help="quadrature nodes of the mixed ordinal models: 1 = Laplace (R's default), "
-                                 "more = adaptive Gauss-Hermite (default 1)")
+                                 "more = adaptive Gauss-Hermite (default 1), for the Likert items")
+        parser.add_argument("--godspeed-nagq", type=int, default=GODSPEED_NAGQ,
+                            help="quadrature nodes of the Godspeed mixed ordinal models (default "
+                                 f"{GODSPEED_NAGQ}: Laplace is poor with four medians per participant)")
         parser.add_argument("--equivalence-bound", type=float, default=DEFAULT_BOUND,
                             help=f"H3's equivalence bound in Godspeed scale points, for the TOST "
                                  f"(default {DEFAULT_BOUND:g})")
@@ -45,7 +49,7 @@ class Command(BaseCommand):
                 source = DEMO_STUDY if o["demo"] else o["input"] or self._export(o["study"], f"{tmp}/export")
                 if o["exclude_failed_attention"]:
                     source = self._exclude_failed_attention(source, tmp)
-                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"],
+                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"], godspeed_nagq=o["godspeed_nagq"],
                                 equivalence_bound=o["equivalence_bound"], boot_draws=o["boot_draws"],
                                 seed=o["seed"], authors_coding=o["authors_coding"])
         except (StudyDataError, ValueError) as exc:
