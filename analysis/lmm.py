@@ -41,6 +41,7 @@ from .threads import one_blas_thread
 from .ordinal import check_columns, make_design
 
 SINGULAR_THETA = 1e-4   # a relative SD below this is a boundary (singular) fit
+THETA_STEP_SCALE = 1.0  # the derivatives' steps in a relative SD are at least 1 % of this
 
 
 @dataclass
@@ -248,8 +249,11 @@ class LmmFit:
         (k, p, p) derivatives of vcov(beta) in varpar (lmerTest's ``vcov_varpar`` and
         ``Jac_list``), by Richardson-extrapolated central differences."""
         varpar = np.concatenate([self.theta[self.order], [self.sigma]])
-        H = satterthwaite.hessian(lambda v: _deviance_full(self.cross, v), varpar)
-        dV = satterthwaite.jacobian(lambda v: _beta_vcov(self.cross, v[:-1], v[-1])[1], varpar)
+        # steps: relative to sigma; for a relative SD at least THETA_STEP_SCALE, since near 0 the
+        # criterion is flat in theta and steps relative to theta drown in rounding (issue 22)
+        scale = np.append(np.maximum(np.abs(varpar[:-1]), THETA_STEP_SCALE), self.sigma)
+        H = satterthwaite.hessian(lambda v: _deviance_full(self.cross, v), varpar, scale)
+        dV = satterthwaite.jacobian(lambda v: _beta_vcov(self.cross, v[:-1], v[-1])[1], varpar, scale)
         return satterthwaite.varpar_covariance(H), dV
 
     def satterthwaite(self, L: np.ndarray) -> list[tuple[float, float, float]]:

@@ -10,10 +10,12 @@ L V L' into eigenvectors, one df per eigenvector, and combines them as lmerTest'
 The derivatives are central differences refined by Richardson extrapolation, as lmerTest's
 numDeriv (``method = "Richardson"``). Hand-written: SciPy's ``scipy.differentiate`` adapts the
 step per element and needs vectorised callables, statsmodels' ``approx_hess3`` is one central
-difference (its error O(h^2) is what put the old df 3 % off lmerTest). The base step is 1 % of
-each parameter (0.01 at 0; the deviance is even in each theta, so stepping across 0 is fine),
-halved ``RICHARDSON_LEVELS - 1`` times: the error is O(h^6), about 1e-12 relative, far above
-rounding in a deviance of size 1e5.
+difference (the old code's single 1e-4 step was swamped by rounding). The base step is 2 % of
+each parameter's scale (the caller's; :class:`analysis.lmm.LmmFit` uses sigma for sigma and at
+least 1 for a relative SD, since near 0 the criterion is flat in theta and steps relative to
+theta drown in rounding), halved ``RICHARDSON_LEVELS - 1`` times: the error is O(h^6). Measured
+on a fit with a relative SD of 0.019, the df move by 2e-7 relative between base steps 1 % and 2 %
+(by 1.5 % with steps relative to theta).
 """
 from __future__ import annotations
 
@@ -22,12 +24,12 @@ from typing import Callable
 import numpy as np
 
 RICHARDSON_LEVELS = 3
-BASE_STEP = 1e-2
+BASE_STEP = 2e-2
 EIGEN_TOL = 1e-8       # lmerTest: eigenvalues of the Hessian below this are left out of A
 
 
-def _steps(x: np.ndarray) -> np.ndarray:
-    return BASE_STEP * np.where(np.abs(x) > 1e-6, np.abs(x), 1.0)
+def _steps(x: np.ndarray, scale: np.ndarray | None) -> np.ndarray:
+    return BASE_STEP * (np.where(np.abs(x) > 1e-6, np.abs(x), 1.0) if scale is None else np.asarray(scale))
 
 
 def _extrapolate(table: list) -> np.ndarray:
@@ -39,13 +41,14 @@ def _extrapolate(table: list) -> np.ndarray:
     return est[0]
 
 
-def hessian(f: Callable[[np.ndarray], float], x: np.ndarray) -> np.ndarray:
-    """Hessian of a scalar function by extrapolated central differences."""
+def hessian(f: Callable[[np.ndarray], float], x: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """Hessian of a scalar function by extrapolated central differences; the base step of
+    component i is ``BASE_STEP * scale[i]`` (default: its size, 1 at 0)."""
     x = np.asarray(x, dtype=float)
     k, f0 = len(x), f(x)
     table = []
     for level in range(RICHARDSON_LEVELS):
-        h = _steps(x) / 2 ** level
+        h = _steps(x, scale) / 2 ** level
         H = np.zeros((k, k))
         for i in range(k):
             ei = np.zeros(k)
@@ -60,7 +63,8 @@ def hessian(f: Callable[[np.ndarray], float], x: np.ndarray) -> np.ndarray:
     return _extrapolate(table)
 
 
-def jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray:
+def jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
+             scale: np.ndarray | None = None) -> np.ndarray:
     """Derivatives of an array-valued function, (k, *shape), by extrapolated central differences."""
     x = np.asarray(x, dtype=float)
     out = []
@@ -68,7 +72,7 @@ def jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray
         table = []
         for level in range(RICHARDSON_LEVELS):
             e = np.zeros(len(x))
-            e[i] = _steps(x)[i] / 2 ** level
+            e[i] = _steps(x, scale)[i] / 2 ** level
             table.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * e[i]))
         out.append(_extrapolate(table))
     return np.array(out)

@@ -1,6 +1,6 @@
 """The mixed models against R on many seeded synthetic studies (issue 22).
 
-    python bench/mixed_vs_r.py [--big] [--write-studies DIR]
+    python bench/mixed_vs_r.py [--big] [--seeds 101-130] [--write-studies DIR]
 
 Fits every reference study of ``tests/analysis/mixed_reference.py`` (seeds 101-130 x 12, 24, 60
 participants, balanced and unbalanced; ``--big`` adds the 2,000-participant study) and compares
@@ -19,7 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from tests.analysis.mixed_compare import compare_clmm, compare_lmm  # noqa: E402
-from tests.analysis.mixed_reference import write_studies  # noqa: E402
+from tests.analysis.mixed_reference import reference, write_studies  # noqa: E402
 
 
 
@@ -27,17 +27,23 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--big", action="store_true", help="add the 2,000-participant study")
     ap.add_argument("--write-studies", type=Path, help="write the studies' CSVs here for R and stop")
+    ap.add_argument("--seeds", default=None, help="only these seeds, e.g. 101-110 (default: every pinned study)")
     args = ap.parse_args()
     if args.write_studies:
         write_studies(args.write_studies, big=args.big)
         return
-    for name, compare in (("LMM", compare_lmm), ("CLMM", compare_clmm)):
+    seeds = None
+    if args.seeds:
+        lo, _, hi = args.seeds.partition("-")
+        seeds = set(range(int(lo), int(hi or lo) + 1))
+    for name, compare, kind in (("LMM", compare_lmm, "lmm_reference"), ("CLMM", compare_clmm, "clmm_reference")):
         t0 = time.perf_counter()
-        summary = compare(big=args.big)
+        studies = sorted({s for s in reference(kind)["study"] if seeds is None or int(s.split("_")[0][1:]) in seeds})
+        summary = compare(studies, big=args.big)
         print(f"{name}: {summary['agree']} of {summary['fits']} fits agree with R "
               f"({time.perf_counter() - t0:.1f} s)")
         for q, worst in summary["worst"].items():
-            print(f"  worst {q:<28} {worst:.3g}")
+            print(f"  worst {q:<44} {worst:.3g}")
         for line in summary["notes"]:
             print("  " + line)
 

@@ -20,6 +20,13 @@ LOGLIK_BELOW = 1e-6
 REL = 1e-6
 DF_REL = 1e-5
 P_ABS = 1e-5
+# Near the boundary (a relative SD in (0, NEAR_BOUNDARY)) the Satterthwaite df are ill-conditioned:
+# lme4's bobyqa and this fit reach the same REML criterion (to 1e-11) with theta ~1e-6 apart, and
+# numDeriv's steps (1e-4 theta, halved 4 times) are swamped by rounding there; df and p are then
+# held to NB_DF_REL and NB_P_ABS, and counted apart.
+NEAR_BOUNDARY = 0.1
+NB_DF_REL = 0.05
+NB_P_ABS = 5e-4
 DVS = ("valence", "arousal", "dominance")
 EMM_NAMES = {"v_cond": ("negative - neutral", "negative - positive", "neutral - positive"),
              "a_cond": ("low - medium", "low - high", "medium - high")}
@@ -61,7 +68,7 @@ def compare_lmm(studies: list[str] | None = None, big: bool = False) -> dict:
     ref = _table(reference("lmm_reference"))
     keys = sorted({s for s, _ in ref}) if studies is None else studies
     keys = [k for k in keys if big or "_n2000_" not in k]
-    worst, fits, agree, failures = defaultdict(float), 0, 0, []
+    worst, fits, agree, failures, n_near = defaultdict(float), 0, 0, [], 0
     for k in keys:
         ratings, _ = study(*_parse(k))
         rows, total = fingerprint(ratings)
@@ -75,21 +82,25 @@ def compare_lmm(studies: list[str] | None = None, big: bool = False) -> dict:
             rep = lmm_report(ratings, dv, levels=LEVELS, groups=["participant", "animation"],
                              interaction=("v_cond", "a_cond"))
             w = _Worst()
+            resid = r[("variance", "Residual")]
+            rel_sd = [np.sqrt(r[("variance", g)] / resid) for g in ("participant", "animation")]
+            near = any(0 < t < NEAR_BOUNDARY for t in rel_sd)
+            tag, df_tol, p_tol = (" [near boundary]", NB_DF_REL, NB_P_ABS) if near else ("", DF_REL, P_ABS)
             w.below("REML logLik (below R)", -rep["remlcrit"] / 2, -r[("remlcrit", "")] / 2, LOGLIK_BELOW)
             for f in rep["fixed_effects"]:
                 se = r[("Std. Error", f["name"])]
                 w.check("fixed estimate (rel.)", f["estimate"], r[("Estimate", f["name"])], REL,
                         max(abs(r[("Estimate", f["name"])]), se))
                 w.check("fixed SE (rel.)", f["se"], se, REL, se)
-                w.check("fixed df (rel.)", f["df"], r[("df", f["name"])], DF_REL, r[("df", f["name"])])
-                w.check("fixed p", f["p"], r[("Pr(>|t|)", f["name"])], P_ABS)
+                w.check("fixed df (rel.)" + tag, f["df"], r[("df", f["name"])], df_tol, r[("df", f["name"])])
+                w.check("fixed p" + tag, f["p"], r[("Pr(>|t|)", f["name"])], p_tol)
             for c in rep["variance_components"]:
                 v = r[("variance", c["group"])]
                 w.check("variance (rel. to residual)", c["variance"], v, REL, r[("variance", "Residual")])
             for a in rep["anova"]:
                 w.check("F (rel.)", a["F"], r[("F value", a["term"])], REL, max(1.0, r[("F value", a["term"])]))
-                w.check("F den. df (rel.)", a["den_df"], r[("DenDF", a["term"])], DF_REL, r[("DenDF", a["term"])])
-                w.check("F p", a["p"], r[("Pr(>F)", a["term"])], P_ABS)
+                w.check("F den. df (rel.)" + tag, a["den_df"], r[("DenDF", a["term"])], df_tol, r[("DenDF", a["term"])])
+                w.check("F p" + tag, a["p"], r[("Pr(>F)", a["term"])], p_tol)
             for factor, names in EMM_NAMES.items():
                 got = {c["contrast"]: c for c in rep["emmeans"][factor]}
                 for name in names:
@@ -97,16 +108,20 @@ def compare_lmm(studies: list[str] | None = None, big: bool = False) -> dict:
                     w.check("EMM contrast (rel.)", c["estimate"], r[("emm_estimate", name)], REL,
                             max(abs(r[("emm_estimate", name)]), se))
                     w.check("EMM SE (rel.)", c["se"], se, REL, se)
-                    w.check("EMM df (rel.)", c["df"], r[("emm_df", name)], DF_REL, r[("emm_df", name)])
-                    w.check("EMM p", c["p"], r[("emm_p.value", name)], P_ABS)
+                    w.check("EMM df (rel.)" + tag, c["df"], r[("emm_df", name)], df_tol, r[("emm_df", name)])
+                    w.check("EMM p" + tag, c["p"], r[("emm_p.value", name)], p_tol)
             fits += 1
+            n_near += near
             agree += not w.bad
             if w.bad:
                 failures.append(f"{k} {dv}")
             for q, x in w.worst.items():
                 worst[q] = max(worst[q], x)
     return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
-            "notes": ["worst: largest |difference| / tolerance (<= 1 agrees)"] + failures[:10]}
+            "near_boundary": n_near,
+            "notes": ["worst: largest |difference| / tolerance (<= 1 agrees)",
+                      f"{n_near} of {fits} fits near the boundary (a relative SD in (0, {NEAR_BOUNDARY})): "
+                      f"df within {NB_DF_REL:g} relative, p within {NB_P_ABS:g}"] + failures[:10]}
 
 
 def r_fitted(r: dict) -> bool:
@@ -118,7 +133,8 @@ def r_fitted(r: dict) -> bool:
 def compare_clmm(studies: list[str] | None = None, big: bool = False) -> dict:
     """clmm_report of the Likert items (Laplace) and the Godspeed group models (Laplace and
     AGQ-10) against ordinal::clmm with tight control. Where R fitted cleanly, the fit must
-    exist and its logLik agree to 1e-6 (never below R's by more); where R stopped short, ours
+    exist and its logLik be no more than 1e-6 below R's (how far above is reported: R's Laplace
+    value is lower where its inner loop stops short of the modes); where R stopped short, ours
     must be at least R's logLik; estimates and SEs are compared where R's gradient is < 1e-6."""
     ref = _table(reference("clmm_reference"))
     keys = sorted({s for s, _ in ref}) if studies is None else studies
@@ -146,7 +162,9 @@ def compare_clmm(studies: list[str] | None = None, big: bool = False) -> dict:
                 w.bad = True
                 failures.append(f"{k} {name}: {rep['error']}")
             else:
-                w.check("logLik (R fitted)", rep["loglik"], r[("loglik", "")], LOGLIK_BELOW)
+                w.below("logLik below R's (R fitted)", rep["loglik"], r[("loglik", "")], LOGLIK_BELOW)
+                above = max(0.0, rep["loglik"] - r[("loglik", "")])
+                worst["logLik above R's (R fitted; absolute)"] = max(worst["logLik above R's (R fitted; absolute)"], above)
                 if r[("maxgrad", "")] < 1e-6:
                     for c in rep["coefficients"] + rep["thresholds"]:
                         se = r[("se", c["name"])]

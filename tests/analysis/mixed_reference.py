@@ -4,7 +4,7 @@ Studies: ``simulate_study(n, seed)`` for seeds 101-130 (not the seeds 1-30 the d
 22 were found and fixed on) at 12, 24 and 60 participants, each ``balanced`` (as simulated) and
 ``unbalanced`` (:func:`unbalanced`); and one study of 2,000 participants (seed 101) for
 ``bench/mixed_vs_r.py``. ``write_studies`` writes their CSVs for
-``tests/analysis/data/mixed_studies_reference.R``, which writes the reference CSVs read by
+``tests/analysis/data/mixed_studies_reference.R``, which writes the reference CSVs (kept gzipped) read by
 ``reference``. Each study's CSV row count and rating sum are pinned beside R's numbers, so a
 change in the simulation shows as a fingerprint mismatch, not as a statistics failure.
 """
@@ -72,5 +72,5 @@ def write_studies(out: Path, big: bool = False) -> None:
 
 def reference(name: str) -> pd.DataFrame:
     """A reference CSV written by the R script (long: study, model, quantity, name, value)."""
-    return pd.read_csv(DATA / f"{name}.csv", dtype={"name": str}, keep_default_na=False,
+    return pd.read_csv(DATA / f"{name}.csv.gz", dtype={"name": str}, keep_default_na=False,
                        na_values=["NA"])

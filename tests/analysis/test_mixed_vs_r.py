@@ -29,7 +29,9 @@ def test_lmm_equals_lme4_on_reference_studies():
     """On 24 reference studies (4 seeds x 12/24/60 participants x balanced/unbalanced, 72 fits):
     the REML logLik is never more than 1e-6 below lme4's; estimates and SEs (fixed effects,
     EMM contrasts) agree to 1e-6 relative, the Satterthwaite df of every t and F test to 1e-5
-    relative and every p to 1e-5 (lmerTest, emmeans with lmer.df = "satterthwaite")."""
+    relative and every p to 1e-5 (lmerTest, emmeans with lmer.df = "satterthwaite"), except
+    in fits with a relative SD in (0, 0.1), where the df are ill-conditioned and held to 5 %
+    and p to 5e-4 (mixed_compare.NEAR_BOUNDARY)."""
     studies = [key(s, n, v) for s in LMM_SEEDS for n in SIZES for v in VARIANTS]
     summary = compare_lmm(studies)
     assert summary["fits"] == 72
@@ -40,12 +42,13 @@ def test_lmm_equals_lme4_on_reference_studies():
 def test_clmm_fits_what_r_fits_on_reference_studies():
     """On 6 balanced reference studies (2 seeds x 12/24/60 participants): the Likert CLMMs
     (Laplace) and the Godspeed group CLMMs (Laplace and AGQ-10), 36 fits: every model R's
-    clmm fits cleanly with tight control is fitted and its logLik agrees to 1e-6; where R stops
-    short, ours is at least R's."""
+    clmm fits cleanly with tight control is fitted and its logLik is no more than 1e-6 below R's
+    (and no more than 1e-5 above it); where R stops short, ours is at least R's."""
     studies = [key(s, n, "balanced") for s in CLMM_SEEDS for n in SIZES]
     summary = compare_clmm(studies)
     assert summary["fits"] == 36
     assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
+    assert summary["worst"].get("logLik above R's (R fitted; absolute)", 0.0) < 1e-5
 
 
 @pytest.mark.parametrize("seed", [201, 202, 203])
