@@ -22,11 +22,11 @@ DF_REL = 1e-5
 P_ABS = 1e-5
 # Near the boundary (a relative SD in (0, NEAR_BOUNDARY)) the Satterthwaite df are ill-conditioned:
 # lme4's bobyqa and this fit reach the same REML criterion (to 1e-11) with theta ~1e-6 apart, and
-# numDeriv's steps (1e-4 theta, halved 4 times) are swamped by rounding there; df and p are then
-# held to NB_DF_REL and NB_P_ABS, and counted apart.
+# numDeriv's steps (1e-4 theta, halved 4 times) are swamped by rounding there; the df are then
+# held to NB_DF_REL (p still to 1e-5), and such fits counted apart.
 NEAR_BOUNDARY = 0.1
-NB_DF_REL = 0.05
-NB_P_ABS = 5e-4
+NB_DF_REL = 1e-3
+NB_P_ABS = P_ABS
 DVS = ("valence", "arousal", "dominance")
 EMM_NAMES = {"v_cond": ("negative - neutral", "negative - positive", "neutral - positive"),
              "a_cond": ("low - medium", "low - high", "medium - high")}

@@ -30,8 +30,8 @@ def test_lmm_equals_lme4_on_reference_studies():
     the REML logLik is never more than 1e-6 below lme4's; estimates and SEs (fixed effects,
     EMM contrasts) agree to 1e-6 relative, the Satterthwaite df of every t and F test to 1e-5
     relative and every p to 1e-5 (lmerTest, emmeans with lmer.df = "satterthwaite"), except
-    in fits with a relative SD in (0, 0.1), where the df are ill-conditioned and held to 5 %
-    and p to 5e-4 (mixed_compare.NEAR_BOUNDARY)."""
+    in fits with a relative SD in (0, 0.1), where the df are ill-conditioned and held to 1e-3
+    relative (mixed_compare.NEAR_BOUNDARY)."""
     studies = [key(s, n, v) for s in LMM_SEEDS for n in SIZES for v in VARIANTS]
     summary = compare_lmm(studies)
     assert summary["fits"] == 72
