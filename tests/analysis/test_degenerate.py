@@ -62,7 +62,8 @@ def test_constant_valence_is_not_estimable_and_the_rest_goes_on(degenerate):
         an = res["vad"]["analyses"][f"valence~{factor}"]["anova"]
         assert an["estimable"] is False and an["reason"] == "zero variance" and an["F"] is None
     assert res["vad"]["analyses"]["arousal~v_cond"]["anova"]["estimable"] is True
-    assert res["hypotheses"]["H1"]["verdict"] == "not supported"
+    assert res["hypotheses"]["H1"]["verdict"] == "not tested"      # was "not supported" (issue 22)
+    assert res["hypotheses"]["H1"]["lmm"]["verdict"] == "not tested"
     assert all(c["verdict"] == "not tested" and "zero variance" in c["reason"]
                for c in res["hypotheses"]["H1"]["contrasts"])
     csv, tex, page = _texts(out, "vad_anova")
