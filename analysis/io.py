@@ -22,7 +22,7 @@ from analysis.data import A_LEVELS, GODSPEED_ITEMS, LIKERT_ITEMS, RATINGS, SCALE
 REQUIRED_FILES = ("participants.csv", "ratings.csv", "godspeed.csv")
 OPTIONAL_FILES = ("stimuli.csv", "presentations.csv")
 MAX_LISTED = 10  # problems listed in one error message; the rest are counted
-ATTENTION_MARK = "(--exclude-failed-attention)"   # in exclusion_reason: written by analysis.attention
+EXCLUSION_MARK = "(--exclude-"   # in exclusion_reason: written by analysis.exclusion for an analyze option
 
 
 class StudyDataError(ValueError):
@@ -105,7 +105,9 @@ SCHEMA: dict[str, dict[str, Col]] = {
 }
 # Extra columns this package reads when present (the format allows added columns).
 EXTRA: dict[str, dict[str, Col]] = {
-    "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True)},
+    "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True),
+                         # the data-quality flags (analysis.flags) and active time, in exports since issue 20
+                         "flags": Col("str", optional=True), "active_minutes": Col("float", lo=0.0, optional=True)},
 }
 SIMULATED = Col("bool")  # a `simulated` column may be on every file
 KEYS = {  # what identifies a row: a second row with the same key is a duplicate
@@ -368,7 +370,7 @@ def _exclusions(participants: pd.DataFrame, notes: list[str]) -> list[str]:
                                reasons[participants["excluded"]]):
             dropped.append(pid)
             why = f": {reason}" if isinstance(reason, str) and reason else ""
-            if isinstance(reason, str) and ATTENTION_MARK in reason:   # analysis.attention wrote it
+            if isinstance(reason, str) and EXCLUSION_MARK in reason:   # an analyze option excluded them
                 notes.append(f"excluded {pid}: {reason}")
             else:
                 notes.append(f"excluded {pid}: marked excluded by the experimenter{why}")

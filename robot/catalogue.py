@@ -3,18 +3,18 @@ designed animations, or a CSV/JSON file in the generator's formats.
 
 The robot layer imports nothing from the study app. An app that keeps stimuli registers them with
 :func:`use_stimuli` (the study app does so in ``StudyConfig.ready``, with
-``study.catalogue.StimulusCatalogue``); once its catalogue has stimuli it is the whole catalogue.
+``study.stimuli.catalogue.StimulusCatalogue``); once its catalogue has stimuli it is the whole catalogue.
 A catalogue may hold several library versions (generated ids repeat in every version): ``library``
 (a version's key, e.g. the study's ``LibraryVersion`` pk; None: the version a new study gets)
-picks one. Without a catalogue, or before stimuli are imported, the 36 designed animations are
-read from the dataset (``settings.REBL_DATA``).
+picks one. Without a catalogue, or before stimuli are imported, the 36 designed animations come
+from :func:`use_designed` (the generator app's reader of ``settings.REBL_DATA``).
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Callable, Protocol
 
-from generator.animation import Animation, AnimationError, load_animation
+from robot.animation import Animation, AnimationError, load_animation
 
 FILTERS = ("kind", "v_cond", "a_cond", "axis")
 
@@ -39,6 +39,10 @@ class StimulusSource(Protocol):
     def libraries(self) -> list[tuple[int, str]]:
         """(key, label) of every library version, newest first."""
 
+    def study_library(self, study: str, owner: str | None = None) -> int | None:
+        """The key of the library version study ``study`` (of ``owner``) uses; LookupError naming
+        what is missing or ambiguous."""
+
 
 _source: StimulusSource | None = None
 
@@ -59,11 +63,30 @@ def library_choices() -> list[tuple[int, str]]:
     return _source.libraries() if _source is not None and _source.available() else []
 
 
-def _designed() -> list[Animation]:
-    from django.conf import settings
-    from generator.designed import designed_animations
+def study_library(study: str, owner: str | None = None) -> int | None:
+    """The library version (key) that study ``study`` draws its stimuli from, for
+    :func:`find_animation`; CatalogueError without a registered catalogue, LookupError for an
+    unknown or ambiguous study."""
+    if _source is None:
+        raise CatalogueError(f"study {study!r}: no stimulus catalogue is registered (the study app is not installed)")
+    return _source.study_library(study, owner)
 
-    return designed_animations(settings.REBL_DATA)
+
+_designed_source: Callable[[], list[Animation]] | None = None
+
+
+def use_designed(source: Callable[[], list[Animation]] | None) -> None:
+    """Where the designed animations come from when no stimuli are registered: a function that
+    returns them (the generator app registers its reader of ``settings.REBL_DATA`` in
+    ``GeneratorConfig.ready``, so the robot layer imports nothing from the generator)."""
+    global _designed_source
+    _designed_source = source
+
+
+def _designed() -> list[Animation]:
+    if _designed_source is None:
+        raise CatalogueError("no designed animations are registered (robot.catalogue.use_designed)")
+    return _designed_source()
 
 
 def list_animations(library: int | None = None, **filters: str) -> list[dict[str, Any]]:

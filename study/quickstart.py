@@ -22,8 +22,8 @@ from django.contrib.auth import get_user_model
 from django.core.management import call_command
 
 from study.models import Participant, Stimulus, Study
-from study.plan import create_participants
-from study.stimuli import StimulusError, import_designed, import_generated, library_imported
+from study.participant.plan import create_participants
+from study.stimuli.importer import StimulusError, import_designed, import_generated, library_imported
 
 DEMO_STUDY = "demo"
 DEMO_SEED = 20210412
@@ -115,7 +115,7 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None, downloa
     from generator.dataset import DatasetError
 
     notes = []
-    if Stimulus.objects.filter(kind="designed").count() < N_DESIGNED:
+    if Stimulus.objects.filter(kind="designed", library__isnull=True, glitch_repair=True).count() < N_DESIGNED:
         if not (Path(data_dir) / "original_animations" / "data_raw.csv").exists():
             notes.append(fetch_dataset(Path(data_dir), download))
         try:

@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 from django.core.management import CommandError, call_command
 
-from generator.animation import Animation
 from generator.decode import Generator, file_sha256
+from robot.animation import Animation
 from generator.library import (A_LEVELS, CONSTANT_STEPS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library,
                                index_csv, library_key, write_library)
 from generator.torus import SamplingError
@@ -94,6 +94,16 @@ def test_generate_library_command_writes_the_dataset_layout_and_an_index(checkpo
         back = Animation.from_csv(path)
         assert np.array_equal(back.joints, item.animation.joints) and np.array_equal(back.leds, item.animation.leds)
         assert back.sha256() == item.row["sha256"]
+
+
+def test_writing_in_two_processes_gives_the_same_files(library, tmp_path):
+    """The CSVs formatted in two worker processes are byte-identical to those written in one."""
+    one, two = tmp_path / "one", tmp_path / "two"
+    write_library(library[:12], one, progress=False, workers=1)
+    write_library(library[:12], two, progress=False, workers=2)
+    names = sorted(p.name for p in one.iterdir())
+    assert names == sorted(p.name for p in two.iterdir()) and len(names) == 13
+    assert all((one / n).read_bytes() == (two / n).read_bytes() for n in names)
 
 
 def test_write_library_leaves_no_partial_files(library, tmp_path):

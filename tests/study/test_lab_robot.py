@@ -13,11 +13,11 @@ from django.test import Client
 from django.utils import timezone
 
 from robot.fake_pepper import FakePepper
-from study import lab_robot, protocol
-from study import robot_play as robot_layer_of_study
+from study import protocol
+from study.lab import plays as robot_layer_of_study, robot as lab_robot
 from study.models import Participant, Play, RobotLock
-from study.plan import create_participants
-from study.steps import trial_of
+from study.participant.plan import create_participants
+from study.participant.steps import trial_of
 from tests.conftest import FAKE_PEPPER_SPEED as SPEED
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_stimuli, create_study
@@ -106,7 +106,8 @@ def test_whole_participant_run_on_the_simulated_pepper(lab_study, pepper):
     assert len(pepper.calls_to("ALMotion.angleInterpolation")) == n
     # prepare() took autonomous life off; the end of the session rested the robot and gave it back.
     assert [c["args"] for c in pepper.calls_to("ALAutonomousLife.setState")] == [("disabled",), ("solitary",)]
-    assert len(pepper.calls_to("ALMotion.rest")) == 1 and pepper.calls[-1]["method"] == "setState"
+    # The last calls: autonomous life set back, then read back to check it.
+    assert len(pepper.calls_to("ALMotion.rest")) == 1 and [c["method"] for c in pepper.calls[-2:]] == ["setState", "getState"]
     assert pepper.snapshot()["life_state"] == "solitary" and not pepper.snapshot()["awake"]
     data = login_client("alice").get("/experimenter/lab/dashboard.json").json()
     assert data["robot"]["ok"] and data["robot"]["busy"] is None and data["robot"]["heartbeat"]

@@ -16,10 +16,11 @@ from django.contrib.auth import get_user_model
 from django.contrib.auth.models import Permission
 from django.core.cache import cache
 from django.test import Client
+from django.utils import timezone
 from django.urls import URLPattern, URLResolver, get_resolver
 
 from study.models import Participant, Stimulus
-from study.plan import create_participants
+from study.participant.plan import create_participants
 from tests.study.experimenter_helpers import answered_participant, login_client
 from tests.study.factories import create_stimuli, create_study
 
@@ -239,7 +240,7 @@ def test_login_through_the_form_then_logout(two_experimenters, settings):
 
 def _robot_play(client: Client, participant: Participant) -> dict:
     """Press Play on the lab robot at the participant's first Part B rating trial."""
-    from study.steps import trial_of
+    from study.participant.steps import trial_of
 
     client.post(f"/p/{participant.code}/start/")
     participant.refresh_from_db()
@@ -254,7 +255,7 @@ def _robot_play(client: Client, participant: Participant) -> dict:
 def shared_robot(db):
     """Alice's study on a robot address whose play failed for her participant; then Bob creates a
     study with the same address through the form."""
-    from study import robot_play
+    from study.lab import plays as robot_play
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
     address = "tcp://127.0.0.1:1"  # nothing listens: the play fails at once
@@ -313,7 +314,7 @@ def test_shared_robot_test_play_waits_for_another_experimenters_session(shared_r
 
     from django.utils import timezone
 
-    from study.lab_robot import ACTIVE_SESSION_S
+    from study.lab.robot import ACTIVE_SESSION_S
 
     address, participant, bob = shared_robot
     Participant.objects.filter(pk=participant.pk).update(last_seen_at=timezone.now())
@@ -347,14 +348,14 @@ def test_robot_addresses_outside_the_allowed_networks_are_refused(settings):
     """Under the default ROBOT_ALLOWED_NETWORKS (private ranges) the new-study form refuses a
     link-local metadata address, loopback by name and by number, and a public address, naming the
     setting; a lab LAN address and "virtual" are accepted; loopback is accepted once listed."""
-    from study.robot_address import DEFAULT_ROBOT_ALLOWED_NETWORKS
+    from study.lab.addresses import DEFAULT_ROBOT_ALLOWED_NETWORKS
 
     settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
     client = login_client("alice")
     for i, address in enumerate(["tcp://169.254.169.254:80", "tcp://localhost:22", "tcp://127.0.0.1:9559",
                                  "tcp://127.1:9559", "tcp://0.0.0.0:9559", "tcp://8.8.8.8:9559", "tcp://192.168.1.10:0"]):
         response = _study_form(client, f"refused-{i}", address)
-        assert response.status_code == 200, address
+        assert response.status_code == 400, address
         assert "robot_address" in response.context["form"].errors, address
         if not address.endswith(":0"):
             assert "ROBOT_ALLOWED_NETWORKS" in response.content.decode(), address
@@ -411,8 +412,8 @@ def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings
     """A study whose address was stored before the setting refused it (loopback here): the dashboard
     poll, the test play, a participant's play and the twin view open no connection to it and say
     it is outside ROBOT_ALLOWED_NETWORKS."""
-    from study import robot_play
-    from study.robot_address import DEFAULT_ROBOT_ALLOWED_NETWORKS
+    from study.lab import plays as robot_play
+    from study.lab.addresses import DEFAULT_ROBOT_ALLOWED_NETWORKS
 
     settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
@@ -436,8 +437,8 @@ def test_robot_connection_failures_give_one_generic_message(listener):
     """A port where nothing listens and a port that accepts and hangs up (no NAOqi there) look the
     same on the dashboard, in the test play's answer and in the twin view: one generic text with no
     network error in it, so the server cannot be used to scan ports."""
-    from study import robot_play, views_robot
-    from study.robot_play import UNREACHABLE
+    from study.lab import plays as robot_play, views as views_robot
+    from study.lab.plays import UNREACHABLE
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
     closed = "tcp://127.0.0.1:1"
@@ -465,7 +466,7 @@ def test_a_real_participants_own_404s_do_not_count_as_guesses(settings, stimuli)
     """Far more than CODE_GUESS_LIMIT requests for a previous trial's animation (404: not the
     current trial) from one address leave that participant's page, and another's behind the same
     NAT address, answering 200; unknown codes from it are still counted and refused."""
-    from study.plan import start_participant
+    from study.participant.plan import start_participant
 
     settings.CODE_GUESS_LIMIT = 5
     study = create_study("nat", owner_name="alice", counts={"godspeed_animations": 2, "practice_trials": 1,
@@ -556,7 +557,10 @@ def test_free_text_is_neutralised_in_the_export_and_read_back_unchanged(tmp_path
     play_id = start.json()["play"]
     end = Client().post(f"/p/{p.code}/play/", json.dumps({"event": "end", "play": play_id, "completed": False,
                                                            "reason": FORMULA}), content_type="application/json")
-    assert end.status_code == 200 and Play.objects.get(pk=play_id).reason == FORMULA
+    # The page's reasons are a fixed vocabulary now (issue 20): a formula is refused there, and
+    # one stored before (or a robot's failure text) is still neutralised in the export.
+    assert end.status_code == 400 and Play.objects.get(pk=play_id).reason == ""
+    Play.objects.filter(pk=play_id).update(ended_at=timezone.now(), completed=False, reason=FORMULA)
     archive = zipfile.ZipFile(io.BytesIO(login_client("alice").get("/experimenter/csv/export.zip").content))
     plays = list(csv.DictReader(io.StringIO(archive.read("plays.csv").decode())))
     assert [r["reason"] for r in plays if r["reason"].endswith('"x")')] == ["'" + FORMULA]
@@ -571,7 +575,7 @@ def test_free_text_is_neutralised_in_the_export_and_read_back_unchanged(tmp_path
 
 
 def _current_trial(participant: Participant) -> int:
-    from study.steps import trial_of
+    from study.participant.steps import trial_of
 
     participant = Participant.objects.get(pk=participant.pk)
     return trial_of(participant, participant.current_step).pk
@@ -604,7 +608,8 @@ def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url,
     attacker = Client(REMOTE_ADDR="203.0.113.9")
     with caplog.at_level(logging.WARNING, logger="study.security"):
         for _ in range(limit - 1):
-            assert _login(attacker, url, "experimenter", "wrong").status_code == 200
+            # A refused login: 400 on the experimenter's page, 200 on the admin's (Django's own)
+            assert _login(attacker, url, "experimenter", "wrong").status_code == (400 if url.startswith("/exp") else 200)
         locked = _login(attacker, url, "experimenter", "wrong")
     assert locked.status_code == 429 and b"Too many failed logins" in locked.content
     assert any("login locked out" in r.getMessage() and "'experimenter'" in r.getMessage() and "203.0.113.9" in r.getMessage()
@@ -641,7 +646,7 @@ def test_a_successful_login_clears_the_failures(fast_hasher, settings):
     assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
     client.post("/experimenter/logout/")
     for _ in range(limit - 1):
-        assert _login(client, "/experimenter/login/", "bob", "typo").status_code == 200
+        assert _login(client, "/experimenter/login/", "bob", "typo").status_code == 400
     assert _login(client, "/experimenter/login/", "bob", "bob's password 4242").status_code == 302
 
 
@@ -696,7 +701,7 @@ def test_a_study_name_taken_by_another_experimenter_is_not_revealed():
     form = {"robot_address": "virtual", "seed": "1", **SMALL_COUNTS, "consent_text": "x"}
     assert bob.post("/experimenter/new/", {"name": "pilot", **form}).status_code == 302
     again = bob.post("/experimenter/new/", {"name": "pilot", **form})
-    assert again.status_code == 200 and b"You have a study named pilot already" in again.content
+    assert again.status_code == 400 and b"You have a study named pilot already" in again.content
     assert get_user_model().objects.get(username="bob").studies.count() == 1
     assert login_client("alice").get("/experimenter/pilot/").context["study"].owner.username == "alice"
     assert bob.get("/experimenter/pilot/").context["study"].owner.username == "bob"
