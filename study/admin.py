@@ -74,7 +74,7 @@ class StudyAdmin(admin.ModelAdmin):
     # once any participant has started.
     frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "library", "language", "wording"]
     # Edited on the experimenter's online settings page (study.online.forms), which checks them together.
-    online_fields = ["open_link", "participant_cap", "id_parameters", "abandon_after_minutes", "completion_url",
+    online_fields = ["open_link", "open_link_closed", "participant_cap", "id_parameters", "abandon_after_minutes", "completion_url",
                      "completion_code", "attention_checks"]
 
     def get_readonly_fields(self, request, obj=None):

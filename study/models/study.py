@@ -115,6 +115,12 @@ class Study(models.Model):
     # Online recruitment (issue 16; study.online.recruitment): the open link /s/<name>/join/, its cap,
     # the platform's query parameters, abandonment, the completion URL; and attention checks.
     open_link = models.BooleanField(default=False, help_text="Let anyone with /s/<study>/join/ take part, up to the cap.")
+    # A state of the open link, not a third value of open_link: a closed link still names this
+    # study (one open link per name), so its participants carry on through it.
+    open_link_closed = models.BooleanField(
+        default=False, verbose_name="closed to new arrivals",
+        help_text="Open link only: participants who have arrived carry on through it; new arrivals are told "
+                  "politely that recruitment has ended.")
     participant_cap = models.PositiveIntegerField(
         default=0, help_text="Open-link participants at most (abandoned ones do not count); 0 = the open link is closed.")
     id_parameters = models.JSONField(
@@ -136,7 +142,12 @@ class Study(models.Model):
     class Meta:
         ordering = ["name"]
         verbose_name_plural = "studies"
-        constraints = [models.UniqueConstraint(fields=["owner", "name"], name="study_name_once_per_owner")]
+        constraints = [
+            models.UniqueConstraint(fields=["owner", "name"], name="study_name_once_per_owner"),
+            # /s/<name>/join/ names one study for everyone: two experimenters saving the same name's
+            # online settings at once must not both open it (the form's check alone could race).
+            models.UniqueConstraint(fields=["name"], condition=models.Q(open_link=True), name="one_open_link_per_name"),
+        ]
 
     def __str__(self) -> str:
         return self.name

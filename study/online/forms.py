@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from django import forms
 from django.core.exceptions import ValidationError
+from django.db import IntegrityError, transaction
 
 from study import protocol
 from study.models import Participant, Study
@@ -26,7 +27,7 @@ class OnlineSettingsForm(forms.ModelForm):
 
     class Meta:
         model = Study
-        fields = ["open_link", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
+        fields = ["open_link", "open_link_closed", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
                   "completion_url", "completion_code", "attention_checks"]
 
     def __init__(self, *args, **kwargs) -> None:
@@ -67,7 +68,23 @@ class OnlineSettingsForm(forms.ModelForm):
         # only one open link per name (an open link is public, so saying it is taken reveals nothing).
         if data.get("open_link") and Study.objects.filter(name=self.instance.name, open_link=True).exclude(
                 pk=self.instance.pk).exists():
-            self.add_error("open_link", ValidationError(
-                "another study named %(name)s has an open link (/s/%(name)s/join/ must name one study): "
-                "make a study of another name for this one", code="open_link_taken", params={"name": self.instance.name}))
+            self.add_error("open_link", self._taken())
         return data
+
+    def _taken(self) -> ValidationError:
+        return ValidationError("another study named %(name)s has an open link (/s/%(name)s/join/ must name one study): "
+                               "make a study of another name for this one", code="open_link_taken",
+                               params={"name": self.instance.name})
+
+    def save_or_refuse(self) -> bool:
+        """Save a valid form; False, with the form's error, when another study of the name opened
+        its link between the check in ``clean`` and this save (the database's constraint
+        ``one_open_link_per_name`` refuses it; nothing is saved)."""
+        try:
+            with transaction.atomic():
+                self.save()
+        except IntegrityError:
+            self.instance.open_link = False  # what the database kept; the page shows the link as off
+            self.add_error("open_link", self._taken())
+            return False
+        return True

@@ -13,6 +13,8 @@ its participant:
   study's ``OpenLinkSlots`` counter (``taken < cap``), in the same transaction as the participant
   (its last statement, so the counter's lock is held only to the commit), so simultaneous
   arrivals never overshoot the cap and a rolled-back arrival takes no slot;
+- a link closed to new arrivals (``Study.open_link_closed``) still resumes the ids it has, and
+  refuses new ones with JoinRefused("closed"), a polite page in the study's language;
 - ``free_abandoned`` marks the study's unfinished open-link participants not heard from for
   ``abandon_after_minutes`` as abandoned and gives their slots back (an arrival that finds the
   study full runs it, and so does the export).
@@ -36,7 +38,7 @@ ARRIVAL_ATTEMPTS = 3  # an arrival that lost the race for its id reads the winne
 
 class JoinRefused(Exception):
     """No participant for this arrival; ``reason`` is a code for programs (``invalid_id``,
-    ``full``, ``abandoned``, ``device``), ``message`` what the participant is told."""
+    ``full``, ``closed``, ``abandoned``, ``device``), ``message`` what the participant is told."""
 
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
@@ -134,23 +136,42 @@ def free_abandoned(study: Study, now: datetime | None = None) -> int:
 
 
 def _claim_slot(study: Study) -> bool:
-    """Take one of the study's slots (one conditional UPDATE); False when none is free. The
-    counter row is made by the study's first arrival (a conflicting maker's transaction fails
-    with IntegrityError and the arrival is tried again)."""
-    if OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap).update(taken=F("taken") + 1) == 1:
+    """Take one of the study's slots (one conditional UPDATE); False when none is free.
+
+    The counter row must exist before arrivals race for it: on PostgreSQL an UPDATE does not see
+    (nor wait for) a row another arrival inserted and has not committed, and the counter used to
+    be made by the first arrival, so a second one found "no row", then saw it committed and was
+    told "full" with places left (issue 21). So when the UPDATE takes nothing, the row is made
+    with INSERT ... ON CONFLICT DO NOTHING (``ignore_conflicts``; it waits for a conflicting
+    insert's commit) and the UPDATE is tried again, now seeing the committed row."""
+    claim = OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap)
+    if claim.update(taken=F("taken") + 1) == 1:
         return True
-    if study.participant_cap > 0 and not OpenLinkSlots.objects.filter(study=study).exists():
-        OpenLinkSlots.objects.create(study=study, taken=1)
-        return True
-    return False
+    OpenLinkSlots.objects.bulk_create([OpenLinkSlots(study=study, taken=0)], ignore_conflicts=True)
+    return claim.update(taken=F("taken") + 1) == 1
+
+
+def ensure_slots(study: Study) -> None:
+    """Make the study's slot counter if it has none (the online settings page does, when the
+    link is opened), so that the first arrivals find it."""
+    OpenLinkSlots.objects.bulk_create([OpenLinkSlots(study=study, taken=0)], ignore_conflicts=True)
+
+
+def check_open(study: Study) -> None:
+    """Raise JoinRefused("closed") when the study's open link takes no new arrivals."""
+    if study.open_link_closed:
+        raise JoinRefused("closed", _("Recruitment for this study has ended: it is not taking new participants. "
+                                      "Thank you very much for your interest."))
 
 
 def arrive(study: Study, arrival: Arrival) -> Participant:
     """The participant of ``arrival``'s id in ``study``: the one it has, or a new one in a free
-    slot. Raises JoinRefused("full") past the cap, JoinRefused("abandoned") for an abandoned id."""
+    slot. Raises JoinRefused("full") past the cap, JoinRefused("abandoned") for an abandoned id,
+    JoinRefused("closed") for a new id when the link is closed to new arrivals."""
     found = existing(study, arrival.external_id)
     if found is not None:
         return _resume(found)
+    check_open(study)
     for _attempt in range(ARRIVAL_ATTEMPTS):
         try:
             with transaction.atomic():
@@ -176,5 +197,5 @@ def slots(study: Study) -> dict:
     """The open link's state for the experimenter: cap, taken, abandoned, arrivals."""
     taken = OpenLinkSlots.objects.filter(study=study).values_list("taken", flat=True).first() or 0
     arrivals = ExternalId.objects.filter(study=study)
-    return {"cap": study.participant_cap, "taken": taken, "arrivals": arrivals.count(),
+    return {"cap": study.participant_cap, "taken": taken, "arrivals": arrivals.count(), "closed": study.open_link_closed,
             "abandoned": arrivals.filter(participant__abandoned_at__isnull=False).count()}

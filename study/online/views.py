@@ -34,7 +34,8 @@ from study.security import ratelimit
 
 logger = logging.getLogger("study.online.recruitment")
 TEMPLATE_DIR = "study/participant/"
-REFUSED_STATUS = {"invalid_id": 400, "device": 403, "full": 403, "abandoned": 410}
+REFUSED_STATUS = {"invalid_id": 400, "device": 403, "full": 403, "closed": 403, "abandoned": 410}
+REFUSED_TEMPLATE = {"full": "study_full.html", "closed": "recruitment_closed.html"}
 
 
 def _open_study(name: str) -> Study:
@@ -46,7 +47,7 @@ def _open_study(name: str) -> Study:
 
 def _refused(request: HttpRequest, study: Study, refusal: recruitment.JoinRefused,
              problems: list[tuple[str, str]] = ()) -> HttpResponse:
-    template = "study_full.html" if refusal.reason == "full" else "join_refused.html"
+    template = REFUSED_TEMPLATE.get(refusal.reason, "join_refused.html")
     return render(request, TEMPLATE_DIR + template, {
         "study": study, "reason": refusal.reason, "message": refusal.message, "problems": problems,
     }, status=REFUSED_STATUS[refusal.reason])
@@ -72,6 +73,7 @@ def _join(request: HttpRequest, study: Study) -> HttpResponse:
         found = recruitment.existing(study, arrival.external_id)
         if found is not None:  # the same id again: the same participant, no device check needed
             return redirect("study:participant", code=recruitment.arrive(study, arrival).code)
+        recruitment.check_open(study)  # closed to new arrivals: no device check for a new id
         agent = request.META.get("HTTP_USER_AGENT", "")
         if request.method == "GET":
             if recruitment.is_crawler(agent):
@@ -94,8 +96,9 @@ def _join(request: HttpRequest, study: Study) -> HttpResponse:
 def online_settings(request: HttpRequest, name: str) -> HttpResponse:
     study = owned_study(request, name)
     form = OnlineSettingsForm(request.POST or None, instance=study)
-    if request.method == "POST" and form.is_valid():
-        form.save()
+    if request.method == "POST" and form.is_valid() and form.save_or_refuse():
+        if study.open_link:
+            recruitment.ensure_slots(study)  # before the first arrivals race for it
         messages.success(request, f"Online settings of {study.name} saved.")
         return redirect("experimenter:online_settings", name=study.name)
     return render(request, "study/experimenter/online_settings.html", {
