@@ -11,7 +11,8 @@ Environment:
   in front already does so;
 - ``BEHIND_PROXY`` (default false): trust the proxy's ``X-Forwarded-Proto: https`` header, for a
   TLS-terminating proxy (nginx, a load balancer) in front of gunicorn;
-- ``SECURE_HSTS_SECONDS`` (default one year), ``CSRF_TRUSTED_ORIGINS`` (comma-separated origins).
+- ``SECURE_HSTS_SECONDS`` (default one year), ``CSRF_TRUSTED_ORIGINS`` (comma-separated origins);
+- ``REDIS_URL`` (several app servers), ``CACHE_BACKEND``, ``CACHE_KEY_PREFIX``: the shared cache, below.
 """
 from __future__ import annotations
 
@@ -58,15 +59,34 @@ STORAGES = {
 }
 
 # One cache for all gunicorn workers (a per-process LocMemCache would let a guesser spread
-# attempts over workers). ``CACHE_BACKEND=file`` (default): files under VAR_DIR/cache, shared by the
-# workers of one machine, and a lookup of an absent key is one failed open(), so the rate limit
-# costs the participants' requests next to nothing. ``CACHE_BACKEND=database``: the table made by
-# ``createcachetable`` (bin/serve runs it), shared by several machines on one database.
-_CACHE_BACKEND = os.environ.get("CACHE_BACKEND", "file")
-if _CACHE_BACKEND == "file":
+# attempts over workers): it holds the code-guess counts (study.security.counters), the login
+# lockouts when on Redis, the robot's state and the participants' unchanging part
+# (study.participant.cache). ``REDIS_URL`` set (e.g. redis://127.0.0.1:6379/0): Django's own
+# RedisCache, shared by several app servers (docs/deploy.md), and django-axes keeps its lockout
+# counters there too (add/incr: atomic). Without it, ``CACHE_BACKEND=file`` (default): files
+# under VAR_DIR/cache, shared by the workers of one machine, and a lookup of an absent key is
+# one failed open(), so the rate limit costs the participants' requests next to nothing;
+# ``CACHE_BACKEND=database``: the table made by ``createcachetable`` (bin/serve runs it). Both
+# are single-machine caches: their counters are locked per machine. ``CACHE_KEY_PREFIX`` keeps
+# several deployments on one Redis apart.
+REDIS_URL = os.environ.get("REDIS_URL", "").strip()
+_CACHE_BACKEND = os.environ.get("CACHE_BACKEND", "redis" if REDIS_URL else "file")
+_KEY_PREFIX = os.environ.get("CACHE_KEY_PREFIX", "")
+if _CACHE_BACKEND == "redis":
+    if not REDIS_URL:
+        raise ImproperlyConfigured("CACHE_BACKEND=redis needs REDIS_URL, e.g. redis://127.0.0.1:6379/0")
+    CACHES = {"default": {"BACKEND": "django.core.cache.backends.redis.RedisCache", "LOCATION": REDIS_URL,
+                          "KEY_PREFIX": _KEY_PREFIX}}
+    AXES_HANDLER = "axes.handlers.cache.AxesCacheHandler"
+    AXES_CACHE = "default"
+elif REDIS_URL:
+    raise ImproperlyConfigured(f"REDIS_URL is set but CACHE_BACKEND is {_CACHE_BACKEND!r}: unset CACHE_BACKEND "
+                               "(or set it to 'redis') to use Redis, or unset REDIS_URL")
+elif _CACHE_BACKEND == "file":
     CACHES = {"default": {"BACKEND": "django.core.cache.backends.filebased.FileBasedCache",
-                          "LOCATION": str(_base.VAR_DIR / "cache")}}
+                          "LOCATION": str(_base.VAR_DIR / "cache"), "KEY_PREFIX": _KEY_PREFIX}}
 elif _CACHE_BACKEND == "database":
-    CACHES = {"default": {"BACKEND": "django.core.cache.backends.db.DatabaseCache", "LOCATION": "django_cache"}}
+    CACHES = {"default": {"BACKEND": "django.core.cache.backends.db.DatabaseCache", "LOCATION": "django_cache",
+                          "KEY_PREFIX": _KEY_PREFIX}}
 else:
-    raise ImproperlyConfigured(f"CACHE_BACKEND must be 'file' or 'database', got {_CACHE_BACKEND!r}")
+    raise ImproperlyConfigured(f"CACHE_BACKEND must be 'redis', 'file' or 'database', got {_CACHE_BACKEND!r}")

@@ -12,6 +12,12 @@ status, the trials' answers, the plays) is still read from the database on every
 
 The key is the participant's primary key with its ``started_at``, which Start sets once:
 a row deleted and its key reused (SQLite in tests) is not mistaken for the one cached.
+
+Behind the worker's own LRU sits the shared cache (``CACHES["default"]``: Redis with several app
+servers, issue 21; the file cache on one machine): a worker that has not served the participant
+yet (another server's, a restarted one's, the one a load balancer moves the participant to when
+a server dies) takes the unchanging part from there instead of the database, for
+``SHARED_SECONDS``. It can be shared because it never changes.
 """
 from __future__ import annotations
 
@@ -19,9 +25,12 @@ from dataclasses import dataclass
 from datetime import datetime
 from functools import lru_cache
 
+from django.core.cache import cache as shared_cache
+
 from study.models import Participant, Presentation, Stimulus, Trial
 
 MAX_PARTICIPANTS = 1024  # several times the participants a study runs at once
+SHARED_SECONDS = 24 * 3600  # a participant's session lasts an hour or two (abandoned after 120 min by default)
 
 
 def _in_model_order(model, names: set[str]) -> tuple[str, ...]:
@@ -48,6 +57,17 @@ class Fixed:
 
 @lru_cache(maxsize=MAX_PARTICIPANTS)
 def _fixed(participant_pk: int, started_at: datetime) -> Fixed:
+    key = f"study:participant-fixed:{participant_pk}:{started_at.isoformat()}"
+    found = shared_cache.get(key)
+    if isinstance(found, Fixed):
+        return found
+    found = _read(participant_pk)
+    shared_cache.set(key, found, SHARED_SECONDS)
+    return found
+
+
+def _read(participant_pk: int) -> Fixed:
+    """The unchanging part from the database (four queries)."""
     plan = Participant.objects.values_list("plan", flat=True).get(pk=participant_pk)
     trials = {}
     for values in Trial.objects.filter(participant=participant_pk).order_by().values_list(*TRIAL_FIELDS):

@@ -13,6 +13,7 @@ import json
 from types import SimpleNamespace
 
 import pytest
+from django.core.cache import cache as shared_cache
 from django.core.management import CommandError, call_command
 from django.db import connection
 from django.test import Client
@@ -33,12 +34,15 @@ pytestmark = pytest.mark.django_db
 
 @pytest.fixture(autouse=True)
 def fresh_worker():
-    """Each test (and each 'after the import' below) starts as a fresh server worker."""
+    """Each test (and each 'after the import' below) starts as a fresh server worker, with the
+    shared cache (participant_cache's second tier) empty too."""
     animation_cache._body.cache_clear()
     participant_cache._fixed.cache_clear()
+    shared_cache.clear()
     yield
     animation_cache._body.cache_clear()
     participant_cache._fixed.cache_clear()
+    shared_cache.clear()
 
 
 def tiny_library(checkpoint, steps: str = "radius") -> list:
@@ -135,6 +139,7 @@ def test_a_started_participants_plan_stimuli_and_served_bodies_are_byte_identica
 
     animation_cache._body.cache_clear()
     participant_cache._fixed.cache_clear()
+    shared_cache.clear()
     assert snapshot(participant) == before
     assert served_series(client, participant) == served_before
     assert Study.objects.get(pk=study.pk).library == old
