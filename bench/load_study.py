@@ -124,11 +124,17 @@ class LoopbackSession:
     too; this spends a fraction of that, so the figures measure the server more than the bench.
     Failures raise ``requests.ConnectionError``, as requests would."""
 
-    def __init__(self, timeout: float) -> None:
+    def __init__(self, timeout: float, servers: list[int] | None = None) -> None:
         self.timeout = timeout
         self.headers: dict[str, str] = {}
         self.cookies: dict[str, str] = {}
         self.connection: http.client.HTTPConnection | None = None
+        # --servers: the loopback ports of the app servers, this bot's own first. A request its
+        # server does not answer (killed: refused or reset) goes to the next one, as a load
+        # balancer's failover and the participant's retry do; the bot stays there.
+        self.servers = servers or []
+        self.failovers = 0
+        self.by_port: dict[int, int] = defaultdict(int)
 
     def _connection(self, host: str, port: int) -> http.client.HTTPConnection:
         c = self.connection
@@ -146,18 +152,30 @@ class LoopbackSession:
             body, sent["Content-Type"] = _json_bytes(json), "application/json"
         elif data is not None:
             body, sent["Content-Type"] = urlencode(data).encode(), "application/x-www-form-urlencoded"
+        if self.servers:  # one public name for every server, as behind the load balancer
+            sent.setdefault("Host", parts.netloc)
         if self.cookies:
             sent["Cookie"] = "; ".join(f"{k}={v}" for k, v in self.cookies.items())
         start = time.perf_counter()
-        try:
-            c = self._connection(parts.hostname, parts.port)
-            c.request(method, parts.path + (f"?{parts.query}" if parts.query else ""), body=body, headers=sent)
-            r = c.getresponse()
-            content = r.read()
-        except (OSError, http.client.HTTPException) as exc:
-            if self.connection is not None:
-                self.connection.close()
-            raise requests.ConnectionError(f"{type(exc).__name__}: {exc}") from exc
+        port = self.servers[0] if self.servers else parts.port
+        while True:
+            try:
+                c = self._connection(parts.hostname, port)
+                c.request(method, parts.path + (f"?{parts.query}" if parts.query else ""), body=body, headers=sent)
+                r = c.getresponse()
+                content = r.read()
+                self.by_port[port] += 1
+                break
+            except (OSError, http.client.HTTPException) as exc:
+                if self.connection is not None:
+                    self.connection.close()
+                if len(self.servers) < 2:
+                    raise requests.ConnectionError(f"{type(exc).__name__}: {exc}") from exc
+                self.servers = self.servers[1:] + self.servers[:1]  # a dead server stays last
+                port = self.servers[0]
+                self.failovers += 1
+                if self.failovers > 3 * len(self.servers):
+                    raise requests.ConnectionError(f"no server answers: {type(exc).__name__}: {exc}") from exc
         for header in r.headers.get_all("Set-Cookie") or []:
             for name, morsel in http.cookies.SimpleCookie(header).items():
                 if morsel["max-age"] == "0":
@@ -201,11 +219,12 @@ class LoadBot(bots._Bot):
     static files once, sends the page's heartbeat, sometimes submits an answer twice, and, being
     behind the TLS-terminating proxy, speaks HTTPS as far as the server can tell."""
 
-    def __init__(self, base: str, code: str, speed: float, stats: Stats, rng: random.Random):
+    def __init__(self, base: str, code: str, speed: float, stats: Stats, rng: random.Random,
+                 servers: list[int] | None = None):
         super().__init__(base, code, RecordingAnswers(rng), speed, timeout=30.0)
         self.stats, self.rng, self.code = stats, rng, code
         self.https_origin = "https://" + base.split("://", 1)[1]
-        self.session = LoopbackSession(timeout=30.0)
+        self.session = LoopbackSession(timeout=30.0, servers=servers)
         self.session.headers.update({"X-Forwarded-Proto": "https", "Origin": self.https_origin,
                                      "User-Agent": DESKTOP_AGENT})
         self.next_beat = NEVER
@@ -479,6 +498,69 @@ def audit_open_link(participants: list[LoadBot], twins: list[tuple[LoadBot, str]
     return {"arrivals": len(participants), "doubled_arrivals": len(twins), "open_link_problems": len(problems)}
 
 
+# --- --servers: what the servers share ------------------------------------------------------
+def _probe(port: int, address: str, public: str) -> LoopbackSession:
+    """A client of the server on ``port`` whose address, as the proxy tells it (one trusted hop),
+    is ``address``; it names the servers' one public host ``public``."""
+    session = LoopbackSession(timeout=30.0)
+    session.headers.update({"X-Forwarded-For": address, "X-Forwarded-Proto": "https", "Host": public,
+                            "Origin": f"https://{public}", "User-Agent": DESKTOP_AGENT})
+    return session
+
+
+def _guess(port: int, address: str, public: str) -> int:
+    """One made-up participant code from ``address`` to the server on ``port``; the status."""
+    return _probe(port, address, public).request("GET", f"http://127.0.0.1:{port}/p/{secrets.token_hex(10)}/").status_code
+
+
+def _failed_login(port: int, address: str, public: str, username: str) -> int:
+    """One wrong password for ``username`` from ``address`` on the server on ``port``; the status."""
+    session = _probe(port, address, public)
+    url = f"http://127.0.0.1:{port}/experimenter/login/"
+    form = session.request("GET", url)
+    csrf = bots._Page(form.text).value("csrfmiddlewaretoken") or ""
+    return session.request("POST", url, data={"csrfmiddlewaretoken": csrf, "username": username,
+                                               "password": "not-the-password"},
+                           headers={"Referer": f"https://{public}/experimenter/login/"}).status_code
+
+
+def check_shared_limits(ports: list[int], username: str, guess_limit: int = 20, login_limit: int = 10) -> dict:
+    """What one server counts holds on the other (one Redis): ``guess_limit`` unknown codes on the
+    first server block the address on the second too; 400 guesses from one address in 40 threads
+    spread over both servers get at most ``guess_limit`` 404s; ``login_limit`` wrong passwords on
+    the first lock the account out on the second. The addresses are made-up loopback ones in
+    X-Forwarded-For (the bots' own address is never blocked)."""
+    public = f"127.0.0.1:{ports[0]}"
+    first = [_guess(ports[0], "127.0.0.77", public) for _ in range(guess_limit)]
+    on_other, on_same = _guess(ports[1], "127.0.0.77", public), _guess(ports[0], "127.0.0.77", public)
+    with ThreadPoolExecutor(max_workers=40) as pool:
+        spread = list(pool.map(lambda i: _guess(ports[i % len(ports)], "127.0.0.78", public), range(400)))
+    logins = [_failed_login(ports[0], "127.0.0.79", public, username) for _ in range(login_limit)]
+    locked_other = _failed_login(ports[1], "127.0.0.79", public, username)
+    out = {"guesses_404_before_block": first.count(404), "guess_on_other_server": on_other,
+           "guess_on_same_server": on_same, "parallel_guesses": len(spread),
+           "parallel_guesses_404": spread.count(404), "parallel_guesses_429": spread.count(429),
+           "failed_logins_on_first": logins, "login_on_other_server": locked_other}
+    out["shared_limits_hold"] = (first.count(404) == guess_limit and on_other == 429 and on_same == 429
+                                 and spread.count(404) <= guess_limit and spread.count(404) + spread.count(429) == 400
+                                 and locked_other == 429)
+    print(f"shared limits: {out['guesses_404_before_block']} unknown codes answered 404 on server 1, then "
+          f"{on_other} on server 2 and {on_same} on server 1; 400 parallel guesses over both: "
+          f"{out['parallel_guesses_404']} x 404, {out['parallel_guesses_429']} x 429 (limit {guess_limit}); "
+          f"{login_limit} wrong passwords on server 1, then the login on server 2 answered {locked_other}: "
+          + ("hold" if out["shared_limits_hold"] else "DO NOT hold"))
+    return out
+
+
+def clear_redis(url: str, prefix: str) -> None:
+    """Delete the bench's keys (``prefix``) from the shared Redis."""
+    import redis
+
+    client = redis.Redis.from_url(url)
+    for key in client.scan_iter(f"{prefix}:*"):
+        client.delete(key)
+
+
 def report(stats: Stats, audit_result: dict, wall: float, args, start: float) -> dict:
     everything = np.concatenate([np.asarray(v) for v in stats.latencies.values()]) * 1000
     when, seconds = np.asarray(stats.finished).T
@@ -531,7 +613,17 @@ def main(argv: list[str] | None = None) -> int:
                         help="with --open-link: share of arrivals doubled at the same moment (same id; default 0.1)")
     parser.add_argument("--postgres-database", default=None,
                         help="use (and empty) this existing PostgreSQL database on --postgres instead of a scratch one")
+    parser.add_argument("--servers", type=int, default=1,
+                        help="app servers (bin/serve each, on loopback ports) on one PostgreSQL and one Redis; the "
+                             "bots are spread over them and one is killed mid-run (needs --database postgres)")
+    parser.add_argument("--kill-after", type=float, default=40.0,
+                        help="with --servers 2 or more: seconds into the run at which the last server is killed "
+                             "(SIGKILL of its whole process group); 0: none is killed")
+    parser.add_argument("--redis", default=os.environ.get("REDIS_URL", "redis://127.0.0.1:6379/0"),
+                        help="with --servers: the Redis the servers share (the bench's keys are deleted afterwards)")
     args = parser.parse_args(argv)
+    if args.servers > 1 and args.database != "postgres":
+        parser.error("--servers 2 or more needs --database postgres: SQLite is a file of one machine")
     # A terminated bench still stops its server and drops its scratch database (finally below).
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
 
@@ -541,21 +633,34 @@ def main(argv: list[str] | None = None) -> int:
     env.update(db_env, DJANGO_SETTINGS_MODULE="config.settings_production", SECRET_KEY=secrets.token_urlsafe(50),
                ALLOWED_HOSTS="127.0.0.1", BEHIND_PROXY="true", STUDY_LOG_LEVEL="WARNING",
                VAR_DIR=str(scratch / "var"))
+    prefix = f"load-study-{os.getpid()}"
+    if args.servers > 1:
+        # One Redis for every server (the limits, lockouts, participant cache), the bench's keys
+        # apart; the proxy's one hop names the client (the bots send no X-Forwarded-For).
+        env.update(REDIS_URL=args.redis, CACHE_KEY_PREFIX=prefix, CODE_GUESS_PROXY_HOPS="1")
     os.environ.clear()
     os.environ.update(env)
     server = None
+    servers: list[subprocess.Popen] = []
     try:
         print("setting up the study (migrate, stimuli, participants) ...", flush=True)
         study_name, codes = setup_study(args.participants, args.checkpoint, args.open_link)
         if args.open_link:
             codes = [""] * args.participants  # each bot learns its code on arrival
-        port = _free_port()
-        server_log = scratch / "server.log"
-        server = start_server(env, port, args.workers, args.threads, server_log)
+        ports, logs = [], []
+        for n in range(args.servers):  # one after the other: each bin/serve migrates the database first
+            ports.append(_free_port())
+            logs.append(scratch / f"server{n + 1}.log")
+            servers.append(start_server(env, ports[-1], args.workers, args.threads, logs[-1]))
+        server, port, server_log = servers[0], ports[0], logs[0]
         base = f"http://127.0.0.1:{port}"
+        shared = check_shared_limits(ports, "load-experimenter") if args.servers > 1 else {}
         stats = Stats()
         master = random.Random(args.seed)
-        participants = [LoadBot(base, code, args.speed, stats, random.Random(master.random())) for code in codes]
+        rotations = [ports[i:] + ports[:i] for i in range(len(ports))]  # bot i: server i % n first, then the others
+        participants = [LoadBot(f"http://127.0.0.1:{rotations[i % len(ports)][0]}", code, args.speed, stats,
+                                random.Random(master.random()), servers=rotations[i % len(ports)] if len(ports) > 1 else None)
+                        for i, code in enumerate(codes)]
         progress = tqdm(total=len(participants), desc="participants done", unit="p")
 
         ids = [f"{master.getrandbits(96):024x}" for _ in participants]
@@ -572,7 +677,8 @@ def main(argv: list[str] | None = None) -> int:
 
         def twin(i: int) -> None:
             """A second arrival with bot i's id, at the same moment; it only arrives."""
-            other = LoadBot(base, "", args.speed, stats, random.Random(i))
+            other = LoadBot(participants[i].base, "", args.speed, stats, random.Random(i),
+                            servers=participants[i].session.servers or None)
             arrival_moment(i)
             try:
                 code = other.arrive(study_name, ids[i])
@@ -596,40 +702,76 @@ def main(argv: list[str] | None = None) -> int:
                 stats.error(f"{bot.code}: {type(exc).__name__}: {exc}")
             progress.update(1)
 
-        cpu_server, cpu_bench, start = server_cpu_seconds(server), time.process_time(), time.monotonic()
+        killed: dict = {}
+
+        def kill_last() -> None:
+            """A crash of the last server mid-run: SIGKILL of its whole process group."""
+            time.sleep(args.kill_after)
+            victim = servers[-1]
+            killed.update(at_s=round(time.monotonic() - start, 1), in_progress=len(participants) - progress.n,
+                          cpu_s=server_cpu_seconds(victim) - cpu_start[-1])
+            os.killpg(victim.pid, signal.SIGKILL)
+            victim.wait()
+            print(f"\nkilled server {len(servers)} at {killed['at_s']} s, {killed['in_progress']} participants in progress",
+                  flush=True)
+
+        cpu_start = [server_cpu_seconds(s) for s in servers]
+        cpu_bench, start = time.process_time(), time.monotonic()
+        killer = None
+        if args.servers > 1 and args.kill_after > 0:
+            killer = threading.Thread(target=kill_last, daemon=True)
+            killer.start()
         with ThreadPoolExecutor(max_workers=len(participants) + len(doubled)) as pool:
             extra = [pool.submit(twin, i) for i in doubled]
             list(pool.map(run, enumerate(participants)))
             for f in extra:
                 f.result()
         wall = time.monotonic() - start
-        cpu = {"server_cpu_s": round(server_cpu_seconds(server) - cpu_server, 1),
+        if killer is not None:
+            killer.join(0)
+        alive = [server_cpu_seconds(s) - c for s, c in zip(servers, cpu_start) if s.poll() is None]
+        cpu = {"server_cpu_s": round(sum(alive) + killed.get("cpu_s", 0.0), 1),
                "bench_cpu_s": round(time.process_time() - cpu_bench, 1)}
         progress.close()
-        stop_server(server)
-        server = None
+        for s_ in servers:
+            stop_server(s_)
+        servers, server = [], None
         from django.db import connections
 
         connections.close_all()
         figures = report(stats, audit(participants), wall, args, start)
         figures.update(cpu)
+        if args.servers > 1:
+            by_port: dict[int, int] = defaultdict(int)
+            for bot in participants:
+                for p_, n_ in bot.session.by_port.items():
+                    by_port[p_] += n_
+            moved = sum(1 for bot in participants if bot.session.failovers)
+            figures.update(shared, servers=args.servers, killed_at_s=killed.get("at_s"),
+                           in_progress_at_kill=killed.get("in_progress"), moved_to_other_server=moved,
+                           requests_by_server=[by_port.get(p_, 0) for p_ in ports])
+            print(f"{args.servers} servers: requests by server {figures['requests_by_server']}; server {args.servers} "
+                  f"killed at {killed.get('at_s')} s with {killed.get('in_progress')} participants in progress; "
+                  f"{moved} participants moved to another server and finished there")
         if args.open_link:
             figures.update(audit_open_link(participants, twins, study_name))
         print(f"CPU: server {cpu['server_cpu_s']} s ({1000 * cpu['server_cpu_s'] / figures['requests']:.1f} ms a request), "
               f"bench {cpu['bench_cpu_s']} s, in {figures['wall_s']} s of wall time")
-        logged = [line for line in server_log.read_text().splitlines() if "Traceback" in line or "ERROR" in line]
+        logged = [line for log in logs for line in log.read_text().splitlines() if "Traceback" in line or "ERROR" in line]
         figures["server_errors_logged"] = len(logged)
         print(f"server error log: {len(logged)} errors/tracebacks" + "".join(f"\n  {line}" for line in logged[:5]))
         if args.json:
             Path(args.json).write_text(json.dumps(figures, indent=2) + "\n")
         ok = (figures["errors"] == 0 and figures["lost"] == 0 and figures["duplicated"] == 0 and not logged
-              and not figures.get("open_link_problems"))
+              and not figures.get("open_link_problems") and figures.get("shared_limits_hold", True))
         print("target (p99 < 200 ms, no error, none lost or duplicated" + (", no shared participant" if args.open_link else "") + "):",
               "met" if ok and figures["p99_ms"] < 200 else "NOT met")
         return 0 if ok else 1
     finally:
-        if server is not None:
-            stop_server(server)
+        for s_ in servers:
+            stop_server(s_)
+        if args.servers > 1:
+            clear_redis(args.redis, prefix)
         if args.postgres_database:
             from django.db import connections
 
