@@ -3,6 +3,7 @@
     python bench/load_study.py --participants 100 --database sqlite
     python bench/load_study.py --participants 100 --database postgres
     python bench/load_study.py --open-link [--database postgres --postgres-database NAME]
+    python bench/load_study.py --servers 2 --database postgres [--kill-after 40] [--redis URL]
 
 Builds a scratch database (a SQLite file, or a fresh PostgreSQL database on ``--postgres``),
 imports the real stimuli (the 36 designed animations of the dataset and the 216 of the library
@@ -30,6 +31,16 @@ agent), and then take the whole study as above; ``--repeat-share`` of them arriv
 (a second tab, a reload) and must get the same participant. Afterwards it checks that no two
 arrivals share a participant, that every arrival got one (none lost), that the doubled arrivals
 got their twin's, and that the study holds exactly N participants and N ids.
+
+``--servers 2`` (issue 21): two ``bin/serve`` instances on loopback ports, one PostgreSQL and one
+Redis (``REDIS_URL``, the bench's keys under a prefix of its own, deleted afterwards), the bots
+spread over them (bot i on server i mod 2, all naming one public host as behind a load balancer).
+First it checks what the servers share: 20 made-up codes from one address on server 1 block that
+address on server 2; 400 guesses from another address in 40 threads over both servers get at most
+20 404s; 10 wrong passwords on server 1 lock the account out on server 2. Then the run, and
+``--kill-after`` seconds in, the last server is killed (SIGKILL of its process group): its bots'
+next requests go to the other server (the load balancer's failover, the participant's retry),
+and every participant must finish there with nothing lost or duplicated (the same audit).
 """
 from __future__ import annotations
 

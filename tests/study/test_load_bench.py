@@ -83,3 +83,46 @@ def test_the_bots_open_link_arrival_enrols_once_and_resumes(load_study, live_ser
     assert bot.url == f"{live_server.url}/p/{code}/" and Participant.objects.get(code=code).study == study
     again = plain_http_bot(1)
     assert again.arrive(study.name, pid) == code and Participant.objects.count() == 1
+
+
+def test_the_bots_session_moves_to_the_other_server_when_its_own_dies(load_study):
+    """--servers: a bot's requests go to its own server; when that one stops answering (its
+    socket closed, as a killed server's), the same request goes to the next server and the bot
+    stays there, naming the first server's public host all along (as behind a load balancer)."""
+    import http.server
+    import threading
+
+    seen: list[tuple[int, str]] = []
+
+    class Answer(http.server.BaseHTTPRequestHandler):
+        protocol_version = "HTTP/1.1"
+
+        def do_GET(self):
+            seen.append((self.server.server_port, self.headers["Host"]))
+            self.send_response(200)
+            self.send_header("Content-Length", "2")
+            self.end_headers()
+            self.wfile.write(b"ok")
+
+        def log_message(self, *args):
+            pass
+
+    servers = [http.server.ThreadingHTTPServer(("127.0.0.1", 0), Answer) for _ in range(2)]
+    for s in servers:
+        threading.Thread(target=s.serve_forever, daemon=True).start()
+    ports = [s.server_port for s in servers]
+    session = load_study.LoopbackSession(timeout=5.0, servers=list(ports))
+    url = f"http://127.0.0.1:{ports[0]}/p/x/"
+    assert session.request("GET", url).status_code == 200
+    servers[0].shutdown()
+    servers[0].server_close()
+    if session.connection is not None and session.connection.sock is not None:
+        session.connection.sock.close()  # the killed server's end of the keep-alive connection is gone too
+        session.connection.sock = None
+    assert session.request("GET", url).status_code == 200
+    assert session.request("GET", url).status_code == 200
+    servers[1].shutdown()
+    servers[1].server_close()
+    assert [p for p, _ in seen] == [ports[0], ports[1], ports[1]]
+    assert {h for _, h in seen} == {f"127.0.0.1:{ports[0]}"}
+    assert session.failovers == 1 and session.servers[0] == ports[1]
