@@ -129,6 +129,12 @@ AXES_ENABLE_RETRY_AFTER_HEADER = True
 AXES_CLIENT_IP_CALLABLE = "study.security.login_throttle.client_address"  # the proxy's header only when configured
 AXES_VERBOSE = False  # study.security.login_throttle logs each lockout
 
+# The participant-code guess limit (study.security.ratelimit) and the client address it and the
+# login throttle use: behind n trusted proxies the n-th X-Forwarded-For entry from the right.
+CODE_GUESS_LIMIT = int(os.environ.get("CODE_GUESS_LIMIT", "20"))
+CODE_GUESS_WINDOW = int(os.environ.get("CODE_GUESS_WINDOW", "600"))  # seconds from the first miss
+CODE_GUESS_PROXY_HOPS = int(os.environ.get("CODE_GUESS_PROXY_HOPS", "0"))
+
 LOGIN_URL = "login"
 LOGIN_REDIRECT_URL = "/experimenter/"
 
