@@ -21,6 +21,7 @@ a server dies) takes the unchanging part from there instead of the database, for
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from datetime import datetime
 from functools import lru_cache
@@ -29,6 +30,7 @@ from django.core.cache import cache as shared_cache
 
 from study.models import Participant, Presentation, Stimulus, Trial
 
+logger = logging.getLogger("study.participant.cache")
 MAX_PARTICIPANTS = 1024  # several times the participants a study runs at once
 SHARED_SECONDS = 24 * 3600  # a participant's session lasts an hour or two (abandoned after 120 min by default)
 
@@ -58,11 +60,20 @@ class Fixed:
 @lru_cache(maxsize=MAX_PARTICIPANTS)
 def _fixed(participant_pk: int, started_at: datetime) -> Fixed:
     key = f"study:participant-fixed:{participant_pk}:{started_at.isoformat()}"
-    found = shared_cache.get(key)
+    try:
+        found = shared_cache.get(key)
+    except Exception:  # the shared cache is a speed-up only: a Redis outage must not stop a participant
+        logger.warning("participant cache: the shared cache did not answer; reading participant %s from the database",
+                       participant_pk, exc_info=True)
+        return _read(participant_pk)
     if isinstance(found, Fixed):
         return found
     found = _read(participant_pk)
-    shared_cache.set(key, found, SHARED_SECONDS)
+    try:
+        shared_cache.set(key, found, SHARED_SECONDS)
+    except Exception:
+        logger.warning("participant cache: could not store participant %s in the shared cache", participant_pk,
+                       exc_info=True)
     return found
 
 

@@ -190,3 +190,21 @@ def test_a_new_server_takes_a_participants_unchanging_part_from_the_shared_cache
     with django_assert_num_queries(0):
         other = participant_cache.fixed(participant)
     assert other == first and other.trials and other.plan == participant.plan
+
+
+@pytest.mark.django_db
+def test_a_shared_cache_outage_does_not_stop_a_participant(participant, monkeypatch, caplog):
+    """When the shared cache does not answer (Redis down), a worker reads the participant's
+    unchanging part from the database instead, and says so in the log."""
+    class Down:
+        def get(self, *args, **kwargs):
+            raise ConnectionError("Redis is down")
+
+        set = get
+
+    participant_cache._fixed.cache_clear()
+    monkeypatch.setattr(participant_cache, "shared_cache", Down())
+    got = participant_cache.fixed(participant)
+    assert got.plan == participant.plan and got.trials
+    assert "shared cache did not answer" in caplog.text
+    participant_cache._fixed.cache_clear()
