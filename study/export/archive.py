@@ -26,7 +26,9 @@ from pathlib import Path
 from django.utils import translation
 from django.utils.text import format_lazy
 
+from generator.repair import RULE as REPAIR_RULE
 from study import protocol
+from study.experimenter import active_time, quality
 from study.models import Study
 from study.wording import texts as wording
 
@@ -51,6 +53,12 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "study": ("string", "", "the study's name"),
         "language": ("string", "en = English, de = German (settings.LANGUAGES)",
                      "the language of the participant's pages (the study's when they started); wording.csv has what they read"),
+        "active_minutes": ("float", "minutes, one decimal; empty before Start",
+                           "active time on task: the gaps between the moments the steps store (start, consent, trials "
+                           "shown, plays, ratings, answers, end) summed, each gap longer than "
+                           f"{active_time.IDLE_GAP_S / 60:g} minutes left out as idle (not the time since Start)"),
+        "flags": ("string", "flag codes separated by ';', empty = none: " + ", ".join(quality.CODES),
+                  "the participant's data-quality flags (flags.csv has each with its trials; the codes are described there)"),
         "protocol_version": ("string", "", "version of the protocol (study/protocol.py) the answers were collected under"),
     },
     "wording.csv": {
@@ -112,6 +120,9 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "library": ("string", "", "generated only: the study's library version (checkpoint, sampling, import date)"),
         "steps": ("string", "radius or constant", "generated only: interpolation steps per segment: by radius "
                   "(15/20/25 for radius 3/4/5, the paper's) or the same at every radius"),
+        "repairs": ("string", "frame N (joint speed, share of its URDF maximum); ...",
+                    "designed only: recording glitches repaired in the frames shown (empty: as recorded). "
+                    f"Rule: {REPAIR_RULE}. Every repair is listed in the codebook's section on them"),
         "protocol_version": ("string", "", "protocol version"),
     },
     "presentations.csv": {
@@ -152,6 +163,23 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "plays_rating": ("integer", ">= 1", "times the animation was played before the sliders were submitted"),
         "shown_at": ("timestamp", _TS, "check shown"),
         "rated_at": ("timestamp", _TS, "sliders submitted"),
+        "protocol_version": ("string", "", "protocol version"),
+    },
+    "flags.csv": {
+        "participant": ("string", "", _P),
+        "flag": ("string", "; ".join(f"{code} = {meaning}" for code, meaning in quality.CODES.items()),
+                 "which data-quality flag (computed from the stored data; a sign for the experimenter to judge, "
+                 "not an exclusion)"),
+        "scope": ("string", "participant or trial",
+                  "participant: the flag as raised on the participant (count, detail); trial: one trial, questionnaire "
+                  "or attention check it concerns"),
+        "part": ("string", "A, C (Godspeed questionnaires), B, attention; empty on participant rows",
+                 "the part of the trial concerned"),
+        "set": ("string", "designed, generated or empty", "the Godspeed set of a questionnaire concerned"),
+        "trial": ("integer", "1-based; empty on participant rows",
+                  "the trial's position in its part (as ratings.csv's trial, attention.csv's check, godspeed's series)"),
+        "count": ("integer", ">= 1; empty on trial rows", "how many trials, questionnaires or plays the flag concerns"),
+        "detail": ("string", "", "the flag's detail as the dashboard shows it"),
         "protocol_version": ("string", "", "protocol version"),
     },
     "external_ids.csv": {
@@ -250,6 +278,7 @@ def _codebook_md(study: Study, rows: list[dict]) -> str:
              f"the wording the participants read; {len(study.wording)} item(s) use the study's own wording "
              f"(wording.csv: every string as read, with overridden = true for the study's own).", "",
              "**External ids (personal data).** " + EXTERNAL_IDS_NOTE, ""]
+    lines += _repairs_md(study)
     current = None
     for row in rows:
         if row["file"] != current:
@@ -258,6 +287,19 @@ def _codebook_md(study: Study, rows: list[dict]) -> str:
         cells = [row[k].replace("|", "\\|") for k in ("column", "type", "coding", "meaning")]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _repairs_md(study: Study) -> list[str]:
+    """The codebook's list of the repaired recording glitches of the study's designed stimuli."""
+    from study.export.responses import describe_repairs, stimulus_repairs
+
+    repairs = stimulus_repairs(study)
+    lines = [f"**Repaired recording glitches of the designed animations.** Rule: {REPAIR_RULE}. "
+             "The dataset's files are unchanged; the frames shown (stimuli.csv, sha256) carry the repairs.", ""]
+    if not repairs:
+        return lines + ["The study's designed stimuli are as recorded (no repair).", ""]
+    lines += [f"- {animation}: {describe_repairs(r)}" for animation, r in sorted(repairs.items())]
+    return lines + [""]
 
 
 def protocol_document(study: Study) -> dict:
@@ -304,7 +346,7 @@ def library_document(study: Study) -> dict | None:
     if v is None:
         return None
     return {"label": v.label, "checkpoint": v.checkpoint, "sampling": v.sampling_settings,
-            "imported_at": v.imported_at.isoformat(), "n_generated": v.stimuli.count()}
+            "imported_at": v.imported_at.isoformat(), "n_generated": v.stimuli.filter(kind="generated").count()}
 
 
 def plans_document(study: Study) -> dict:

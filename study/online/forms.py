@@ -8,6 +8,7 @@ from django.core.exceptions import ValidationError
 from django.db import IntegrityError, transaction
 
 from study import protocol
+from study.checkbox import StrictBooleanField
 from study.models import Participant, Study
 
 PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),
@@ -29,6 +30,7 @@ class OnlineSettingsForm(forms.ModelForm):
         model = Study
         fields = ["open_link", "open_link_closed", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
                   "completion_url", "completion_code", "attention_checks"]
+        field_classes = {"open_link": StrictBooleanField}
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

@@ -4,7 +4,9 @@ generated ones of a library built from a generator checkpoint.
 Each generated library is stored as a library version (``LibraryVersion``), keyed by the
 checkpoint's SHA-256 and the sampling settings; a study keeps the version it was created with,
 so a new checkpoint's library is a new version beside the old one and no running study's
-stimuli change. Designed stimuli belong to no version and are shared by all.
+stimuli change. Designed stimuli belong to no version and are shared: the versions imported
+since the designed animations' glitch repairs (``generator.repair``; sampling ``"designed":
+"repaired"``) show the repaired set, the versions before (``"recorded"``) the set as it was stored.
 
 Importing is idempotent: an animation already stored (in the same version) with the same frames
 (SHA-256) is left as it is. One whose frames differ is replaced only if no participant has been
@@ -23,7 +25,7 @@ from tqdm import tqdm
 
 from robot.animation import Animation
 from study.models import LibraryVersion, Stimulus
-from study.models.stimulus import STEPS, library_key
+from study.models.stimulus import STEPS, full_sampling, library_key
 from study.stimuli import served as animation_cache
 
 PROVENANCE = ("source", "v_cond", "a_cond", "c", "radius", "axis", "longitude", "checkpoint")
@@ -54,7 +56,10 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
     ``library``, generated ones in ``library``."""
     report = ImportReport(library=library)
     with transaction.atomic():
-        existing = {s.animation: s for s in Stimulus.objects.filter(library=library, animation__in=[a.id for a, _, _ in items])}
+        # Shared designed stimuli: the repaired set only (the set stored as recorded, before the
+        # glitch repairs, stays as it was for the versions that show it).
+        stored = Stimulus.objects.filter(library=library, animation__in=[a.id for a, _, _ in items])
+        existing = {s.animation: s for s in (stored if library is not None else stored.filter(glitch_repair=True))}
         for animation, kind, provenance in tqdm(items, desc="importing stimuli", unit="animation", disable=not progress):
             if (kind == Stimulus.Kind.GENERATED) != (library is not None):
                 raise StimulusError(f"stimulus {animation.id}: a {kind} stimulus "
@@ -82,7 +87,9 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
 
 
 def import_designed(data_dir: str | Path, progress: bool = True) -> ImportReport:
-    """The 36 designed animations of the dataset at ``data_dir`` (DatasetError if it is not valid)."""
+    """The 36 designed animations of the dataset at ``data_dir`` (DatasetError if it is not valid),
+    their recording glitches repaired (generator.repair), as the shared designed set of the
+    versions with ``"designed": "repaired"``; the set stored as recorded is left as it is."""
     from generator.designed import designed_animations
 
     return save_stimuli([(a, "designed", {"source": a.id}) for a in designed_animations(data_dir)], progress)
@@ -138,7 +145,8 @@ def import_generated(checkpoint: str | Path | None = None, progress: bool = True
     with transaction.atomic():
         library, created = LibraryVersion.objects.get_or_create(
             key=library_key(sha, sampling),
-            defaults={"checkpoint": sha, "sampling": {"steps": steps}, "checkpoint_file": str(checkpoint or DEFAULT_CHECKPOINT)})
+            defaults={"checkpoint": sha, "sampling": full_sampling({"steps": steps}),
+                      "checkpoint_file": str(checkpoint or DEFAULT_CHECKPOINT)})
         report = save_stimuli([(item.animation, "generated", item.row) for item in items], progress, library)
     report.new_library = created
     return report

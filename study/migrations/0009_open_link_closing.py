@@ -24,7 +24,7 @@ def one_open_link_per_name(apps, schema_editor):
 class Migration(migrations.Migration):
 
     dependencies = [
-        ('study', '0007_online_studies'),
+        ('study', '0008_designed_repairs'),
         migrations.swappable_dependency(settings.AUTH_USER_MODEL),
     ]
 
