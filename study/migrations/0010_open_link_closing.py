@@ -24,7 +24,7 @@ def one_open_link_per_name(apps, schema_editor):
 class Migration(migrations.Migration):
 
     dependencies = [
-        ('study', '0008_designed_repairs'),
+        ('study', '0009_input_bounds'),
         migrations.swappable_dependency(settings.AUTH_USER_MODEL),
     ]
 
