@@ -30,7 +30,7 @@ class OnlineSettingsForm(forms.ModelForm):
         model = Study
         fields = ["open_link", "open_link_closed", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
                   "completion_url", "completion_code", "attention_checks"]
-        field_classes = {"open_link": StrictBooleanField}
+        field_classes = {"open_link": StrictBooleanField, "open_link_closed": StrictBooleanField}
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
