@@ -16,11 +16,10 @@ from typing import Any
 
 import torch
 
+from generator.checkpoint_file import DEFAULT_CHECKPOINT, checkpoint_path  # noqa: F401 (DEFAULT_CHECKPOINT: a public name here too)
 from generator.model import CVAE, CVAEConfig
 from generator.normalise import FEATURE_NAMES, JointScaler
 
-ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_CHECKPOINT = ROOT / "fixtures" / "cvae_rebl.pt"
 FORMAT = "pepper-cvae/1"
 
 
@@ -54,7 +53,7 @@ def load_checkpoint(path: str | Path | None = None, device: str = "cpu") -> tupl
     ``path`` defaults to :data:`DEFAULT_CHECKPOINT`. ``meta["scaler"]`` is the
     :class:`~generator.normalise.JointScaler` built from the stored limits.
     """
-    path = Path(path) if path is not None else DEFAULT_CHECKPOINT
+    path = checkpoint_path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: no such checkpoint file (train one with `python manage.py train_cvae`)")
     try:

@@ -7,7 +7,6 @@ LEDs clipped to [0, 1]; one latent point per frame at 25 fps.
 """
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -15,7 +14,8 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from generator.checkpoint import DEFAULT_CHECKPOINT, load_checkpoint
+from generator.checkpoint import load_checkpoint
+from generator.checkpoint_file import checkpoint_path, file_sha256
 from generator.interpolate import bspline_path, steps_for_radius
 from generator.model import CVAE
 from generator.normalise import JointScaler, from_model_output
@@ -38,15 +38,6 @@ def check_valence(valence: float) -> float:
     if not (np.isfinite(value) and 0.0 <= value <= 1.0):
         raise SamplingError(f"valence must be in [0, 1] (0 negative, 0.5 neutral, 1 positive), got {valence!r}")
     return value
-
-
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a file's bytes (the checkpoint column of stimuli.csv)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def decode_points(model: CVAE, z: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -79,7 +70,7 @@ class Generator:
     @classmethod
     def from_checkpoint(cls, path: str | Path | None = None) -> "Generator":
         """Load ``path`` (default: the committed ``fixtures/cvae_rebl.pt``); CheckpointError if unusable."""
-        path = Path(path) if path is not None else DEFAULT_CHECKPOINT
+        path = checkpoint_path(path)
         model, meta = load_checkpoint(path)
         return cls(model, meta["scaler"], file_sha256(path))
 

@@ -10,14 +10,12 @@ segment for radius 3 / 4 / 5, so every radius moves at about the same latent spe
 last longer) or ``"constant"`` (beyond the paper: ``CONSTANT_STEPS`` at every radius, so every
 animation lasts 380 frames and larger radii move faster; arousal as speed). Each row carries the
 variant in its ``steps`` column (the study data format allows added columns), and
-:func:`library_key` identifies a library by checkpoint and sampling settings.
+``generator.library_key`` identifies a library by checkpoint and sampling settings.
 """
 from __future__ import annotations
 
 import csv
-import hashlib
 import io
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,9 +23,10 @@ from typing import Any
 
 from tqdm import tqdm
 
-from generator.decode import Generator, file_sha256
+from generator.decode import Generator
 from generator.interpolate import bspline_path, steps_for_radius
-from generator.torus import AXES, N_LONGITUDES, POINTS_PER_CIRCLE, SamplingError, longitude_points
+from generator.library_key import CONSTANT_STEPS, STEPS, check_steps  # noqa: F401 (STEPS: a public name here too)
+from generator.torus import AXES, N_LONGITUDES, longitude_points
 from robot.animation import Animation
 from robot.pepper import FPS
 
@@ -36,17 +35,6 @@ A_LEVELS: dict[str, float] = {"low": 3.0, "medium": 4.0, "high": 5.0}           
 STIMULI_COLUMNS: tuple[str, ...] = ("animation", "kind", "source", "v_cond", "a_cond", "c", "radius", "axis",
                                     "longitude", "n_frames", "fps", "checkpoint", "sha256", "steps")
 INDEX_NAME = "index.csv"
-STEPS = ("radius", "constant")  # the time-base variants of the library
-CONSTANT_STEPS = 20             # steps per segment of every radius in the "constant" variant (the medium radius's)
-KEY_FORMAT = "pepper-library-key/1"
-
-
-def check_steps(steps: str) -> str:
-    """``steps`` if it names a variant, else a SamplingError listing them."""
-    if steps not in STEPS:
-        raise SamplingError(f"steps must be one of {', '.join(STEPS)} (radius: the paper's 15/20/25 steps per "
-                            f"segment; constant: {CONSTANT_STEPS} at every radius), got {steps!r}")
-    return steps
 
 
 def steps_per_segment(radius: float, steps: str = "radius") -> int:
@@ -85,28 +73,6 @@ def build_library(checkpoint: str | Path | None = None, *, steps: str = "radius"
                                   [V_LEVELS[v] for v, *_ in specs],
                                   [stimulus_id(*s) for s in specs], metas, fps=FPS)
     return [LibraryItem(anim, _row(anim, meta)) for anim, meta in zip(animations, metas)]
-
-
-def sampling_settings(steps: str = "radius") -> dict[str, Any]:
-    """Everything besides the checkpoint that decides the library's frames."""
-    return {"steps": check_steps(steps),
-            "steps_per_segment": {a: steps_per_segment(r, steps) for a, r in A_LEVELS.items()},
-            "radii": dict(A_LEVELS), "labels": dict(V_LEVELS), "axes": list(AXES),
-            "longitudes": N_LONGITUDES, "points_per_longitude": POINTS_PER_CIRCLE,
-            "interpolation": "C2 cubic interpolating spline, periodic ends", "fps": FPS}
-
-
-def library_key(checkpoint_path: str | Path | None = None, steps: str = "radius") -> dict[str, Any]:
-    """What identifies a library: the checkpoint's SHA-256 and the sampling settings, plus ``id``,
-    the SHA-256 of both as canonical JSON (one string a study can key a library version by).
-    ``checkpoint_path`` defaults to the committed checkpoint; OSError if it cannot be read."""
-    from generator.checkpoint import DEFAULT_CHECKPOINT
-
-    path = Path(checkpoint_path) if checkpoint_path is not None else DEFAULT_CHECKPOINT
-    key: dict[str, Any] = {"format": KEY_FORMAT, "checkpoint_sha256": file_sha256(path),
-                           **sampling_settings(steps)}
-    key["id"] = hashlib.sha256(json.dumps(key, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-    return key
 
 
 def _row(animation: Animation, meta: dict[str, Any]) -> dict[str, Any]:

@@ -21,6 +21,7 @@ from django.conf import settings
 from django.contrib.auth import get_user_model
 from django.core.management import call_command
 
+from generator.checkpoint_file import checkpoint_path
 from study.models import Participant, Stimulus, Study
 from study.participant.plan import create_participants
 from study.stimuli.importer import StimulusError, import_designed, import_generated, library_imported
@@ -128,10 +129,10 @@ def ensure_stimuli(data_dir: Path, checkpoint: str | Path | None = None, downloa
         raise QuickstartError(f"Cannot build the stimulus library: {exc}\n"
                               "Train the generator first: python manage.py train_cvae (see README).") from None
     if imported is None:
-        from generator.checkpoint import DEFAULT_CHECKPOINT, CheckpointError  # imports torch: only when needed
+        from generator.checkpoint import CheckpointError  # imports torch: only when a library is built
 
         try:
-            notes.append(f"generated library from {checkpoint or DEFAULT_CHECKPOINT}: {import_generated(checkpoint)}")
+            notes.append(f"generated library from {checkpoint_path(checkpoint)}: {import_generated(checkpoint)}")
         except CheckpointError as exc:
             raise QuickstartError(
                 f"Cannot build the stimulus library: {exc}\n"

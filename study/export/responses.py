@@ -94,11 +94,9 @@ def _fps(value: float) -> int | float:
 
 def tables(study: Study, with_external_ids: bool = False) -> dict[str, list[list]]:
     """The rows of every file (header excluded), read in one transaction; ``external_ids.csv``
-    only ``with_external_ids``."""
-    from study.online.recruitment import free_abandoned
-
+    only ``with_external_ids``. Reads only: participants gone too long are marked abandoned by
+    arrivals and by ``manage.py free_abandoned`` (study.online.recruitment), never by an export."""
     version = study.protocol_version
-    free_abandoned(study)  # participants gone too long are marked (and their slots freed) before the export
     with transaction.atomic():
         participants = list(study.participants.exclude(status=Participant.Status.NEW).order_by("started_at", "id"))
         codes = {p.pk: p.code for p in participants}

@@ -2,32 +2,19 @@
 and the library versions the generated ones belong to."""
 from __future__ import annotations
 
-import json
-
 from django.db import models
 from django.utils import timezone
 
+from generator.library_key import DEFAULT_SAMPLING, full_sampling, library_key
 from robot.animation import Animation
 
-
-STEPS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
-DEFAULT_SAMPLING = {"steps": "radius"}  # the paper's: 15/20/25 interpolation steps for radius 3/4/5
-
-
-def full_sampling(sampling: dict | None = None) -> dict:
-    """The sampling settings with the defaults filled in, so {} and {"steps": "radius"} are one key."""
-    return {**DEFAULT_SAMPLING, **(sampling or {})}
-
-
-def library_key(checkpoint: str, sampling: dict | None = None) -> str:
-    """What identifies a library version: the checkpoint's SHA-256 and the sampling settings."""
-    return f"{checkpoint}/{json.dumps(full_sampling(sampling), sort_keys=True, separators=(',', ':'))}"
+STEP_LABELS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
 
 
 def library_label(checkpoint: str, sampling: dict | None, imported_at) -> str:
     """E.g. "CVAE 3f2a9c1b… · steps by radius · imported 2026-12-15"."""
     sampling = full_sampling(sampling)
-    words = [f"CVAE {checkpoint[:8]}…", STEPS.get(sampling["steps"], f"steps {sampling['steps']}")]
+    words = [f"CVAE {checkpoint[:8]}…", STEP_LABELS.get(sampling["steps"], f"steps {sampling['steps']}")]
     words += [f"{k} {v}" for k, v in sorted(sampling.items()) if k != "steps"]
     return " · ".join([*words, f"imported {imported_at:%Y-%m-%d}"])
 

@@ -14,8 +14,10 @@ its participant:
   (its last statement, so the counter's lock is held only to the commit), so simultaneous
   arrivals never overshoot the cap and a rolled-back arrival takes no slot;
 - ``free_abandoned`` marks the study's unfinished open-link participants not heard from for
-  ``abandon_after_minutes`` as abandoned and gives their slots back (an arrival that finds the
-  study full runs it, and so does the export).
+  ``abandon_after_minutes`` as abandoned and gives their slots back; an arrival that finds the
+  study full runs it, and ``free_abandoned_everywhere`` (``manage.py free_abandoned``, for cron)
+  runs it for every study, so the export and the dashboard read marks that are current. An
+  export only reads.
   An abandoned participant's link no longer continues, and their id does not start again.
 """
 from __future__ import annotations
@@ -130,6 +132,17 @@ def free_abandoned(study: Study, now: datetime | None = None) -> int:
                  .update(abandoned_at=now))
         if freed:
             OpenLinkSlots.objects.filter(study=study).update(taken=F("taken") - freed)
+    return freed
+
+
+def free_abandoned_everywhere(now: datetime | None = None) -> dict[str, int]:
+    """``free_abandoned`` for every study with open-link participants; returns how many each freed
+    (by ``owner/name``, the studies that freed none left out)."""
+    now = now or timezone.now()
+    freed = {}
+    for study in Study.objects.filter(external_ids__isnull=False).distinct().select_related("owner").order_by("pk"):
+        if n := free_abandoned(study, now):
+            freed[f"{study.owner.username}/{study.name}"] = n
     return freed
 
 

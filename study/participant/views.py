@@ -22,7 +22,7 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_http_methods, require_POST
 
 from study import protocol
-from study.lab.plays import end_lab_session
+from study.lab.session_end import rest_after_session
 from study.models import Participant, Trial
 from study.participant import cache as participant_cache
 from study.participant.plan import PlanError, start_participant
@@ -193,7 +193,8 @@ def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
             # by the experimenter, a heartbeat) is not overwritten with what was read before the lock.
             participant.save(update_fields=SUBMIT_FIELDS)
         if participant.status == Participant.Status.COMPLETED and participant.study.uses_server_robot:
-            end_lab_session(participant.study.robot_address)  # the lab robot rests until the next play
+            # The lab robot rests until the next play, in the background: the debrief never waits for it.
+            rest_after_session(participant.study.robot_address)
         return redirect("study:participant", code=code)
     # Refused: nothing was stored; the same step again, with the reasons.
     return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording), status=400)

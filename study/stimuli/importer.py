@@ -13,17 +13,17 @@ refer to it.
 """
 from __future__ import annotations
 
-import hashlib
-import inspect
 from dataclasses import dataclass
 from pathlib import Path
 
 from django.db import transaction
 from tqdm import tqdm
 
+from generator.checkpoint_file import checkpoint_path, file_sha256
+from generator.library_key import library_key, sampling
+from generator.torus import SamplingError
 from robot.animation import Animation
 from study.models import LibraryVersion, Stimulus
-from study.models.stimulus import STEPS, library_key
 from study.stimuli import served as animation_cache
 
 PROVENANCE = ("source", "v_cond", "a_cond", "c", "radius", "axis", "longitude", "checkpoint")
@@ -88,34 +88,23 @@ def import_designed(data_dir: str | Path, progress: bool = True) -> ImportReport
     return save_stimuli([(a, "designed", {"source": a.id}) for a in designed_animations(data_dir)], progress)
 
 
-def sampling_of(steps: str) -> dict:
-    """The ``build_library`` keyword arguments of ``steps``: none for the paper's default, so the
-    call works with a generator that has no other; StimulusError for an unknown value."""
-    if steps not in STEPS:
-        raise StimulusError(f"steps {steps!r}: expected one of {', '.join(STEPS)}")
-    return {} if steps == "radius" else {"steps": steps}
-
-
-def checkpoint_sha256(checkpoint: str | Path | None = None) -> str:
-    """SHA-256 of the checkpoint file (the library version's key), without loading torch;
-    StimulusError if the file cannot be read."""
-    from generator.checkpoint import DEFAULT_CHECKPOINT
-
-    path = Path(checkpoint) if checkpoint is not None else DEFAULT_CHECKPOINT
-    h = hashlib.sha256()
+def _sampling(steps: str) -> dict:
     try:
-        with open(path, "rb") as f:
-            for block in iter(lambda: f.read(1 << 20), b""):
-                h.update(block)
-    except OSError as exc:
-        raise StimulusError(f"checkpoint {path}: cannot be read ({exc.strerror or exc})") from None
-    return h.hexdigest()
+        return sampling(steps)
+    except SamplingError as exc:
+        raise StimulusError(str(exc)) from None
 
 
 def library_imported(checkpoint: str | Path | None = None, steps: str = "radius") -> LibraryVersion | None:
-    """The stored version of ``checkpoint``'s library with ``steps``, None if it was never imported."""
-    sampling = sampling_of(steps)
-    return LibraryVersion.objects.filter(key=library_key(checkpoint_sha256(checkpoint), sampling)).first()
+    """The stored version of ``checkpoint``'s library with ``steps``, None if it was never imported;
+    without loading torch (quickstart asks on every run). StimulusError if the checkpoint cannot be
+    read or ``steps`` names no variant."""
+    settings, path = _sampling(steps), checkpoint_path(checkpoint)
+    try:
+        sha = file_sha256(path)
+    except OSError as exc:
+        raise StimulusError(f"checkpoint {path}: cannot be read ({exc.strerror or exc})") from None
+    return LibraryVersion.objects.filter(key=library_key(sha, settings)).first()
 
 
 def import_generated(checkpoint: str | Path | None = None, progress: bool = True, *, steps: str = "radius") -> ImportReport:
@@ -123,22 +112,18 @@ def import_generated(checkpoint: str | Path | None = None, progress: bool = True
     committed one; CheckpointError if it is missing or unusable) with ``steps`` ("radius", the
     paper's, or "constant"), as the library version of that checkpoint and sampling: a new version
     the first time, the stored one again after (then nothing changes)."""
-    from generator.checkpoint import DEFAULT_CHECKPOINT
-    from generator.library import build_library
+    from generator.library import build_library  # imports torch: only when a library is built
 
-    sampling = sampling_of(steps)
-    if sampling and "steps" not in inspect.signature(build_library).parameters:
-        raise StimulusError(f"steps {steps!r}: this generator samples with the paper's steps only "
-                            "(generator.library.build_library has no steps option)")
-    items = build_library(checkpoint, **sampling)
+    settings, path = _sampling(steps), checkpoint_path(checkpoint)
+    items = build_library(path, steps=steps)
     checkpoints = {item.row["checkpoint"] for item in items}
     if len(checkpoints) != 1:
-        raise StimulusError(f"the library of {checkpoint or DEFAULT_CHECKPOINT} names {len(checkpoints)} checkpoints, expected one")
+        raise StimulusError(f"the library of {path} names {len(checkpoints)} checkpoints, expected one")
     sha = checkpoints.pop()
     with transaction.atomic():
         library, created = LibraryVersion.objects.get_or_create(
-            key=library_key(sha, sampling),
-            defaults={"checkpoint": sha, "sampling": {"steps": steps}, "checkpoint_file": str(checkpoint or DEFAULT_CHECKPOINT)})
+            key=library_key(sha, settings),
+            defaults={"checkpoint": sha, "sampling": settings, "checkpoint_file": str(path)})
         report = save_stimuli([(item.animation, "generated", item.row) for item in items], progress, library)
     report.new_library = created
     return report

@@ -8,10 +8,12 @@ import pandas as pd
 import pytest
 from django.core.management import CommandError, call_command
 
-from generator.decode import Generator, file_sha256
+from generator.checkpoint_file import file_sha256
+from generator.decode import Generator
 from robot.animation import Animation
 from generator.library import (A_LEVELS, CONSTANT_STEPS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library,
-                               index_csv, library_key, write_library)
+                               index_csv, write_library)
+from generator.library_key import library_key, sampling
 from generator.torus import SamplingError
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES
 from tests.generator.untrained_cvae import random_checkpoint
@@ -145,15 +147,14 @@ def test_unknown_steps_refused(checkpoint):
 
 
 def test_library_key_names_checkpoint_and_sampling(checkpoint, tmp_path):
-    """library_key: the checkpoint's SHA-256 and the sampling settings, and an id that changes with
-    either; the same inputs give the same key."""
-    radius, constant = library_key(checkpoint, "radius"), library_key(checkpoint, "constant")
-    assert radius["checkpoint_sha256"] == file_sha256(checkpoint)
-    assert radius["steps"] == "radius" and radius["steps_per_segment"] == {"low": 15, "medium": 20, "high": 25}
-    assert constant["steps_per_segment"] == {"low": 20, "medium": 20, "high": 20}
-    assert radius == library_key(checkpoint, "radius") and radius["id"] != constant["id"]
-    other = random_checkpoint(tmp_path / "other.pt", seed=1)
-    assert library_key(other, "radius")["id"] != radius["id"]
-    assert len(radius["id"]) == 64
+    """library_key: the checkpoint's SHA-256 and the sampling settings as canonical JSON; it
+    changes with either, the defaults fill in (no settings and the paper's are one key), and an
+    unknown steps variant is a SamplingError."""
+    sha = file_sha256(checkpoint)
+    radius, constant = library_key(sha, sampling("radius")), library_key(sha, sampling("constant"))
+    assert radius == f'{sha}/{{"steps":"radius"}}' and constant == f'{sha}/{{"steps":"constant"}}'
+    assert library_key(sha) == library_key(sha, {}) == radius
+    other = file_sha256(random_checkpoint(tmp_path / "other.pt", seed=1))
+    assert other != sha and library_key(other, sampling("radius")) != radius
     with pytest.raises(SamplingError, match="steps must be one of"):
-        library_key(checkpoint, "slow")
+        sampling("slow")

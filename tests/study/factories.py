@@ -8,11 +8,11 @@ from __future__ import annotations
 import numpy as np
 from django.contrib.auth import get_user_model
 
+from generator.library_key import library_key
 from robot.animation import Animation
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
 from study import protocol
 from study.models import LibraryVersion, Stimulus, Study
-from study.models.stimulus import library_key
 
 AXES = ("LD1", "LD2", "LD3")
 LONGITUDES = range(8)

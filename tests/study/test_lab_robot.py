@@ -14,7 +14,7 @@ from django.utils import timezone
 
 from robot.fake_pepper import FakePepper
 from study import protocol
-from study.lab import plays as robot_layer_of_study, robot as lab_robot
+from study.lab import plays as lab_plays, robot as lab_robot, session_end
 from study.models import Participant, Play, RobotLock
 from study.participant.plan import create_participants
 from study.participant.steps import trial_of
@@ -32,8 +32,8 @@ def fresh_state():
     cache.clear()
     yield
     cache.clear()
-    for address in list(robot_layer_of_study._robots):
-        robot_layer_of_study.forget_robot(address)
+    for address in list(lab_plays._robots):
+        lab_plays.forget_robot(address)
 
 
 @pytest.fixture
@@ -91,13 +91,15 @@ def run_participant(client: Client, participant: Participant) -> int:
         assert response.status_code == 302, response.content.decode()[:1000]
 
 
+@pytest.mark.django_db(transaction=True)  # the robot rests in a thread of its own, on its own connection
 def test_whole_participant_run_on_the_simulated_pepper(lab_study, pepper):
     """A participant goes from consent to debrief with every animation played on the simulated
     Pepper over libqi: each play is recorded complete on that robot, the robot received one
-    timed motion per play, the session's end put it to rest with autonomous life restored, and
-    the dashboard shows the robot connected and the run complete."""
+    timed motion per play, the session's end (after the final submit's response) put it to rest
+    with autonomous life restored, and the dashboard shows the robot connected and the run complete."""
     participant = create_participants(lab_study, 1)[0]
     n = run_participant(Client(), participant)
+    assert session_end.wait_for_rests(30.0)
     participant.refresh_from_db()
     assert participant.status == Participant.Status.COMPLETED
     assert n == 2 * 2 * 2 + 1 + 9

@@ -3,10 +3,12 @@ the robot rests with its autonomous life restored, never over another play, and 
 prepares it again. Against the simulated Pepper over libqi."""
 from __future__ import annotations
 
+import threading
+
 import pytest
 from django.core.cache import cache
 
-from study.lab import plays as robot_play, robot as lab_robot
+from study.lab import plays as robot_play, robot as lab_robot, session_end
 from tests.study.factories import create_stimuli
 
 
@@ -64,3 +66,50 @@ def test_an_unreachable_robot_does_not_fail_the_session_end(db):
 
     assert robot_play.end_lab_session("tcp://127.0.0.1:1") is False
     assert RobotLock.objects.get(robot="tcp://127.0.0.1:1").expires_at is None
+
+
+class HangingRobot:
+    """A robot whose rest() hangs until the test lets it go (or 20 s pass), as a robot that has
+    stopped answering holds a connection."""
+
+    def __init__(self) -> None:
+        self.resting, self.release, self.rested = threading.Event(), threading.Event(), threading.Event()
+
+    def rest(self) -> None:
+        self.resting.set()
+        self.release.wait(20.0)
+        self.rested.set()
+
+
+@pytest.mark.django_db(transaction=True)  # the rest runs in a thread of its own, on its own connection
+def test_the_debrief_never_waits_for_the_robot(stimuli):
+    """The final submit of a participant on a lab robot answers, and the debrief page shows, while
+    the robot's rest still hangs; the rest runs in the background, and once the robot answers it
+    completes and frees the robot lock."""
+    from django.test import Client
+
+    from study.models import Participant, RobotLock
+    from study.participant.plan import create_participants, start_participant
+    from tests.study.conftest import SMALL
+    from tests.study.factories import create_study
+    from tests.study.helpers import advance, url
+
+    address = "tcp://127.0.0.1:9"
+    study = create_study(name="lab", counts=SMALL, robot_address=address)
+    participant = start_participant(create_participants(study, 1)[0])
+    hanging = HangingRobot()
+    robot_play._robots[address] = (address, hanging)  # the worker's robot object, as a first play leaves it
+    client = Client()
+    try:
+        while participant.current_step["kind"] != "debrief":
+            assert advance(client, participant).status_code == 302
+            participant.refresh_from_db()
+        assert participant.status == Participant.Status.COMPLETED
+        debrief = client.get(url(participant))
+        assert debrief.status_code == 200 and not hanging.rested.is_set()  # answered with the robot hanging
+        assert hanging.resting.wait(10.0)  # the rest was asked for, in the background
+        assert not session_end.wait_for_rests(0.2)
+    finally:
+        hanging.release.set()
+    assert session_end.wait_for_rests(10.0) and hanging.rested.is_set()
+    assert RobotLock.objects.get(robot=address).expires_at is None

@@ -23,7 +23,8 @@ from study.participant import cache as participant_cache
 from study.participant.plan import create_participants, rebuild_plan, start_participant
 from study.participant.steps import trial_of
 from study.stimuli import served as animation_cache
-from study.stimuli.importer import StimulusError, checkpoint_sha256, import_generated
+from generator.checkpoint_file import file_sha256
+from study.stimuli.importer import StimulusError, import_generated
 from tests.study.conftest import SMALL
 from tests.study.factories import AXES, LONGITUDES, create_stimuli, create_study, make_animation
 from tests.study.helpers import run_to
@@ -44,7 +45,7 @@ def fresh_worker():
 def tiny_library(checkpoint, steps: str = "radius") -> list:
     """What build_library returns (items with ``.animation`` and ``.row``), 4 frames each, frames
     depending on the checkpoint file's bytes and the steps."""
-    sha = checkpoint_sha256(checkpoint)
+    sha = file_sha256(checkpoint)
     items, k = [], int(sha[:6], 16) + (7 if steps == "constant" else 0)
     for v_cond, c in protocol.V_CONDS.items():
         for a_cond, radius in protocol.A_CONDS.items():
@@ -60,15 +61,14 @@ def tiny_library(checkpoint, steps: str = "radius") -> list:
 
 @pytest.fixture
 def fake_library(monkeypatch):
-    """generator.library.build_library as issue 12 makes it (a ``steps`` option), returning
-    tiny_library; records each call's keyword arguments."""
+    """generator.library.build_library returning tiny_library; records each call's steps."""
     import generator.library
 
-    calls, unset = [], object()
+    calls = []
 
-    def build_library(checkpoint=None, *, steps=unset):
-        calls.append({} if steps is unset else {"steps": steps})
-        return tiny_library(checkpoint, "radius" if steps is unset else steps)
+    def build_library(checkpoint=None, *, steps="radius"):
+        calls.append(steps)
+        return tiny_library(checkpoint, steps)
 
     monkeypatch.setattr(generator.library, "build_library", build_library)
     return calls
@@ -128,7 +128,7 @@ def test_a_started_participants_plan_stimuli_and_served_bodies_are_byte_identica
     report = import_generated(checkpoints[1], progress=False)
     assert report.new_library and report.created == 216
     new = report.library
-    assert new != old and new.checkpoint == checkpoint_sha256(checkpoints[1])
+    assert new != old and new.checkpoint == file_sha256(checkpoints[1])
     # The same ids with other frames: an import that overwrote them would show.
     assert (set(new.stimuli.values_list("animation", flat=True)) == set(old.stimuli.values_list("animation", flat=True))
             and not set(new.stimuli.values_list("sha256", flat=True)) & set(old.stimuli.values_list("sha256", flat=True)))
@@ -173,12 +173,12 @@ def test_a_study_created_before_any_import_takes_the_default_at_its_first_start(
 
 
 def test_the_constant_steps_variant_is_labelled_and_never_the_default(designed, fake_library, checkpoints):
-    """--steps constant asks build_library for it (the default asks with no steps argument); its
+    """--steps constant asks build_library for it (the default for the paper's steps); its
     version is labelled, is a separate version of the same checkpoint, and a new study still gets
     the paper's sampling unless the experimenter picks the variant."""
     paper = import_generated(checkpoints[0], progress=False).library
     variant = import_generated(checkpoints[0], progress=False, steps="constant").library
-    assert fake_library == [{}, {"steps": "constant"}]  # the paper's steps: no keyword at all
+    assert fake_library == ["radius", "constant"]
     assert variant != paper and variant.checkpoint == paper.checkpoint
     assert "constant steps" in variant.label and "steps by radius" in paper.label
     assert variant.label.startswith(f"CVAE {paper.checkpoint[:8]}")
@@ -186,19 +186,16 @@ def test_the_constant_steps_variant_is_labelled_and_never_the_default(designed, 
     assert create_study(name="variant", counts=SMALL, library=variant).library == variant
 
 
-def test_a_generator_without_the_steps_option_imports_the_default_and_refuses_constant(designed, monkeypatch, checkpoints):
-    """With build_library as it was before issue 12's steps option, the default import works (it
-    passes no steps keyword) and --steps constant is refused with a message naming it, storing
-    nothing; an unknown steps value is refused before anything is built."""
-    import generator.library
+def test_an_unknown_steps_value_is_refused_before_anything_is_built(designed, fake_library, checkpoints):
+    """import_generated and library_imported refuse an unknown steps value with a StimulusError
+    naming it and the variants, before build_library is asked; nothing is stored."""
+    from study.stimuli.importer import library_imported
 
-    monkeypatch.setattr(generator.library, "build_library", lambda checkpoint=None: tiny_library(checkpoint))
-    with pytest.raises(StimulusError, match="steps 'constant'"):
-        import_generated(checkpoints[0], progress=False, steps="constant")
-    with pytest.raises(StimulusError, match="steps 'sideways': expected one of radius, constant"):
+    with pytest.raises(StimulusError, match="steps must be one of radius, constant .*got 'sideways'"):
         import_generated(checkpoints[0], progress=False, steps="sideways")
-    assert not LibraryVersion.objects.exists()
-    assert import_generated(checkpoints[0], progress=False).created == 216
+    with pytest.raises(StimulusError, match="got 'sideways'"):
+        library_imported(checkpoints[0], steps="sideways")
+    assert fake_library == [] and not LibraryVersion.objects.exists()
 
 
 def test_a_second_import_of_the_same_version_changes_nothing(designed, fake_library, checkpoints):
@@ -222,8 +219,8 @@ def test_the_real_generator_imports_a_version_once(designed, tmp_path):
     path = random_checkpoint(tmp_path / "untrained.pt")
     first = import_generated(path, progress=False)
     assert (first.new_library, first.created) == (True, 216)
-    assert first.library.checkpoint == checkpoint_sha256(path) and first.library.steps == "radius"
-    assert set(first.library.stimuli.values_list("checkpoint", flat=True)) == {checkpoint_sha256(path)}
+    assert first.library.checkpoint == file_sha256(path) and first.library.steps == "radius"
+    assert set(first.library.stimuli.values_list("checkpoint", flat=True)) == {file_sha256(path)}
     again = import_generated(path, progress=False)
     assert (again.new_library, again.created, again.replaced, again.unchanged) == (False, 0, 0, 216)
 
@@ -237,7 +234,7 @@ def test_quickstart_on_an_existing_database_imports_a_new_checkpoint_once(rebl_d
     create_stimuli(n_frames=2, n_designed=36, longitudes=[])  # the dataset's 36, already imported
     demo = prepare_demo(rebl_dir, checkpoints[0], links=1)
     old = demo.study.library
-    assert old is not None and old.checkpoint == checkpoint_sha256(checkpoints[0])
+    assert old is not None and old.checkpoint == file_sha256(checkpoints[0])
     second = prepare_demo(rebl_dir, checkpoints[1], links=1)
     assert len(second.notes) == 1 and "new library version" in second.notes[0]
     assert LibraryVersion.objects.count() == 2 and Study.objects.get(name="demo").library == old
@@ -376,6 +373,9 @@ def test_the_migration_moves_stored_stimuli_into_a_first_version_and_changes_not
             ("LibraryVersion", "Stimulus", "Study", "ServedAnimation", "Presentation", "Participant"))
         version = NewVersion.objects.get()
         assert (version.checkpoint, version.sampling) == (sha, {"steps": "radius"})
+        # The key 0004 stored is the one library_key gives now: the import finds this version again.
+        from generator.library_key import library_key
+        assert version.key == library_key(sha, {"steps": "radius"}) == library_key(sha)
         assert version.label.startswith("CVAE abababab… · steps by radius · imported ")
         assert dict(NewStimulus.objects.values_list("animation", "library")) == {
             "Happy_4": None, "gen_negative_low_LD1_0": version.pk, "gen_positive_high_LD3_7": version.pk}

@@ -161,6 +161,64 @@ def test_a_completed_participant_is_never_abandoned(open_study):
     assert recruitment.free_abandoned(open_study) == 0
 
 
+def _gone(study, minutes: int) -> str:
+    """An open-link participant of ``study`` who started and was last heard from ``minutes`` ago."""
+    c = client()
+    code = code_of(arrive(c, study, PROLIFIC_PID=f"{minutes:024x}"))
+    c.post(f"/p/{code}/start/")
+    Participant.objects.filter(code=code).update(last_seen_at=timezone.now() - timedelta(minutes=minutes))
+    return code
+
+
+def test_the_export_reads_without_writing(open_study, tmp_path):
+    """export_responses and the experimenter's zip send no INSERT, UPDATE or DELETE, even with a
+    participant gone long enough to be abandoned: they stay unmarked and keep their slot until an
+    arrival or manage.py free_abandoned frees it."""
+    from django.test.utils import CaptureQueriesContext
+
+    from study.export.archive import study_zip_bytes
+    from study.export.responses import export_responses
+
+    open_study.abandon_after_minutes = 120
+    open_study.save()
+    gone = _gone(open_study, 500)
+    with CaptureQueriesContext(connection) as queries:
+        export_responses(open_study, tmp_path, with_external_ids=True)
+        study_zip_bytes(open_study)
+    writes = [q["sql"] for q in queries.captured_queries
+              if q["sql"].lstrip().split(None, 1)[0].upper() in ("INSERT", "UPDATE", "DELETE", "REPLACE")]
+    assert queries.captured_queries and writes == []
+    assert Participant.objects.get(code=gone).abandoned_at is None
+    assert OpenLinkSlots.objects.get(study=open_study).taken == 1
+
+
+def test_the_free_abandoned_command_frees_every_studys_slots(open_study, capsys):
+    """manage.py free_abandoned marks each study's participants gone longer than its
+    abandon_after_minutes (not the recent ones, not the finished ones, not another study's recent
+    ones), gives their slots back and says how many; run again, it frees nothing."""
+    from django.core.management import call_command
+
+    from tests.study.factories import create_study
+
+    open_study.abandon_after_minutes = 120
+    open_study.save()
+    other = create_study("other", counts=open_study.counts, open_link=True, participant_cap=5, abandon_after_minutes=600)
+    gone, recent = _gone(open_study, 121), _gone(open_study, 60)
+    finished = _gone(open_study, 300)
+    Participant.objects.filter(code=finished).update(status=Participant.Status.COMPLETED)
+    other_recent, other_gone = _gone(other, 500), _gone(other, 601)
+    call_command("free_abandoned")
+    out = capsys.readouterr().out
+    marked = set(Participant.objects.filter(abandoned_at__isnull=False).values_list("code", flat=True))
+    assert marked == {gone, other_gone}
+    assert {recent, finished, other_recent}.isdisjoint(marked)
+    assert [OpenLinkSlots.objects.get(study=s).taken for s in (open_study, other)] == [2, 1]
+    assert f"/{open_study.name}: 1 abandoned" in out and "2 participants abandoned in 2 studies" in out
+    call_command("free_abandoned")
+    assert "0 participants abandoned in 0 studies" in capsys.readouterr().out
+    assert [OpenLinkSlots.objects.get(study=s).taken for s in (open_study, other)] == [2, 1]
+
+
 @pytest.mark.parametrize("device,problem", [
     ({**PASSING, "webgl2": "false"}, "webgl2"),
     ({**PASSING, "module_worker": "false"}, "module_worker"),

@@ -35,7 +35,7 @@ def test_changed_frames_of_a_shown_stimulus_are_refused(participant):
 def fake_imports(monkeypatch) -> list:
     """The imports themselves are tested above and in tests/generator; here tiny stand-ins with the
     real ids (36 designed, 216 generated). Returns the dataset directories asked for."""
-    from study.stimuli.importer import checkpoint_sha256
+    from generator.checkpoint_file import checkpoint_path, file_sha256
     from tests.study.factories import create_stimuli, test_library
 
     asked = []
@@ -46,7 +46,7 @@ def fake_imports(monkeypatch) -> list:
         return "36 new"
 
     def import_generated(checkpoint=None, progress=True, *, steps="radius"):
-        create_stimuli(n_frames=2, n_designed=0, library=test_library(checkpoint_sha256(checkpoint), steps))
+        create_stimuli(n_frames=2, n_designed=0, library=test_library(file_sha256(checkpoint_path(checkpoint)), steps))
         return "216 new"
     monkeypatch.setattr("study.quickstart.import_designed", import_designed)
     monkeypatch.setattr("study.quickstart.import_generated", import_generated)
@@ -149,3 +149,42 @@ def test_addrport_is_read_as_runserver_reads_it():
     assert parse_addrport("[::1]:8000") == ("::1", 8000)
     with pytest.raises(QuickstartError, match="expected PORT or HOST:PORT"):
         parse_addrport("localhost:http")
+
+
+# Run in a fresh interpreter: the test process has long imported torch for other tests.
+NO_TORCH_RUN = """
+import json, sys
+import django
+django.setup()
+from django.core.management import call_command
+call_command("migrate", verbosity=0)
+from generator.checkpoint_file import DEFAULT_CHECKPOINT, file_sha256
+from tests.study.factories import create_stimuli, test_library
+if sys.argv[1] == "fill":  # an existing database: the dataset's 36 and the committed checkpoint's library
+    create_stimuli(n_frames=2, n_designed=36, library=test_library(file_sha256(DEFAULT_CHECKPOINT)))
+else:
+    call_command("quickstart", "--no-serve", "--links", "1")
+print(json.dumps({"torch": "torch" in sys.modules, "generator.checkpoint": "generator.checkpoint" in sys.modules}))
+"""
+
+
+def test_quickstart_on_an_existing_database_does_not_import_torch(tmp_path):
+    """quickstart on a database that holds the stimuli and the committed checkpoint's library
+    version finds them (hashing the checkpoint file) without importing torch or generator.checkpoint."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = {k: v for k, v in os.environ.items() if k != "DATABASE_URL"}
+    env.update(SQLITE_PATH=str(tmp_path / "db.sqlite3"), DJANGO_SETTINGS_MODULE="config.settings",
+               REBL_DATA=str(tmp_path / "no-dataset"), PYTHONPATH=str(root))
+    runs = {}
+    for what in ("fill", "quickstart"):
+        done = subprocess.run([sys.executable, "-c", NO_TORCH_RUN, what], cwd=root, env=env, capture_output=True,
+                              text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-3000:]
+        runs[what] = json.loads(done.stdout.strip().splitlines()[-1])
+    assert runs["quickstart"] == {"torch": False, "generator.checkpoint": False}, runs

@@ -1,8 +1,9 @@
 """python manage.py import_library [--checkpoint FILE] [--steps radius|constant]"""
 from django.core.management.base import BaseCommand, CommandError
 
+from generator.library_key import STEPS
+
 from study.models import LibraryVersion
-from study.models.stimulus import STEPS
 from study.stimuli.importer import StimulusError, import_generated
 
 
@@ -13,7 +14,7 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("--checkpoint", default=None,
                             help="Generator checkpoint (default: the committed fixtures/cvae_rebl.pt).")
-        parser.add_argument("--steps", choices=list(STEPS), default="radius",
+        parser.add_argument("--steps", choices=STEPS, default="radius",
                             help="Interpolation steps: 'radius' (the paper's 15/20/25 for radius 3/4/5, default) "
                                  "or 'constant' (the same at every radius, so larger radii move faster).")
 
