@@ -32,7 +32,7 @@ from scipy import optimize, sparse, special, stats
 
 from .threads import one_blas_thread
 from .ordinal import (BOUNDARY, Design, OrdinalFitError, _fmt, _response_codes, check_columns, clm,
-                      emmeans_table, make_design)
+                      emmeans_table, make_design, threshold_names)
 
 SINGULAR_SD = 1e-4   # a random-intercept SD below this (logit units) is a singular fit
 
@@ -189,8 +189,7 @@ class ClmmFit:
 
     @property
     def threshold_names(self) -> list[str]:
-        lv = self.response_levels
-        return [f"{_fmt(lv[j])}|{_fmt(lv[j + 1])}" for j in range(len(lv) - 1)]
+        return threshold_names(self.response_levels)
 
     @property
     def singular(self) -> bool:

@@ -284,8 +284,7 @@ class OrdinalFit:
 
     @property
     def threshold_names(self) -> list[str]:
-        lv = self.response_levels
-        return [f"{_fmt(lv[j])}|{_fmt(lv[j + 1])}" for j in range(len(lv) - 1)]
+        return threshold_names(self.response_levels)
 
     @property
     def n_params(self) -> int:
@@ -316,6 +315,11 @@ def _fmt(value) -> str:
     if isinstance(value, (float, np.floating)) and float(value).is_integer():
         return str(int(value))
     return str(value)
+
+
+def threshold_names(levels) -> list[str]:
+    """The cut points' names as R prints them: ``"1|2"``, ``"2|3"``, ... between the response levels."""
+    return [f"{_fmt(levels[j])}|{_fmt(levels[j + 1])}" for j in range(len(levels) - 1)]
 
 
 def _response_codes(values: pd.Series, levels: list | None) -> tuple[np.ndarray, list]:

@@ -209,6 +209,11 @@ def godspeed_olr(r: dict) -> Table:
                  note=OLR_NOTE + f" ({r['ci_method']}). Reference levels: designed_pre, pre, F.")
 
 
+def _godspeed_models(r: dict) -> list[tuple[str, str, dict]]:
+    """(scale, kind, model) of every Godspeed model that was fitted, by scale, then kind."""
+    return [(scale, kind, m) for scale, models in r["godspeed"]["models"].items() for kind, m in models.items() if m]
+
+
 def _fit_rows(label: str, m: dict) -> tuple[list, dict]:
     if not m.get("estimable", True):
         return ([label, m["formula"], str(m.get("n", "—")), f"{NOT_ESTIMABLE}: {m['reason']}", "—", "—", "—"],
@@ -226,12 +231,10 @@ def _fit_rows(label: str, m: dict) -> tuple[list, dict]:
 
 def godspeed_fit(r: dict) -> Table:
     rows, raw = [], []
-    for scale, models in r["godspeed"]["models"].items():
-        for kind, m in models.items():
-            if m:
-                row, rec = _fit_rows(scale, m)
-                rows.append(row)
-                raw.append(rec)
+    for scale, _kind, m in _godspeed_models(r):
+        row, rec = _fit_rows(scale, m)
+        rows.append(row)
+        raw.append(rec)
     return Table("godspeed_fit", "Godspeed models: fit and proportional-odds test",
                  ["Scale", "Model", "n", "logLik", "AIC", "Nominal LRT (df)", "p"], rows, raw,
                  note="Proportional-odds likelihood-ratio test as ordinal::nominal_test; p > .05: "
@@ -260,12 +263,10 @@ def _contrast_rows(label: str, iv: str, m: dict, clustered: bool) -> tuple[list,
 
 def godspeed_contrasts(r: dict) -> Table:
     rows, raw = [], []
-    for scale, models in r["godspeed"]["models"].items():
-        for kind, m in models.items():
-            if m:
-                a, b = _contrast_rows(scale.capitalize(), kind, m, clustered=False)
-                rows += a
-                raw += b
+    for scale, kind, m in _godspeed_models(r):
+        a, b = _contrast_rows(scale.capitalize(), kind, m, clustered=False)
+        rows += a
+        raw += b
     return Table("godspeed_contrasts", "Pairwise contrasts of the Godspeed models (estimated marginal means)",
                  ["DV", "IV", "Group 1", "Group 2", "Estimate", "SE", "z", "p (adjusted)"], rows, raw,
                  note="As pairs(emmeans(m, ~group), adjust = \"tukey\"); estimates in log odds.")

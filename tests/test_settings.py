@@ -42,13 +42,13 @@ def test_a_server_error_is_logged_to_stderr_without_debug(client, settings, monk
     import io
     import logging
 
-    from study.participant import views as views_participant
+    from study.participant import views as participant_views
 
     def broken(code, lock=False):
         raise RuntimeError("database gone")
 
     settings.DEBUG = False
-    monkeypatch.setattr(views_participant, "get_participant", broken)
+    monkeypatch.setattr(participant_views, "get_participant", broken)
     handler = next(h for h in logging.getLogger("django.request").handlers if isinstance(h, logging.StreamHandler))
     stream = io.StringIO()
     monkeypatch.setattr(handler, "stream", stream)

@@ -15,10 +15,10 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from study import protocol
-from study.experimenter import dashboard, participant_report, plots as dashboard_plots, quality
+from study.experimenter import dashboard, participant_report, plots, quality
 from study.experimenter.access import owned_study
 from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
-from study.export import archive as export_zip
+from study.export import archive
 from study.lab import robot as lab_robot
 from study.models import Participant, Study
 from study.participant import plan
@@ -32,7 +32,7 @@ PLOT_CAPTIONS = [("completion", "Participants started and completed over time"),
 def dashboard_context(study: Study) -> dict:
     """What the dashboard page shows besides its forms."""
     return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(),
-            "plots": PLOT_CAPTIONS, "min_interim_n": dashboard_plots.MIN_INTERIM_N}
+            "plots": PLOT_CAPTIONS, "min_interim_n": plots.MIN_INTERIM_N}
 
 
 @login_required
@@ -72,9 +72,9 @@ def study_detail(request: HttpRequest, name: str) -> HttpResponse:
 def dashboard_plot(request: HttpRequest, name: str, kind: str) -> HttpResponse:
     """One of the dashboard's summary plots as SVG (``study.experimenter.plots.PLOTS``)."""
     study = owned_study(request, name)
-    if kind not in dashboard_plots.PLOTS:
-        raise Http404(f"no plot {kind!r}: expected one of {sorted(dashboard_plots.PLOTS)}")
-    response = HttpResponse(dashboard_plots.PLOTS[kind](study), content_type="image/svg+xml; charset=utf-8")
+    if kind not in plots.PLOTS:
+        raise Http404(f"no plot {kind!r}: expected one of {sorted(plots.PLOTS)}")
+    response = HttpResponse(plots.PLOTS[kind](study), content_type="image/svg+xml; charset=utf-8")
     response["Cache-Control"] = "no-store"
     return response
 
@@ -159,7 +159,7 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
 def export(request: HttpRequest, name: str) -> HttpResponse:
     """The study's data as one zip: the CSVs, the codebook, the protocol, every plan."""
     study = owned_study(request, name)
-    response = HttpResponse(export_zip.study_zip_bytes(study), content_type="application/zip")
+    response = HttpResponse(archive.study_zip_bytes(study), content_type="application/zip")
     response["Content-Disposition"] = f'attachment; filename="{study.name}-export.zip"'
     return response
 

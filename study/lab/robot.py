@@ -15,7 +15,7 @@ shown here is scoped to the experimenter who owns the study (issue 13): the busy
 animation and participant only for the owner's own studies and says "in use by another study"
 otherwise; the last failure is taken from the owner's own studies' plays and test plays; a test
 play is refused while another experimenter's participant is in a session on that robot. Failure
-texts never carry the network error (``robot_play.failure_reason``).
+texts never carry the network error (``study.lab.plays.failure_reason``).
 """
 from __future__ import annotations
 

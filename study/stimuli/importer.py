@@ -24,7 +24,7 @@ from generator.library_key import library_key, sampling
 from generator.torus import SamplingError
 from robot.animation import Animation
 from study.models import LibraryVersion, Stimulus
-from study.stimuli import served as animation_cache
+from study.stimuli import served
 
 PROVENANCE = ("source", "v_cond", "a_cond", "c", "radius", "axis", "longitude", "checkpoint")
 
@@ -65,7 +65,7 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
             old = existing.get(animation.id)
             if old is None:
                 new.save()
-                animation_cache.store(new)
+                served.store(new)
                 report.created += 1
             elif old.sha256 == new.sha256 and old.kind == kind:
                 report.unchanged += 1
@@ -76,7 +76,7 @@ def save_stimuli(items: list[tuple[Animation, str, dict]], progress: bool = True
             else:
                 new.pk = old.pk
                 new.save()
-                animation_cache.store(new)
+                served.store(new)
                 report.replaced += 1
     return report
 

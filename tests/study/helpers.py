@@ -21,29 +21,32 @@ def play_all(participant: Participant, trial, phase: str) -> None:
                             robot="virtual", started_at=timezone.now(), ended_at=timezone.now(), completed=True)
 
 
-def answers_for(participant: Participant, **overrides) -> dict:
-    """A valid POST for the participant's current step (plays recorded first where needed)."""
-    participant.refresh_from_db()
-    step = participant.current_step
-    trial = trial_of(participant, step)
+def answer_data(participant: Participant, step: dict, trial) -> dict:
+    """A valid POST's fields for ``step`` (``trial``: its trial or None), without recording plays."""
     data = {"step": participant.step, "trial": trial.pk if trial else ""}
     kind = step["kind"]
     if kind == "consent":
         data["agree"] = "on"
     elif kind == "demographics":
         data.update(age=30, sex="F", robot_experience=4)
-    elif kind == "watch":
-        play_all(participant, trial, "watch")
     elif kind == "godspeed":
         data.update({f"{s}__{i}": 3 for s, items in protocol.GODSPEED_SCALES.items() for i, _, _ in items})
     elif kind == "rate":
-        play_all(participant, trial, "rating")
         for name, _, _ in protocol.SLIDERS:
             data.update({name: 0.42, f"{name}_first": 0.5, f"{name}_touch_ms": 1500})
     elif kind == "likert":
         data.update(attention=4, emotion=2)
-    data.update(overrides)
     return data
+
+
+def answers_for(participant: Participant, **overrides) -> dict:
+    """A valid POST for the participant's current step (plays recorded first where needed)."""
+    participant.refresh_from_db()
+    step = participant.current_step
+    trial = trial_of(participant, step)
+    if step["kind"] in ("watch", "rate"):
+        play_all(participant, trial, "watch" if step["kind"] == "watch" else "rating")
+    return {**answer_data(participant, step, trial), **overrides}
 
 
 def advance(client: Client, participant: Participant, **overrides):

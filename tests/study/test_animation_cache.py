@@ -10,7 +10,7 @@ from django.db import connection
 from django.test.utils import CaptureQueriesContext
 
 from study.models import ServedAnimation, Stimulus
-from study.stimuli import served as animation_cache
+from study.stimuli import served
 from study.stimuli.importer import save_stimuli
 from tests.study.factories import make_animation
 
@@ -20,9 +20,9 @@ pytestmark = pytest.mark.django_db
 @pytest.fixture(autouse=True)
 def empty_worker_memory():
     """Each test starts as a fresh worker, with no body in memory."""
-    animation_cache._body.cache_clear()
+    served._body.cache_clear()
     yield
-    animation_cache._body.cache_clear()
+    served._body.cache_clear()
 
 
 def no_encoding(monkeypatch) -> None:
@@ -38,16 +38,16 @@ def test_imported_stimuli_are_served_without_encoding(monkeypatch):
     stimulus = Stimulus.objects.defer("animation_json").get(animation="Happy_4")
     assert ServedAnimation.objects.get(stimulus=stimulus).sha256 == stimulus.sha256
     no_encoding(monkeypatch)
-    data = json.loads(animation_cache.anonymised_json(stimulus, 2))
+    data = json.loads(served.anonymised_json(stimulus, 2))
     assert data["id"] == "animation-3" and data["meta"] == {}
     assert data["frames"] == json.loads(Stimulus.objects.get(pk=stimulus.pk).animation_json)["frames"]
 
 
 def test_a_worker_reads_a_body_once_then_serves_it_from_memory(stimuli):
     stimulus = Stimulus.objects.defer("animation_json").first()
-    first = animation_cache.anonymised_json(stimulus, 0)
+    first = served.anonymised_json(stimulus, 0)
     with CaptureQueriesContext(connection) as queries:
-        again = animation_cache.anonymised_json(stimulus, 0)
+        again = served.anonymised_json(stimulus, 0)
     assert again == first and not queries.captured_queries
 
 
@@ -56,23 +56,23 @@ def test_a_stimulus_stored_otherwise_is_encoded_once_and_stored(stimuli, monkeyp
     the body, and another worker then reads it without encoding."""
     stimulus = Stimulus.objects.defer("animation_json").first()
     assert not ServedAnimation.objects.filter(stimulus=stimulus).exists()
-    first = animation_cache.anonymised_json(stimulus, 0)
+    first = served.anonymised_json(stimulus, 0)
     assert ServedAnimation.objects.filter(stimulus=stimulus, sha256=stimulus.sha256).exists()
-    animation_cache._body.cache_clear()  # another worker
+    served._body.cache_clear()  # another worker
     no_encoding(monkeypatch)
-    assert animation_cache.anonymised_json(stimulus, 0) == first
+    assert served.anonymised_json(stimulus, 0) == first
 
 
 def test_a_stimulus_re_imported_with_other_frames_is_served_afresh(monkeypatch):
     """Frames replaced before anyone was shown them: the stored body and the served one follow."""
     save_stimuli([(make_animation("Sad_1", n_frames=5, seed=1), "designed", {"source": "Sad_1"})], progress=False)
     old = Stimulus.objects.defer("animation_json").get(animation="Sad_1")
-    animation_cache.anonymised_json(old, 0)
+    served.anonymised_json(old, 0)
     assert save_stimuli([(make_animation("Sad_1", n_frames=9, seed=2), "designed", {"source": "Sad_1"})],
                         progress=False).replaced == 1
     new = Stimulus.objects.defer("animation_json").get(animation="Sad_1")
     no_encoding(monkeypatch)
-    assert len(json.loads(animation_cache.anonymised_json(new, 0))["frames"]) == 9
+    assert len(json.loads(served.anonymised_json(new, 0))["frames"]) == 9
 
 
 @pytest.mark.django_db(transaction=True)
@@ -91,8 +91,8 @@ def test_the_migration_encodes_the_stimuli_already_stored():
         old = OldStimulus.objects.create(**fields)
         executor = MigrationExecutor(connection)
         executor.migrate(after)
-        served = ServedAnimation.objects.get(stimulus_id=old.pk)
-        assert served.sha256 == old.sha256 and served.body == animation_cache.encode(old.animation_json)
+        row = ServedAnimation.objects.get(stimulus_id=old.pk)
+        assert row.sha256 == old.sha256 and row.body == served.encode(old.animation_json)
     finally:
         executor = MigrationExecutor(connection)
         executor.migrate(executor.loader.graph.leaf_nodes())

@@ -10,7 +10,7 @@ import zipfile
 import pytest
 
 from study import protocol
-from study.export import archive as export_zip
+from study.export.archive import codebook_rows
 from study.export.responses import export_responses
 from study.participant.plan import create_participants, rebuild_plan
 from tests.study.experimenter_helpers import answered_participant, login_client
@@ -88,7 +88,7 @@ def test_codebook_describes_every_column_and_every_item(archive):
 def test_codebook_refuses_an_undescribed_column():
     """A CSV column with no description stops the export with a message naming file and column."""
     with pytest.raises(ValueError, match=r"column 'mood' of ratings.csv has no description"):
-        export_zip.codebook_rows({"ratings.csv": ["participant", "mood"]})
+        codebook_rows({"ratings.csv": ["participant", "mood"]})
 
 
 def test_protocol_document_states_version_counts_seed_and_items(archive, study):

@@ -13,7 +13,6 @@ from django.test import Client
 from django.utils import timezone
 
 from robot.fake_pepper import FakePepper
-from study import protocol
 from study.lab import plays as lab_plays, robot as lab_robot, session_end
 from study.models import Participant, Play, RobotLock
 from study.participant.plan import create_participants
@@ -21,6 +20,7 @@ from study.participant.steps import trial_of
 from tests.conftest import FAKE_PEPPER_SPEED as SPEED
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_stimuli, create_study
+from tests.study.helpers import answer_data
 
 SMALL = {"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1}
 
@@ -53,23 +53,6 @@ def robot_play(client: Client, participant: Participant, trial_id: int, index: i
                        content_type="application/json")
 
 
-def answers(participant: Participant, step: dict, trial) -> dict:
-    data = {"step": participant.step, "trial": trial.pk if trial else ""}
-    kind = step["kind"]
-    if kind == "consent":
-        data["agree"] = "on"
-    elif kind == "demographics":
-        data.update(age=31, sex="M", robot_experience=2)
-    elif kind == "godspeed":
-        data.update({f"{s}__{i}": 1 + n % 5 for s, items in protocol.GODSPEED_SCALES.items() for n, (i, _, _) in enumerate(items)})
-    elif kind == "rate":
-        for name, _, _ in protocol.SLIDERS:
-            data.update({name: 0.7, f"{name}_first": 0.3, f"{name}_touch_ms": 900})
-    elif kind == "likert":
-        data.update(attention=4, emotion=3)
-    return data
-
-
 def run_participant(client: Client, participant: Participant) -> int:
     """Start, then answer every step, playing each animation on the robot through the play
     endpoint as the participant's page does. Returns the number of plays asked for."""
@@ -87,7 +70,7 @@ def run_participant(client: Client, participant: Participant) -> int:
                 response = robot_play(client, participant, trial.pk, index)
                 assert response.status_code == 200 and response.json()["completed"], response.content
                 plays += 1
-        response = client.post(f"/p/{participant.code}/", answers(participant, step, trial))
+        response = client.post(f"/p/{participant.code}/", answer_data(participant, step, trial))
         assert response.status_code == 302, response.content.decode()[:1000]
 
 

@@ -8,7 +8,7 @@ import threading
 import pytest
 from django.core.cache import cache
 
-from study.lab import plays as robot_play, robot as lab_robot, session_end
+from study.lab import plays as lab_plays, robot as lab_robot, session_end
 from tests.study.factories import create_stimuli
 
 
@@ -18,24 +18,24 @@ def fresh_state():
     cache.clear()
     yield
     cache.clear()
-    for address in list(robot_play._robots):
-        robot_play.forget_robot(address)
+    for address in list(lab_plays._robots):
+        lab_plays.forget_robot(address)
 
 
 def test_the_end_of_a_session_rests_the_robot_and_restores_autonomous_life(db, fake_pepper):
     """After plays through the study's robot object, end_lab_session rests the robot and gives
     autonomous life back as the first prepare found it; the next play prepares it again."""
     fake_pepper.life_state = "interactive"
-    robot_play.robot_for(fake_pepper.endpoint)  # connected and prepared, as a first play does
+    lab_plays.robot_for(fake_pepper.endpoint)  # connected and prepared, as a first play does
     assert fake_pepper.life_state == "disabled"
-    assert robot_play.end_lab_session(fake_pepper.endpoint) is True
+    assert lab_plays.end_lab_session(fake_pepper.endpoint) is True
     assert len(fake_pepper.calls_to("ALMotion.rest")) == 1 and not fake_pepper.awake
     assert fake_pepper.life_state == "interactive"
-    assert fake_pepper.endpoint not in robot_play._robots  # the next play connects and prepares afresh
+    assert fake_pepper.endpoint not in lab_plays._robots  # the next play connects and prepares afresh
     create_stimuli(n_frames=10, n_designed=2, longitudes=range(1))
     from study.models import Stimulus
 
-    report = robot_play.robot_for(fake_pepper.endpoint).play(Stimulus.objects.first().to_animation())
+    report = lab_plays.robot_for(fake_pepper.endpoint).play(Stimulus.objects.first().to_animation())
     assert report.completed and fake_pepper.awake and fake_pepper.life_state == "disabled"
 
 
@@ -43,11 +43,11 @@ def test_another_workers_prepare_does_not_hide_the_autonomous_life_to_restore(db
     """Two server processes each prepare the robot: the second finds autonomous life already off,
     yet the session's end, handled by either, restores what the first found (kept in the cache)."""
     fake_pepper.life_state = "solitary"
-    robot_play.robot_for(fake_pepper.endpoint)
-    robot_play.forget_robot(fake_pepper.endpoint)  # as if the next request came to another worker
-    second = robot_play.robot_for(fake_pepper.endpoint)
+    lab_plays.robot_for(fake_pepper.endpoint)
+    lab_plays.forget_robot(fake_pepper.endpoint)  # as if the next request came to another worker
+    second = lab_plays.robot_for(fake_pepper.endpoint)
     assert second.found_life[0] == "disabled"
-    assert robot_play.end_lab_session(fake_pepper.endpoint) is True
+    assert lab_plays.end_lab_session(fake_pepper.endpoint) is True
     assert fake_pepper.life_state == "solitary"
 
 
@@ -55,7 +55,7 @@ def test_a_busy_robot_is_not_rested(db, fake_pepper):
     """While another play holds the robot lock, the session's end leaves the robot alone."""
     token = lab_robot.claim_robot(fake_pepper.endpoint, 30.0)
     assert token is not None
-    assert robot_play.end_lab_session(fake_pepper.endpoint) is False
+    assert lab_plays.end_lab_session(fake_pepper.endpoint) is False
     assert fake_pepper.calls_to("ALMotion.rest") == []
     lab_robot.release_robot(fake_pepper.endpoint, token)
 
@@ -64,7 +64,7 @@ def test_an_unreachable_robot_does_not_fail_the_session_end(db):
     """A robot nobody answers for: end_lab_session logs it, returns False and frees the lock."""
     from study.models import RobotLock
 
-    assert robot_play.end_lab_session("tcp://127.0.0.1:1") is False
+    assert lab_plays.end_lab_session("tcp://127.0.0.1:1") is False
     assert RobotLock.objects.get(robot="tcp://127.0.0.1:1").expires_at is None
 
 
@@ -98,7 +98,7 @@ def test_the_debrief_never_waits_for_the_robot(stimuli):
     study = create_study(name="lab", counts=SMALL, robot_address=address)
     participant = start_participant(create_participants(study, 1)[0])
     hanging = HangingRobot()
-    robot_play._robots[address] = (address, hanging)  # the worker's robot object, as a first play leaves it
+    lab_plays._robots[address] = (address, hanging)  # the worker's robot object, as a first play leaves it
     client = Client()
     try:
         while participant.current_step["kind"] != "debrief":

@@ -12,21 +12,10 @@ from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
 from tests.study.language_helpers import compiled_catalogues, english_left, german_catalogue, page_text
-from tests.study.test_participant_browser import kind, page, play_and_wait
+from tests.study.test_participant_browser import browser_steps, drag, page, play_and_wait
 
 __all__ = ["compiled_catalogues", "page"]  # fixtures, used by being imported (page: fails on a page error)
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
-
-
-def drag(page, slider, fraction: float) -> None:
-    """Press the slider's track at ``fraction`` of its width (from the left) and drag a little."""
-    slider.scroll_into_view_if_needed()
-    box = slider.bounding_box()
-    x, y = box["x"] + box["width"] * fraction, box["y"] + box["height"] / 2
-    page.mouse.move(x, y)
-    page.mouse.down()
-    page.mouse.move(x + 6, y, steps=3)
-    page.mouse.up()
 
 
 def no_english(page, catalogue, where: str) -> None:
@@ -57,20 +46,8 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
     no_english(page, catalogue, "welcome")
     shot("welcome")
     page.click("#start-button")
-    client = Client()
-    for _ in range(80):
-        page.wait_for_selector("main#step")
-        k = kind(page)
-        participant.refresh_from_db()
+    for k in browser_steps(page, live_server, participant):
         step = participant.current_step
-        if step["kind"] == "rate" and step["part"] == "B" and step["position"] == 2:
-            # The page leaves first: its last requests (beacon, animation) must not write to the
-            # in-memory test database while the test client does (SQLite: "table is locked").
-            page.goto("about:blank")
-            page.wait_for_timeout(500)
-            run_to(client, participant, "intro", "C")
-            page.goto(f"{live_server.url}/p/{participant.code}/")
-            continue
         no_english(page, catalogue, f"{k} (step {participant.step})")
         if k == "debrief":
             assert "Vielen Dank!" in page.inner_text("h1")

@@ -22,7 +22,7 @@ from study.models import LibraryVersion, Participant, Presentation, ServedAnimat
 from study.participant import cache as participant_cache
 from study.participant.plan import create_participants, rebuild_plan, start_participant
 from study.participant.steps import trial_of
-from study.stimuli import served as animation_cache
+from study.stimuli import served
 from generator.checkpoint_file import file_sha256
 from study.stimuli.importer import StimulusError, import_generated
 from tests.study.conftest import SMALL
@@ -35,10 +35,10 @@ pytestmark = pytest.mark.django_db
 @pytest.fixture(autouse=True)
 def fresh_worker():
     """Each test (and each 'after the import' below) starts as a fresh server worker."""
-    animation_cache._body.cache_clear()
+    served._body.cache_clear()
     participant_cache._fixed.cache_clear()
     yield
-    animation_cache._body.cache_clear()
+    served._body.cache_clear()
     participant_cache._fixed.cache_clear()
 
 
@@ -133,7 +133,7 @@ def test_a_started_participants_plan_stimuli_and_served_bodies_are_byte_identica
     assert (set(new.stimuli.values_list("animation", flat=True)) == set(old.stimuli.values_list("animation", flat=True))
             and not set(new.stimuli.values_list("sha256", flat=True)) & set(old.stimuli.values_list("sha256", flat=True)))
 
-    animation_cache._body.cache_clear()
+    served._body.cache_clear()
     participant_cache._fixed.cache_clear()
     assert snapshot(participant) == before
     assert served_series(client, participant) == served_before

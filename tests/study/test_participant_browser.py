@@ -31,6 +31,34 @@ def page(browser, live_server):
     page.close()
 
 
+def skip_rest_of_part_b(page, live_server, client: Client, participant) -> bool:
+    """At Part B's second rating trial (every kind of view has been taken in the browser by then):
+    the other Part B trials go through the same views with the test client, then the browser
+    resumes at Part C; True when it did so. The page leaves first: its last requests (beacon,
+    animation) must not write to the in-memory test database while the test client does
+    (SQLite: "table is locked")."""
+    participant.refresh_from_db()
+    step = participant.current_step
+    if not (step["kind"] == "rate" and step["part"] == "B" and step["position"] == 2):
+        return False
+    page.goto("about:blank")
+    page.wait_for_timeout(500)
+    run_to(client, participant, "intro", "C")
+    page.goto(f"{live_server.url}/p/{participant.code}/")
+    return True
+
+
+def browser_steps(page, live_server, participant, limit: int = 80):
+    """The kind of each step the browser shows, at most ``limit``; Part B after its second rating
+    trial is answered by the test client (``skip_rest_of_part_b``)."""
+    client = Client()
+    for _ in range(limit):
+        page.wait_for_selector("main#step")
+        k = kind(page)
+        if not skip_rest_of_part_b(page, live_server, client, participant):
+            yield k
+
+
 def kind(page) -> str:
     return page.get_attribute("main#step", "data-kind")
 
@@ -71,22 +99,7 @@ after the first go through the same views with the test client, to keep the test
     shot(page, artifacts_dir, "welcome", taken)
     page.click("#start-button")
     refreshed = False
-    client = Client()
-    for _ in range(80):
-        page.wait_for_selector("main#step")
-        k = kind(page)
-        participant.refresh_from_db()
-        step = participant.current_step
-        if step["kind"] == "rate" and step["part"] == "B" and step["position"] == 2:
-            # Every kind of view has been taken in the browser: the other Part B trials go through
-            # the same views with the test client, then the browser resumes at Part C. The page
-            # leaves first: its last requests (beacon, animation) must not write to the in-memory
-            # test database while the test client does (SQLite: "table is locked").
-            page.goto("about:blank")
-            page.wait_for_timeout(500)
-            run_to(client, participant, "intro", "C")
-            page.goto(f"{live_server.url}/p/{participant.code}/")
-            continue
+    for k in browser_steps(page, live_server, participant):
         if k == "debrief":
             shot(page, artifacts_dir, "debrief", taken)
             break
@@ -185,11 +198,11 @@ class FlakyRobot:
 def test_lab_robot_trial_shows_playing_failure_and_replay(page, live_server, artifacts_dir, monkeypatch):
     """With a lab robot the Play button asks the server: the page says the robot is playing, a
     failure reads "please wait for the experimenter", Play works again and the sliders unlock."""
-    from study.lab import plays as robot_play
+    from study.lab import plays as lab_plays
     from study.participant.plan import start_participant
 
     robot = FlakyRobot(seconds=1.5)
-    monkeypatch.setattr(robot_play, "robot_for", lambda address: robot)
+    monkeypatch.setattr(lab_plays, "robot_for", lambda address: robot)
     create_stimuli(n_frames=8, n_designed=6, longitudes=range(1))
     study = create_study(name="lab", counts=SMALL, robot_address="tcp://127.0.0.1:9559")
     participant = start_participant(create_participants(study, 1)[0])

@@ -95,12 +95,12 @@ def test_double_submit_stores_one_answer_and_shows_the_same_next_page(participan
 def test_a_double_submit_that_races_past_validation_stores_once(participant, monkeypatch):
     """Two posts of one Godspeed form validated side by side: the one that takes the lock second
     finds the step already answered, stores nothing and lands on the same next page."""
-    from study.participant import views as views_participant
+    from study.participant import views as participant_views
 
     client = Client()
     run_to(client, participant, "godspeed")
     data = answers_for(participant)
-    real = views_participant.trial_of
+    real = participant_views.trial_of
     raced = []
 
     def first_post_lands_meanwhile(p, step):
@@ -109,7 +109,7 @@ def test_a_double_submit_that_races_past_validation_stores_once(participant, mon
             assert Client().post(url(participant), data).status_code == 302
         return real(p, step)
 
-    monkeypatch.setattr(views_participant, "trial_of", first_post_lands_meanwhile)
+    monkeypatch.setattr(participant_views, "trial_of", first_post_lands_meanwhile)
     response = client.post(url(participant), data)
     assert raced and response.status_code == 302
     assert GodspeedAnswer.objects.filter(trial__participant=participant).count() == 11
@@ -120,18 +120,18 @@ def test_a_double_submit_that_races_past_validation_stores_once(participant, mon
 def test_a_submit_keeps_an_exclusion_made_while_it_was_validated(participant, monkeypatch):
     """An experimenter's exclusion stored while a submit is being validated survives the submit,
     which writes only its own fields, and the answer is stored."""
-    from study.participant import views as views_participant
+    from study.participant import views as participant_views
 
     client = Client()
     run_to(client, participant, "likert")
     data = answers_for(participant)
-    real = views_participant.trial_of
+    real = participant_views.trial_of
 
     def excluded_meanwhile(p, step):
         Participant.objects.filter(pk=p.pk).update(excluded=True, exclusion_reason="left the room")
         return real(p, step)
 
-    monkeypatch.setattr(views_participant, "trial_of", excluded_meanwhile)
+    monkeypatch.setattr(participant_views, "trial_of", excluded_meanwhile)
     assert client.post(url(participant), data).status_code == 302
     participant.refresh_from_db()
     assert participant.excluded and participant.exclusion_reason == "left the room"

@@ -13,7 +13,7 @@ from django.test import Client
 from django.utils import timezone
 
 from robot import PlaybackReport
-from study.lab import plays as robot_play
+from study.lab import plays as lab_plays
 from study.models import Play, RobotLock, Trial
 from study.participant.plan import create_participants, start_participant
 from study.participant.steps import trial_of
@@ -43,7 +43,7 @@ class FakeRobot:
 @pytest.fixture
 def robot(monkeypatch):
     fake = FakeRobot()
-    monkeypatch.setattr(robot_play, "robot_for", lambda address: fake)
+    monkeypatch.setattr(lab_plays, "robot_for", lambda address: fake)
     return fake
 
 
@@ -137,7 +137,7 @@ def test_two_participants_at_once_get_one_play_at_a_time(monkeypatch, stimuli):
     if connection.vendor != "postgresql":
         pytest.skip("threads on the in-memory SQLite test database share one connection; runs on PostgreSQL")
     fake = FakeRobot(seconds=0.5)
-    monkeypatch.setattr(robot_play, "robot_for", lambda address: fake)
+    monkeypatch.setattr(lab_plays, "robot_for", lambda address: fake)
     study = create_study(name="lab2", counts=SMALL, robot_address=ADDRESS)
     people = [start_participant(p) for p in create_participants(study, 2)]
     trials = [Trial.objects.filter(participant=p, kind="rating").first() for p in people]
@@ -145,8 +145,8 @@ def test_two_participants_at_once_get_one_play_at_a_time(monkeypatch, stimuli):
 
     def press(trial):
         try:
-            outcomes.append(robot_play.play_on_robot(trial, trial.stimulus, "rating", 0, ADDRESS).completed)
-        except robot_play.RobotBusy:
+            outcomes.append(lab_plays.play_on_robot(trial, trial.stimulus, "rating", 0, ADDRESS).completed)
+        except lab_plays.RobotBusy:
             outcomes.append("busy")
         finally:
             connection.close()

@@ -6,7 +6,7 @@ import pytest
 from django.urls import reverse
 
 from robot.pepper import JOINT_NAMES, STAND_INIT
-from study.lab import views as views_robot
+from study.lab import views as lab_views
 from tests.study.experimenter_helpers import login_client
 from tests.study.factories import create_study
 
@@ -17,7 +17,7 @@ pytestmark = pytest.mark.django_db
 def no_kept_twins():
     """Each test connects afresh: a port freed by one test's simulated Pepper may be reused."""
     yield
-    views_robot._twins.clear()
+    lab_views._twins.clear()
 
 
 def test_twin_state_of_the_virtual_robot(tmp_path, settings):
@@ -71,7 +71,7 @@ def test_twin_refuses_a_stored_address_outside_the_allowed_networks(fake_pepper,
 
 def test_robot_layer_views_import_nothing_of_the_study_app():
     """robot/views.py and robot/urls.py import nothing from study/ (issue 14): the pages that need
-    studies are in study.views_robot."""
+    studies are in study.lab.views."""
     import ast
     from pathlib import Path
 

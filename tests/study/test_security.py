@@ -254,7 +254,7 @@ def _robot_play(client: Client, participant: Participant) -> dict:
 def shared_robot(db):
     """Alice's study on a robot address whose play failed for her participant; then Bob creates a
     study with the same address through the form."""
-    from study.lab import plays as robot_play
+    from study.lab import plays as lab_plays
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
     address = "tcp://127.0.0.1:1"  # nothing listens: the play fails at once
@@ -267,8 +267,8 @@ def shared_robot(db):
                                                **SMALL_COUNTS, "consent_text": "x"})
     assert response.status_code == 302, response.content.decode()[:2000]
     yield address, participant, bob
-    for a in list(robot_play._robots):
-        robot_play.forget_robot(a)
+    for a in list(lab_plays._robots):
+        lab_plays.forget_robot(a)
 
 
 def test_shared_robot_dashboard_shows_no_other_experimenters_participant(shared_robot):
@@ -411,7 +411,7 @@ def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings
     """A study whose address was stored before the setting refused it (loopback here): the dashboard
     poll, the test play, a participant's play and the twin view open no connection to it and say
     it is outside ROBOT_ALLOWED_NETWORKS."""
-    from study.lab import plays as robot_play
+    from study.lab import plays as lab_plays
     from study.lab.addresses import DEFAULT_ROBOT_ALLOWED_NETWORKS
 
     settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
@@ -428,7 +428,7 @@ def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings
     twin = alice.get("/robot/twin/state.json", {"robot": address}).json()
     assert twin["connected"] is False and "ROBOT_ALLOWED_NETWORKS" in twin["detail"]
     assert listener.accepted == 0
-    assert address not in robot_play._robots
+    assert address not in lab_plays._robots
 
 
 @pytest.mark.django_db
@@ -436,7 +436,7 @@ def test_robot_connection_failures_give_one_generic_message(listener):
     """A port where nothing listens and a port that accepts and hangs up (no NAOqi there) look the
     same on the dashboard, in the test play's answer and in the twin view: one generic text with no
     network error in it, so the server cannot be used to scan ports."""
-    from study.lab import plays as robot_play, views as views_robot
+    from study.lab import plays as lab_plays, views as lab_views
     from study.lab.plays import UNREACHABLE
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
@@ -453,9 +453,9 @@ def test_robot_connection_failures_give_one_generic_message(listener):
         seen[name] = (robot["ok"], robot["detail"], played["reason"], twin["connected"], twin["detail"])
     assert listener.accepted >= 1  # the open port was really dialled
     assert seen["closed"] == seen["open"] == (False, UNREACHABLE, UNREACHABLE, False, UNREACHABLE)
-    for a in list(robot_play._robots):
-        robot_play.forget_robot(a)
-    views_robot._twins.clear()
+    for a in list(lab_plays._robots):
+        lab_plays.forget_robot(a)
+    lab_views._twins.clear()
 
 
 # --- issue 13, item 3: a real participant's own 404s do not count as code guesses ---------------------
