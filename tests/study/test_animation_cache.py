@@ -29,7 +29,7 @@ def no_encoding(monkeypatch) -> None:
     def encode(text):
         raise AssertionError("a body was encoded while serving")
 
-    monkeypatch.setattr(animation_cache, "encode", encode)
+    monkeypatch.setattr(served, "encode", encode)
 
 
 def test_imported_stimuli_are_served_without_encoding(monkeypatch):
