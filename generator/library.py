@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from generator.decode import Generator
 from generator.interpolate import bspline_path, steps_for_radius
-from generator.library_key import CONSTANT_STEPS, STEPS, check_steps  # noqa: F401 (STEPS: a public name here too)
+from generator.library_key import CONSTANT_STEPS, check_steps
 from generator.torus import AXES, N_LONGITUDES, longitude_points
 from robot.animation import Animation
 from robot.pepper import FPS

@@ -11,9 +11,9 @@ from django.core.management import CommandError, call_command
 from generator.checkpoint_file import file_sha256
 from generator.decode import Generator
 from robot.animation import Animation
-from generator.library import (A_LEVELS, CONSTANT_STEPS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library,
+from generator.library import (A_LEVELS, INDEX_NAME, STIMULI_COLUMNS, V_LEVELS, build_library,
                                index_csv, write_library)
-from generator.library_key import library_key, sampling
+from generator.library_key import CONSTANT_STEPS, library_key, sampling
 from generator.torus import SamplingError
 from robot.pepper import JOINT_LIMITS, JOINT_NAMES
 from tests.generator.untrained_cvae import random_checkpoint

@@ -2,7 +2,8 @@
 from django.core.management.base import BaseCommand, CommandError
 
 from generator.checkpoint import CheckpointError
-from generator.library import STEPS, build_library, write_library
+from generator.library import build_library, write_library
+from generator.library_key import STEPS
 from generator.torus import SamplingError
 
 
