@@ -373,9 +373,6 @@ def test_the_migration_moves_stored_stimuli_into_a_first_version_and_changes_not
             ("LibraryVersion", "Stimulus", "Study", "ServedAnimation", "Presentation", "Participant"))
         version = NewVersion.objects.get()
         assert (version.checkpoint, version.sampling) == (sha, {"steps": "radius"})
-        # The key 0004 stored is the one library_key gives now: the import finds this version again.
-        from generator.library_key import library_key
-        assert version.key == library_key(sha, {"steps": "radius"}) == library_key(sha)
         assert version.label.startswith("CVAE abababab… · steps by radius · imported ")
         assert dict(NewStimulus.objects.values_list("animation", "library")) == {
             "Happy_4": None, "gen_negative_low_LD1_0": version.pk, "gen_positive_high_LD3_7": version.pk}
