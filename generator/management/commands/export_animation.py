@@ -5,7 +5,7 @@ from django.core.management.base import BaseCommand, CommandError
 from generator.checkpoint import CheckpointError
 from generator.dataset import DatasetError
 from generator.export import ExportError, export_animation, resolve_animation
-from generator.library import STEPS
+from generator.library_key import STEPS
 from generator.xar import MAX_ERROR_DEG
 from robot.animation import AnimationError
 from robot.catalogue import CatalogueError, find_animation, study_library
