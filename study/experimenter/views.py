@@ -15,7 +15,7 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from study import protocol
-from study.experimenter import dashboard, participant_report, plots, quality
+from study.experimenter import active_time, dashboard, participant_report, plots, quality
 from study.experimenter.access import owned_study
 from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
 from study.export import archive
@@ -51,7 +51,8 @@ def study_create(request: HttpRequest) -> HttpResponse:
         study = form.save()
         messages.success(request, f"Study {study.name} created. Add participant links below.")
         return redirect("experimenter:study_detail", name=study.name)
-    return render(request, "study/experimenter/study_form.html", {"form": form})
+    # An invalid post answers 400 (the form with its errors), so a client can tell it was refused.
+    return render(request, "study/experimenter/study_form.html", {"form": form}, status=400 if form.errors else 200)
 
 
 @never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
@@ -140,16 +141,18 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
         messages.success(request, f"Participant {participant.code} is now {state}.")
         return redirect("experimenter:participant_detail", name=study.name, code=participant.code)
     flags = quality.participant_flags(participant)
-    return render(request, "study/experimenter/participant_detail.html", {
+    return render(request, "study/experimenter/participant_detail.html", status=400 if form.errors else 200, context={
         "study": study, "participant": participant, "form": form, "flags": flags,
         "row": dashboard.participant_row(participant, flags, plays=participant.plays.count(),
                                          last_play=tuple(Participant.objects.filter(pk=participant.pk)
-                                                         .aggregate(**dashboard.LAST_PLAY).values())),
+                                                         .aggregate(**dashboard.LAST_PLAY).values()),
+                                         active_s=active_time.active_by_participant(
+                                             Participant.objects.filter(pk=participant.pk))[participant.pk]),
         "plan_rows": participant_report.plan_rows(participant),
         "godspeed": participant_report.godspeed_table(participant),
         "ratings": participant_report.rating_rows(participant),
         "sliders": protocol.SLIDERS, "likert_items": protocol.LIKERT_ITEMS,
-        "order": participant.plan.get("order", {}),
+        "order": participant.plan.get("order", {}), "idle_gap_min": round(active_time.IDLE_GAP_S / 60),
     })
 
 
@@ -170,4 +173,5 @@ def robot_test_play(request: HttpRequest, name: str) -> JsonResponse:
     """Play one animation on the study's robot now (when no participant's play holds it)."""
     study = owned_study(request, name)
     result = lab_robot.test_play(study, request.POST.get("animation", ""))
-    return JsonResponse(result, status=200 if result["ok"] else (409 if result.get("busy") else 502))
+    status = 200 if result["ok"] else 400 if result.get("refused") else 409 if result.get("busy") else 502
+    return JsonResponse(result, status=status)
