@@ -284,6 +284,10 @@ RECRUITMENT_PRESETS: dict[str, tuple[str, ...]] = {
     "sona": ("id",),
     "mturk": ("workerId", "assignmentId"),
 }
+# The platform's own per-session value, where it has one (issue 21): sent with the id on every
+# arrival of that session, unknown to someone who knows only the id. A returning id resumes with
+# it (as it came the first time) or with the browser's resume cookie (study.online.resume).
+SESSION_PARAMETERS: tuple[str, ...] = ("SESSION_ID", "assignmentId")
 # What a platform's id looks like (by parameter name); any other parameter: ID_PATTERN.
 ID_PATTERNS: dict[str, re.Pattern] = {
     "PROLIFIC_PID": re.compile(r"^[0-9a-f]{24}$"),  # Prolific ids are 24 hex digits

@@ -6,9 +6,12 @@ presets in ``study.protocol.RECRUITMENT_PRESETS``). ``read_id`` checks it; ``dev
 judges the browser's device check (and refuses crawlers by user agent); ``arrive`` gives the id
 its participant:
 
-- the same id again resumes the same participant (one ``ExternalId`` row per (study, id): two
-  simultaneous arrivals with one id race on that unique constraint, the loser's transaction rolls
-  back and it takes the winner's participant);
+- the same id again resumes the same participant only for the browser that holds its resume
+  cookie (``study.online.resume``) or with the platform's per-session value as it came the first
+  time (``protocol.SESSION_PARAMETERS``, e.g. Prolific's ``SESSION_ID``); otherwise it is refused
+  as ``started`` with a way to continue that needs more than the id (issue 21). One
+  ``ExternalId`` row per (study, id): two simultaneous arrivals with one id race on that unique
+  constraint, the loser's transaction rolls back and it is judged as a returning id;
 - a new id takes one of the study's ``participant_cap`` slots with one conditional UPDATE of the
   study's ``OpenLinkSlots`` counter (``taken < cap``), in the same transaction as the participant
   (its last statement, so the counter's lock is held only to the commit), so simultaneous
@@ -20,6 +23,7 @@ its participant:
 """
 from __future__ import annotations
 
+import hmac
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -36,7 +40,7 @@ ARRIVAL_ATTEMPTS = 3  # an arrival that lost the race for its id reads the winne
 
 class JoinRefused(Exception):
     """No participant for this arrival; ``reason`` is a code for programs (``invalid_id``,
-    ``full``, ``abandoned``, ``device``), ``message`` what the participant is told."""
+    ``full``, ``abandoned``, ``device``, ``started``), ``message`` what the participant is told."""
 
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
@@ -106,15 +110,34 @@ def device_problems(data, user_agent: str) -> list[tuple[str, str]]:
 
 def existing(study: Study, external_id: str) -> Participant | None:
     """The participant this id already has in ``study``, else None."""
-    return (Participant.objects.select_related("study")
+    return (Participant.objects.select_related("study", "external")
             .filter(study=study, external__external_id=external_id).first())
 
 
-def _resume(participant: Participant) -> Participant:
+def started_message() -> str:
+    """What a returning id without its credential is told, in the active language."""
+    return _("This participant id has started the study already, so this link cannot continue it. To continue, "
+             "open your personal participant link, which the study's first page showed you (an address with /p/ "
+             "in it), or open the study again from the recruiting platform in the browser where you started.")
+
+
+def session_matches(participant: Participant, arrival: Arrival) -> bool:
+    """True when the first arrival of ``participant``'s id brought a per-session value
+    (``protocol.SESSION_PARAMETERS``) and ``arrival`` brings each such value unchanged."""
+    first = participant.external.parameters or {}
+    names = [n for n in protocol.SESSION_PARAMETERS if first.get(n)]
+    return bool(names) and all(hmac.compare_digest(str(first[n]), arrival.parameters.get(n, "")) for n in names)
+
+
+def _resume(participant: Participant, arrival: Arrival, bound_code: str | None) -> Participant:
     if participant.abandoned_at is not None:
         raise JoinRefused("abandoned", _("You left this study for too long, so your place was given to someone "
                                          "else. Thank you for your interest."))
-    return participant
+    if bound_code is not None and hmac.compare_digest(bound_code, participant.code):
+        return participant
+    if session_matches(participant, arrival):
+        return participant
+    raise JoinRefused("started", started_message())
 
 
 def free_abandoned(study: Study, now: datetime | None = None) -> int:
@@ -145,12 +168,15 @@ def _claim_slot(study: Study) -> bool:
     return False
 
 
-def arrive(study: Study, arrival: Arrival) -> Participant:
-    """The participant of ``arrival``'s id in ``study``: the one it has, or a new one in a free
-    slot. Raises JoinRefused("full") past the cap, JoinRefused("abandoned") for an abandoned id."""
+def arrive(study: Study, arrival: Arrival, bound_code: str | None = None) -> Participant:
+    """The participant of ``arrival``'s id in ``study``: a new one in a free slot, or the one it
+    has when ``bound_code`` (the code this browser's resume cookie names) is its code or the
+    arrival brings the id's per-session value. Raises JoinRefused("started") for an id that has
+    a participant and neither, JoinRefused("full") past the cap, JoinRefused("abandoned") for an
+    abandoned id."""
     found = existing(study, arrival.external_id)
     if found is not None:
-        return _resume(found)
+        return _resume(found, arrival, bound_code)
     for _attempt in range(ARRIVAL_ATTEMPTS):
         try:
             with transaction.atomic():
@@ -165,10 +191,10 @@ def arrive(study: Study, arrival: Arrival) -> Participant:
                 return participant
         except IntegrityError:
             # Another arrival with the same id committed first (our insert of the id waited for
-            # its transaction): ours rolled back, slot and all; take its participant.
+            # its transaction): ours rolled back, slot and all; judged as a returning id.
             found = existing(study, arrival.external_id)
             if found is not None:
-                return _resume(found)
+                return _resume(found, arrival, bound_code)
     raise RuntimeError(f"open link of study {study.name}: no participant after {ARRIVAL_ATTEMPTS} attempts")
 
 

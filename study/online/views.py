@@ -5,12 +5,16 @@ owner-scoped like every experimenter page) and the open link, ``/s/<study>/join/
 
 GET checks the id and shows the device check (study/static/study/device_check.js), which posts
 its result back to the same address; POST judges it and, when the browser can show the robot,
-gives the arrival its participant and sends it to ``/p/<code>/``. An id that has a participant
-already goes straight there. Nothing else creates a participant from the open link.
+gives the arrival its participant and its resume cookie (``study.online.resume``) and sends it
+to ``/p/<code>/``. An id that has a participant already goes there only with that cookie or the
+platform's per-session value; without either it gets the "started already" page (409), never a
+redirect (issue 21). Nothing else creates a participant from the open link. Crawlers are refused
+before any id is looked up.
 
-The code-guess limit (``study.security.ratelimit``) holds here too: an address over the limit is refused
-before anything is looked up. The open link looks up no participant code, so its arrivals and
-refusals are not counted as guesses.
+The code-guess limit (``study.security.ratelimit``) holds here too: an address over the limit is
+refused before anything is looked up, and every "started already" answer (an id looked up
+without its credential) counts against the address as an unknown participant code does, so ids
+cannot be counted through from one address.
 """
 from __future__ import annotations
 
@@ -28,13 +32,13 @@ from django.views.decorators.http import require_http_methods
 from study import protocol
 from study.experimenter.access import owned_study
 from study.models import Study
-from study.online import recruitment
+from study.online import recruitment, resume
 from study.online.forms import OnlineSettingsForm
 from study.security import ratelimit
 
 logger = logging.getLogger("study.online.recruitment")
 TEMPLATE_DIR = "study/participant/"
-REFUSED_STATUS = {"invalid_id": 400, "device": 403, "full": 403, "abandoned": 410}
+REFUSED_STATUS = {"invalid_id": 400, "device": 403, "full": 403, "abandoned": 410, "started": 409}
 
 
 def _open_study(name: str) -> Study:
@@ -63,30 +67,38 @@ def join(request: HttpRequest, name: str) -> HttpResponse:
                             content_type="text/plain; charset=utf-8")
     study = _open_study(name)
     with translation.override(study.language):  # the study's language, not the browser's
-        return _join(request, study)
+        return _join(request, study, ip)
 
 
-def _join(request: HttpRequest, study: Study) -> HttpResponse:
+def _join(request: HttpRequest, study: Study, ip: str) -> HttpResponse:
+    agent = request.META.get("HTTP_USER_AGENT", "")
+    bound = resume.bound_code(request, study)
     try:
         arrival = recruitment.read_id(study, request.GET)
+        if recruitment.is_crawler(agent):  # before any lookup: a link previewer resumes nothing
+            problems = recruitment.device_problems({}, agent)
+            return _refused(request, study, recruitment.JoinRefused("device", problems[0][1]), problems)
         found = recruitment.existing(study, arrival.external_id)
-        if found is not None:  # the same id again: the same participant, no device check needed
-            return redirect("study:participant", code=recruitment.arrive(study, arrival).code)
-        agent = request.META.get("HTTP_USER_AGENT", "")
+        if found is not None:  # the same id again: its participant with the credential, no device check needed
+            participant = recruitment.arrive(study, arrival, bound)
+            return resume.bind(redirect("study:participant", code=participant.code), participant)
         if request.method == "GET":
-            if recruitment.is_crawler(agent):
-                problems = recruitment.device_problems({}, agent)
-                raise recruitment.JoinRefused("device", problems[0][1])
             return render(request, TEMPLATE_DIR + "join_check.html", {
                 "study": study, "min_width": protocol.MIN_WINDOW[0], "min_height": protocol.MIN_WINDOW[1]})
         problems = recruitment.device_problems(request.POST, agent)
         if problems:
             logger.info("open link %s: device check failed (%s)", study.name, ", ".join(c for c, _ in problems))
             return _refused(request, study, recruitment.JoinRefused("device", problems[0][1]), problems)
-        participant = recruitment.arrive(study, arrival)
+        participant = recruitment.arrive(study, arrival, bound)
     except recruitment.JoinRefused as refusal:
+        if refusal.reason == "started":
+            # An id looked up without its credential: counted as an unknown code is, so ids
+            # cannot be counted through from one address. The id itself stays out of the log.
+            count = ratelimit.record_miss(ip)
+            logger.warning("open link %s: a started id without its resume credential from %s (%d in window)",
+                           study.name, ip, count)
         return _refused(request, study, refusal)
-    return redirect("study:participant", code=participant.code)
+    return resume.bind(redirect("study:participant", code=participant.code), participant)
 
 
 @login_required

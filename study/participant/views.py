@@ -23,7 +23,8 @@ from django.views.decorators.http import require_http_methods, require_POST
 
 from study import protocol
 from study.lab.plays import end_lab_session
-from study.models import Participant, Trial
+from study.models import ExternalId, Participant, Trial
+from study.online import resume
 from study.participant import cache as participant_cache
 from study.participant.plan import PlanError, start_participant
 from study.participant.progress import progress_of
@@ -127,13 +128,28 @@ def page(request: HttpRequest, code: str) -> HttpResponse:
 
 
 def show(request: HttpRequest, participant: Participant) -> HttpResponse:
+    """The current step's page. A browser that opens the link before the study is finished is
+    bound to the participant (``study.online.resume``): an open-link participant's completion
+    code is shown only to such a browser (issue 21)."""
+    response = _show(request, participant)
+    if participant.status != Participant.Status.COMPLETED and not resume.is_bound(request, participant):
+        resume.bind(response, participant)
+    return response
+
+
+def _show(request: HttpRequest, participant: Participant) -> HttpResponse:
     now = timezone.now()
     if participant.last_seen_at is None or now - participant.last_seen_at >= SEEN_RESOLUTION:
         Participant.objects.filter(pk=participant.pk).update(last_seen_at=now)
     wording = for_study(participant.study)
     if participant.status == Participant.Status.NEW:
+        # An open-link participant came with a platform id only: the page shows them the link
+        # that is theirs alone, the way back that someone knowing the id cannot take.
+        personal = (request.build_absolute_uri(f"/p/{participant.code}/")
+                    if ExternalId.objects.filter(participant_id=participant.pk).exists() else "")
         return render(request, TEMPLATE_DIR + "welcome.html", {"participant": participant, "study": participant.study,
-                                                               "w": wording.tree(), **device_notice()})
+                                                               "w": wording.tree(), "personal_link": personal,
+                                                               **device_notice()})
     step = participant.current_step
     handler = HANDLERS[step["kind"]]
     trial = trial_of(participant, step)
@@ -142,7 +158,11 @@ def show(request: HttpRequest, participant: Participant) -> HttpResponse:
         # conditional UPDATE instead of a read and a write).
         Trial.objects.filter(pk=trial.pk, shown_at__isnull=True).update(shown_at=now)
     form = handler.form(initial={"step": participant.step, "trial": trial.pk if trial else None}, wording=wording)
-    return render(request, TEMPLATE_DIR + handler.template, context_for(participant, step, trial, form, wording))
+    ctx = context_for(participant, step, trial, form, wording)
+    if step["kind"] == "debrief" and not resume.is_bound(request, participant) and \
+            ExternalId.objects.filter(participant_id=participant.pk).exists():
+        ctx.update(completion_hidden=True, completion_code="", completion_url="")
+    return render(request, TEMPLATE_DIR + handler.template, ctx)
 
 
 def submit(request: HttpRequest, participant: Participant) -> HttpResponse:

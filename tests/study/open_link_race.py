@@ -28,7 +28,10 @@ def race(study, ids: list[str]) -> list[str]:
     def go(i: int, external_id: str) -> None:
         try:
             barrier.wait()
-            results[i] = recruitment.arrive(study, recruitment.Arrival("PROLIFIC_PID", external_id, {})).code
+            # One Prolific session per id (its SESSION_ID): arrivals of one id are one person's
+            # double open, which resumes (issue 21); an id alone would be refused as started.
+            arrival = recruitment.Arrival("PROLIFIC_PID", external_id, {"SESSION_ID": f"session-{external_id}"})
+            results[i] = recruitment.arrive(study, arrival).code
         except recruitment.JoinRefused as refusal:
             results[i] = refusal.reason
         except Exception as exc:  # reported to the test

@@ -79,15 +79,16 @@ def test_the_open_link_gives_each_preset_a_participant(open_study, preset, param
 
 
 def test_the_same_id_resumes_the_same_participant(open_study):
-    """The same id coming back (another browser, later, after Start) resumes its participant:
-    no second participant, no second plan, no second slot."""
+    """The same id coming back (later, after Start) in the browser that arrived with it, or with
+    the same SESSION_ID from another browser, resumes its participant: no second participant, no
+    second plan, no second slot."""
     c = client()
-    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID))
+    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID, SESSION_ID="sess01"))
     c.post(f"/p/{code}/start/")
     plan = Participant.objects.get(code=code).plan
-    again = client().get(join_url(open_study, PROLIFIC_PID=PID))
-    assert code_of(again) == code
-    assert code_of(arrive(client(), open_study, PROLIFIC_PID=PID)) == code
+    assert code_of(c.get(join_url(open_study, PROLIFIC_PID=PID))) == code
+    assert code_of(client().get(join_url(open_study, PROLIFIC_PID=PID, SESSION_ID="sess01"))) == code
+    assert code_of(arrive(client(), open_study, PROLIFIC_PID=PID, SESSION_ID="sess01")) == code
     assert Participant.objects.count() == 1 and Participant.objects.get(code=code).plan == plan
     assert OpenLinkSlots.objects.get(study=open_study).taken == 1
 
@@ -192,7 +193,8 @@ def test_crawlers_are_refused_on_the_server(open_study, agent):
 
 def test_the_open_link_is_not_a_way_around_the_code_guess_limit(open_study, settings):
     """An address over the code-guess limit is refused on the open link too (429, nothing
-    made), and the open link's own arrivals and refusals are not counted as guesses."""
+    made), and the open link's arrivals and its refusals of malformed ids are not counted as
+    guesses (a started id without its credential is: tests/study/test_resume.py)."""
     from study.security import ratelimit
 
     settings.CODE_GUESS_LIMIT = 3
@@ -428,9 +430,9 @@ def race_on(db_vendor_study, ids: list[str], cap: int, tmp_path) -> dict:
 @pytest.mark.slow
 @pytest.mark.django_db(transaction=True)
 def test_simultaneous_arrivals_with_one_id_get_one_participant(study, tmp_path):
-    """Ten arrivals with the same id at the same moment (threads, each on its own connection;
-    PostgreSQL in-process, SQLite on a scratch file): exactly one participant, one id row,
-    one slot, and every arrival gets that participant; no error."""
+    """Ten arrivals with the same id and SESSION_ID at the same moment (threads, each on its own
+    connection; PostgreSQL in-process, SQLite on a scratch file): exactly one participant, one id
+    row, one slot, and every arrival gets that participant; no error."""
     got = race_on(study, [PID] * 10, cap=5, tmp_path=tmp_path)
     assert not [r for r in got["results"] if r.startswith("error")], got["results"]
     assert len(set(got["results"])) == 1
