@@ -120,11 +120,12 @@ def test_arrivals_past_the_cap_get_the_study_is_full_page(open_study):
     (403) and none; a returning id still resumes."""
     open_study.participant_cap = 2
     open_study.save()
-    codes = [code_of(arrive(client(), open_study, PROLIFIC_PID=f"{i:024x}")) for i in range(2)]
+    browsers = [client() for _ in range(2)]
+    codes = [code_of(arrive(b, open_study, PROLIFIC_PID=f"{i:024x}")) for i, b in enumerate(browsers)]
     full = arrive(client(), open_study, PROLIFIC_PID=f"{99:024x}")
     assert full.status_code == 403 and b"This study is full" in full.content
     assert Participant.objects.count() == 2
-    assert code_of(client().get(join_url(open_study, PROLIFIC_PID=f"{1:024x}"))) == codes[1]
+    assert code_of(browsers[1].get(join_url(open_study, PROLIFIC_PID=f"{1:024x}"))) == codes[1]
 
 
 def test_an_abandoned_participant_frees_the_slot_and_is_marked_in_the_export(open_study, tmp_path):
