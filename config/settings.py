@@ -138,9 +138,12 @@ REBL_DATA = Path(os.environ.get("REBL_DATA", BASE_DIR.parent / "shared" / "rebl-
 # Robot addresses (tcp://HOST:PORT) the server may connect to: comma-separated CIDRs. The
 # default serves a lab LAN (the private IPv4 ranges); loopback and link-local are refused unless
 # listed, e.g. ROBOT_ALLOWED_NETWORKS=192.168.0.0/16,127.0.0.1/32 for fake_pepper on this machine
-# (study.lab.addresses).
+# (study.lab.addresses). A lab narrows it to its robot's subnet, e.g. 192.168.1.0/24.
 ROBOT_ALLOWED_NETWORKS = [n.strip() for n in os.environ.get(
     "ROBOT_ALLOWED_NETWORKS", "10.0.0.0/8,172.16.0.0/12,192.168.0.0/16").split(",") if n.strip()]
+# Seconds to wait for a robot's connect; every failure to reach one (refused address, closed,
+# filtered or silent port) takes this long, so the pages' answers tell nothing by their time.
+ROBOT_CONNECT_TIMEOUT = float(os.environ.get("ROBOT_CONNECT_TIMEOUT", "5"))
 # Generated stimulus library and other runtime files.
 VAR_DIR = Path(os.environ.get("VAR_DIR", BASE_DIR / "var"))
 

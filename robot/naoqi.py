@@ -59,14 +59,27 @@ class NaoqiRobot(Robot):
 
     # --- connection ---------------------------------------------------------------------------
     def _connected(self) -> Link:
-        """The open link, connecting (again) when there is none or it was lost."""
+        """The open link, connecting (again) when there is none or it was lost. A failed connect
+        takes ``connect_timeout`` whatever the cause (see :meth:`_connect`)."""
         if self._link is None or not self._link.connected:
             if self._link is not None:
                 self._link.close()
             self._link = None
-            self._link = Link(self.address, self.connect_timeout, self.call_timeout).connect()
+            self._link = self._connect()
             self._answering = True
         return self._link
+
+    def _connect(self) -> Link:
+        """A new link, or LinkError no sooner than ``connect_timeout`` after the attempt began.
+        A closed port refuses in a fraction of a second, a silent or filtered one only at the
+        timeout: padding every failure to the timeout keeps a server that dials addresses for
+        others (the study's test play) from telling them apart, so it is no port scanner."""
+        started = time.monotonic()
+        try:
+            return Link(self.address, self.connect_timeout, self.call_timeout).connect()
+        except LinkError:
+            time.sleep(max(0.0, started + self.connect_timeout - time.monotonic()))
+            raise
 
     def _forget_link(self) -> None:
         if self._link is not None:

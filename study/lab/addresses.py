@@ -15,16 +15,25 @@ the participant's browser) is always allowed: the server connects to nothing.
 The default serves a lab LAN: the private IPv4 ranges 10.0.0.0/8, 172.16.0.0/12 and
 192.168.0.0/16. Loopback (127.0.0.0/8, e.g. ``fake_pepper`` on the same machine) and link-local
 (169.254.0.0/16) are refused unless listed, e.g. ``ROBOT_ALLOWED_NETWORKS=192.168.0.0/16,127.0.0.1/32``.
+A lab should narrow it to its robot's subnet or address (``ROBOT_ALLOWED_NETWORKS=192.168.1.0/24``,
+or ``192.168.1.20/32``; docs/security.md).
+
+An address that is refused here, a closed port, a filtered one and a silent one answer the pages
+alike (issue 21): one text (``study.lab.plays.UNREACHABLE``) and one time, ``ROBOT_CONNECT_TIMEOUT``
+(``resolve_in_time`` waits out a refusal; the robot layer waits out a failed connect), so the
+answers of a test play tell nothing about what listens where.
 """
 from __future__ import annotations
 
 import ipaddress
 import re
 import socket
+import time
 
 from django.conf import settings
 
 DEFAULT_ROBOT_ALLOWED_NETWORKS = ("10.0.0.0/8", "172.16.0.0/12", "192.168.0.0/16")
+DEFAULT_CONNECT_TIMEOUT = 5.0  # seconds; NAOqi answers a connect on a lab LAN well within this
 _TCP = re.compile(r"^tcp://(?P<host>[A-Za-z0-9.\-]+):(?P<port>\d{1,5})$")
 
 
@@ -84,3 +93,20 @@ def resolve_robot_address(address: str) -> str:
                 f"the robot address {shown} is outside the networks this server may connect to "
                 f"(ROBOT_ALLOWED_NETWORKS: {', '.join(map(str, networks)) or 'none'})")
     return f"tcp://{ips[0]}:{port}"
+
+
+def connect_timeout() -> float:
+    """How long the server waits for a robot to answer a connect (``ROBOT_CONNECT_TIMEOUT``,
+    seconds), and so how long every failure to reach one takes."""
+    return float(getattr(settings, "ROBOT_CONNECT_TIMEOUT", DEFAULT_CONNECT_TIMEOUT))
+
+
+def resolve_in_time(address: str, seconds: float) -> str:
+    """:func:`resolve_robot_address`, with a refusal raised no sooner than ``seconds`` after the
+    call: as late as a connect that times out, so a refused address is not told apart by time."""
+    started = time.monotonic()
+    try:
+        return resolve_robot_address(address)
+    except RobotAddressRefused:
+        time.sleep(max(0.0, started + seconds - time.monotonic()))
+        raise

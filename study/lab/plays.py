@@ -16,16 +16,16 @@ from django.db import transaction
 from django.db.models import Q
 from django.utils import timezone
 
-from study.lab.addresses import RobotAddressRefused, resolve_robot_address
+from study.lab.addresses import connect_timeout, resolve_in_time, resolve_robot_address
 from study.models import Play, RobotLock, Stimulus, Study, Trial, find_study
 
 logger = logging.getLogger("study.robot")
 LOCK_MARGIN_S = 30.0  # the robot's ramp to the first frame and back to StandInit, and the network
-# What the web pages say of any failure to reach a robot. One text for every cause (refused,
-# reset, timed out, no NAOqi there): differing texts would make the dashboard a port scanner
-# (issue 13). The cause goes to the server log.
-UNREACHABLE = "the robot did not answer (the server log has the cause)"
-REFUSED = "the robot address is outside the networks this server may connect to (ROBOT_ALLOWED_NETWORKS)"
+# What the web pages say of any failure to reach a robot. One text for every cause (outside
+# ROBOT_ALLOWED_NETWORKS, refused, reset, timed out, filtered, no NAOqi there): differing texts
+# would make the dashboard a port scanner (issues 13 and 21). The cause goes to the server log.
+UNREACHABLE = ("the robot did not answer, or its address is outside ROBOT_ALLOWED_NETWORKS "
+               "(the server log has the cause)")
 
 _robots: dict = {}  # address -> (the checked address dialled, the robot)
 _robots_lock = threading.Lock()
@@ -46,10 +46,11 @@ def robot_for(address: str):
     The address is checked against ROBOT_ALLOWED_NETWORKS before every use (RobotAddressRefused)."""
     import robot  # the robot layer; imported here so pages without a lab robot never load it
 
-    target = resolve_robot_address(address)
+    timeout = connect_timeout()
+    target = resolve_in_time(address, timeout)  # a refusal takes as long as a failed connect
     with _robots_lock:
         if address not in _robots or _robots[address][0] != target:
-            r = robot.connect(target)
+            r = robot.connect(target, connect_timeout=timeout)
             r.prepare()
             found = getattr(r, "found_life", None)
             if found and found[0] != "disabled":  # shared with the worker that ends the session
@@ -61,9 +62,7 @@ def robot_for(address: str):
 def failure_reason(exc: BaseException | None = None, report=None) -> str:
     """The reason a page may show for a failed play or status query: the report's own reason once
     the robot had answered, else one text for every way of not reaching it."""
-    if isinstance(exc, RobotAddressRefused):
-        return REFUSED
-    if exc is not None:
+    if exc is not None:  # RobotAddressRefused too: one text for every way of not reaching it
         return UNREACHABLE
     if report is not None and getattr(report, "calls", 0) == 0:
         return UNREACHABLE  # it failed before any call reached a robot: reconnecting failed

@@ -20,7 +20,7 @@ from django.views.decorators.cache import never_cache
 
 from robot import connect
 from robot.base import Robot, RobotError
-from study.lab.addresses import RobotAddressRefused, resolve_robot_address
+from study.lab.addresses import RobotAddressRefused, resolve_in_time
 from study.lab.plays import failure_reason
 from study.models import Study
 
@@ -37,7 +37,8 @@ def twin_addresses(user) -> list[str]:
 
 
 def _twin_robot(address: str) -> Robot:
-    target = resolve_robot_address(address)  # RobotAddressRefused before any connection
+    # RobotAddressRefused before any connection, as late as a connect that fails
+    target = resolve_in_time(address, TWIN_TIMEOUT)
     with _twins_lock:
         if address not in _twins or _twins[address][0] != target:
             options = {} if target == "virtual" else {"connect_timeout": TWIN_TIMEOUT, "call_timeout": TWIN_TIMEOUT}

@@ -126,9 +126,10 @@ def test_slow_robot_gives_a_failed_report_not_a_hang(fake_pepper):
     robot.close()
 
 
-def test_unreachable_and_silent_robots_fail_within_the_connect_timeout():
-    """Nobody listening fails at once; a socket that accepts but never speaks fails at the
-    connect timeout."""
+def test_unreachable_and_silent_robots_fail_at_the_connect_timeout():
+    """A socket that accepts but never speaks fails at the connect timeout, and so does a port
+    where nobody listens (refused at once, the failure waits out the timeout: the two cannot be
+    told apart by time), each no sooner and not much later."""
     with socket.socket() as listener:
         listener.bind(("127.0.0.1", 0))
         listener.listen()
@@ -137,9 +138,11 @@ def test_unreachable_and_silent_robots_fail_within_the_connect_timeout():
         t0 = time.monotonic()
         report = robot.play(wave_animation(20))
         assert not report.completed and "no answer" in report.reason
-        assert time.monotonic() - t0 < 1.5
+        assert 0.5 <= time.monotonic() - t0 < 1.5
+    t0 = time.monotonic()
     refused = NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=0.5).play(wave_animation(20))
     assert not refused.completed and "cannot connect" in refused.reason
+    assert 0.5 <= time.monotonic() - t0 < 1.5
     with pytest.raises(RobotError):
         NaoqiRobot(f"tcp://127.0.0.1:{port}", connect_timeout=0.5).prepare()
 
