@@ -12,6 +12,9 @@ from datetime import timedelta
 from pathlib import Path
 
 import dj_database_url
+from django.core.exceptions import ImproperlyConfigured
+
+from config.proxy import proxy_hops
 
 BASE_DIR = Path(__file__).resolve().parent.parent
 
@@ -128,6 +131,14 @@ AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
 AXES_ENABLE_RETRY_AFTER_HEADER = True
 AXES_CLIENT_IP_CALLABLE = "study.security.login_throttle.client_address"  # the proxy's header only when configured
 AXES_VERBOSE = False  # study.security.login_throttle logs each lockout
+
+# Trusted proxies in front (X-Forwarded-For entries they append) for the client address of the
+# code-guess limit, the id lookups and the login throttle (study.security.ratelimit.client_ip);
+# BEHIND_PROXY=true without it takes one (config.proxy).
+try:
+    CODE_GUESS_PROXY_HOPS, _PROXY_NOTE = proxy_hops(os.environ)
+except ValueError as exc:
+    raise ImproperlyConfigured(str(exc)) from None
 
 LOGIN_URL = "login"
 LOGIN_REDIRECT_URL = "/experimenter/"

@@ -10,7 +10,9 @@ Environment:
 - ``SECURE_SSL_REDIRECT`` (default true): redirect plain HTTP to HTTPS; turn off only when a proxy
   in front already does so;
 - ``BEHIND_PROXY`` (default false): trust the proxy's ``X-Forwarded-Proto: https`` header, for a
-  TLS-terminating proxy (nginx, a load balancer) in front of gunicorn;
+  TLS-terminating proxy (nginx, a load balancer) in front of gunicorn; without
+  ``CODE_GUESS_PROXY_HOPS`` it also takes the client address from one proxy hop of
+  ``X-Forwarded-For`` (``config.proxy``; gunicorn logs that at start);
 - ``SECURE_HSTS_SECONDS`` (default one year), ``CSRF_TRUSTED_ORIGINS`` (comma-separated origins).
 """
 from __future__ import annotations

@@ -47,7 +47,8 @@ def production_server(tmp_path_factory):
     port = _free_port()
     log = (tmp / "serve.log").open("w")
     server = subprocess.Popen(["bash", str(ROOT / "bin" / "serve")], cwd=ROOT, start_new_session=True,
-                              env={**env, "BIND": f"127.0.0.1:{port}", "WEB_CONCURRENCY": "2", "ACCESS_LOG": "/dev/null"},
+                              env={**env, "BIND": f"127.0.0.1:{port}", "WEB_CONCURRENCY": "2",
+                                   "ACCESS_LOG": str(tmp / "access.log")},
                               stdout=subprocess.DEVNULL, stderr=log)
     base = f"http://127.0.0.1:{port}"
     try:
@@ -62,7 +63,7 @@ def production_server(tmp_path_factory):
             except requests.RequestException:
                 pass
             time.sleep(0.5)
-        yield base, env
+        yield base, env, tmp
     finally:
         os.killpg(server.pid, 15)
         server.wait(30)
@@ -77,7 +78,7 @@ def _run_bots(env: dict, *args: str) -> subprocess.CompletedProcess:
 def test_run_bots_drives_the_production_server_behind_its_proxy(production_server):
     """With --behind-proxy (and the Host the proxy passes on) two bots go through every page of
     bin/serve on loopback, CSRF and Secure cookies included, to their completion codes."""
-    base, env = production_server
+    base, env, _logs = production_server
     run = _run_bots(env, "--participants", "2", "--base-url", base, "--behind-proxy", "--host", HOST)
     assert run.returncode == 0, run.stderr[-3000:]
     assert "2 of 2 bot participants completed" in run.stdout
@@ -86,7 +87,25 @@ def test_run_bots_drives_the_production_server_behind_its_proxy(production_serve
 def test_run_bots_without_the_proxy_option_says_what_to_do(production_server):
     """Without --behind-proxy the server's HTTPS redirect stops the bots: the command fails with
     a message naming the redirect and the option, not a traceback."""
-    base, env = production_server
+    base, env, _logs = production_server
     run = _run_bots(env, "--participants", "1", "--base-url", base, "--host", HOST)
     assert run.returncode == 1
     assert "answered 301" in run.stderr and "--behind-proxy" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_bin_serve_says_it_takes_one_proxy_hop_and_logs_no_platform_id(production_server):
+    """BEHIND_PROXY=true without CODE_GUESS_PROXY_HOPS: gunicorn's log says at start that one
+    proxy hop is trusted; the access log of an open-link arrival (request line, Referer) holds
+    none of the platform's id values, with REDACTED in their place."""
+    base, _env, logs = production_server
+    pid, session = "5f1e2d3c4b5a6978877665aa", "secret-session-42"
+    join = f"/s/smoke/join/?PROLIFIC_PID={pid}&STUDY_ID=st1&SESSION_ID={session}"
+    requests.get(base + join, headers={"Host": HOST, "X-Forwarded-Proto": "https",
+                                       "Referer": f"https://{HOST}{join}"}, timeout=10, allow_redirects=False)
+    deadline = time.monotonic() + 10
+    while "PROLIFIC_PID=REDACTED" not in (logs / "access.log").read_text() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    access = (logs / "access.log").read_text()
+    assert "PROLIFIC_PID=REDACTED&STUDY_ID=REDACTED&SESSION_ID=REDACTED" in access
+    assert pid not in access and session not in access and "st1" not in access
+    assert "trusting 1 proxy hop" in (logs / "serve.log").read_text()
