@@ -119,14 +119,20 @@ STORAGES = {
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
 }
 
-# Login throttling (django-axes, study.security.login_throttle): failures counted per account and per
-# client address; LOGIN_FAILURE_LIMIT of either locks that account or address out of
-# /experimenter/login/ and /admin/login/ for LOGIN_LOCKOUT_MINUTES (429, even with the right password).
+# Login throttling (django-axes, study.security.login_throttle): LOGIN_FAILURE_LIMIT failures of one
+# username from one address lock that pair out of /experimenter/login/ and /admin/login/ for
+# LOGIN_LOCKOUT_MINUTES (429, even with the right password); the same name from another address
+# still logs in. A username with LOGIN_USERNAME_FAILURE_LIMIT failures from all addresses together
+# is checked at most once per LOGIN_USERNAME_BACKOFF_SECONDS (a slower back-off, no lockout).
 AUTHENTICATION_BACKENDS = ["study.security.login_throttle.LoginThrottleBackend", "django.contrib.auth.backends.ModelBackend"]
 AXES_FAILURE_LIMIT = int(os.environ.get("LOGIN_FAILURE_LIMIT", "10"))
 AXES_COOLOFF_TIME = timedelta(minutes=float(os.environ.get("LOGIN_LOCKOUT_MINUTES", "15")))
-AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]  # either one alone locks out
+AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]  # the pair, not either one alone
+AXES_RESET_COOL_OFF_ON_FAILURE_DURING_LOCKOUT = False  # attempts during a lockout do not renew it
 AXES_RESET_ON_SUCCESS = True
+LOGIN_USERNAME_FAILURE_LIMIT = int(os.environ.get("LOGIN_USERNAME_FAILURE_LIMIT", "30"))
+LOGIN_ADDRESS_FAILURE_LIMIT = int(os.environ.get("LOGIN_ADDRESS_FAILURE_LIMIT", "50"))  # names sprayed from one address
+LOGIN_USERNAME_BACKOFF_SECONDS = int(os.environ.get("LOGIN_USERNAME_BACKOFF_SECONDS", "10"))
 AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
 AXES_ENABLE_RETRY_AFTER_HEADER = True
 AXES_CLIENT_IP_CALLABLE = "study.security.login_throttle.client_address"  # the proxy's header only when configured

@@ -88,7 +88,9 @@ def test_the_gunicorn_config_logs_the_note_at_start(monkeypatch):
     """config/gunicorn.conf.py names the redacting logger and logs the proxy note once at start."""
     import runpy
 
-    conf = runpy.run_path("config/gunicorn.conf.py")
+    from pathlib import Path
+
+    conf = runpy.run_path(str(Path(__file__).resolve().parents[1] / "config" / "gunicorn.conf.py"))
     assert conf["logger_class"] == "config.access_log.RedactingLogger"
     said = []
     server = SimpleNamespace(log=SimpleNamespace(warning=said.append))

@@ -596,9 +596,10 @@ def _login(client: Client, url: str, username: str, password: str):
 @pytest.mark.django_db
 @pytest.mark.parametrize("url", ["/experimenter/login/", "/admin/login/"])
 def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url, fast_hasher, settings, caplog):
-    """After LOGIN_FAILURE_LIMIT wrong passwords for one account, that login page answers 429 with
-    the lockout message, also for the right password and from another address (per account), and
-    a line naming the account and address is logged; the limit is not reached one failure earlier."""
+    """After LOGIN_FAILURE_LIMIT wrong passwords for one account from one address, that login
+    page answers 429 with the lockout message to that address, also for the right password, and a
+    line naming the account and address is logged; the limit is not reached one failure earlier.
+    The same account from another address still logs in (issue 21: the pair is locked, not the name)."""
     _account("experimenter", "the right password 42", is_staff=True)
     limit = settings.AXES_FAILURE_LIMIT
     attacker = Client(REMOTE_ADDR="203.0.113.9")
@@ -611,20 +612,24 @@ def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url,
                for r in caplog.records)
     assert _login(attacker, url, "experimenter", "the right password 42").status_code == 429
     elsewhere = _login(Client(REMOTE_ADDR="198.51.100.20"), url, "experimenter", "the right password 42")
-    assert elsewhere.status_code == 429 and "_auth_user_id" not in elsewhere.client.session
+    assert elsewhere.status_code == 302 and "_auth_user_id" in elsewhere.client.session
 
 
 @pytest.mark.django_db
-def test_wrong_passwords_from_one_address_lock_that_address_out(fast_hasher, settings):
-    """Failures spread over many account names from one address lock out that address (per IP),
-    even for a real account's right password; another address logs in to that account. A forged
-    X-Forwarded-For does not get round it, since no trusted proxy is configured."""
+def test_wrong_passwords_from_one_address_over_many_names_slow_that_address_down(fast_hasher, settings):
+    """Failures spread over many account names from one address (LOGIN_ADDRESS_FAILURE_LIMIT of
+    them) put that address in the back-off: its next attempt is refused (429, password not
+    checked), even for a real account's right password; another address logs in to that account.
+    A forged X-Forwarded-For does not get round it, since no trusted proxy is configured."""
+    settings.LOGIN_ADDRESS_FAILURE_LIMIT = 12
     _account("alice", "alice's password 42")
     attacker = Client(REMOTE_ADDR="203.0.113.10")
-    for i in range(settings.AXES_FAILURE_LIMIT):
+    for i in range(settings.LOGIN_ADDRESS_FAILURE_LIMIT):
         _login(attacker, "/experimenter/login/", f"user{i}", "wrong")
+    _login(attacker, "/experimenter/login/", "user-next", "wrong")  # takes the address's one slot
     forged = Client(REMOTE_ADDR="203.0.113.10", HTTP_X_FORWARDED_FOR=f"192.0.2.{secrets.randbelow(250)}")
-    assert _login(forged, "/experimenter/login/", "alice", "alice's password 42").status_code == 429
+    refused = _login(forged, "/experimenter/login/", "alice", "alice's password 42")
+    assert refused.status_code == 429 and b"Please wait" in refused.content
     ok = _login(Client(REMOTE_ADDR="198.51.100.21"), "/experimenter/login/", "alice", "alice's password 42")
     assert ok.status_code == 302 and ok["Location"] == "/experimenter/"
 
