@@ -126,18 +126,22 @@ def session_matches(participant: Participant, arrival: Arrival) -> bool:
     (``protocol.SESSION_PARAMETERS``) and ``arrival`` brings each such value unchanged."""
     first = participant.external.parameters or {}
     names = [n for n in protocol.SESSION_PARAMETERS if first.get(n)]
-    return bool(names) and all(hmac.compare_digest(str(first[n]), arrival.parameters.get(n, "")) for n in names)
+    return bool(names) and all(_same(str(first[n]), arrival.parameters.get(n, "")) for n in names)
+
+
+def _same(a: str, b: str) -> bool:
+    return hmac.compare_digest(a.encode(), b.encode())  # in constant time: the value is a credential
 
 
 def _resume(participant: Participant, arrival: Arrival, bound_code: str | None) -> Participant:
+    """``participant`` for a returning id with its credential; the credential is checked first,
+    so an arrival without it learns nothing more of the participant (not even "abandoned")."""
+    if not ((bound_code is not None and _same(bound_code, participant.code)) or session_matches(participant, arrival)):
+        raise JoinRefused("started", started_message())
     if participant.abandoned_at is not None:
         raise JoinRefused("abandoned", _("You left this study for too long, so your place was given to someone "
                                          "else. Thank you for your interest."))
-    if bound_code is not None and hmac.compare_digest(bound_code, participant.code):
-        return participant
-    if session_matches(participant, arrival):
-        return participant
-    raise JoinRefused("started", started_message())
+    return participant
 
 
 def free_abandoned(study: Study, now: datetime | None = None) -> int:

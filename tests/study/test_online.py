@@ -24,6 +24,16 @@ PASSING = {"checked": "1", "webgl2": "true", "module_worker": "true", "width": "
 PID = "5f1e2d3c4b5a697887766554"
 
 
+@pytest.fixture(autouse=True)
+def fresh_limits():
+    """Each test counts guesses from zero and leaves none behind (the test cache is per process)."""
+    from django.core.cache import cache
+
+    cache.clear()
+    yield
+    cache.clear()
+
+
 def client() -> Client:
     return Client(HTTP_USER_AGENT=BROWSER)
 
@@ -147,7 +157,8 @@ def test_an_abandoned_participant_frees_the_slot_and_is_marked_in_the_export(ope
     assert newcomer != code and OpenLinkSlots.objects.get(study=open_study).taken == 1
     assert Participant.objects.get(code=code).abandoned_at is not None
     assert c.get(f"/p/{code}/").status_code == 410
-    assert arrive(client(), open_study, PROLIFIC_PID=PID).status_code == 410
+    assert arrive(c, open_study, PROLIFIC_PID=PID).status_code == 410  # their own browser is told why
+    assert arrive(client(), open_study, PROLIFIC_PID=PID).status_code == 409  # another is told nothing more
     rows = (tmp_path / "participants.csv")
     export_responses(open_study, tmp_path)
     import csv
