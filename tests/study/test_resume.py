@@ -226,3 +226,14 @@ def test_a_lab_participants_debrief_still_shows_the_code(participant):
     c = client()
     run_to(c, participant, "debrief")
     assert participant.completion_code in client().get(url(participant)).content.decode()
+
+
+def test_a_link_previewer_with_a_known_id_is_refused_before_any_lookup(open_study):
+    """A crawler or link previewer arriving with a started id (and its SESSION_ID) is refused as
+    a crawler (403), not sent to the participant's page, and counts nothing against the address."""
+    code = code_of(arrive(client(), open_study, PROLIFIC_PID=PID, SESSION_ID="s-1"))
+    previewer = Client(HTTP_USER_AGENT="Slackbot-LinkExpanding 1.0 (+https://api.slack.com/robots)")
+    response = previewer.get(join_url(open_study, PROLIFIC_PID=PID, SESSION_ID="s-1"))
+    assert response.status_code == 403 and 'data-problem="crawler"' in response.content.decode()
+    assert code not in response.content.decode() and "Location" not in response.headers
+    assert ratelimit.guesses("127.0.0.1") == 0
