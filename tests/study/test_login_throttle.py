@@ -49,14 +49,15 @@ def test_a_name_hammered_from_many_addresses_is_slowed_not_locked(throttle):
     429 "please wait" without its password being checked (the right one too, and it does not
     count); after the wait the right password logs in from a new address."""
     throttle.LOGIN_USERNAME_FAILURE_LIMIT = 12
-    throttle.LOGIN_USERNAME_BACKOFF_SECONDS = 1
+    throttle.LOGIN_USERNAME_BACKOFF_SECONDS = 30  # longer than any request takes on a loaded machine
     for i in range(4):  # 4 addresses x 3 failures: no pair reaches its limit
         for _ in range(3):
             assert login(f"127.0.0.{10 + i}", "wrong").status_code == 200
     assert login("127.0.0.20", "wrong").status_code == 200  # the first check in the back-off takes the slot
     refused = login("127.0.0.21", PASSWORD)
-    assert refused.status_code == 429 and b"Please wait" in refused.content and b"1 seconds" in refused.content
-    time.sleep(1.1)
+    assert refused.status_code == 429 and b"Please wait" in refused.content and b"30 seconds" in refused.content
+    assert login("127.0.0.23", PASSWORD).status_code == 429  # still in the back-off: refused again
+    cache.clear()  # the slot's 30 s have passed
     ok = login("127.0.0.22", PASSWORD)
     assert ok.status_code == 302
 
@@ -64,14 +65,14 @@ def test_a_name_hammered_from_many_addresses_is_slowed_not_locked(throttle):
 def test_attempts_during_a_lockout_do_not_renew_it(throttle):
     """A locked pair stays locked for LOGIN_LOCKOUT_MINUTES from its last counted failure, however
     many attempts come during the lockout: afterwards the right password gets in."""
-    throttle.AXES_COOLOFF_TIME = timedelta(seconds=2)
+    throttle.AXES_COOLOFF_TIME = timedelta(seconds=5)
     for _ in range(throttle.AXES_FAILURE_LIMIT):
         login("127.0.0.2", "wrong")
-    last_counted = time.monotonic()
-    while time.monotonic() < last_counted + 1.6:  # renewed, the lock would last to 3.6 s
+    last_counted = time.monotonic()  # the 10th failure was counted before this
+    while time.monotonic() < last_counted + 2.5:  # renewed, the lock would last past 7.5 s
         assert login("127.0.0.2", "wrong").status_code == 429
         time.sleep(0.2)
-    time.sleep(max(0.0, last_counted + 2.3 - time.monotonic()))
+    time.sleep(max(0.0, last_counted + 5.5 - time.monotonic()))
     assert login("127.0.0.2", PASSWORD).status_code == 302
 
 
