@@ -14,6 +14,7 @@ from django.test import Client
 pytestmark = pytest.mark.django_db
 URL = "/experimenter/login/"
 PASSWORD = "the right password 42"
+WRONG = 400  # a wrong password: the login form again, with its error
 
 
 @pytest.fixture(autouse=True)
@@ -35,7 +36,7 @@ def test_an_attacker_hammering_the_name_does_not_lock_out_the_person_at_a_new_ad
     logs in at once, and other accounts from the attacker's address are not locked either."""
     limit = throttle.AXES_FAILURE_LIMIT
     codes = [login("127.0.0.2", "wrong").status_code for _ in range(50)]
-    assert codes[:limit - 1] == [200] * (limit - 1) and set(codes[limit - 1:]) == {429}
+    assert codes[:limit - 1] == [WRONG] * (limit - 1) and set(codes[limit - 1:]) == {429}
     assert login("127.0.0.2", PASSWORD).status_code == 429
     ok = login("127.0.0.3", PASSWORD)
     assert ok.status_code == 302 and ok["Location"] == "/experimenter/"
@@ -52,8 +53,8 @@ def test_a_name_hammered_from_many_addresses_is_slowed_not_locked(throttle):
     throttle.LOGIN_USERNAME_BACKOFF_SECONDS = 30  # longer than any request takes on a loaded machine
     for i in range(4):  # 4 addresses x 3 failures: no pair reaches its limit
         for _ in range(3):
-            assert login(f"127.0.0.{10 + i}", "wrong").status_code == 200
-    assert login("127.0.0.20", "wrong").status_code == 200  # the first check in the back-off takes the slot
+            assert login(f"127.0.0.{10 + i}", "wrong").status_code == WRONG
+    assert login("127.0.0.20", "wrong").status_code == WRONG  # the first check in the back-off takes the slot
     refused = login("127.0.0.21", PASSWORD)
     assert refused.status_code == 429 and b"Please wait" in refused.content and b"30 seconds" in refused.content
     assert login("127.0.0.23", PASSWORD).status_code == 429  # still in the back-off: refused again
