@@ -125,7 +125,7 @@ def test_the_migration_marks_what_was_stored_as_recorded_and_float32():
         assert s.glitch_repair is False and s.sha256 == row.sha256 and s.animation_json == row.animation_json
         v = NewVersion.objects.get(pk=version.pk)
         assert v.sampling == {"steps": "radius", "decode": "float32", "designed": "recorded"} and v.label == "CVAE old"
-        from study.models.stimulus import library_key
+        from generator.library_key import library_key
 
         assert v.key == library_key(v.checkpoint, v.sampling) != library_key(v.checkpoint, {"steps": "radius"})
     finally:
@@ -136,12 +136,12 @@ def test_the_migration_marks_what_was_stored_as_recorded_and_float32():
 def test_library_imported_does_not_take_an_old_version_for_the_current_one(tmp_path):
     """quickstart's check: a version of the same checkpoint stored with the old settings (float32
     decode, recorded designed set) is not the current import, so the current one gets imported."""
-    from study.stimuli.importer import checkpoint_sha256
+    from generator.checkpoint_file import file_sha256
 
     ckpt = tmp_path / "c.pt"
     ckpt.write_bytes(b"a checkpoint")
-    LibraryVersion.objects.create(checkpoint=checkpoint_sha256(ckpt),
+    LibraryVersion.objects.create(checkpoint=file_sha256(ckpt),
                                   sampling={"steps": "radius", "decode": "float32", "designed": "recorded"})
     assert library_imported(ckpt) is None
-    current = LibraryVersion.objects.create(checkpoint=checkpoint_sha256(ckpt), sampling={"steps": "radius"})
+    current = LibraryVersion.objects.create(checkpoint=file_sha256(ckpt), sampling={"steps": "radius"})
     assert library_imported(ckpt) == current

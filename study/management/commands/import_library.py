@@ -4,8 +4,8 @@ from pathlib import Path
 from django.conf import settings
 from django.core.management.base import BaseCommand, CommandError
 
+from generator.library_key import STEPS
 from study.models import LibraryVersion, Stimulus
-from study.models.stimulus import STEPS
 from study.stimuli.importer import StimulusError, import_designed, import_generated
 
 DESIGNED_FILE = Path("original_animations") / "data_raw.csv"
@@ -19,7 +19,7 @@ class Command(BaseCommand):
     def add_arguments(self, parser):
         parser.add_argument("--checkpoint", default=None,
                             help="Generator checkpoint (default: the committed fixtures/cvae_rebl.pt).")
-        parser.add_argument("--steps", choices=list(STEPS), default="radius",
+        parser.add_argument("--steps", choices=STEPS, default="radius",
                             help="Interpolation steps: 'radius' (the paper's 15/20/25 for radius 3/4/5, default) "
                                  "or 'constant' (the same at every radius, so larger radii move faster).")
 
