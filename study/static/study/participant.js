@@ -178,6 +178,8 @@
   const hint = document.getElementById("submit-hint");
   const steps = Number(sliderBox.querySelector(".slider-input").max);
   let unlocked = false;
+  // The keys that change a range input's value (HTML's keyboard model of a slider).
+  const VALUE_KEYS = new Set(["ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "Home", "End", "PageUp", "PageDown"]);
   const sliders = Array.from(sliderBox.querySelectorAll(".affective-slider")).map((box) => {
     const name = box.dataset.name;
     const input = box.querySelector(".slider-input");
@@ -196,9 +198,17 @@
       field("").value = value();
       refresh();
     }
+    // Only a choice touches a slider: a pointer on the line (a click sets the value where it
+    // lands, the Affective Slider's way, even at the hidden thumb's place), a key that moves it,
+    // or a value change the browser reports (`input`: assistive technology, too). Focus never
+    // does: a Tab's keyup lands on the slider it moved to, and would store the hidden midpoint.
     input.addEventListener("pointerdown", touch);
-    input.addEventListener("keydown", touch);
-    for (const ev of ["input", "change", "pointerup", "keyup"]) input.addEventListener(ev, () => { touch(); record(); });
+    input.addEventListener("keydown", (e) => { if (VALUE_KEYS.has(e.key)) touch(); });
+    input.addEventListener("input", () => { touch(); record(); });
+    input.addEventListener("change", record);
+    input.addEventListener("pointerup", record);
+    // A value key at the end of the line changes nothing (no `input`), but it is a choice.
+    input.addEventListener("keyup", (e) => { if (VALUE_KEYS.has(e.key)) record(); });
     return state;
   });
 
