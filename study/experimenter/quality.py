@@ -1,18 +1,22 @@
 """Data-quality flags per participant, for the experimenter to judge (and maybe exclude).
 
-Four signs that an answer may not reflect what the participant saw:
+Signs that an answer may not reflect what the participant saw:
 
 - ``rated_early``: a Part B rating submitted before the animation could have ended: less time
   passed between the start of its first play and the submit than the animation lasts (or it
   was never played);
 - ``straightlined``: a Godspeed questionnaire answered all in one column (every item the same score);
-- ``first_touch``: the three sliders of a trial all left where they were first touched, in more
-  than ``FIRST_TOUCH_SHARE`` of the participant's Part B trials (one touch per slider is a
-  legitimate way to answer, so a single trial is no sign);
 - ``tab_hidden``: the participant's browser tab was hidden during a play (``Play.tab_hidden``, set
   by the visibility beacon, ``study.participant.beacon``);
 - ``attention_failed``: an attention check (instructed response, ``Study.attention_checks``)
   answered without every slider fully to the right (``study.protocol.attention_passed``).
+
+Sliders left at their first touch are no flag. The rating page asks "Click on each line where it
+fits" and, as the Affective Slider does (Betella & Verschure 2016), hides the thumb until the
+first touch so that no starting position anchors the answer: the first touch *is* the choice, and
+the paper's participants "click on the sliders to enter their ratings". One click per slider is
+the instructed answer, so it cannot mark a careless one; ``one_click_trials`` counts it, shown
+beside the flags as a description of how the participant answered (docs/sliders.md).
 
 Flags are computed from the stored data every time (nothing to keep in step); ``study_flags``
 reads a whole study in a handful of queries for the dashboard.
@@ -29,7 +33,6 @@ from study.models import GodspeedAnswer, Participant, Play, Study, Trial
 # Server timestamps of a play's start and of the submit are both taken on arrival of a request;
 # allow this much for the network (seconds).
 EARLY_TOLERANCE_S = 0.25
-FIRST_TOUCH_SHARE = 0.5
 SLIDERS = ("valence", "arousal", "dominance")
 
 
@@ -62,7 +65,8 @@ def straightlined(scores: list[int]) -> bool:
 
 
 def left_at_first_touch(trial: dict) -> bool:
-    """True when every slider of a rated trial holds the value it got at its first touch."""
+    """True when every slider of a rated trial holds the value it got at its first touch: one
+    click per slider, as the page instructs (a description, not a flag)."""
     return all(
         trial[s] is not None and trial[f"{s}_first"] is not None and abs(trial[s] - trial[f"{s}_first"]) < 1e-9
         for s in SLIDERS
@@ -83,10 +87,6 @@ def _flags(trials: list[dict], first_starts: dict[int, datetime], godspeed: dict
     if lines:
         flags.append(Flag("straightlined", "Godspeed answers all in one column", len(lines),
                           "; ".join(f"{label}: all {scores[0]}" for label, scores in lines)))
-    touched = [t for t in rated if left_at_first_touch(t)]
-    if rated and len(touched) > FIRST_TOUCH_SHARE * len(rated):
-        flags.append(Flag("first_touch", "sliders left at their first touch", len(touched),
-                          f"{len(touched)} of {len(rated)} Part B trials"))
     if hidden_plays:
         flags.append(Flag("tab_hidden", "tab hidden during a play", len(hidden_plays),
                           ", ".join(f"{p['trial__part']}{p['trial__set'] and '/' + p['trial__set']} #{p['trial__position']}"
@@ -104,8 +104,7 @@ def flags_by_participant(participants) -> dict[int, list[Flag]]:
     in six queries whatever their number."""
     ids = list(participants.values_list("id", flat=True))
     trials: dict[int, list[dict]] = defaultdict(list)
-    fields = ["id", "participant_id", "position", "rated_at", "stimulus__n_frames", "stimulus__fps",
-              *SLIDERS, *(f"{s}_first" for s in SLIDERS)]
+    fields = ["id", "participant_id", "position", "rated_at", "stimulus__n_frames", "stimulus__fps"]
     for t in Trial.objects.filter(participant_id__in=ids, kind=Trial.Kind.RATING, part="B").values(*fields):
         t["duration"] = t["stimulus__n_frames"] / t["stimulus__fps"]
         trials[t["participant_id"]].append(t)
@@ -136,3 +135,12 @@ def study_flags(study: Study) -> dict[int, list[Flag]]:
 def participant_flags(participant: Participant) -> list[Flag]:
     """One participant's flags."""
     return flags_by_participant(Participant.objects.filter(pk=participant.pk))[participant.pk]
+
+
+def one_click_trials(participant: Participant) -> tuple[int, int]:
+    """(Part B trials answered with one click per slider, Part B trials rated) of ``participant``:
+    how they answered, the instructed way; not a data-quality flag (see the module's docstring)."""
+    fields = [*SLIDERS, *(f"{s}_first" for s in SLIDERS)]
+    rated = list(Trial.objects.filter(participant=participant, kind=Trial.Kind.RATING, part="B",
+                                      rated_at__isnull=False).values(*fields))
+    return sum(left_at_first_touch(t) for t in rated), len(rated)

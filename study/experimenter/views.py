@@ -142,6 +142,7 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
     flags = quality.participant_flags(participant)
     return render(request, "study/experimenter/participant_detail.html", {
         "study": study, "participant": participant, "form": form, "flags": flags,
+        "one_click": quality.one_click_trials(participant),
         "row": dashboard.participant_row(participant, flags, plays=participant.plays.count(),
                                          last_play=tuple(Participant.objects.filter(pk=participant.pk)
                                                          .aggregate(**dashboard.LAST_PLAY).values())),

@@ -34,6 +34,12 @@ from study.wording import texts as wording
 # codebook for a CSV column missing here, so the codebook can never fall behind the export.
 _P = "the participant's code (random, never a name or an e-mail)"
 _TS = "timestamp (ISO 8601, UTC)"
+# What a slider's first value means (docs/sliders.md): the thumb is hidden until the first touch,
+# as in the Affective Slider (Betella & Verschure 2016), so the first value is a choice, not an anchor.
+FIRST_VALUE = ("the {} slider's value at its first touch: where the participant's first click (or first key) put it, "
+               "with the thumb hidden until then, so no starting position anchors it; equal to the final value when the "
+               "participant clicked once, as the page instructs (\"Click on each line where it fits\"): that is the intended "
+               "way to answer, not a data-quality sign")
 COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
     "participants.csv": {
         "participant": ("string", "", _P),
@@ -77,12 +83,15 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "shown_at": ("timestamp", _TS, "trial shown"),
         "rated_at": ("timestamp", _TS, "sliders submitted"),
         "answered_at": ("timestamp", _TS, "Likert items submitted"),
-        "valence_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the valence slider"),
-        "arousal_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the arousal slider"),
-        "dominance_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the dominance slider"),
-        "valence_first": ("float", "[0, 1]", "the valence slider's value at its first touch"),
-        "arousal_first": ("float", "[0, 1]", "the arousal slider's value at its first touch"),
-        "dominance_first": ("float", "[0, 1]", "the dominance slider's value at its first touch"),
+        "valence_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the valence slider: "
+                             "the first press of a pointer on its line or of a key that moves it (focus and Tab never count)"),
+        "arousal_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the arousal slider: "
+                             "the first press of a pointer on its line or of a key that moves it (focus and Tab never count)"),
+        "dominance_touch_ms": ("integer", "milliseconds", "time from the slider view being shown to the first touch of the dominance slider: "
+                             "the first press of a pointer on its line or of a key that moves it (focus and Tab never count)"),
+        "valence_first": ("float", "[0, 1]", FIRST_VALUE.format("valence")),
+        "arousal_first": ("float", "[0, 1]", FIRST_VALUE.format("arousal")),
+        "dominance_first": ("float", "[0, 1]", FIRST_VALUE.format("dominance")),
         "protocol_version": ("string", "", "protocol version"),
     },
     "godspeed.csv": {

@@ -64,11 +64,34 @@ def test_varied_godspeed_is_not_straightlined():
     assert not quality.straightlined([4])
 
 
-def test_sliders_left_at_first_touch_are_flagged(study):
-    """All three sliders left where first touched in every trial is flagged with the count."""
+def test_one_click_per_slider_is_no_flag(study):
+    """A participant who does what the page says ("Click on each line where it fits": one click
+    per slider, every slider left at its first value) in all 18 Part B trials gets no flag, and the
+    dashboard counts them as unflagged; the count of such trials is described beside the flags."""
     p = answered_participant(study, first_touch=True)
-    (flag,) = [f for f in quality.participant_flags(p) if f.code == "first_touch"]
-    assert flag.count == 18 and flag.detail == "18 of 18 Part B trials"
+    assert quality.participant_flags(p) == []
+    assert quality.one_click_trials(p) == (18, 18)
+    assert quality.one_click_trials(answered_participant(study)) == (0, 18)
+    from study.experimenter.dashboard import study_dashboard
+    assert study_dashboard(study)["counts"]["flagged"] == 0
+
+
+def test_the_instruction_the_flags_and_the_codebook_agree(study):
+    """The rating page instructs a click on each line; no flag code punishes that, and the
+    codebook's first-value columns say that a final value equal to the first is the intended answer."""
+    from study.export.archive import COLUMNS
+    from study.participant.plan import create_participants
+    from tests.study.helpers import run_to
+
+    p = start_participant(create_participants(study, 1)[0])
+    client = Client()
+    run_to(client, p, "rate")
+    page = client.get(f"/p/{p.code}/").content.decode()
+    assert "Click on each line where it fits" in page
+    assert "first_touch" not in {f.code for f in quality.participant_flags(answered_participant(study, first_touch=True))}
+    for name in ("valence", "arousal", "dominance"):
+        meaning = COLUMNS["ratings.csv"][f"{name}_first"][2]
+        assert "clicked once" in meaning and "not a data-quality sign" in meaning
 
 
 def test_tab_hidden_during_a_play_is_flagged(study):
@@ -85,7 +108,7 @@ def test_study_flags_match_participant_flags(study):
     by_id = quality.study_flags(study)
     for p in ps:
         assert by_id[p.id] == quality.participant_flags(p)
-    assert [codes(by_id[p.id]) for p in ps] == [set(), {"straightlined", "tab_hidden"}, {"rated_early", "first_touch"}]
+    assert [codes(by_id[p.id]) for p in ps] == [set(), {"straightlined", "tab_hidden"}, {"rated_early"}]
 
 
 def test_visibility_beacon_marks_the_running_play(study):
