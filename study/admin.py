@@ -71,7 +71,7 @@ class StudyAdmin(admin.ModelAdmin):
     list_display = ["name", "owner", "robot_address", "seed", "protocol_version", "library", "created_at"]
     search_fields = ["name"]
     # Plans are drawn from these, and the export states the wording read (wording.csv): frozen
-    # once any participant has started.
+    # once any participant (a person: previews and bots freeze nothing) has started.
     frozen_when_started = ["seed", "counts", "protocol_version", "consent_text", "library", "language", "wording"]
     # Edited on the experimenter's online settings page (study.online.forms), which checks them together.
     online_fields = ["open_link", "participant_cap", "id_parameters", "abandon_after_minutes", "completion_url",
@@ -79,12 +79,12 @@ class StudyAdmin(admin.ModelAdmin):
 
     def get_readonly_fields(self, request, obj=None):
         fields = ["created_at", *self.online_fields]
-        if obj is not None and obj.participants.exclude(status=Participant.Status.NEW).exists():
+        if obj is not None and obj.started_participants().exists():
             fields += self.frozen_when_started
         return fields
 
     def has_delete_permission(self, request, obj=None) -> bool:
-        return obj is None or not obj.participants.exclude(status=Participant.Status.NEW).exists()
+        return obj is None or not obj.started_participants().exists()
 
 
 class TrialInline(ReadOnlyInline):
@@ -96,10 +96,10 @@ class TrialInline(ReadOnlyInline):
 
 @admin.register(Participant)
 class ParticipantAdmin(admin.ModelAdmin):
-    list_display = ["code", "study", "status", "step", "started_at", "completed_at", "excluded"]
-    list_filter = [("study", admin.RelatedOnlyFieldListFilter), "status", "excluded"]
+    list_display = ["code", "study", "kind", "status", "step", "started_at", "completed_at", "excluded"]
+    list_filter = [("study", admin.RelatedOnlyFieldListFilter), "kind", "status", "excluded"]
     search_fields = ["code", "completion_code"]
-    fields = ["study", "code", "completion_code", "status", "step", "plan", "created_at", "started_at",
+    fields = ["study", "code", "kind", "completion_code", "status", "step", "plan", "created_at", "started_at",
               "completed_at", "last_seen_at", "consented_at", "sex", "age", "robot_experience",
               "excluded", "exclusion_reason"]
     inlines = [TrialInline]
@@ -113,7 +113,8 @@ class ParticipantAdmin(admin.ModelAdmin):
 
     def has_delete_permission(self, request, obj=None) -> bool:
         # A participant who has started has answers; deleting them would lose data silently.
-        return obj is None or obj.status == Participant.Status.NEW
+        # Previews and bots are test traffic: the dashboard deletes them too.
+        return obj is None or obj.status == Participant.Status.NEW or obj.kind != Participant.Kind.PARTICIPANT
 
 
 @admin.register(Trial)

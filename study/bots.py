@@ -312,16 +312,36 @@ def conditions_from_database(trial_id: int) -> tuple[str, str]:
     return stimulus.v_cond, stimulus.a_cond
 
 
+class LiveStudyRefused(BotError):
+    """Bots were asked into a study that people have started."""
+
+
+def check_bots_allowed(study, into_live_study: bool = False) -> None:
+    """Raise LiveStudyRefused when people (not previews, not bots) have started ``study`` and
+    ``into_live_study`` is not given: bots are marked and left out of the data, but they load the
+    server, hold a lab robot and fill the dashboard while people take part."""
+    started = study.started_participants().count()
+    if started and not into_live_study:
+        raise LiveStudyRefused(
+            f"study {study.name} has {started} real participant(s) who started: bots would run beside them. "
+            f"Run the bots on a study of their own, or pass --into-live-study (the bots are kind 'bot': the "
+            f"export and the analysis leave them out, and the dashboard deletes them).")
+
+
 def run_study_bots(study, n: int, seed: int = 0, base_url: str | None = None, speed: float | None = None,
-                   progress: bool = True, behind_proxy: bool = False, host: str | None = None) -> list[BotResult]:
-    """Create ``n`` participant links in ``study`` and play each through ``base_url`` (default: this
-    project served in a background thread), one after the other; ``behind_proxy``/``host`` as
-    :func:`run_bot` (a smoke test of a deployment: ``bin/serve`` on loopback)."""
+                   progress: bool = True, behind_proxy: bool = False, host: str | None = None,
+                   into_live_study: bool = False) -> list[BotResult]:
+    """Create ``n`` bot participants (kind ``bot``) in ``study`` and play each through ``base_url``
+    (default: this project served in a background thread), one after the other; ``behind_proxy``/
+    ``host`` as :func:`run_bot` (a smoke test of a deployment: ``bin/serve`` on loopback). Refuses
+    a study that people have started unless ``into_live_study`` (:func:`check_bots_allowed`)."""
     from tqdm import tqdm
 
+    from study.models import Participant
     from study.participant.plan import create_participants
 
-    participants = create_participants(study, n)
+    check_bots_allowed(study, into_live_study)
+    participants = create_participants(study, n, kind=Participant.Kind.BOT)
     stop = None
     if base_url is None:
         base_url, stop = serve_in_thread()

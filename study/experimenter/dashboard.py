@@ -89,6 +89,7 @@ def participant_row(participant: Participant, flags: list[quality.Flag], plays: 
     seen = last_heard(participant, *last_play)
     return {
         "participant": participant.code,
+        "kind": participant.kind,  # participant, preview or bot: the page marks the last two
         "status": participant.status,
         "status_label": participant.get_status_display(),
         "position": position(participant),
@@ -121,18 +122,23 @@ def study_dashboard(study: Study) -> dict:
     flags = quality.study_flags(study)
     rows = [participant_row(p, flags.get(p.id, []), p.n_plays, now, (p.last_play_started, p.last_play_ended))
             for p in participants]
+    # The counts are of people: previews and bots are counted apart (and marked in their rows).
+    people = [(p, r) for p, r in zip(participants, rows) if p.kind == Participant.Kind.PARTICIPANT]
     counts = {s.value: 0 for s in Participant.Status}
-    for p in participants:
+    for p, _ in people:
         counts[p.status] += 1
+    tests = {"previews": sum(p.kind == Participant.Kind.PREVIEW for p in participants),
+             "bots": sum(p.kind == Participant.Kind.BOT for p in participants)}
     return {
         "study": study.name,
         "now": now.isoformat(),
         "cannot_start": start_problem(study),
         "status_labels": {s.value: s.label for s in Participant.Status},
-        "counts": {**counts, "excluded": sum(p.excluded for p in participants), "flagged": sum(bool(r["flags"]) for r in rows)},
+        "counts": {**counts, "excluded": sum(p.excluded for p, _ in people), "flagged": sum(bool(r["flags"]) for _, r in people),
+                   **tests},
         # Online studies (issue 16): failed attention checks, abandoned open-link participants, the cap.
-        "online": {"attention_failed": sum(any(f["code"] == "attention_failed" for f in r["flags"]) for r in rows),
-                   "abandoned": sum(r["abandoned"] for r in rows),
+        "online": {"attention_failed": sum(any(f["code"] == "attention_failed" for f in r["flags"]) for _, r in people),
+                   "abandoned": sum(r["abandoned"] for _, r in people),
                    "open_link": recruitment.slots(study) if study.open_link else None},
         "robot": lab_robot.robot_state(study),
         "participants": rows,

@@ -6,6 +6,8 @@ style: the pages' Content-Security-Policy allows neither):
 - interim means of the Part B ratings per condition (valence per v_cond, arousal per a_cond),
   over the included participants who finished Part B, shown only from ``MIN_INTERIM_N`` of them
   and labelled interim: the analysis (``python manage.py analyze``) is what counts.
+
+Every plot is of people only: previews and bots (``Participant.kind``) are left out.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from xml.sax.saxutils import escape
 from django.db.models import Max, Min
 
 from study import protocol
-from study.models import Study, Trial
+from study.models import Participant, Study, Trial
 
 MIN_INTERIM_N = 5
 PARTS = (("A", "Part A"), ("practice", "Practice"), ("B", "Part B"), ("C", "Part C"))
@@ -28,7 +30,7 @@ COLOURS = {"started": "#8aa4bf", "completed": "#1c6b2b", "bar": "#3d6fa3", "vale
 
 def completion_times(study: Study) -> tuple[list[datetime], list[datetime]]:
     """The start times and the completion times of the study's participants, sorted."""
-    rows = study.participants.exclude(started_at=None).values_list("started_at", "completed_at")
+    rows = study.participants.real().exclude(started_at=None).values_list("started_at", "completed_at")
     started = sorted(s for s, _ in rows)
     completed = sorted(c for _, c in rows if c is not None)
     return started, completed
@@ -37,9 +39,9 @@ def completion_times(study: Study) -> tuple[list[datetime], list[datetime]]:
 def part_medians(study: Study) -> dict[str, tuple[float | None, int]]:
     """Per part: (median minutes from its first trial shown to its last answer, participants),
     over the participants who answered every trial of the part."""
-    spans = (Trial.objects.filter(participant__study=study).order_by().values("participant", "part")
-             .annotate(first=Min("shown_at"), last=Max("answered_at")))
-    unfinished = set(Trial.objects.filter(participant__study=study, answered_at=None).values_list("participant", "part"))
+    people = Trial.objects.filter(participant__study=study, participant__kind=Participant.Kind.PARTICIPANT)
+    spans = people.order_by().values("participant", "part").annotate(first=Min("shown_at"), last=Max("answered_at"))
+    unfinished = set(people.filter(answered_at=None).values_list("participant", "part"))
     minutes = defaultdict(list)
     for row in spans:
         if (row["participant"], row["part"]) not in unfinished and row["first"] and row["last"]:
@@ -49,8 +51,10 @@ def part_medians(study: Study) -> dict[str, tuple[float | None, int]]:
 
 def interim_means(study: Study) -> dict:
     """Mean valence per v_cond and mean arousal per a_cond over the included participants who
-    answered every Part B trial: ``{"n": N, "valence": {v_cond: mean}, "arousal": {a_cond: mean}}``."""
-    trials = Trial.objects.filter(participant__study=study, participant__excluded=False, part="B")
+    answered every Part B trial (people: no preview, no bot):
+    ``{"n": N, "valence": {v_cond: mean}, "arousal": {a_cond: mean}}``."""
+    trials = Trial.objects.filter(participant__study=study, participant__excluded=False,
+                                  participant__kind=Participant.Kind.PARTICIPANT, part="B")
     unfinished = set(trials.filter(answered_at=None).values_list("participant", flat=True))
     rows = [r for r in trials.values_list("participant", "stimulus__v_cond", "stimulus__a_cond", "valence", "arousal")
             if r[0] not in unfinished]

@@ -156,14 +156,40 @@ class Study(models.Model):
         code = self.completion_code or participant.completion_code
         return code, self.completion_url.replace("{code}", code) if self.completion_url else ""
 
+    def started_participants(self) -> ParticipantQuerySet:
+        """The people (not previews, not bots) who have pressed Start: once there is one, the
+        study's seed, counts, language and wording are frozen."""
+        return self.participants.real().started()
+
     @property
     def uses_server_robot(self) -> bool:
         """True when the server drives a robot (NAOqi) instead of the browser's virtual Pepper."""
         return self.robot_address != "virtual"
 
 
+class ParticipantQuerySet(models.QuerySet):
+    """Participants by kind: ``real()`` are people taking part (what the data and the study's
+    freezes, caps and balancing count); ``trials()`` are bots and previews, test traffic that the
+    experimenter may delete and that the export and the analysis leave out by default."""
+
+    def real(self) -> "ParticipantQuerySet":
+        return self.filter(kind=Participant.Kind.PARTICIPANT)
+
+    def trials(self) -> "ParticipantQuerySet":
+        return self.exclude(kind=Participant.Kind.PARTICIPANT)
+
+    def started(self) -> "ParticipantQuerySet":
+        return self.exclude(status=Participant.Status.NEW)
+
+
 class Participant(models.Model):
-    """One participant link. ``step`` indexes ``plan["steps"]``; the plan is drawn at Start."""
+    """One participant link. ``step`` indexes ``plan["steps"]``; the plan is drawn at Start.
+    ``kind`` says who takes it: a person, the experimenter's preview, or a bot (``run_bots``)."""
+
+    class Kind(models.TextChoices):
+        PARTICIPANT = "participant", "participant"
+        PREVIEW = "preview", "preview"
+        BOT = "bot", "bot"
 
     class Status(models.TextChoices):
         NEW = "new", "not started"
@@ -176,6 +202,10 @@ class Participant(models.Model):
         X = "X", "Other or not disclosed"
 
     study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="participants")
+    kind = models.CharField(
+        max_length=12, choices=Kind.choices, default=Kind.PARTICIPANT,
+        help_text="participant: a person; preview: the experimenter trying the study; bot: run_bots. Previews and "
+                  "bots freeze nothing, count against no cap or balance, and are left out of the export by default.")
     code = models.CharField(max_length=40, unique=True, default=new_participant_code, editable=False)
     completion_code = models.CharField(max_length=20, default=new_completion_code, editable=False)
     plan = models.JSONField(default=dict, blank=True, help_text="The randomisation plan (study.plan).")
@@ -195,6 +225,8 @@ class Participant(models.Model):
     abandoned_at = models.DateTimeField(
         null=True, blank=True, help_text="Open link: when the participant was found gone for longer than the study allows "
                                          "(their slot was freed; the link no longer continues).")
+
+    objects = ParticipantQuerySet.as_manager()
 
     class Meta:
         ordering = ["study", "created_at", "id"]

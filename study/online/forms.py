@@ -7,7 +7,7 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
-from study.models import Participant, Study
+from study.models import Study
 
 PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),
                   ("mturk", "MTurk (workerId, assignmentId)"), ("custom", "Other: the parameters below")]
@@ -50,7 +50,7 @@ class OnlineSettingsForm(forms.ModelForm):
     def clean_attention_checks(self) -> int:
         n = self.cleaned_data["attention_checks"]
         study = self.instance
-        if n != study.attention_checks and study.participants.exclude(status=Participant.Status.NEW).exists():
+        if n != study.attention_checks and study.started_participants().exists():
             raise ValidationError("participants have started with the current attention checks (their plans are "
                                   "drawn); make a new study to change them", code="attention_started")
         if n > study.protocol.rating_trials:

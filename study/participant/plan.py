@@ -243,6 +243,15 @@ def claim_order(study: Study, code: str) -> dict[str, list[str]]:
         time.sleep(CLAIM_RETRY_S)
 
 
+def peek_order(study: Study, code: str) -> dict[str, list[str]]:
+    """The set order ``claim_order`` would give now, without counting the participant: a preview
+    or a bot takes its place in no balance (the study's people alone are balanced)."""
+    counts = order_counts(study)
+    fewest = min(counts.values())
+    a, c = _rng(study.seed, code + "/order").choice(sorted(k for k, v in counts.items() if v == fewest))
+    return {"A": ORDERS[a], "C": ORDERS[c]}
+
+
 def rebuild_plan(participant: Participant, pool: Pool | None = None) -> dict:
     """Draw the participant's plan again from the study seed, the code and the stored order."""
     stored = participant.plan
@@ -290,8 +299,9 @@ def start_participant(participant: Participant) -> Participant:
         if study.attention_checks > study.protocol.rating_trials:
             raise PlanError(f"{study.attention_checks} attention checks, but Part B has only "
                             f"{study.protocol.rating_trials} trials")
-        plan = draw_plan(study.seed, participant.code, pool, study.protocol, claim_order(study, participant.code),
-                         study.attention_checks)
+        real = participant.kind == Participant.Kind.PARTICIPANT
+        order = (claim_order if real else peek_order)(study, participant.code)
+        plan = draw_plan(study.seed, participant.code, pool, study.protocol, order, study.attention_checks)
         # Ids only: the frames of ~60 animations would be ~20 MB read for nothing (issue 6's load target).
         stimuli = {s.animation: s for s in Stimulus.of_library(study.library_id).only("pk", "animation")
                    .filter(animation__in=[r[3] for r in presentations_of(plan)])}
@@ -314,13 +324,27 @@ def start_participant(participant: Participant) -> Participant:
         participant.status = Participant.Status.STARTED
         participant.step = 0
         participant.started_at = participant.last_seen_at = timezone.now()
-        participant.language = study.language  # the participant keeps it if the study's changes
+        # The participant keeps it if the study's changes; a preview keeps the one it was opened in.
+        participant.language = (participant.language if not real and participant.language else study.language)
         participant.save(update_fields=["plan", "status", "step", "started_at", "last_seen_at", "language"])
     return participant
 
 
-def create_participants(study: Study, n: int) -> list[Participant]:
-    """``n`` new participant links of ``study`` (their plans are drawn when they press Start)."""
+def create_participants(study: Study, n: int, kind: str = Participant.Kind.PARTICIPANT) -> list[Participant]:
+    """``n`` new participant links of ``study`` (their plans are drawn when they press Start), of
+    ``kind`` (``Participant.Kind``: people by default; ``bot`` for run_bots)."""
     if n < 1:
         raise ValueError(f"number of participants must be >= 1, got {n}")
-    return [Participant.objects.create(study=study) for _ in range(n)]
+    if kind not in Participant.Kind.values:
+        raise ValueError(f"participant kind {kind!r}: expected one of {', '.join(Participant.Kind.values)}")
+    return [Participant.objects.create(study=study, kind=kind) for _ in range(n)]
+
+
+def create_preview(study: Study, language: str) -> Participant:
+    """A preview of ``study`` for its experimenter, in ``language`` (one of settings.LANGUAGES):
+    a participant of kind ``preview`` that freezes nothing and counts against no cap or balance."""
+    from django.conf import settings
+
+    if language not in dict(settings.LANGUAGES):
+        raise ValueError(f"preview language {language!r}: expected one of {', '.join(dict(settings.LANGUAGES))}")
+    return Participant.objects.create(study=study, kind=Participant.Kind.PREVIEW, language=language)

@@ -11,7 +11,6 @@ from django.shortcuts import redirect, render
 from django.views.decorators.http import require_http_methods
 
 from study.experimenter.access import owned_study
-from study.models import Participant
 from study.wording.forms import StudyWordingForm
 
 
@@ -20,7 +19,7 @@ from study.wording.forms import StudyWordingForm
 def study_wording(request: HttpRequest, name: str) -> HttpResponse:
     """Show and change the study's language and its own wording of the protocol's strings."""
     study = owned_study(request, name)
-    started = study.participants.exclude(status=Participant.Status.NEW).count()
+    started = study.started_participants().count()  # previews and bots freeze nothing
     if request.method == "POST" and started:
         messages.error(request, f"Nothing saved: {started} participant(s) of study {study.name} have started, so its "
                                 f"language and wording are frozen. Create a new study to change them.")

@@ -1,4 +1,5 @@
-"""python manage.py run_bots --study S --participants N [--seed K] [--base-url URL [--behind-proxy] [--host H]]"""
+"""python manage.py run_bots --study S --participants N [--seed K] [--base-url URL [--behind-proxy] [--host H]]
+[--into-live-study]"""
 import statistics
 
 import requests
@@ -10,7 +11,8 @@ from study.participant.plan import PlanError
 
 
 class Command(BaseCommand):
-    help = "Play N bot participants through the study's real pages over HTTP, checking every page."
+    help = ("Play N bot participants (kind 'bot': left out of the export and the analysis, deletable on the "
+            "dashboard) through the study's real pages over HTTP, checking every page.")
 
     def add_arguments(self, parser):
         parser.add_argument("--study", required=True, help="Name of the study the bots take part in.")
@@ -29,6 +31,8 @@ class Command(BaseCommand):
         parser.add_argument("--host", default=None,
                             help="Host header to send, as the proxy passes it on (one of the server's ALLOWED_HOSTS, "
                                  "e.g. study.example.org); default: the host of --base-url.")
+        parser.add_argument("--into-live-study", action="store_true",
+                            help="Run the bots even though real participants have started the study (refused without it).")
 
     def handle(self, *args, **options):
         try:
@@ -41,7 +45,8 @@ class Command(BaseCommand):
             raise CommandError("--behind-proxy and --host need --base-url (the server to test)")
         try:
             results = run_study_bots(study, options["participants"], options["seed"], options["base_url"], options["speed"],
-                                     behind_proxy=options["behind_proxy"], host=options["host"])
+                                     behind_proxy=options["behind_proxy"], host=options["host"],
+                                     into_live_study=options["into_live_study"])
         except (BotError, PlanError) as exc:
             raise CommandError(str(exc)) from None
         except requests.RequestException as exc:

@@ -34,7 +34,8 @@
     const c = data.counts, labels = data.status_labels;
     document.getElementById("counts").textContent =
       `${c.new} ${labels.new} · ${c.started} ${labels.started} · ${c.completed} ${labels.completed} · ${c.excluded} excluded · ${c.flagged} flagged`
-      + (data.online ? ` · ${data.online.attention_failed} failed an attention check · ${data.online.abandoned} abandoned` : "");
+      + (data.online ? ` · ${data.online.attention_failed} failed an attention check · ${data.online.abandoned} abandoned` : "")
+      + (c.previews || c.bots ? ` · and, not counted: ${c.previews} preview(s), ${c.bots} bot(s)` : "");
     const body = document.getElementById("participants");
     body.textContent = "";
     for (const p of data.participants) {
@@ -44,6 +45,8 @@
       link.textContent = p.participant;
       const who = document.createElement("td");
       who.append(link);
+      // Previews and bots are test traffic: marked, left out of the counts, the plots and the export.
+      if (p.kind !== "participant") { tr.className = "test-participant"; who.append(text("span", p.kind, "kind-" + p.kind)); }
       if (p.excluded) who.append(text("div", "excluded: " + p.exclusion_reason, "excluded"));
       const flags = document.createElement("td");
       for (const f of p.flags) flags.append(text("span", `${f.label} (${f.count})`, "flag"));
