@@ -1,7 +1,9 @@
-"""Forms of the experimenter pages: a new study, a batch of participant links, an exclusion."""
+"""Forms of the experimenter pages: a new study, a batch of participant links, an exclusion, a
+preview, the deletion of previews and bots."""
 from __future__ import annotations
 
 from django import forms
+from django.conf import settings
 from django.core.exceptions import ValidationError
 
 from study import protocol
@@ -20,8 +22,8 @@ COUNT_FIELDS = {
 
 
 class StudyForm(forms.ModelForm):
-    """A study: its name, robot (virtual or a NAOqi address), seed, counts, consent text and the
-    library version of its generated stimuli (kept for the study's life).
+    """A study: its name, robot (virtual or a NAOqi address), seed, counts, the participants'
+    language, consent text and the library version of its generated stimuli (kept for the study's life).
 
     The counts are one field each, defaulting to the paper's; together they are checked against
     the chosen stimulus library (``study.plan.count_errors``), so a study whose plans cannot be
@@ -29,7 +31,7 @@ class StudyForm(forms.ModelForm):
 
     class Meta:
         model = Study
-        fields = ["name", "robot_address", "seed", "consent_text", "library"]
+        fields = ["name", "robot_address", "seed", "language", "consent_text", "library"]
         widgets = {"consent_text": forms.Textarea(attrs={"rows": 6, "cols": 80})}
         labels = {"library": "Stimulus library"}
 
@@ -41,7 +43,7 @@ class StudyForm(forms.ModelForm):
                 label=label, min_value=1, initial=getattr(paper, name),
                 help_text=f"{help_text}; the paper's: {getattr(paper, name)}.")
         # The counts first after the robot, as the protocol reads; the consent text last.
-        order = ["name", "robot_address", "seed", *COUNT_FIELDS, "library", "consent_text"]
+        order = ["name", "robot_address", "seed", *COUNT_FIELDS, "library", "language", "consent_text"]
         self.order_fields(order)
         field = self.fields["library"]
         default = LibraryVersion.objects.for_new_study()
@@ -100,3 +102,20 @@ class ExclusionForm(forms.ModelForm):
                 "give the reason for excluding this participant (it is written into the export)", code="reason")})
         data["exclusion_reason"] = reason if data.get("excluded") else ""
         return data
+
+
+class PreviewForm(forms.Form):
+    """Which of the study's languages to preview it in."""
+
+    language = forms.ChoiceField(choices=settings.LANGUAGES)
+
+
+class DeleteTestParticipantsForm(forms.Form):
+    """Delete the study's previews and/or bots (never a person): the kinds, and a confirmation."""
+
+    KINDS = [(Participant.Kind.PREVIEW, "previews"), (Participant.Kind.BOT, "bots")]
+    kinds = forms.MultipleChoiceField(choices=KINDS, widget=forms.CheckboxSelectMultiple,
+                                      initial=[k for k, _ in KINDS], label="Delete")
+    confirm = forms.BooleanField(
+        required=True, label="Yes, delete them with every answer and play they stored",
+        error_messages={"required": "tick the box to confirm the deletion (it cannot be undone)"})

@@ -13,6 +13,8 @@ urlpatterns = [
     path("<slug:name>/participants/", views.participants_create, name="participants_create"),
     path("<slug:name>/links/", views.participant_links, name="participant_links"),
     path("<slug:name>/participant/<str:code>/", views.participant_detail, name="participant_detail"),
+    path("<slug:name>/preview/", views.preview, name="preview"),
+    path("<slug:name>/test-participants/delete/", views.delete_test_participants, name="delete_test_participants"),
     path("<slug:name>/export.zip", views.export, name="export"),
     path("<slug:name>/robot/test-play/", views.robot_test_play, name="robot_test_play"),
 ]

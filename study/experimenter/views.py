@@ -6,6 +6,7 @@ another experimenter's study is a 404, the same as one that does not exist.
 """
 from __future__ import annotations
 
+from django.conf import settings
 from django.contrib import messages
 from django.contrib.auth.decorators import login_required
 from django.db import transaction
@@ -17,8 +18,10 @@ from django.views.decorators.http import require_GET, require_http_methods, requ
 from study import protocol
 from study.experimenter import dashboard, participant_report, plots as dashboard_plots, quality
 from study.experimenter.access import owned_study
-from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
+from study.experimenter.forms import (DeleteTestParticipantsForm, ExclusionForm, ParticipantBatchForm, PreviewForm,
+                                     StudyForm)
 from study.export import archive as export_zip
+from study.export.responses import parse_include
 from study.lab import robot as lab_robot
 from study.models import Participant, Study
 from study.participant import plan
@@ -32,6 +35,7 @@ PLOT_CAPTIONS = [("completion", "Participants started and completed over time"),
 def dashboard_context(study: Study) -> dict:
     """What the dashboard page shows besides its forms."""
     return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(),
+            "languages": settings.LANGUAGES,
             "plots": PLOT_CAPTIONS, "min_interim_n": dashboard_plots.MIN_INTERIM_N}
 
 
@@ -154,14 +158,55 @@ def participant_detail(request: HttpRequest, name: str, code: str) -> HttpRespon
     })
 
 
+@login_required
+@require_POST
+def preview(request: HttpRequest, name: str) -> HttpResponse:
+    """Open a preview of the study in one of its languages: a participant of kind ``preview``
+    (it freezes nothing, counts against no cap, and is left out of the plots, export and analysis)."""
+    study = owned_study(request, name)
+    form = PreviewForm(request.POST)
+    if not form.is_valid():
+        messages.error(request, "No preview: choose one of the languages offered ("
+                                + ", ".join(label for _, label in settings.LANGUAGES) + ").")
+        return redirect("experimenter:study_detail", name=study.name)
+    participant = plan.create_preview(study, form.cleaned_data["language"])
+    return redirect("study:participant", code=participant.code)
+
+
+@never_cache
+@login_required
+@require_http_methods(["GET", "POST"])
+def delete_test_participants(request: HttpRequest, name: str) -> HttpResponse:
+    """Ask, then delete the study's previews and bots (the kinds ticked), with everything they
+    stored; people are never touched (the query names the kinds)."""
+    study = owned_study(request, name)
+    tests = study.participants.trials()
+    form = DeleteTestParticipantsForm(request.POST or None)
+    if request.method == "POST" and form.is_valid():
+        kinds = form.cleaned_data["kinds"]
+        with transaction.atomic():  # all of them or none
+            deleted = tests.filter(kind__in=kinds).delete()[1].get("study.Participant", 0)
+        messages.success(request, f"Deleted {deleted} {' and '.join(f'{k}s' for k in kinds)} of study {study.name}.")
+        return redirect("experimenter:study_detail", name=study.name)
+    counts = {k: tests.filter(kind=k).count() for k, _ in DeleteTestParticipantsForm.KINDS}
+    return render(request, "study/experimenter/delete_test_participants.html",
+                  {"study": study, "form": form, "counts": counts}, status=400 if form.errors else 200)
+
+
 @never_cache  # no-store: participant codes and answers are kept by no cache (issue 13)
 @login_required
 @require_GET
 def export(request: HttpRequest, name: str) -> HttpResponse:
-    """The study's data as one zip: the CSVs, the codebook, the protocol, every plan."""
+    """The study's data as one zip: the CSVs, the codebook, the protocol, every plan; people only,
+    or with the previews and/or bots ``?include=bots,preview`` names."""
     study = owned_study(request, name)
-    response = HttpResponse(export_zip.study_zip_bytes(study), content_type="application/zip")
-    response["Content-Disposition"] = f'attachment; filename="{study.name}-export.zip"'
+    try:
+        include = parse_include(request.GET.get("include"))
+    except ValueError as exc:
+        return HttpResponse(str(exc).replace("--include", "include"), status=400, content_type="text/plain; charset=utf-8")
+    response = HttpResponse(export_zip.study_zip_bytes(study, include), content_type="application/zip")
+    suffix = "-with-" + "-".join(sorted(include)) if include else ""
+    response["Content-Disposition"] = f'attachment; filename="{study.name}-export{suffix}.zip"'
     return response
 
 

@@ -13,6 +13,10 @@
   consent text, language and wording overrides;
 - ``plans.json``: each participant's randomisation plan as stored (drawn from the study seed and
   the participant code, so it can be rebuilt and checked).
+
+People only (``kind`` = participant in participants.csv): previews and bots are in it only when
+asked for, ``/experimenter/<study>/export.zip?include=bots,preview`` (the dashboard's "with bots
+and previews" link), as ``export_responses --include bots,preview``.
 """
 from __future__ import annotations
 
@@ -57,6 +61,9 @@ COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
         "study": ("string", "", "the study's name"),
         "language": ("string", "en = English, de = German (settings.LANGUAGES)",
                      "the language of the participant's pages (the study's when they started); wording.csv has what they read"),
+        "kind": ("string", "participant = a person; preview = the experimenter trying the study; bot = run_bots",
+                 "who took the link: only participant rows are data. Previews and bots are exported only when asked for "
+                 "(export_responses --include bots,preview; the zip's ?include=bots,preview); the analysis leaves them out"),
         "protocol_version": ("string", "", "version of the protocol (study/protocol.py) the answers were collected under"),
     },
     "wording.csv": {
@@ -251,14 +258,24 @@ def codebook_rows(headers: dict[str, list[str]], study: Study | None = None) -> 
     return rows + item_rows(study) + ([] if "external_ids.csv" in headers else [note])
 
 
-def _codebook_md(study: Study, rows: list[dict]) -> str:
+def kinds_note(include: frozenset[str]) -> str:
+    """What the codebook says about the participant kinds an export holds."""
+    held = "people only (kind = participant)" if not include else \
+        "people (kind = participant) and " + " and ".join(f"{k}s (kind = {k})" for k in sorted(include))
+    return (f"This export holds {held}. Previews (the experimenter trying the study) and bots (run_bots) are test "
+            f"traffic: left out unless asked for (export_responses --include bots,preview; the zip's "
+            f"?include=bots,preview), never counted in the study's caps or balance, and left out by the analysis.")
+
+
+def _codebook_md(study: Study, rows: list[dict], include: frozenset[str] = frozenset()) -> str:
     lines = [f"# Codebook of study {study.name}", "",
              f"Protocol version {study.protocol_version}. Timestamps ISO 8601 UTC; booleans true/false.", "",
              f"Participants' language: {study.get_language_display()} ({study.language}); each participant's is in "
              f"participants.csv (language). The item rows give the protocol's English wording and, where it differs, "
              f"the wording the participants read; {len(study.wording)} item(s) use the study's own wording "
              f"(wording.csv: every string as read, with overridden = true for the study's own).", "",
-             "**External ids (personal data).** " + EXTERNAL_IDS_NOTE, ""]
+             "**External ids (personal data).** " + EXTERNAL_IDS_NOTE, "",
+             "**Participant kinds.** " + kinds_note(include), ""]
     current = None
     for row in rows:
         if row["file"] != current:
@@ -315,23 +332,25 @@ def library_document(study: Study) -> dict | None:
             "imported_at": v.imported_at.isoformat(), "n_generated": v.stimuli.count()}
 
 
-def plans_document(study: Study) -> dict:
-    """Each participant's stored randomisation plan, by code."""
+def plans_document(study: Study, include: frozenset[str] = frozenset()) -> dict:
+    """Each exported participant's stored randomisation plan, by code (``include``: as the CSVs')."""
+    from study.export.responses import exported_participants
+
     return {
         "study": study.name, "seed": study.seed, "protocol_version": study.protocol_version,
         # Plans are drawn at Start: participants who never started have none (and no rows).
-        "participants": {p.code: p.plan for p in study.participants.exclude(status="new").order_by("started_at", "id")},
+        "participants": {p.code: p.plan for p in exported_participants(study, include)},
     }
 
 
-def write_study_zip(study: Study, target) -> list[str]:
+def write_study_zip(study: Study, target, include: frozenset[str] = frozenset()) -> list[str]:
     """Write the export of ``study`` as a zip to ``target`` (a path or a binary file); returns the
-    names it holds."""
+    names it holds. People only, plus the previews and/or bots ``include`` names."""
     from study.export.responses import export_responses  # the CSVs of study-data-format.md (issue 5's)
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        export_responses(study, out)
+        export_responses(study, out, include=include)
         csvs = sorted(out.glob("*.csv"))
         headers = {}
         for path in csvs:
@@ -346,14 +365,14 @@ def write_study_zip(study: Study, target) -> list[str]:
             for path in csvs:
                 zf.write(path, path.name)
             zf.writestr("codebook.csv", codebook.getvalue())
-            zf.writestr("codebook.md", _codebook_md(study, rows))
+            zf.writestr("codebook.md", _codebook_md(study, rows, include))
             zf.writestr("protocol.json", json.dumps(protocol_document(study), indent=2) + "\n")
-            zf.writestr("plans.json", json.dumps(plans_document(study), indent=2, sort_keys=True) + "\n")
+            zf.writestr("plans.json", json.dumps(plans_document(study, include), indent=2, sort_keys=True) + "\n")
             return zf.namelist()
 
 
-def study_zip_bytes(study: Study) -> bytes:
+def study_zip_bytes(study: Study, include: frozenset[str] = frozenset()) -> bytes:
     """The export zip of ``study`` in memory (for the download view)."""
     buffer = io.BytesIO()
-    write_study_zip(study, buffer)
+    write_study_zip(study, buffer, include)
     return buffer.getvalue()

@@ -11,6 +11,9 @@ participants read it (its translation, or the study's override), and attention.c
 attention check answered (never in ratings.csv: they are not ratings). ``external_ids.csv`` (the
 recruiting platform's ids: personal data) only on request. Participants
 who never pressed Start are left out; ratings.csv holds the Part B trials answered to the end.
+People only by default: previews and bots (``Participant.kind``, the ``kind`` column of
+participants.csv) only when ``include`` names them (``export_responses --include bots,preview``,
+the zip's ``?include=bots,preview``; ``parse_include``).
 Everything is read first and each file is written beside its name and renamed, so a failed
 export leaves no half-written file.
 """
@@ -37,7 +40,7 @@ EXTERNAL_IDS = "external_ids.csv"
 SLIDER_EXTRA = [f"{name}_{suffix}" for name, _, _ in protocol.SLIDERS for suffix in ("touch_ms", "first")]
 HEADERS: dict[str, list[str]] = {
     "participants.csv": ["participant", "sex", "age", "robot_experience", "started_at", "completed_at", "completed",
-                         "excluded", "exclusion_reason", "abandoned", "study", "language", "protocol_version"],
+                         "excluded", "exclusion_reason", "abandoned", "study", "language", "kind", "protocol_version"],
     "ratings.csv": ["participant", "trial", "animation", "v_cond", "a_cond", "valence", "arousal", "dominance",
                     "attention", "emotion", "plays_rating", "plays_likert", "shown_at", "rated_at", "answered_at",
                     *SLIDER_EXTRA, "protocol_version"],
@@ -92,22 +95,48 @@ def _fps(value: float) -> int | float:
     return int(value) if float(value).is_integer() else value
 
 
-def tables(study: Study, with_external_ids: bool = False) -> dict[str, list[list]]:
+# What ``--include`` may name: the kinds of test participant, in the singular or the plural.
+INCLUDE_NAMES = {"bot": Participant.Kind.BOT, "bots": Participant.Kind.BOT,
+                 "preview": Participant.Kind.PREVIEW, "previews": Participant.Kind.PREVIEW}
+
+
+def parse_include(text: str | None) -> frozenset[str]:
+    """The participant kinds an ``include`` list such as "bots,preview" adds to the people
+    (empty or None: none). ValueError names a word that is not a kind."""
+    kinds = set()
+    for word in (w.strip().lower() for w in (text or "").split(",")):
+        if not word:
+            continue
+        if word not in INCLUDE_NAMES:
+            raise ValueError(f"--include: {word!r} is not a kind to include; expected bots and/or preview, "
+                             f"e.g. --include bots,preview (participants are always included)")
+        kinds.add(INCLUDE_NAMES[word])
+    return frozenset(kinds)
+
+
+def exported_participants(study: Study, include: frozenset[str] = frozenset()):
+    """The study's participants the export holds: those who pressed Start, people only, plus the
+    test kinds in ``include`` (``Participant.Kind`` values)."""
+    kinds = {Participant.Kind.PARTICIPANT, *include}
+    return study.participants.started().filter(kind__in=kinds).order_by("started_at", "id")
+
+
+def tables(study: Study, with_external_ids: bool = False, include: frozenset[str] = frozenset()) -> dict[str, list[list]]:
     """The rows of every file (header excluded), read in one transaction; ``external_ids.csv``
-    only ``with_external_ids``."""
+    only ``with_external_ids``; previews and bots only as ``include`` names them."""
     from study.online.recruitment import free_abandoned
 
     version = study.protocol_version
     free_abandoned(study)  # participants gone too long are marked (and their slots freed) before the export
     with transaction.atomic():
-        participants = list(study.participants.exclude(status=Participant.Status.NEW).order_by("started_at", "id"))
+        participants = list(exported_participants(study, include))
         codes = {p.pk: p.code for p in participants}
         out: dict[str, list[list]] = {name: [] for name in FILES}
         for p in participants:
             out["participants.csv"].append([
                 p.code, p.sex, p.age, p.robot_experience, p.started_at, p.completed_at,
                 p.status == Participant.Status.COMPLETED, p.excluded, p.exclusion_reason, p.abandoned_at is not None,
-                study.name, p.language or study.language, version])
+                study.name, p.language or study.language, p.kind, version])
         trials = (Trial.objects.filter(participant__in=codes, part__in=("B", "practice"), answered_at__isnull=False)
                   .select_related("stimulus").order_by("participant__started_at", "participant_id", "position"))
         for t in trials:
@@ -180,7 +209,8 @@ def attention_rows(study: Study, codes: dict[int, str], version: str) -> list[li
 
 
 def external_id_rows(study: Study, version: str) -> list[list]:
-    """Every open-link arrival's platform id, for payment reconciliation (personal data)."""
+    """Every open-link arrival's platform id, for payment reconciliation (personal data). Only
+    people arrive through the open link: previews and bots have no platform id."""
     from study.models import ExternalId
 
     rows = []
@@ -201,12 +231,14 @@ def render_csv(header: list[str], rows: list[list]) -> str:
     return buffer.getvalue()
 
 
-def export_responses(study: Study, out_dir: str | Path, with_external_ids: bool = False) -> dict[str, Path]:
+def export_responses(study: Study, out_dir: str | Path, with_external_ids: bool = False,
+                     include: frozenset[str] = frozenset()) -> dict[str, Path]:
     """Write the study's CSVs to ``out_dir`` (created if needed); returns file name -> path.
-    ``with_external_ids`` adds ``external_ids.csv`` (personal data: never by default)."""
+    ``with_external_ids`` adds ``external_ids.csv`` (personal data: never by default);
+    ``include`` adds the previews and/or bots (``Participant.Kind`` values; see ``parse_include``)."""
     out_dir = Path(out_dir)
     headers = {**HEADERS, **PERSONAL_HEADERS}
-    texts = {name: render_csv(headers[name], rows) for name, rows in tables(study, with_external_ids).items()}
+    texts = {name: render_csv(headers[name], rows) for name, rows in tables(study, with_external_ids, include).items()}
     out_dir.mkdir(parents=True, exist_ok=True)
     written = {}
     for name, text in texts.items():

@@ -4,6 +4,7 @@ are frozen, as the seed, counts and consent text are: the export states the word
 participant read (wording.csv), which holds only while it does not change under them."""
 from __future__ import annotations
 
+from django.conf import settings
 from django.contrib import messages
 from django.contrib.auth.decorators import login_required
 from django.http import HttpRequest, HttpResponse
@@ -34,4 +35,5 @@ def study_wording(request: HttpRequest, name: str) -> HttpResponse:
                                   f"wording override(s) saved for study {study.name}.")
         return redirect("experimenter:study_wording", name=study.name)
     return render(request, "study/experimenter/wording.html",
-                  {"study": study, "form": form, "started": started}, status=400 if form.errors else 200)
+                  {"study": study, "form": form, "started": started, "languages": settings.LANGUAGES},
+                  status=400 if form.errors else 200)

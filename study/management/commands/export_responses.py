@@ -1,7 +1,7 @@
-"""python manage.py export_responses --study NAME [--owner USER] --out DIR [--with-external-ids]"""
+"""python manage.py export_responses --study NAME [--owner USER] --out DIR [--with-external-ids] [--include bots,preview]"""
 from django.core.management.base import BaseCommand, CommandError
 
-from study.export.responses import export_responses
+from study.export.responses import export_responses, parse_include
 from study.models import find_study
 
 
@@ -16,6 +16,9 @@ class Command(BaseCommand):
         parser.add_argument("--with-external-ids", action="store_true",
                             help="Also write external_ids.csv: the recruiting platform's ids of open-link participants "
                                  "(personal data, for payment reconciliation; left out by default).")
+        parser.add_argument("--include", default="",
+                            help="Also export these kinds of test participant, comma-separated: bots (run_bots), "
+                                 "preview (the experimenter's previews); e.g. --include bots,preview. People only by default.")
 
     def handle(self, *args, **options):
         try:
@@ -23,7 +26,12 @@ class Command(BaseCommand):
         except LookupError as exc:
             raise CommandError(str(exc)) from None
         try:
-            written = export_responses(study, options["out"], with_external_ids=options["with_external_ids"])
+            include = parse_include(options["include"])
+        except ValueError as exc:
+            raise CommandError(str(exc)) from None
+        try:
+            written = export_responses(study, options["out"], with_external_ids=options["with_external_ids"],
+                                       include=include)
         except OSError as exc:
             raise CommandError(f"cannot write to {options['out']}: {exc}") from None
         for name, path in written.items():
