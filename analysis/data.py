@@ -37,3 +37,4 @@ class StudyData:
     simulated: bool = False
     protocol_version: str = ""
     notes: list[str] = field(default_factory=list)  # stated exclusions and decisions on loading
+    left_out: dict[str, int] = field(default_factory=dict)  # previews and bots left out on loading, by kind

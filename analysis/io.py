@@ -2,9 +2,10 @@
 
 ``load_study_dir(path)`` validates every file, column and value and returns a ``StudyData``;
 anything wrong raises ``StudyDataError`` naming the file, the line (header = line 1), the column,
-the value and what was expected. Nothing is silently dropped: participants marked ``excluded``
-or not ``completed`` are removed from every table and the removal is stated in
-``StudyData.notes``. ``write_study_dir(data, path)`` writes the same format (the simulator uses it).
+the value and what was expected. Nothing is silently dropped: previews and bots (a ``kind``
+other than ``participant``: test traffic, not people), participants marked ``excluded`` and
+those not ``completed`` are removed from every table and each removal is stated in
+``StudyData.notes`` (the kinds left out are counted in ``StudyData.left_out``). ``write_study_dir(data, path)`` writes the same format (the simulator uses it).
 """
 from __future__ import annotations
 
@@ -104,8 +105,10 @@ SCHEMA: dict[str, dict[str, Col]] = {
 }
 # Extra columns this package reads when present (the format allows added columns).
 EXTRA: dict[str, dict[str, Col]] = {
-    "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True)},
+    "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True),
+                         "kind": Col("level", ("participant", "preview", "bot"))},
 }
+PEOPLE = "participant"  # the kind that is data; the others are left out (an export without the column: all people)
 SIMULATED = Col("bool")  # a `simulated` column may be on every file
 KEYS = {  # what identifies a row: a second row with the same key is a duplicate
     "participants.csv": ("participant",),
@@ -337,22 +340,38 @@ def load_study_dir(path: str | os.PathLike) -> StudyData:
     if not (path / "stimuli.csv").is_file():
         notes.append("stimuli.csv absent: animation ids and conditions were not cross-checked")
     participants = frames["participants.csv"]
-    dropped = _exclusions(participants, notes)
+    left_out = _test_participants(participants, notes)
+    dropped = [*(pid for pids in left_out.values() for pid in pids), *_exclusions(participants, notes)]
     keep = ~participants["participant"].isin(dropped)
     if not keep.any():
         raise StudyDataError(f"{path}: no participant is left after exclusions "
-                             f"({len(participants)} listed, {len(dropped)} excluded)")
+                             f"({len(participants)} listed, {len(dropped)} excluded"
+                             + "".join(f", of them {len(p)} {k}(s)" for k, p in left_out.items() if p) + ")")
     tables = {f: d[~d["participant"].isin(dropped)].reset_index(drop=True)
               if "participant" in d.columns else d for f, d in frames.items()}
     return StudyData(participants=tables["participants.csv"], ratings=tables["ratings.csv"],
                      godspeed=tables["godspeed.csv"], stimuli=tables.get("stimuli.csv"),
                      presentations=tables.get("presentations.csv"),
                      simulated=bool(simulated == {True}), protocol_version=str(next(iter(protocols))),
-                     notes=notes)
+                     notes=notes, left_out={k: len(p) for k, p in left_out.items()})
+
+
+def _test_participants(participants: pd.DataFrame, notes: list[str]) -> dict[str, list[str]]:
+    """The previews and bots (``kind`` column), by kind, each left out with a line in ``notes``."""
+    out: dict[str, list[str]] = {"bot": [], "preview": []}
+    if "kind" not in participants.columns:
+        return out
+    for pid, kind in zip(participants["participant"], participants["kind"]):
+        if kind != PEOPLE:
+            out[kind].append(pid)
+            notes.append(f"left out {pid}: a {kind}, not a person (kind = {kind})")
+    return out
 
 
 def _exclusions(participants: pd.DataFrame, notes: list[str]) -> list[str]:
-    """Participants removed before analysis, each with the reason written to ``notes``."""
+    """People removed before analysis, each with the reason written to ``notes``."""
+    if "kind" in participants.columns:
+        participants = participants[participants["kind"] == PEOPLE]
     dropped: list[str] = []
     if "excluded" in participants.columns:
         reasons = participants.get("exclusion_reason", pd.Series(None, index=participants.index))

@@ -364,4 +364,5 @@ def analyze(source: str | os.PathLike | StudyData, out: str | os.PathLike, *, ci
                            boot_draws=boot_draws, seed=seed, authors_coding=authors_coding)
     paths = write_report(data, results, out, jobs=jobs, progress=progress)
     paths["elapsed_s"] = time.perf_counter() - started
+    paths["left_out"] = dict(data.left_out)  # previews and bots the loader left out, by kind
     return paths

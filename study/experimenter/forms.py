@@ -45,11 +45,19 @@ class StudyForm(forms.ModelForm):
         # The counts first after the robot, as the protocol reads; the consent text last.
         order = ["name", "robot_address", "seed", *COUNT_FIELDS, "library", "language", "consent_text"]
         self.order_fields(order)
+        # The participants' language (also on the wording page until someone starts); a form
+        # posted without it gets the model's default, as before the field was on the form.
+        self.fields["language"].required = False
+        self.fields["language"].help_text = ("The language of the participants' pages. Any study can be previewed "
+                                             "in every language from its dashboard.")
         field = self.fields["library"]
         default = LibraryVersion.objects.for_new_study()
         field.empty_label = f"the default: {default.label}" if default else "the default (none imported yet)"
         field.help_text = ("The generated animations' library version (checkpoint, sampling steps, import date). "
                            "The study keeps it: a library imported later never changes its stimuli.")
+
+    def clean_language(self) -> str:
+        return self.cleaned_data.get("language") or Study._meta.get_field("language").default
 
     def clean_name(self) -> str:
         # Only the experimenter's own studies are compared (the view sets the instance's owner):

@@ -186,7 +186,8 @@ def delete_test_participants(request: HttpRequest, name: str) -> HttpResponse:
         kinds = form.cleaned_data["kinds"]
         with transaction.atomic():  # all of them or none
             deleted = tests.filter(kind__in=kinds).delete()[1].get("study.Participant", 0)
-        messages.success(request, f"Deleted {deleted} {' and '.join(f'{k}s' for k in kinds)} of study {study.name}.")
+        names = " and ".join(label for kind, label in DeleteTestParticipantsForm.KINDS if kind in kinds)
+        messages.success(request, f"Deleted {deleted} {names} of study {study.name}: previews and bots, never people.")
         return redirect("experimenter:study_detail", name=study.name)
     counts = {k: tests.filter(kind=k).count() for k, _ in DeleteTestParticipantsForm.KINDS}
     return render(request, "study/experimenter/delete_test_participants.html",

@@ -50,6 +50,9 @@ class Command(BaseCommand):
                                 seed=o["seed"], authors_coding=o["authors_coding"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
+        left = paths["left_out"]
+        self.stdout.write(f"left out {left.get('bot', 0)} bot(s) and {left.get('preview', 0)} preview(s) "
+                          f"(participants.csv kind; the report's notes name them)")
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
                           f"{paths['tables']}/ and {paths['figures']}/ in {paths['elapsed_s']:.1f} s")
 
@@ -64,10 +67,11 @@ class Command(BaseCommand):
 
     def _export(self, name: str, directory: str) -> str:
         from study.export.responses import export_responses  # the only Django the analysis touches
-        from study.models import find_study
+        from study.models import Participant, find_study
         try:
             study = find_study(name)
         except LookupError as exc:  # none, or several experimenters' studies of that name
             raise CommandError(str(exc)) from None
-        export_responses(study, directory)
+        # Bots and previews too, marked by kind: the loader leaves them out and says how many.
+        export_responses(study, directory, include=frozenset(k for k in Participant.Kind.values if k != "participant"))
         return directory
