@@ -112,7 +112,7 @@ def participants_create(request: HttpRequest, name: str) -> HttpResponse:
 def participant_links(request: HttpRequest, name: str) -> HttpResponse:
     """Every link with its completion code: a page to print, a list to paste, or ``?format=csv``."""
     study = owned_study(request, name)
-    participants = study.participants.order_by("created_at", "id")
+    participants = study.participants.real().order_by("created_at", "id")  # previews and bots are not links to hand out
     base = request.build_absolute_uri("/")[:-1]
     rows = [(p, f"{base}/p/{p.code}/") for p in participants]
     if request.GET.get("format") == "csv":

@@ -102,6 +102,29 @@ def test_analyze_study_goes_through_the_export(study, tmp_path):
     assert (tmp_path / "report.md").read_text().startswith("# ")
 
 
+@pytest.mark.django_db
+def test_analyze_study_leaves_out_bots_and_previews_and_says_how_many(study, tmp_path, capsys):
+    """analyze --study with 3 people, 2 bots and a preview who all finished analyses the 3 people,
+    prints how many bots and previews it left out, and names each in the report's notes."""
+    from study.models import Participant
+
+    rng = random.Random(7)
+    for p in create_participants(study, 3):
+        _complete(p, rng)
+    tests = [*create_participants(study, 2, kind=Participant.Kind.BOT),
+             *create_participants(study, 1, kind=Participant.Kind.PREVIEW)]
+    for p in tests:
+        _complete(p, rng)
+    capsys.readouterr()
+    call_command("analyze", "--study", study.name, "--out", str(tmp_path), "--ci", "wald", "--jobs", "2")
+    assert "left out 2 bot(s) and 1 preview(s)" in capsys.readouterr().out
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert results["n_participants"] == 3
+    assert sum(note.startswith("left out ") for note in results["notes"]) == 3
+    report = (tmp_path / "report.md").read_text()
+    assert all(p.code in report for p in tests)
+
+
 def test_power_command_writes_table_and_figure(tmp_path, capsys):
     """power runs the simulated analyses and writes its files, stating the unresolved contrasts."""
     call_command("power", "--participants", "8,12", "--reps", "3", "--jobs", "1", "--out", str(tmp_path))

@@ -161,7 +161,7 @@ def test_dashboard_json_shows_position_plays_time_and_heartbeat(stimuli):
     assert rows[done.code]["status"] == "completed" and rows[done.code]["plays"] == 18 + 3 + 4 * 9
     assert rows[done.code]["time_spent_s"] > 0
     assert [f["code"] for f in rows[done.code]["flags"]] == ["straightlined"]
-    assert data["counts"] == {"new": 1, "started": 1, "completed": 1, "excluded": 0, "flagged": 1}
+    assert data["counts"] == {"new": 1, "started": 1, "completed": 1, "excluded": 0, "flagged": 1, "bots": 0, "previews": 0}
     assert data["robot"]["address"] == "virtual"
 
 

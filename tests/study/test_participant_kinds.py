@@ -343,3 +343,14 @@ def test_analysis_reads_the_export_with_the_kind_column(study, tmp_path):
     assert data.left_out == {"bot": 2, "preview": 1}
     assert f"left out {preview.code}: a preview, not a person (kind = preview)" in data.notes
     assert all(f"left out {b.code}: a bot, not a person (kind = bot)" in data.notes for b in bots)
+
+
+def test_links_page_lists_people_only_and_the_report_names_the_kind(study):
+    """The links to hand out are the people's (a preview's or a bot's link is not one); a bot's
+    participant page says it is a bot."""
+    person, bot = create_participants(study, 1)[0], of_kind(study, BOT)
+    client = login_client("alice")
+    links = client.get(f"/experimenter/{study.name}/links/?format=csv").content.decode()
+    assert person.code in links and bot.code not in links
+    page = client.get(f"/experimenter/{study.name}/participant/{bot.code}/").content.decode()
+    assert "not a person" in page and 'class="kind-bot"' in page

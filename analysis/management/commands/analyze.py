@@ -50,7 +50,7 @@ class Command(BaseCommand):
                                 seed=o["seed"], authors_coding=o["authors_coding"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
-        left = paths["left_out"]
+        left = paths.get("left_out", {})
         self.stdout.write(f"left out {left.get('bot', 0)} bot(s) and {left.get('preview', 0)} preview(s) "
                           f"(participants.csv kind; the report's notes name them)")
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
