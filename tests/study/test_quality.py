@@ -73,7 +73,10 @@ def test_one_click_per_slider_is_no_flag(study):
     assert quality.one_click_trials(p) == (18, 18)
     assert quality.one_click_trials(answered_participant(study)) == (0, 18)
     from study.experimenter.dashboard import study_dashboard
+    from tests.study.experimenter_helpers import login_client
     assert study_dashboard(study)["counts"]["flagged"] == 0
+    page = login_client("experimenter").get(f"/experimenter/{study.name}/participant/{p.code}/").content.decode()
+    assert "one click per slider (the instructed way, not a flag): 18 of 18 Part B trials" in page
 
 
 def test_the_instruction_the_flags_and_the_codebook_agree(study):
