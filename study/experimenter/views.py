@@ -180,7 +180,7 @@ def delete_test_participants(request: HttpRequest, name: str) -> HttpResponse:
     """Ask, then delete the study's previews and bots (the kinds ticked), with everything they
     stored; people are never touched (the query names the kinds)."""
     study = owned_study(request, name)
-    tests = study.participants.trials()
+    tests = study.participants.test_traffic()
     form = DeleteTestParticipantsForm(request.POST or None)
     if request.method == "POST" and form.is_valid():
         kinds = form.cleaned_data["kinds"]

@@ -169,13 +169,13 @@ class Study(models.Model):
 
 class ParticipantQuerySet(models.QuerySet):
     """Participants by kind: ``real()`` are people taking part (what the data and the study's
-    freezes, caps and balancing count); ``trials()`` are bots and previews, test traffic that the
+    freezes, caps and balancing count); ``test_traffic()`` are bots and previews, test traffic that the
     experimenter may delete and that the export and the analysis leave out by default."""
 
     def real(self) -> "ParticipantQuerySet":
         return self.filter(kind=Participant.Kind.PARTICIPANT)
 
-    def trials(self) -> "ParticipantQuerySet":
+    def test_traffic(self) -> "ParticipantQuerySet":
         return self.exclude(kind=Participant.Kind.PARTICIPANT)
 
     def started(self) -> "ParticipantQuerySet":
