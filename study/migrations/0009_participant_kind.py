@@ -6,7 +6,7 @@ from django.db import migrations, models
 class Migration(migrations.Migration):
 
     dependencies = [
-        ('study', '0007_online_studies'),
+        ('study', '0008_designed_repairs'),
     ]
 
     operations = [
