@@ -11,7 +11,12 @@ from robot.animation import Animation
 
 
 STEPS = {"radius": "steps by radius", "constant": "constant steps"}  # sampling["steps"] -> label words
-DEFAULT_SAMPLING = {"steps": "radius"}  # the paper's: 15/20/25 interpolation steps for radius 3/4/5
+# The paper's steps (15/20/25 interpolation steps for radius 3/4/5); the decoder run in float64 and
+# rounded to float32, so the frames are the same on every CPU (generator.decode.decode_points);
+# the designed animations shown with their recording glitches repaired (generator.repair: the
+# shared designed set with glitch_repair true). Versions imported before these two settings existed have "decode": "float32" and
+# "designed": "recorded" (migration 0008): their studies keep the frames they showed.
+DEFAULT_SAMPLING = {"steps": "radius", "decode": "float64", "designed": "repaired"}
 
 
 def full_sampling(sampling: dict | None = None) -> dict:
@@ -28,7 +33,8 @@ def library_label(checkpoint: str, sampling: dict | None, imported_at) -> str:
     """E.g. "CVAE 3f2a9c1b… · steps by radius · imported 2026-12-15"."""
     sampling = full_sampling(sampling)
     words = [f"CVAE {checkpoint[:8]}…", STEPS.get(sampling["steps"], f"steps {sampling['steps']}")]
-    words += [f"{k} {v}" for k, v in sorted(sampling.items()) if k != "steps"]
+    # Settings at their current default go unsaid (every new version has them).
+    words += [f"{k} {v}" for k, v in sorted(sampling.items()) if k != "steps" and v != DEFAULT_SAMPLING.get(k)]
     return " · ".join([*words, f"imported {imported_at:%Y-%m-%d}"])
 
 
@@ -92,6 +98,9 @@ class Stimulus(models.Model):
     kind = models.CharField(max_length=10, choices=Kind.choices)
     library = models.ForeignKey(LibraryVersion, on_delete=models.PROTECT, null=True, blank=True, related_name="stimuli",
                                 help_text="Generated: the library version it belongs to; designed: none.")
+    glitch_repair = models.BooleanField(
+        default=True, help_text="Designed: its frames carry the recording-glitch repairs of generator.repair (false: "
+                                "stored as recorded, before the repairs; shown by the library versions before them).")
     source = models.CharField(max_length=100, blank=True, help_text="Designed: the dataset's animation id.")
     v_cond = models.CharField(max_length=10, blank=True)
     a_cond = models.CharField(max_length=10, blank=True)
@@ -112,8 +121,9 @@ class Stimulus(models.Model):
         indexes = [models.Index(fields=["kind", "v_cond", "a_cond"])]
         constraints = [
             models.UniqueConstraint(fields=["library", "animation"], name="stimulus_once_per_library"),
-            models.UniqueConstraint(fields=["animation"], condition=models.Q(library__isnull=True),
-                                    name="designed_stimulus_once"),
+            # Once per designed set: as recorded (stored before the glitch repairs) and repaired.
+            models.UniqueConstraint(fields=["animation", "glitch_repair"], condition=models.Q(library__isnull=True),
+                                    name="designed_stimulus_once_per_set"),
             models.CheckConstraint(condition=models.Q(kind="designed", library__isnull=True)
                                    | models.Q(kind="generated", library__isnull=False),
                                    name="generated_stimulus_in_a_library"),
@@ -124,9 +134,14 @@ class Stimulus(models.Model):
 
     @classmethod
     def of_library(cls, library: "LibraryVersion | int | None") -> models.QuerySet:
-        """The stimuli a study with ``library`` (a version or its pk) can show: every designed one and
-        the version's generated ones (none without a version)."""
-        wanted = models.Q(library__isnull=True)
+        """The stimuli a study with ``library`` (a version or its pk) can show: the designed set
+        the version names (``sampling["designed"]``: repaired, or as recorded for versions imported
+        before the repairs; without a version the repaired one) and the version's generated ones."""
+        repaired = True
+        if library is not None:
+            version = library if isinstance(library, LibraryVersion) else LibraryVersion.objects.filter(pk=library).first()
+            repaired = version is None or version.sampling_settings["designed"] == "repaired"
+        wanted = models.Q(library__isnull=True, glitch_repair=repaired)
         if library is not None:
             wanted |= models.Q(library=library)
         return cls.objects.filter(wanted)
