@@ -106,6 +106,8 @@ SCHEMA: dict[str, dict[str, Col]] = {
 # Extra columns this package reads when present (the format allows added columns).
 EXTRA: dict[str, dict[str, Col]] = {
     "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True),
+                         # the data-quality flags (analysis.flags) and active time, in exports since issue 20
+                         "flags": Col("str", optional=True), "active_minutes": Col("float", lo=0.0, optional=True),
                          "kind": Col("level", ("participant", "preview", "bot"))},
 }
 PEOPLE = "participant"  # the kind that is data; the others are left out (an export without the column: all people)
