@@ -6,7 +6,7 @@ from django.db import migrations, models
 class Migration(migrations.Migration):
 
     dependencies = [
-        ('study', '0008_designed_repairs'),
+        ('study', '0009_input_bounds'),
     ]
 
     operations = [
