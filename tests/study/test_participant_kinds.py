@@ -264,7 +264,7 @@ def test_the_new_study_form_has_the_language(stimuli):
     assert client.post("/experimenter/new/", form).status_code == 302
     assert Study.objects.get(name="s-de").language == "de"
     bad = client.post("/experimenter/new/", {**form, "name": "s-xx", "language": "xx"})
-    assert bad.status_code == 200 and "Select a valid choice" in bad.content.decode()
+    assert bad.status_code == 400 and "Select a valid choice" in bad.content.decode()
     assert not Study.objects.filter(name="s-xx").exists()
 
 
