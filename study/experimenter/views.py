@@ -16,11 +16,11 @@ from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
 
 from study import protocol
-from study.experimenter import active_time, dashboard, participant_report, plots as dashboard_plots, quality
+from study.experimenter import active_time, dashboard, participant_report, plots, quality
 from study.experimenter.access import owned_study
 from study.experimenter.forms import (DeleteTestParticipantsForm, ExclusionForm, ParticipantBatchForm, PreviewForm,
                                      StudyForm)
-from study.export import archive as export_zip
+from study.export import archive
 from study.export.responses import parse_include
 from study.lab import robot as lab_robot
 from study.models import Participant, Study
@@ -36,7 +36,7 @@ def dashboard_context(study: Study) -> dict:
     """What the dashboard page shows besides its forms."""
     return {"dashboard": dashboard.study_dashboard(study), "stimuli": lab_robot.test_play_choices(study.library_id),
             "languages": settings.LANGUAGES,
-            "plots": PLOT_CAPTIONS, "min_interim_n": dashboard_plots.MIN_INTERIM_N}
+            "plots": PLOT_CAPTIONS, "min_interim_n": plots.MIN_INTERIM_N}
 
 
 @login_required
@@ -77,9 +77,9 @@ def study_detail(request: HttpRequest, name: str) -> HttpResponse:
 def dashboard_plot(request: HttpRequest, name: str, kind: str) -> HttpResponse:
     """One of the dashboard's summary plots as SVG (``study.experimenter.plots.PLOTS``)."""
     study = owned_study(request, name)
-    if kind not in dashboard_plots.PLOTS:
-        raise Http404(f"no plot {kind!r}: expected one of {sorted(dashboard_plots.PLOTS)}")
-    response = HttpResponse(dashboard_plots.PLOTS[kind](study), content_type="image/svg+xml; charset=utf-8")
+    if kind not in plots.PLOTS:
+        raise Http404(f"no plot {kind!r}: expected one of {sorted(plots.PLOTS)}")
+    response = HttpResponse(plots.PLOTS[kind](study), content_type="image/svg+xml; charset=utf-8")
     response["Cache-Control"] = "no-store"
     return response
 
@@ -208,7 +208,7 @@ def export(request: HttpRequest, name: str) -> HttpResponse:
         include = parse_include(request.GET.get("include"))
     except ValueError as exc:
         return HttpResponse(str(exc).replace("--include", "include"), status=400, content_type="text/plain; charset=utf-8")
-    response = HttpResponse(export_zip.study_zip_bytes(study, include), content_type="application/zip")
+    response = HttpResponse(archive.study_zip_bytes(study, include), content_type="application/zip")
     suffix = "-with-" + "-".join(sorted(include)) if include else ""
     response["Content-Disposition"] = f'attachment; filename="{study.name}-export{suffix}.zip"'
     return response

@@ -148,11 +148,10 @@ def exported_participants(study: Study, include: frozenset[str] = frozenset()):
 
 def tables(study: Study, with_external_ids: bool = False, include: frozenset[str] = frozenset()) -> dict[str, list[list]]:
     """The rows of every file (header excluded), read in one transaction; ``external_ids.csv``
-    only ``with_external_ids``; previews and bots only as ``include`` names them."""
-    from study.online.recruitment import free_abandoned
-
+    only ``with_external_ids``; previews and bots only as ``include`` names them. Reads only:
+    participants gone too long are marked abandoned by arrivals and by ``manage.py free_abandoned``
+    (study.online.recruitment), never by an export."""
     version = study.protocol_version
-    free_abandoned(study)  # participants gone too long are marked (and their slots freed) before the export
     with transaction.atomic():
         started = exported_participants(study, include)
         participants = list(started)
