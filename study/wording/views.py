@@ -4,6 +4,7 @@ are frozen, as the seed, counts and consent text are: the export states the word
 participant read (wording.csv), which holds only while it does not change under them."""
 from __future__ import annotations
 
+from django.conf import settings
 from django.contrib import messages
 from django.contrib.auth.decorators import login_required
 from django.http import HttpRequest, HttpResponse
@@ -11,7 +12,6 @@ from django.shortcuts import redirect, render
 from django.views.decorators.http import require_http_methods
 
 from study.experimenter.access import owned_study
-from study.models import Participant
 from study.wording.forms import StudyWordingForm
 
 
@@ -20,14 +20,15 @@ from study.wording.forms import StudyWordingForm
 def study_wording(request: HttpRequest, name: str) -> HttpResponse:
     """Show and change the study's language and its own wording of the protocol's strings."""
     study = owned_study(request, name)
-    started = study.participants.exclude(status=Participant.Status.NEW).count()
+    started = study.started_participants().count()  # previews and bots freeze nothing
     form = StudyWordingForm(request.POST or None, study=study, frozen=bool(started))
     if request.method == "POST" and started:
         # Refused (409: the study's state forbids it), the page shown again with the reason.
         messages.error(request, f"Nothing saved: {started} participant(s) of study {study.name} have started, so its "
                                 f"language and wording are frozen. Create a new study to change them.")
         return render(request, "study/experimenter/wording.html",
-                      {"study": study, "form": StudyWordingForm(study=study, frozen=True), "started": started}, status=409)
+                      {"study": study, "form": StudyWordingForm(study=study, frozen=True), "started": started,
+                       "languages": settings.LANGUAGES}, status=409)
     if request.method == "POST" and form.is_valid():
         study.language = form.cleaned_data["language"]
         study.wording = form.cleaned_data["wording"]
@@ -37,4 +38,5 @@ def study_wording(request: HttpRequest, name: str) -> HttpResponse:
                                   f"wording override(s) saved for study {study.name}.")
         return redirect("experimenter:study_wording", name=study.name)
     return render(request, "study/experimenter/wording.html",
-                  {"study": study, "form": form, "started": started}, status=400 if form.errors else 200)
+                  {"study": study, "form": form, "started": started, "languages": settings.LANGUAGES},
+                  status=400 if form.errors else 200)

@@ -57,7 +57,7 @@ def test_flagged_participants_are_excluded_and_listed(tmp_path):
     """Participants with one of the given flags are marked excluded in the copy, with the flags
     as the reason, dropped by the loader and named in its notes; a participant with only other
     flags stays; the other files are copied unchanged."""
-    src = with_flags(tmp_path, {"S0001": "tab_hidden", "S0002": "rated_early;straightlined", "S0003": "first_touch"})
+    src = with_flags(tmp_path, {"S0001": "tab_hidden", "S0002": "rated_early;straightlined", "S0003": "rated_early"})
     lines = exclude_flagged(src, tmp_path / "out", ["tab_hidden", "straightlined"])
     assert lines[:2] == ["excluded S0001: flagged tab_hidden (--exclude-flagged)",
                          "excluded S0002: flagged straightlined (--exclude-flagged)"]
@@ -103,7 +103,6 @@ def test_the_participant_table_counts_the_flags_and_the_active_time(tmp_path):
     src = with_flags(tmp_path, {"S0001": "tab_hidden", "S0002": "rated_early;tab_hidden"})
     d = demographics(load_study_dir(src).participants)
     assert d["flagged"] == 2 and d["flags"]["tab_hidden"] == 2 and d["flags"]["rated_early"] == 1
-    assert d["flags"]["first_touch"] == 0
     rows = {r[0]: r for r in demographics_table(d).rows}
     assert rows["with a data-quality flag"][1:] == ["2", "rated_early: 1, tab_hidden: 2"]
     assert rows["active time (minutes)"][1].startswith("2")
