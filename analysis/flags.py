@@ -15,7 +15,7 @@ import pandas as pd
 
 from analysis.exclusion import copy_with_exclusions, read_participants
 
-FLAG_CODES = ("rated_early", "straightlined", "first_touch", "tab_hidden", "attention_failed")
+FLAG_CODES = ("rated_early", "straightlined", "tab_hidden", "attention_failed")  # no first_touch: docs/sliders.md
 SEPARATOR = ";"
 OPTION = "--exclude-flagged"
 
