@@ -24,7 +24,7 @@ def one_open_link_per_name(apps, schema_editor):
 class Migration(migrations.Migration):
 
     dependencies = [
-        ('study', '0009_input_bounds'),
+        ('study', '0010_participant_kind'),
         migrations.swappable_dependency(settings.AUTH_USER_MODEL),
     ]
 
