@@ -6,20 +6,28 @@ presets in ``study.protocol.RECRUITMENT_PRESETS``). ``read_id`` checks it; ``dev
 judges the browser's device check (and refuses crawlers by user agent); ``arrive`` gives the id
 its participant:
 
-- the same id again resumes the same participant (one ``ExternalId`` row per (study, id): two
-  simultaneous arrivals with one id race on that unique constraint, the loser's transaction rolls
-  back and it takes the winner's participant);
+- the same id again resumes the same participant only for the browser that holds its resume
+  cookie (``study.online.resume``) or with the platform's per-session value as it came the first
+  time (``protocol.SESSION_PARAMETERS``, e.g. Prolific's ``SESSION_ID``); otherwise it is refused
+  as ``started`` with a way to continue that needs more than the id (issue 21). One
+  ``ExternalId`` row per (study, id): two simultaneous arrivals with one id race on that unique
+  constraint, the loser's transaction rolls back and it is judged as a returning id;
 - a new id takes one of the study's ``participant_cap`` slots with one conditional UPDATE of the
   study's ``OpenLinkSlots`` counter (``taken < cap``), in the same transaction as the participant
   (its last statement, so the counter's lock is held only to the commit), so simultaneous
   arrivals never overshoot the cap and a rolled-back arrival takes no slot;
+- a link closed to new arrivals (``Study.open_link_closed``) still resumes the ids it has, and
+  refuses new ones with JoinRefused("closed"), a polite page in the study's language;
 - ``free_abandoned`` marks the study's unfinished open-link participants not heard from for
-  ``abandon_after_minutes`` as abandoned and gives their slots back (an arrival that finds the
-  study full runs it, and so does the export).
+  ``abandon_after_minutes`` as abandoned and gives their slots back; an arrival that finds the
+  study full runs it, and ``free_abandoned_everywhere`` (``manage.py free_abandoned``, for cron)
+  runs it for every study, so the export and the dashboard read marks that are current. An
+  export only reads.
   An abandoned participant's link no longer continues, and their id does not start again.
 """
 from __future__ import annotations
 
+import hmac
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -37,7 +45,7 @@ ARRIVAL_ATTEMPTS = 3  # an arrival that lost the race for its id reads the winne
 
 class JoinRefused(Exception):
     """No participant for this arrival; ``reason`` is a code for programs (``invalid_id``,
-    ``full``, ``abandoned``, ``device``), ``message`` what the participant is told."""
+    ``full``, ``closed``, ``abandoned``, ``device``, ``started``), ``message`` what the participant is told."""
 
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
@@ -107,11 +115,34 @@ def device_problems(data, user_agent: str) -> list[tuple[str, str]]:
 
 def existing(study: Study, external_id: str) -> Participant | None:
     """The participant this id already has in ``study``, else None."""
-    return (Participant.objects.select_related("study")
+    return (Participant.objects.select_related("study", "external")
             .filter(study=study, external__external_id=external_id).first())
 
 
-def _resume(participant: Participant) -> Participant:
+def started_message() -> str:
+    """What a returning id without its credential is told, in the active language."""
+    return _("This participant id has started the study already, so this link cannot continue it. To continue, "
+             "open your personal participant link, which the study's first page showed you (an address with /p/ "
+             "in it), or open the study again from the recruiting platform in the browser where you started.")
+
+
+def session_matches(participant: Participant, arrival: Arrival) -> bool:
+    """True when the first arrival of ``participant``'s id brought a per-session value
+    (``protocol.SESSION_PARAMETERS``) and ``arrival`` brings each such value unchanged."""
+    first = participant.external.parameters or {}
+    names = [n for n in protocol.SESSION_PARAMETERS if first.get(n)]
+    return bool(names) and all(_same(str(first[n]), arrival.parameters.get(n, "")) for n in names)
+
+
+def _same(a: str, b: str) -> bool:
+    return hmac.compare_digest(a.encode(), b.encode())  # in constant time: the value is a credential
+
+
+def _resume(participant: Participant, arrival: Arrival, bound_code: str | None) -> Participant:
+    """``participant`` for a returning id with its credential; the credential is checked first,
+    so an arrival without it learns nothing more of the participant (not even "abandoned")."""
+    if not ((bound_code is not None and _same(bound_code, participant.code)) or session_matches(participant, arrival)):
+        raise JoinRefused("started", started_message())
     if participant.abandoned_at is not None:
         raise JoinRefused("abandoned", _("You left this study for too long, so your place was given to someone "
                                          "else. Thank you for your interest."))
@@ -136,24 +167,56 @@ def free_abandoned(study: Study, now: datetime | None = None) -> int:
     return freed
 
 
+def free_abandoned_everywhere(now: datetime | None = None) -> dict[str, int]:
+    """``free_abandoned`` for every study with open-link participants; returns how many each freed
+    (by ``owner/name``, the studies that freed none left out)."""
+    now = now or timezone.now()
+    freed = {}
+    for study in Study.objects.filter(external_ids__isnull=False).distinct().select_related("owner").order_by("pk"):
+        if n := free_abandoned(study, now):
+            freed[f"{study.owner.username}/{study.name}"] = n
+    return freed
+
+
 def _claim_slot(study: Study) -> bool:
-    """Take one of the study's slots (one conditional UPDATE); False when none is free. The
-    counter row is made by the study's first arrival (a conflicting maker's transaction fails
-    with IntegrityError and the arrival is tried again)."""
-    if OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap).update(taken=F("taken") + 1) == 1:
+    """Take one of the study's slots (one conditional UPDATE); False when none is free.
+
+    The counter row must exist before arrivals race for it: on PostgreSQL an UPDATE does not see
+    (nor wait for) a row another arrival inserted and has not committed, and the counter used to
+    be made by the first arrival, so a second one found "no row", then saw it committed and was
+    told "full" with places left (issue 21). So when the UPDATE takes nothing, the row is made
+    with INSERT ... ON CONFLICT DO NOTHING (``ignore_conflicts``; it waits for a conflicting
+    insert's commit) and the UPDATE is tried again, now seeing the committed row."""
+    claim = OpenLinkSlots.objects.filter(study=study, taken__lt=study.participant_cap)
+    if claim.update(taken=F("taken") + 1) == 1:
         return True
-    if study.participant_cap > 0 and not OpenLinkSlots.objects.filter(study=study).exists():
-        OpenLinkSlots.objects.create(study=study, taken=1)
-        return True
-    return False
+    OpenLinkSlots.objects.bulk_create([OpenLinkSlots(study=study, taken=0)], ignore_conflicts=True)
+    return claim.update(taken=F("taken") + 1) == 1
 
 
-def arrive(study: Study, arrival: Arrival) -> Participant:
-    """The participant of ``arrival``'s id in ``study``: the one it has, or a new one in a free
-    slot. Raises JoinRefused("full") past the cap, JoinRefused("abandoned") for an abandoned id."""
+def ensure_slots(study: Study) -> None:
+    """Make the study's slot counter if it has none (the online settings page does, when the
+    link is opened), so that the first arrivals find it."""
+    OpenLinkSlots.objects.bulk_create([OpenLinkSlots(study=study, taken=0)], ignore_conflicts=True)
+
+
+def check_open(study: Study) -> None:
+    """Raise JoinRefused("closed") when the study's open link takes no new arrivals."""
+    if study.open_link_closed:
+        raise JoinRefused("closed", _("Recruitment for this study has ended: it is not taking new participants. "
+                                      "Thank you very much for your interest."))
+
+
+def arrive(study: Study, arrival: Arrival, bound_code: str | None = None) -> Participant:
+    """The participant of ``arrival``'s id in ``study``: a new one in a free slot, or the one it
+    has when ``bound_code`` (the code this browser's resume cookie names) is its code or the
+    arrival brings the id's per-session value. Raises JoinRefused("started") for an id that has
+    a participant and neither, JoinRefused("full") past the cap, JoinRefused("abandoned") for an
+    abandoned id, JoinRefused("closed") for a new id when the link is closed to new arrivals."""
     found = existing(study, arrival.external_id)
     if found is not None:
-        return _resume(found)
+        return _resume(found, arrival, bound_code)
+    check_open(study)
     for _attempt in range(ARRIVAL_ATTEMPTS):
         try:
             with transaction.atomic():
@@ -168,10 +231,10 @@ def arrive(study: Study, arrival: Arrival) -> Participant:
                 return participant
         except IntegrityError:
             # Another arrival with the same id committed first (our insert of the id waited for
-            # its transaction): ours rolled back, slot and all; take its participant.
+            # its transaction): ours rolled back, slot and all; judged as a returning id.
             found = existing(study, arrival.external_id)
             if found is not None:
-                return _resume(found)
+                return _resume(found, arrival, bound_code)
     raise RuntimeError(f"open link of study {study.name}: no participant after {ARRIVAL_ATTEMPTS} attempts")
 
 
@@ -179,5 +242,5 @@ def slots(study: Study) -> dict:
     """The open link's state for the experimenter: cap, taken, abandoned, arrivals."""
     taken = OpenLinkSlots.objects.filter(study=study).values_list("taken", flat=True).first() or 0
     arrivals = ExternalId.objects.filter(study=study)
-    return {"cap": study.participant_cap, "taken": taken, "arrivals": arrivals.count(),
+    return {"cap": study.participant_cap, "taken": taken, "arrivals": arrivals.count(), "closed": study.open_link_closed,
             "abandoned": arrivals.filter(participant__abandoned_at__isnull=False).count()}
