@@ -12,6 +12,9 @@ from datetime import timedelta
 from pathlib import Path
 
 import dj_database_url
+from django.core.exceptions import ImproperlyConfigured
+
+from config.proxy import proxy_hops
 
 BASE_DIR = Path(__file__).resolve().parent.parent
 
@@ -127,18 +130,35 @@ STORAGES = {
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
 }
 
-# Login throttling (django-axes, study.security.login_throttle): failures counted per account and per
-# client address; LOGIN_FAILURE_LIMIT of either locks that account or address out of
-# /experimenter/login/ and /admin/login/ for LOGIN_LOCKOUT_MINUTES (429, even with the right password).
+# Login throttling (django-axes, study.security.login_throttle): LOGIN_FAILURE_LIMIT failures of one
+# username from one address lock that pair out of /experimenter/login/ and /admin/login/ for
+# LOGIN_LOCKOUT_MINUTES (429, even with the right password); the same name from another address
+# still logs in. A username with LOGIN_USERNAME_FAILURE_LIMIT failures from all addresses together
+# is checked at most once per LOGIN_USERNAME_BACKOFF_SECONDS (a slower back-off, no lockout).
 AUTHENTICATION_BACKENDS = ["study.security.login_throttle.LoginThrottleBackend", "django.contrib.auth.backends.ModelBackend"]
 AXES_FAILURE_LIMIT = int(os.environ.get("LOGIN_FAILURE_LIMIT", "10"))
 AXES_COOLOFF_TIME = timedelta(minutes=float(os.environ.get("LOGIN_LOCKOUT_MINUTES", "15")))
-AXES_LOCKOUT_PARAMETERS = ["username", "ip_address"]  # either one alone locks out
+AXES_LOCKOUT_PARAMETERS = [["username", "ip_address"]]  # the pair, not either one alone
+AXES_RESET_COOL_OFF_ON_FAILURE_DURING_LOCKOUT = False  # attempts during a lockout do not renew it
 AXES_RESET_ON_SUCCESS = True
+LOGIN_USERNAME_FAILURE_LIMIT = int(os.environ.get("LOGIN_USERNAME_FAILURE_LIMIT", "30"))
+LOGIN_ADDRESS_FAILURE_LIMIT = int(os.environ.get("LOGIN_ADDRESS_FAILURE_LIMIT", "50"))  # names sprayed from one address
+LOGIN_USERNAME_BACKOFF_SECONDS = int(os.environ.get("LOGIN_USERNAME_BACKOFF_SECONDS", "10"))
 AXES_LOCKOUT_TEMPLATE = "registration/locked_out.html"
 AXES_ENABLE_RETRY_AFTER_HEADER = True
 AXES_CLIENT_IP_CALLABLE = "study.security.login_throttle.client_address"  # the proxy's header only when configured
 AXES_VERBOSE = False  # study.security.login_throttle logs each lockout
+
+# Trusted proxies in front (X-Forwarded-For entries they append) for the client address of the
+# code-guess limit, the id lookups and the login throttle (study.security.ratelimit.client_ip);
+# BEHIND_PROXY=true without it takes one (config.proxy).
+try:
+    CODE_GUESS_PROXY_HOPS, _PROXY_NOTE = proxy_hops(os.environ)
+except ValueError as exc:
+    raise ImproperlyConfigured(str(exc)) from None
+# The participant-code guess limit (study.security.ratelimit).
+CODE_GUESS_LIMIT = int(os.environ.get("CODE_GUESS_LIMIT", "20"))
+CODE_GUESS_WINDOW = int(os.environ.get("CODE_GUESS_WINDOW", "600"))  # seconds from the first miss
 
 LOGIN_URL = "login"
 CSRF_FAILURE_VIEW = "study.site.csrf_failure"  # the study's own 403 page, not Django's
@@ -150,9 +170,12 @@ REBL_DATA = Path(os.environ.get("REBL_DATA", BASE_DIR.parent / "shared" / "rebl-
 # Robot addresses (tcp://HOST:PORT) the server may connect to: comma-separated CIDRs. The
 # default serves a lab LAN (the private IPv4 ranges); loopback and link-local are refused unless
 # listed, e.g. ROBOT_ALLOWED_NETWORKS=192.168.0.0/16,127.0.0.1/32 for fake_pepper on this machine
-# (study.lab.addresses).
+# (study.lab.addresses). A lab narrows it to its robot's subnet, e.g. 192.168.1.0/24.
 ROBOT_ALLOWED_NETWORKS = [n.strip() for n in os.environ.get(
     "ROBOT_ALLOWED_NETWORKS", "10.0.0.0/8,172.16.0.0/12,192.168.0.0/16").split(",") if n.strip()]
+# Seconds to wait for a robot's connect; every failure to reach one (refused address, closed,
+# filtered or silent port) takes this long, so the pages' answers tell nothing by their time.
+ROBOT_CONNECT_TIMEOUT = float(os.environ.get("ROBOT_CONNECT_TIMEOUT", "5"))
 # Generated stimulus library and other runtime files.
 VAR_DIR = Path(os.environ.get("VAR_DIR", BASE_DIR / "var"))
 

@@ -91,16 +91,29 @@ class NaoqiRobot(Robot):
     # --- connection ---------------------------------------------------------------------------
     def _connected(self, within: float | None = None) -> Link:
         """The open link, connecting (again) when there is none or it was lost (waiting at most
-        ``connect_timeout``, or ``within`` seconds when that is shorter)."""
+        ``connect_timeout``, or ``within`` seconds when that is shorter). A failed connect takes
+        that long whatever the cause (see :meth:`_connect`)."""
         if self._link is None or not self._link.connected:
             if self._link is not None:
                 self._link.close()
             self._link = None
             timeout = self.connect_timeout if within is None else max(min(self.connect_timeout, within), 0.05)
-            self._link = Link(self.address, self.connect_timeout, self.call_timeout).connect(timeout)
+            self._link = self._connect(timeout)
             self._answering = True
             self._reached = True
         return self._link
+
+    def _connect(self, timeout: float) -> Link:
+        """A new link, or LinkError no sooner than ``timeout`` seconds after the attempt began.
+        A closed port refuses in a fraction of a second, a silent or filtered one only at the
+        timeout: padding every failure to the timeout keeps a server that dials addresses for
+        others (the study's test play) from telling them apart, so it is no port scanner."""
+        started = time.monotonic()
+        try:
+            return Link(self.address, self.connect_timeout, self.call_timeout).connect(timeout)
+        except LinkError:
+            time.sleep(max(0.0, started + timeout - time.monotonic()))
+            raise
 
     def _forget_link(self) -> None:
         if self._link is not None:

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from django import forms
 from django.core.exceptions import ValidationError
+from django.db import IntegrityError, transaction
 
 from study import protocol
 from study.checkbox import StrictBooleanField
-from study.models import Participant, Study
+from study.models import Study
 
 PRESET_CHOICES = [("prolific", "Prolific (PROLIFIC_PID, STUDY_ID, SESSION_ID)"), ("sona", "SONA (id)"),
                   ("mturk", "MTurk (workerId, assignmentId)"), ("custom", "Other: the parameters below")]
@@ -28,7 +29,7 @@ class OnlineSettingsForm(forms.ModelForm):
 
     class Meta:
         model = Study
-        fields = ["open_link", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
+        fields = ["open_link", "open_link_closed", "participant_cap", "preset", "id_parameters", "abandon_after_minutes",
                   "completion_url", "completion_code", "attention_checks"]
         labels = {"open_link": "Open link on", "participant_cap": "Places", "abandon_after_minutes": "Give a place back after (minutes)"}
         help_texts = {
@@ -44,7 +45,7 @@ class OnlineSettingsForm(forms.ModelForm):
             "attention_checks": "Trials in Part B that ask for a set answer (every slider fully right), to catch people who "
                                 "do not read; 0 = none, as in the paper.",
         }
-        field_classes = {"open_link": StrictBooleanField}
+        field_classes = {"open_link": StrictBooleanField, "open_link_closed": StrictBooleanField}
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -67,7 +68,7 @@ class OnlineSettingsForm(forms.ModelForm):
     def clean_attention_checks(self) -> int:
         n = self.cleaned_data["attention_checks"]
         study = self.instance
-        if n != study.attention_checks and study.participants.exclude(status=Participant.Status.NEW).exists():
+        if n != study.attention_checks and study.started_participants().exists():
             raise ValidationError("participants have started with the current attention checks (their plans are "
                                   "drawn); make a new study to change them", code="attention_started")
         if n > study.protocol.rating_trials:
@@ -84,7 +85,23 @@ class OnlineSettingsForm(forms.ModelForm):
         # only one open link per name (an open link is public, so saying it is taken reveals nothing).
         if data.get("open_link") and Study.objects.filter(name=self.instance.name, open_link=True).exclude(
                 pk=self.instance.pk).exists():
-            self.add_error("open_link", ValidationError(
-                "another study named %(name)s has an open link (/s/%(name)s/join/ must name one study): "
-                "make a study of another name for this one", code="open_link_taken", params={"name": self.instance.name}))
+            self.add_error("open_link", self._taken())
         return data
+
+    def _taken(self) -> ValidationError:
+        return ValidationError("another study named %(name)s has an open link (/s/%(name)s/join/ must name one study): "
+                               "make a study of another name for this one", code="open_link_taken",
+                               params={"name": self.instance.name})
+
+    def save_or_refuse(self) -> bool:
+        """Save a valid form; False, with the form's error, when another study of the name opened
+        its link between the check in ``clean`` and this save (the database's constraint
+        ``one_open_link_per_name`` refuses it; nothing is saved)."""
+        try:
+            with transaction.atomic():
+                self.save()
+        except IntegrityError:
+            self.instance.open_link = False  # what the database kept; the page shows the link as off
+            self.add_error("open_link", self._taken())
+            return False
+        return True

@@ -24,6 +24,16 @@ PASSING = {"checked": "1", "webgl2": "true", "module_worker": "true", "width": "
 PID = "5f1e2d3c4b5a697887766554"
 
 
+@pytest.fixture(autouse=True)
+def fresh_limits():
+    """Each test counts guesses from zero and leaves none behind (the test cache is per process)."""
+    from django.core.cache import cache
+
+    cache.clear()
+    yield
+    cache.clear()
+
+
 def client() -> Client:
     return Client(HTTP_USER_AGENT=BROWSER)
 
@@ -79,15 +89,16 @@ def test_the_open_link_gives_each_preset_a_participant(open_study, preset, param
 
 
 def test_the_same_id_resumes_the_same_participant(open_study):
-    """The same id coming back (another browser, later, after Start) resumes its participant:
-    no second participant, no second plan, no second slot."""
+    """The same id coming back (later, after Start) in the browser that arrived with it, or with
+    the same SESSION_ID from another browser, resumes its participant: no second participant, no
+    second plan, no second slot."""
     c = client()
-    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID))
+    code = code_of(arrive(c, open_study, PROLIFIC_PID=PID, SESSION_ID="sess01"))
     c.post(f"/p/{code}/start/")
     plan = Participant.objects.get(code=code).plan
-    again = client().get(join_url(open_study, PROLIFIC_PID=PID))
-    assert code_of(again) == code
-    assert code_of(arrive(client(), open_study, PROLIFIC_PID=PID)) == code
+    assert code_of(c.get(join_url(open_study, PROLIFIC_PID=PID))) == code
+    assert code_of(client().get(join_url(open_study, PROLIFIC_PID=PID, SESSION_ID="sess01"))) == code
+    assert code_of(arrive(client(), open_study, PROLIFIC_PID=PID, SESSION_ID="sess01")) == code
     assert Participant.objects.count() == 1 and Participant.objects.get(code=code).plan == plan
     assert OpenLinkSlots.objects.get(study=open_study).taken == 1
 
@@ -119,11 +130,12 @@ def test_arrivals_past_the_cap_get_the_study_is_full_page(open_study):
     (403) and none; a returning id still resumes."""
     open_study.participant_cap = 2
     open_study.save()
-    codes = [code_of(arrive(client(), open_study, PROLIFIC_PID=f"{i:024x}")) for i in range(2)]
+    browsers = [client() for _ in range(2)]
+    codes = [code_of(arrive(b, open_study, PROLIFIC_PID=f"{i:024x}")) for i, b in enumerate(browsers)]
     full = arrive(client(), open_study, PROLIFIC_PID=f"{99:024x}")
     assert full.status_code == 403 and b"This study is full" in full.content
     assert Participant.objects.count() == 2
-    assert code_of(client().get(join_url(open_study, PROLIFIC_PID=f"{1:024x}"))) == codes[1]
+    assert code_of(browsers[1].get(join_url(open_study, PROLIFIC_PID=f"{1:024x}"))) == codes[1]
 
 
 def test_an_abandoned_participant_frees_the_slot_and_is_marked_in_the_export(open_study, tmp_path):
@@ -145,7 +157,8 @@ def test_an_abandoned_participant_frees_the_slot_and_is_marked_in_the_export(ope
     assert newcomer != code and OpenLinkSlots.objects.get(study=open_study).taken == 1
     assert Participant.objects.get(code=code).abandoned_at is not None
     assert c.get(f"/p/{code}/").status_code == 410
-    assert arrive(client(), open_study, PROLIFIC_PID=PID).status_code == 410
+    assert arrive(c, open_study, PROLIFIC_PID=PID).status_code == 410  # their own browser is told why
+    assert arrive(client(), open_study, PROLIFIC_PID=PID).status_code == 409  # another is told nothing more
     rows = (tmp_path / "participants.csv")
     export_responses(open_study, tmp_path)
     import csv
@@ -159,6 +172,64 @@ def test_a_completed_participant_is_never_abandoned(open_study):
     Participant.objects.filter(code=code).update(status=Participant.Status.COMPLETED,
                                                  last_seen_at=timezone.now() - timedelta(days=3))
     assert recruitment.free_abandoned(open_study) == 0
+
+
+def _gone(study, minutes: int) -> str:
+    """An open-link participant of ``study`` who started and was last heard from ``minutes`` ago."""
+    c = client()
+    code = code_of(arrive(c, study, PROLIFIC_PID=f"{minutes:024x}"))
+    c.post(f"/p/{code}/start/")
+    Participant.objects.filter(code=code).update(last_seen_at=timezone.now() - timedelta(minutes=minutes))
+    return code
+
+
+def test_the_export_reads_without_writing(open_study, tmp_path):
+    """export_responses and the experimenter's zip send no INSERT, UPDATE or DELETE, even with a
+    participant gone long enough to be abandoned: they stay unmarked and keep their slot until an
+    arrival or manage.py free_abandoned frees it."""
+    from django.test.utils import CaptureQueriesContext
+
+    from study.export.archive import study_zip_bytes
+    from study.export.responses import export_responses
+
+    open_study.abandon_after_minutes = 120
+    open_study.save()
+    gone = _gone(open_study, 500)
+    with CaptureQueriesContext(connection) as queries:
+        export_responses(open_study, tmp_path, with_external_ids=True)
+        study_zip_bytes(open_study)
+    writes = [q["sql"] for q in queries.captured_queries
+              if q["sql"].lstrip().split(None, 1)[0].upper() in ("INSERT", "UPDATE", "DELETE", "REPLACE")]
+    assert queries.captured_queries and writes == []
+    assert Participant.objects.get(code=gone).abandoned_at is None
+    assert OpenLinkSlots.objects.get(study=open_study).taken == 1
+
+
+def test_the_free_abandoned_command_frees_every_studys_slots(open_study, capsys):
+    """manage.py free_abandoned marks each study's participants gone longer than its
+    abandon_after_minutes (not the recent ones, not the finished ones, not another study's recent
+    ones), gives their slots back and says how many; run again, it frees nothing."""
+    from django.core.management import call_command
+
+    from tests.study.factories import create_study
+
+    open_study.abandon_after_minutes = 120
+    open_study.save()
+    other = create_study("other", counts=open_study.counts, open_link=True, participant_cap=5, abandon_after_minutes=600)
+    gone, recent = _gone(open_study, 121), _gone(open_study, 60)
+    finished = _gone(open_study, 300)
+    Participant.objects.filter(code=finished).update(status=Participant.Status.COMPLETED)
+    other_recent, other_gone = _gone(other, 500), _gone(other, 601)
+    call_command("free_abandoned")
+    out = capsys.readouterr().out
+    marked = set(Participant.objects.filter(abandoned_at__isnull=False).values_list("code", flat=True))
+    assert marked == {gone, other_gone}
+    assert {recent, finished, other_recent}.isdisjoint(marked)
+    assert [OpenLinkSlots.objects.get(study=s).taken for s in (open_study, other)] == [2, 1]
+    assert f"/{open_study.name}: 1 abandoned" in out and "2 participants abandoned in 2 studies" in out
+    call_command("free_abandoned")
+    assert "0 participants abandoned in 0 studies" in capsys.readouterr().out
+    assert [OpenLinkSlots.objects.get(study=s).taken for s in (open_study, other)] == [2, 1]
 
 
 @pytest.mark.parametrize("device,problem", [
@@ -192,7 +263,8 @@ def test_crawlers_are_refused_on_the_server(open_study, agent):
 
 def test_the_open_link_is_not_a_way_around_the_code_guess_limit(open_study, settings):
     """An address over the code-guess limit is refused on the open link too (429, nothing
-    made), and the open link's own arrivals and refusals are not counted as guesses."""
+    made), and the open link's arrivals and its refusals of malformed ids are not counted as
+    guesses (a started id without its credential is: tests/study/test_resume.py)."""
     from study.security import ratelimit
 
     settings.CODE_GUESS_LIMIT = 3
@@ -428,9 +500,9 @@ def race_on(db_vendor_study, ids: list[str], cap: int, tmp_path) -> dict:
 @pytest.mark.slow
 @pytest.mark.django_db(transaction=True)
 def test_simultaneous_arrivals_with_one_id_get_one_participant(study, tmp_path):
-    """Ten arrivals with the same id at the same moment (threads, each on its own connection;
-    PostgreSQL in-process, SQLite on a scratch file): exactly one participant, one id row,
-    one slot, and every arrival gets that participant; no error."""
+    """Ten arrivals with the same id and SESSION_ID at the same moment (threads, each on its own
+    connection; PostgreSQL in-process, SQLite on a scratch file): exactly one participant, one id
+    row, one slot, and every arrival gets that participant; no error."""
     got = race_on(study, [PID] * 10, cap=5, tmp_path=tmp_path)
     assert not [r for r in got["results"] if r.startswith("error")], got["results"]
     assert len(set(got["results"])) == 1
