@@ -295,7 +295,9 @@ class OrdinalFit:
         return -2 * self.loglik + 2 * self.n_params
 
     def se(self, vcov: np.ndarray | None = None) -> np.ndarray:
-        return np.sqrt(np.diag(self.vcov if vcov is None else vcov))
+        """Standard errors: NaN where the covariance gives no positive variance (a clustered
+        sandwich with fewer clusters than parameters is singular: see ``fit_report``)."""
+        return np.array([_sd(v) for v in np.diag(self.vcov if vcov is None else vcov)])
 
     def cluster_vcov(self, groups: np.ndarray) -> np.ndarray:
         """Cluster-robust covariance ``G/(G-1) H^-1 B H^-1`` with B the outer products of the
@@ -432,7 +434,7 @@ def coefficient_table(fit: OrdinalFit, *, ci: str = "profile", vcov: np.ndarray 
     out = []
     for k, name in enumerate(fit.design.columns):
         est, se = float(fit.beta[k]), float(se_all[len(fit.theta) + k])
-        zval = est / se
+        zval = _ratio(est, se)
         rec = {"name": name, "term": fit.design.term_of[k], "level": fit.design.level_of[k],
                "estimate": est, "se": se, "z": zval, "p": float(2 * stats.norm.sf(abs(zval)))}
         if ci == "profile" and vcov is None:
@@ -451,7 +453,7 @@ def coefficient_table(fit: OrdinalFit, *, ci: str = "profile", vcov: np.ndarray 
 def threshold_table(fit: OrdinalFit) -> list[dict]:
     """clm's threshold coefficients: name ("1|2"), estimate, SE, z."""
     se = fit.se()
-    return [{"name": name, "estimate": float(t), "se": float(se[j]), "z": float(t / se[j])}
+    return [{"name": name, "estimate": float(t), "se": float(se[j]), "z": _ratio(float(t), float(se[j]))}
             for j, (name, t) in enumerate(zip(fit.threshold_names, fit.theta))]
 
 
@@ -484,6 +486,15 @@ def tukey_p(stat: float, n_means: int, df: float = np.inf) -> float:
     return float(min(1.0, stats.studentized_range.sf(np.sqrt(2) * abs(stat), n_means, df)))
 
 
+def _sd(variance: float) -> float:
+    """The square root of a variance; NaN for none (<= 0, from a singular covariance)."""
+    return float(np.sqrt(variance)) if variance > 0 else float("nan")
+
+
+def _ratio(est: float, se: float) -> float:
+    return est / se if se > 0 else float("nan")  # NaN se: no test
+
+
 def emmeans_table(fit: OrdinalFit, spec: str, vcov: np.ndarray | None = None) -> tuple[list[dict], list[dict]]:
     """``emmeans(m, ~ spec)`` (latent scale: x'beta - mean(theta)) and
     ``pairs(..., adjust = "tukey")``: estimate, SE, z ratio, Tukey p (studentized range, df =
@@ -497,7 +508,7 @@ def emmeans_table(fit: OrdinalFit, spec: str, vcov: np.ndarray | None = None) ->
     psi = np.concatenate([fit.theta, fit.beta])
     means = []
     for level, L in rows:
-        est, se = float(L @ psi), float(np.sqrt(L @ V @ L))
+        est, se = float(L @ psi), _sd(float(L @ V @ L))
         means.append({"level": level, "emmean": est, "se": se,
                       "asymp_lcl": est - Z95 * se, "asymp_ucl": est + Z95 * se})
     k = len(rows)
@@ -505,9 +516,9 @@ def emmeans_table(fit: OrdinalFit, spec: str, vcov: np.ndarray | None = None) ->
     for i in range(k):
         for j in range(i + 1, k):
             L = rows[i][1] - rows[j][1]
-            est, se = float(L @ psi), float(np.sqrt(L @ V @ L))
-            zval = est / se
-            p_adj = tukey_p(zval, k)
+            est, se = float(L @ psi), _sd(float(L @ V @ L))
+            zval = _ratio(est, se)
+            p_adj = tukey_p(zval, k) if np.isfinite(zval) else float("nan")
             contrasts.append({"contrast": f"{rows[i][0]} - {rows[j][0]}", "level1": rows[i][0],
                               "level2": rows[j][0], "estimate": est, "se": se, "z": zval,
                               "p_adj": p_adj, "adjust": "tukey"})
@@ -649,11 +660,14 @@ def fit_report(df: pd.DataFrame, response: str, term: str, *, levels: list[str] 
         c_means, c_contrasts = emmeans_table(fit, term, vcov=V)
         report["n_participants"] = int(df[cluster].nunique())
         g = int(df[cluster].nunique())
+        singular = int(np.sum(~(np.diag(V) > 0)))
         report["clustered"] = {"cluster": cluster, "n_clusters": g,
                                "adjustment": "G/(G-1)",
                                "warning": None if g >= MIN_CLUSTERS else
                                f"only {g} clusters (fewer than {MIN_CLUSTERS}): the clustered SEs "
-                               "rest on too few clusters to be trusted",
+                               "rest on too few clusters to be trusted"
+                               + (f"; the clustered covariance is singular ({singular} of {len(V)} parameters have "
+                                  "no variance), so those SEs, z and p are not estimable" if singular else ""),
                                "coefficients": coefficient_table(fit, vcov=V),
                                "emmeans": c_means, "contrasts": c_contrasts}
     return report
