@@ -15,7 +15,7 @@ from .reliability import scale_reliability
 from .tables import apa_p
 
 PHASES = ("pre", "post")
-SEXES = ("F", "M", "X")
+SEXES = ("F", "M", "O", "N", "X")  # X: "other / prefer not to say" of studies before O and N
 HALF_POINT_NOTE = ("A median of an even number of items can fall on a half point (e.g. 3.5); "
                    "such a median is kept as its own ordered level between its neighbours, "
                    "not rounded.")

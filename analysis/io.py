@@ -45,7 +45,7 @@ _ALL_ITEMS = tuple(sorted({i for items in GODSPEED_ITEMS.values() for i in items
 SCHEMA: dict[str, dict[str, Col]] = {
     "participants.csv": {
         "participant": Col("str"),
-        "sex": Col("level", ("F", "M", "X")),
+        "sex": Col("level", ("F", "M", "O", "N", "X")),  # X: before O and N were separate
         "age": Col("int", lo=1, hi=120),
         "robot_experience": Col("int", lo=0, hi=10),
         "started_at": _TS,

@@ -24,6 +24,7 @@ from .anova2 import rm_anova2
 from .clmm import clmm_report
 from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
+from .godspeed import SEXES
 from .hypotheses import h3_verdict
 from .lmm import lmm_report
 from .tables import apa_p
@@ -81,7 +82,7 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
         for scale in SCALES:
             step(f"CLMM {scale} ~ sex")
             rows = sex[sex["scale"] == scale]
-            levels = [s for s in ("F", "M", "X") if (rows["sex"] == s).any()]
+            levels = [s for s in SEXES if (rows["sex"] == s).any()]
             rep = clmm_report(rows, "median", ["sex"], "participant", levels={"sex": levels},
                               response_levels=sorted(rows["median"].unique()), nagq=nagq)
             clmm_sex[scale] = rep

@@ -98,7 +98,7 @@ class SimulationConfig:
     godspeed_baseline: tuple = (0.08, 0.25, 0.37, 0.24, 0.06)
     godspeed_participant_var: float = 0.40   # share of latent variance: the participant
     godspeed_group_var: float = 0.20         # ... the participant in a group (rest: the item)
-    sex_probs: dict = field(default_factory=lambda: {"F": 0.45, "M": 0.55, "X": 0.0})  # 9 F, 11 M
+    sex_probs: dict = field(default_factory=lambda: {"F": 0.45, "M": 0.55, "O": 0.0, "N": 0.0})  # 9 F, 11 M
     age: tuple = (26.4, 5.36, 21, 44)         # paper: mean, SD, min, max
     experience: tuple = (6.35, 1.81, 3, 9)    # paper: mean, SD, min, max (0-10 scale)
     protocol_version: str = "simulated-1"

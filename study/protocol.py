@@ -81,7 +81,14 @@ LIKERT_CHOICES = (
 # Demographics (paper, "Participant's profile").
 AGE_RANGE = (18, 120)
 EXPERIENCE_RANGE = (0, 10)  # 0 = no experience at all, 10 = extremely familiar
-SEX_CHOICES = (("F", _("Female")), ("M", _("Male")), ("X", _("Other / prefer not to say")))
+# "Other" and "prefer not to say" are separate answers (O, N). Studies before that split stored X
+# ("Other / prefer not to say"): it stays a readable code (Participant.Sex, the codebook, the
+# analysis), but no participant is offered it any more.
+SEX_CHOICES = (("F", _("Female")), ("M", _("Male")), ("O", _("Other")), ("N", _("Prefer not to say")))
+SEX_CODES = ("F", "M", "O", "N", "X")  # every code a stored answer may hold, X the merged old one
+# Wording keys of answers no longer offered: a study's override of one stays valid and is kept
+# (its stored wording never changes under it), but it is shown nowhere.
+LEGACY_WORDING = {"sex.X": gettext_noop("Other / prefer not to say")}
 
 # The consent text a new study starts with (``Study.consent_text``); marked for translation, shown
 # translated while the study keeps it unchanged (``study.wording``).
@@ -232,7 +239,7 @@ SLIDER_ICONS = {"valence": ("displeased", "pleased"), "arousal": ("inactive", "a
 def wording_defaults() -> dict[str, object]:
     """Every string of the protocol a study may override, by key, in the order a participant meets
     them; the values are lazy (translated when shown). Keys: ``consent.text``, ``consent.agree``,
-    ``demographics.*``, ``sex.F|M|X``, ``intro.<part>.title``, ``intro.<part>.<1..>``,
+    ``demographics.*``, ``sex.F|M|O|N``, ``intro.<part>.title``, ``intro.<part>.<1..>``,
     ``godspeed.<scale>.<item>.left|right``, ``task_question``, ``slider.<field>.left|right``,
     ``likert.<field>``, ``likert_choice.<1..5>``, ``progress.<kind>``, ``debrief.about``,
     ``button.<name>``."""

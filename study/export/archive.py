@@ -38,7 +38,7 @@ _TS = "timestamp (ISO 8601, UTC)"
 COLUMNS: dict[str, dict[str, tuple[str, str, str]]] = {
     "participants.csv": {
         "participant": ("string", "", _P),
-        "sex": ("string", "F = female, M = male, X = other or not disclosed", "self-reported sex"),
+        "sex": ("string", "F = female, M = male, O = other, N = prefer not to say; X = other or prefer not to say (studies before O and N were separate)", "self-reported sex"),
         "age": ("integer", "years", "self-reported age"),
         "robot_experience": ("integer", "0 = no experience ... 10 = extremely familiar",
                              "self-rated familiarity with the robot's animation capabilities"),

@@ -173,7 +173,9 @@ class Participant(models.Model):
     class Sex(models.TextChoices):
         F = "F", "Female"
         M = "M", "Male"
-        X = "X", "Other or not disclosed"
+        O = "O", "Other"
+        N = "N", "Prefer not to say"
+        X = "X", "Other or prefer not to say (studies before the two were separate answers)"
 
     study = models.ForeignKey(Study, on_delete=models.CASCADE, related_name="participants")
     code = models.CharField(max_length=40, unique=True, default=new_participant_code, editable=False)

@@ -90,6 +90,11 @@ def js_text(wording: Wording) -> dict[str, str]:
         "locked": _("Play the animation to its end to unlock the sliders."),
         "left": _("Please set every slider ({n} left)."),
         "can_change": _("You can change the sliders until you press Continue."),
+        # The browser's own validation bubbles speak the browser's language, not the study's.
+        "invalid_check": _("Please tick this box to continue."),
+        "invalid_choice": _("Please choose one of these answers."),
+        "invalid_number": _("Please enter a whole number from {min} to {max}."),
+        "invalid_value": _("Please fill in this field."),
     }
 
 

@@ -8,6 +8,7 @@ from django.conf import settings
 from django.core.exceptions import ValidationError
 from django.utils import translation
 
+from study import protocol
 from study.models import Study
 from study.wording import texts as wording
 
@@ -52,6 +53,8 @@ class StudyWordingForm(forms.Form):
     def clean(self) -> dict:
         cleaned = super().clean()
         overrides = {key: cleaned[field_name(key)] for key in self.keys if cleaned.get(field_name(key))}
+        # Overrides of answers no longer offered (protocol.LEGACY_WORDING) have no field: kept as stored.
+        overrides.update({k: v for k, v in self.study.wording.items() if k in protocol.LEGACY_WORDING})
         try:
             wording.validate_overrides(overrides)
         except ValidationError as exc:

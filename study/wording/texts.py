@@ -39,7 +39,7 @@ def placeholders(text: str) -> set[str]:
 
 def _placeholders_of_default(key: str) -> set[str]:
     with translation.override("en"):
-        return placeholders(str(defaults()[key]))
+        return placeholders(str(defaults().get(key) or protocol.LEGACY_WORDING[key]))
 
 
 def max_length(key: str) -> int:
@@ -55,7 +55,7 @@ def validate_overrides(value) -> None:
     known = defaults()
     errors = []
     for key, text in value.items():
-        if key not in known:
+        if key not in known and key not in protocol.LEGACY_WORDING:
             errors.append(ValidationError("%(key)r is not a wording key of the protocol", code="wording_key",
                                           params={"key": key}))
         elif not isinstance(text, str) or not text.strip():

@@ -94,7 +94,7 @@ BAD_VALUES = [
     (set_cell("godspeed.csv", 3, "part", "B"), r"godspeed\.csv, line 5, column 'part': 'B'; expected one of A, C"),
     (set_cell("godspeed.csv", 0, "item", "dead_alive"),
      r"godspeed\.csv, line 2, column 'item': 'dead_alive' is not an item of anthropomorphism"),
-    (set_cell("participants.csv", 0, "sex", "female"), r"participants\.csv, line 2, column 'sex': 'female'; expected one of F, M, X"),
+    (set_cell("participants.csv", 0, "sex", "female"), r"participants\.csv, line 2, column 'sex': 'female'; expected one of F, M, O, N, X"),
     (set_cell("participants.csv", 1, "age", "26.5"), r"column 'age': '26\.5'; expected an integer"),
     (set_cell("participants.csv", 1, "robot_experience", "11"), r"column 'robot_experience': '11'; expected an integer in \[0, 10\]"),
     (set_cell("participants.csv", 1, "completed", "yes"), r"column 'completed': 'yes'; expected true or false"),

@@ -88,7 +88,7 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
             page.check("input[name=agree]")
         elif k == "demographics":
             page.fill("input[name=age]", "31")
-            page.check("input[name=sex][value=X]")
+            page.check("input[name=sex][value=N]")
             page.check("input[name=robot_experience][value='6']")
             shot("demographics")
         elif k == "intro":

@@ -101,7 +101,7 @@ after the first go through the same views with the test client, to keep the test
             continue
         elif k == "demographics":
             page.fill("input[name=age]", "31")
-            page.check("input[name=sex][value=X]")
+            page.check("input[name=sex][value=O]")
             page.check("input[name=robot_experience][value='6']")
             shot(page, artifacts_dir, "demographics", taken)
         elif k == "intro":

@@ -32,9 +32,31 @@
     return { ok: response.ok, status: response.status, data };
   }
 
+  // The browser's validation bubbles in the study's language, not the browser's: a control that
+  // fails its constraint gets the page's own message; any change clears it (for a radio group,
+  // on every radio of the group) so the browser checks afresh.
+  function validityMessage(el) {
+    if (el.type === "checkbox") return t("invalid_check");
+    if (el.type === "radio") return t("invalid_choice");
+    if (el.type === "number") return t("invalid_number", { min: el.min, max: el.max });
+    return t("invalid_value");
+  }
+  document.querySelectorAll("form input[required], form input[type=number]").forEach((el) => {
+    el.addEventListener("invalid", () => {
+      if (!el.validity.customError && words.invalid_value) el.setCustomValidity(validityMessage(el));
+    });
+    const clear = () => {
+      const group = el.type === "radio" && el.form ? el.form.querySelectorAll(`input[name="${el.name}"]`) : [el];
+      group.forEach((g) => g.setCustomValidity(""));
+    };
+    el.addEventListener("input", clear);
+    el.addEventListener("change", clear);
+  });
+
   // One submit per form: a second click does nothing (the server would ignore it anyway).
+  // form.elements includes a submit button placed outside the form (form="..."): the watch page's.
   document.querySelectorAll("form").forEach((form) => form.addEventListener("submit", () => {
-    setTimeout(() => form.querySelectorAll("button[type=submit]").forEach((b) => { b.disabled = true; }), 0);
+    setTimeout(() => Array.from(form.elements).forEach((b) => { if (b.type === "submit") b.disabled = true; }), 0);
   }));
 
   // Heartbeat: the experimenter's dashboard sees the page is open; a tab left behind by another
@@ -178,6 +200,29 @@
   const hint = document.getElementById("submit-hint");
   const steps = Number(sliderBox.querySelector(".slider-input").max);
   let unlocked = false;
+  // What the participant set survives a reload of the same trial (this tab only: sessionStorage,
+  // keyed by participant, step and trial). The sliders stay locked until the animation has been
+  // replayed to its end, as before; only the values come back.
+  const storeKey = `rebl-sliders|${cfg.heartbeatUrl || ""}|${cfg.step}|${trial}`;
+  const stored = (() => {
+    try {
+      for (let i = sessionStorage.length - 1; i >= 0; i--) {  // other trials' values are done with
+        const k = sessionStorage.key(i);
+        if (k && k.startsWith("rebl-sliders|") && k !== storeKey) sessionStorage.removeItem(k);
+      }
+      return JSON.parse(sessionStorage.getItem(storeKey) || "{}") || {};
+    } catch (e) { return {}; }  // storage off (private mode) or damaged: start afresh
+  })();
+  function store() {
+    const out = {};
+    for (const s of sliders) {
+      if (!s.firstRecorded) continue;
+      const box = s.input.closest(".affective-slider");
+      const f = (suffix) => box.querySelector(`input[name="${s.name}${suffix}"]`).value;
+      out[s.name] = { position: s.input.value, value: f(""), first: f("_first"), touch_ms: f("_touch_ms") };
+    }
+    try { sessionStorage.setItem(storeKey, JSON.stringify(out)); } catch (e) { /* storage full or off */ }
+  }
   const sliders = Array.from(sliderBox.querySelectorAll(".affective-slider")).map((box) => {
     const name = box.dataset.name;
     const input = box.querySelector(".slider-input");
@@ -198,7 +243,16 @@
     }
     input.addEventListener("pointerdown", touch);
     input.addEventListener("keydown", touch);
-    for (const ev of ["input", "change", "pointerup", "keyup"]) input.addEventListener(ev, () => { touch(); record(); });
+    for (const ev of ["input", "change", "pointerup", "keyup"]) input.addEventListener(ev, () => { touch(); record(); store(); });
+    const saved = stored[name];
+    if (saved && /^\d+$/.test(String(saved.position)) && Number(saved.position) <= steps) {
+      input.value = saved.position;
+      input.classList.remove("untouched");
+      field("").value = saved.value;
+      field("_first").value = saved.first;
+      field("_touch_ms").value = saved.touch_ms;
+      state.touched = state.firstRecorded = true;
+    }
     return state;
   });
 
