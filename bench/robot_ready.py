@@ -9,10 +9,13 @@ and one study (the small counts of the tests), starts ``bin/serve`` as load_stud
 (gunicorn, WhiteNoise static files, production settings; plain HTTP on localhost, which
 Chromium treats as a secure origin, so the Secure cookies work without a TLS proxy), and walks one participant through the
 study in Chromium: every page answered as a person would (Play pressed and waited for, sliders
-set, radios checked). On each trial page (watch, rate, likert) it reads ``performance.now()`` at
+set, radios checked). On each watch and rating page it reads ``performance.now()`` at
 the moment the page script enabled Play (a MutationObserver installed before any page script),
-which counts from the navigation's start. It prints each page's figure, then the median and the
+which counts from the navigation's start, and when the stage showed its poster frame (the robot
+as an earlier page drew it, shown while this page's robot is built). It prints each page's figure, then the median and the
 max of the pages after the first (the first page pays for the cold caches: it is printed apart).
+The Likert pages open with "Watch again" collapsed (no robot built unless asked): for them it
+prints when the statements are usable (the page interactive).
 """
 from __future__ import annotations
 
@@ -37,13 +40,17 @@ SMALL = {"godspeed_animations": 2, "practice_trials": 1, "trials_per_cell": 1}
 # disabled it (the template renders it enabled; participant.js disables it until the robot is drawn).
 WATCH_PLAY = """
 window.__playEnabledAt = null;
+window.__posterAt = null;
 new MutationObserver((records) => {
   for (const r of records) {
     if (r.target.id === "play-button" && !r.target.disabled && window.__playEnabledAt === null) {
       window.__playEnabledAt = performance.now();
     }
+    if (r.target.id === "pepper" && r.target.style.backgroundImage && window.__posterAt === null) {
+      window.__posterAt = performance.now();
+    }
   }
-}).observe(document, { subtree: true, attributes: true, attributeFilter: ["disabled"] });
+}).observe(document, { subtree: true, attributes: true, attributeFilter: ["disabled", "style"] });
 """
 
 
@@ -80,21 +87,22 @@ def answer(page) -> None:
             inputs = row.query_selector_all("input")
             if inputs:
                 inputs[3].check()
-    elif k in ("watch", "rate", "likert"):
+    elif k in ("watch", "rate"):
         page.click("#play-button")
         page.wait_for_selector("#robot-status.finished", timeout=60000)
         if k == "rate":
             for i, slider in enumerate(page.query_selector_all(".slider-input")):
                 box = slider.bounding_box()
                 page.mouse.click(box["x"] + box["width"] * (0.2 + 0.3 * i), box["y"] + box["height"] / 2)
-        elif k == "likert":
-            for fieldset in page.query_selector_all("fieldset.likert"):
-                fieldset.query_selector_all("input[type=radio]")[2].check()
+    if k == "likert":
+        for fieldset in page.query_selector_all("fieldset.likert"):
+            fieldset.query_selector_all("input[type=radio]")[2].check()
     page.click("button[type=submit]")
 
 
-def walk(base: str, code: str, max_pages: int) -> list[tuple[str, float]]:
-    """(kind, ms from navigation to Play enabled) per trial page, in the order met."""
+def walk(base: str, code: str, max_pages: int) -> list[tuple[str, float, float | None]]:
+    """(kind, ms from navigation to Play enabled, ms to the poster frame or None) per watch and
+    rating page, in the order met."""
     from playwright.sync_api import sync_playwright
 
     figures: list[tuple[str, float]] = []
@@ -111,11 +119,18 @@ def walk(base: str, code: str, max_pages: int) -> list[tuple[str, float]]:
             k = page.get_attribute("main#step", "data-kind")
             if k == "debrief":
                 break
-            if k in ("watch", "rate", "likert"):
+            if k == "likert":
+                # "Watch again" is collapsed: no robot is built unless asked; the statements are
+                # answerable once the page is interactive.
+                ms = page.evaluate("() => performance.getEntriesByType('navigation')[0].domInteractive")
+                print(f"  (likert: robot collapsed; statements usable after {ms:.0f} ms)", flush=True)
+            elif k in ("watch", "rate"):
                 page.wait_for_function("() => window.__playEnabledAt !== null", timeout=60000)
                 ms = page.evaluate("() => window.__playEnabledAt")
-                figures.append((k, ms))
-                print(f"  page {len(figures):3d} {k:7s} play enabled after {ms:7.0f} ms", flush=True)
+                poster = page.evaluate("() => window.__posterAt")
+                figures.append((k, ms, poster))
+                shown = f"poster frame after {poster:5.0f} ms" if poster is not None else "no poster frame"
+                print(f"  page {len(figures):3d} {k:7s} play enabled after {ms:7.0f} ms; {shown}", flush=True)
             with page.expect_navigation():
                 answer(page)
         browser.close()
@@ -148,8 +163,12 @@ def main(argv: list[str] | None = None) -> int:
     if len(figures) < 2:
         print("fewer than two trial pages measured")
         return 1
-    rest = [ms for _, ms in figures[1:]]
+    rest = [ms for _, ms, _ in figures[1:]]
+    posters = [p for _, _, p in figures[1:] if p is not None]
     print(f"first trial page: {figures[0][1]:.0f} ms (cold caches)")
+    if posters:
+        print(f"poster frame on {len(posters)} of {len(rest)} later pages: median {statistics.median(posters):.0f} ms, "
+              f"max {max(posters):.0f} ms")
     print(f"pages 2..{len(figures)} ({len(rest)}): median {statistics.median(rest):.0f} ms, max {max(rest):.0f} ms "
           f"(target: 300 ms); load average {os.getloadavg()[0]:.2f}")
     return 0

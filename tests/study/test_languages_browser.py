@@ -118,6 +118,7 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
             assert page.inner_text("#submit-hint") == "Sie können die Schieberegler ändern, bis Sie auf Weiter drücken."
             shot("rate-done")
         elif k == "likert":
+            page.click("#watch-again-button")  # the robot panel opens collapsed
             play_and_wait(page)
             page.check("input[name=attention][value='4']")
             page.check("input[name=emotion][value='2']")

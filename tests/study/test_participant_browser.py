@@ -141,6 +141,7 @@ after the first go through the same views with the test client, to keep the test
             assert page.is_enabled("#submit-button")
             shot(page, artifacts_dir, "rate-done", taken)
         elif k == "likert":
+            page.click("#watch-again-button")  # the robot panel opens collapsed
             play_and_wait(page)
             page.check("input[name=attention][value='4']")
             page.check("input[name=emotion][value='2']")
@@ -296,7 +297,7 @@ def participant_at(kind: str, part: str | None = None, position: int | None = No
 def open_step(page, live_server, participant) -> None:
     page.goto(f"{live_server.url}/p/{participant.code}/")
     page.wait_for_selector("main#step")
-    if page.query_selector("#pepper"):
+    if page.is_visible("#pepper"):  # (the Likert page's is collapsed: no robot until asked)
         page.wait_for_selector("#play-button:not([disabled])", timeout=30000)  # the robot is drawn
         page.evaluate("window.studyPepper.drawn()")
 

@@ -4,6 +4,7 @@ import { Stage, epochNow } from "./pepper_body.js";
 
 const IDLE_MS = 16;
 let stage = null;
+let canvas = null; // the OffscreenCanvas drawn on
 
 // Draw inside requestAnimationFrame (what presents an OffscreenCanvas frame); when nothing
 // changes, wait on a timer instead, since a worker's requestAnimationFrame stalls when a
@@ -30,6 +31,7 @@ self.onmessage = ({ data }) => {
   if (data.version !== undefined) version = data.version;
   switch (data.type) {
     case "init":
+      canvas = data.canvas;
       stage = new Stage(data.canvas, data.options);
       stage.setPose(data.angles, data.leds);
       schedule();
@@ -40,6 +42,14 @@ self.onmessage = ({ data }) => {
     case "play": stage.play(data.anim, data.t0); break;
     case "stop": stage.stop(data.angles, data.leds); break;
     case "fade": stage.fade(data.from, data.to, data.t0, data.ms); break;
+    case "snapshot":
+      // Drawn and copied in one task: the drawing buffer still holds this frame (no
+      // preserveDrawingBuffer needed). convertToBlob copies the bitmap at the call.
+      stage.renderer.render(stage.scene, stage.camera);
+      canvas.convertToBlob({ type: "image/webp", quality: 0.85 })
+        .then((blob) => self.postMessage({ type: "snapshot", id: data.id, blob }),
+              () => self.postMessage({ type: "snapshot", id: data.id, blob: null }));
+      break;
     case "stats": self.postMessage({ type: "stats", id: data.id, stats: stage.stats() }); break;
     default: throw new Error(`pepper_worker: unknown message ${data.type}`);
   }

@@ -11,6 +11,7 @@
 //   await pepper.play();                   // resolves at the end with {completed, elapsed, ...}
 //   pepper.events.addEventListener("start" | "end", e => e.detail);
 //   pepper.setJoint(name, radians); pepper.setLeds(array48); pepper.stop();
+//   await pepper.snapshot();               // a Blob of the robot as drawn (worker mode), else null
 //
 // The eyes show the neutral colour (NEUTRAL_EYES of robot/pepper.py, white) at rest, and fade to
 // it over NEUTRAL_FADE_S after every play, completed or stopped, as the NAOqi robot's do.
@@ -75,7 +76,7 @@ export class VirtualPepper {
       this._worker.onmessage = ({ data }) => {
         if (data.type === "drawn") { this._onDrawn(data.version); return; }
         const r = this._replies.get(data.id);
-        if (r) { this._replies.delete(data.id); r(data.stats); }
+        if (r) { this._replies.delete(data.id); r(data.type === "snapshot" ? data.blob : data.stats); }
       };
       this._worker.onerror = (e) => console.error("virtual Pepper worker:", e.message);
       this._send({ type: "init", canvas: offscreen, options: stageOptions,
@@ -235,6 +236,17 @@ export class VirtualPepper {
       const id = Math.random().toString(36).slice(2);
       this._replies.set(id, resolve);
       this._worker.postMessage({ type: "stats", id });
+    });
+  }
+
+  /** An image (a Blob, WebP) of the robot as drawn now, e.g. a poster frame that a later page
+   * shows while its own robot is being built; null where drawing happens on the page. */
+  snapshot() {
+    if (!this._worker) return Promise.resolve(null);
+    return new Promise((resolve) => {
+      const id = Math.random().toString(36).slice(2);
+      this._replies.set(id, resolve);
+      this._worker.postMessage({ type: "snapshot", id });
     });
   }
 

@@ -97,18 +97,48 @@
       .then((r) => { if (!r.ok) throw new Error(`animation ${i + 1}: HTTP ${r.status}`); return r.json(); }));
     // Fetch every animation of the trial up front (one after the other, to spare the server),
     // so a series plays without a pause.
-    let chain = Promise.resolve();
+    // A robot panel inside a closed <details> (the Likert page's "Watch again") is built when opened.
+    const holder = document.getElementById("pepper").closest("details");
+    const opened = !holder || holder.open ? Promise.resolve() : new Promise((resolve) => {
+      holder.addEventListener("toggle", () => { if (holder.open) resolve(); });
+    });
+    let chain = opened;
     for (let i = 0; i < nAnimations; i++) chain = chain.then(() => fetchAnimation(i)).catch(() => {});
+    // A poster frame: the robot at rest as an earlier page drew it at this stage size, shown at
+    // once under the canvas (transparent until its first frame), so the stage is never empty
+    // while this page's robot is built. Stored per size and pixel ratio (localStorage; a data URL).
+    const stageEl = document.getElementById("pepper");
+    let posterKey = null, poster = null;
+    function showPoster() {  // once the stage has its size (a collapsed one has none until opened)
+      posterKey = `rebl-poster|${stageEl.clientWidth}x${stageEl.clientHeight}@${window.devicePixelRatio || 1}`;
+      try { poster = localStorage.getItem(posterKey); } catch (e) { /* storage off */ }
+      if (poster && poster.startsWith("data:image/")) {
+        stageEl.style.backgroundImage = `url("${poster}")`;
+        stageEl.classList.add("has-poster");
+      }
+    }
     // Play is offered once the robot is on the screen (the player draws its first frame).
     playButton.disabled = true;
     setStatus(t("loading"));
-    const pepperReady = window.virtualPepperReady.then(async (VirtualPepper) => {
+    if (!holder || holder.open) showPoster();
+    const pepperReady = opened.then(() => { if (!posterKey) showPoster(); return window.virtualPepperReady; }).then(async (VirtualPepper) => {
       const pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
       window.studyPepper = pepper;
       await (pepper.ready || Promise.resolve());
       return pepper;
     });
-    pepperReady.then(() => { playButton.disabled = false; setStatus(""); },
+    pepperReady.then((pepper) => {
+      playButton.disabled = false;
+      setStatus("");
+      if (!poster && pepper.snapshot) {  // the first page at this size makes the poster for the next
+        pepper.snapshot().then((blob) => {
+          if (!blob) return;
+          const reader = new FileReader();
+          reader.onload = () => { try { localStorage.setItem(posterKey, reader.result); } catch (e) { /* full */ } };
+          reader.readAsDataURL(blob);
+        });
+      }
+    },
                      (e) => { setStatus(t("wait"), "failed"); console.error(e); });
     // The end of a play that the next animation of the series follows at once goes with that
     // one's start (one request between two animations, not two).
