@@ -37,14 +37,19 @@ def test_demographics_radios_are_large_and_their_whole_label_clicks(sized_page, 
 
 
 @pytest.mark.parametrize("viewport", [DESKTOP, PHONE], ids=["desktop", "phone"])
-def test_play_and_continue_sit_in_one_row(sized_page, live_server, artifacts_dir, viewport):
-    """On the watch page Play and "Continue to the questions" share one row; Continue opens
+def test_play_and_continue_sit_together(sized_page, live_server, artifacts_dir, viewport):
+    """On the watch page Play and "Continue to the questions" share one row (on a phone, too
+    narrow for both, Continue sits right under Play, both on the first screen); Continue opens
     after the series has played and submits the step."""
     page = sized_page(viewport)
     participant = participant_at("watch")
     open_step(page, live_server, participant)
     play, cont = page.locator("#play-button").bounding_box(), page.locator("#continue-button").bounding_box()
-    assert abs((play["y"] + play["height"] / 2) - (cont["y"] + cont["height"] / 2)) < 4, (play, cont)
+    if viewport is DESKTOP:
+        assert abs((play["y"] + play["height"] / 2) - (cont["y"] + cont["height"] / 2)) < 4, (play, cont)
+    else:
+        assert 0 <= cont["y"] - (play["y"] + play["height"]) < 24, (play, cont)
+        assert in_viewport(page, "#play-button") and in_viewport(page, "#continue-button")
     assert page.is_disabled("#continue-button")
     play_and_wait(page)
     page.screenshot(path=str(artifacts_dir / f"details-watch-{viewport['width']}.png"))
@@ -122,3 +127,20 @@ def test_the_phone_likert_page_fits_with_watch_again_collapsed(sized_page, live_
     assert page.is_visible("#pepper canvas")
     play_and_wait(page)
     page.screenshot(path=str(artifacts_dir / "details-likert-phone-watch-again.png"), full_page=True)
+
+
+def test_a_later_trial_page_shows_the_robot_at_once_as_a_poster_frame(sized_page, live_server, artifacts_dir):
+    """The first trial page's drawn robot is kept as a poster frame; the next trial page at the
+    same size shows it on the stage from its first script run, before its own robot is drawn,
+    and a poster of the robot (not a blank image) is what it shows."""
+    page = sized_page(DESKTOP)
+    participant = participant_at("rate", "B", 1)
+    open_step(page, live_server, participant)
+    page.wait_for_function("() => Object.keys(localStorage).some(k => k.startsWith('rebl-poster|'))", timeout=20000)
+    poster = page.evaluate("() => localStorage.getItem(Object.keys(localStorage).find(k => k.startsWith('rebl-poster|')))")
+    assert poster.startswith("data:image/webp") and len(poster) > 3000  # an image with a robot in it
+    advance_until(Client(), participant, "rate", "B", 2)
+    page.goto(f"{live_server.url}/p/{participant.code}/", wait_until="domcontentloaded")
+    assert page.eval_on_selector("#pepper", "e => getComputedStyle(e).backgroundImage").startswith('url("data:image/webp')
+    page.screenshot(path=str(artifacts_dir / "details-poster-frame.png"))
+    page.wait_for_selector("#play-button:not([disabled])", timeout=30000)

@@ -109,8 +109,10 @@
     // while this page's robot is built. Stored per size and pixel ratio (localStorage; a data URL).
     const stageEl = document.getElementById("pepper");
     let posterKey = null, poster = null;
-    function showPoster() {  // once the stage has its size (a collapsed one has none until opened)
-      posterKey = `rebl-poster|${stageEl.clientWidth}x${stageEl.clientHeight}@${window.devicePixelRatio || 1}`;
+    // The stage's inline script (_robot.html) has shown it already where the stage had its size;
+    // a collapsed stage has none until opened. The key: the same in both places.
+    function showPoster() {
+      posterKey = stageEl.dataset.posterKey || `rebl-poster|${stageEl.clientWidth}x${stageEl.clientHeight}@${window.devicePixelRatio || 1}`;
       try { poster = localStorage.getItem(posterKey); } catch (e) { /* storage off */ }
       if (poster && poster.startsWith("data:image/")) {
         stageEl.style.backgroundImage = `url("${poster}")`;
