@@ -5,11 +5,11 @@ from django import forms
 from django.core.exceptions import ValidationError
 
 from study import protocol
+from study.checkbox import StrictBooleanField
 from study.models import LibraryVersion, Participant, Study
 from study.participant import plan
 
 MAX_BATCH = 1000  # links per request: a recruiting platform's batch, not a denial of service
-
 
 # The counts of ``study.protocol.Protocol`` a study may set, with their labels on the form.
 COUNT_FIELDS = {
@@ -38,7 +38,7 @@ class StudyForm(forms.ModelForm):
         paper = protocol.Protocol()
         for name, (label, help_text) in COUNT_FIELDS.items():
             self.fields[name] = forms.IntegerField(
-                label=label, min_value=1, initial=getattr(paper, name),
+                label=label, min_value=1, max_value=protocol.MAX_COUNT, initial=getattr(paper, name),
                 help_text=f"{help_text}; the paper's: {getattr(paper, name)}.")
         # The counts first after the robot, as the protocol reads; the consent text last.
         order = ["name", "robot_address", "seed", *COUNT_FIELDS, "library", "consent_text"]
@@ -91,6 +91,7 @@ class ExclusionForm(forms.ModelForm):
         model = Participant
         fields = ["excluded", "exclusion_reason"]
         widgets = {"exclusion_reason": forms.TextInput(attrs={"size": 60})}
+        field_classes = {"excluded": StrictBooleanField}
 
     def clean(self) -> dict:
         data = super().clean()
