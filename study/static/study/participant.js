@@ -255,6 +255,8 @@
     }
     try { sessionStorage.setItem(storeKey, JSON.stringify(out)); } catch (e) { /* storage full or off */ }
   }
+  // The keys that change a range input's value (HTML's keyboard model of a slider).
+  const VALUE_KEYS = new Set(["ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "Home", "End", "PageUp", "PageDown"]);
   const sliders = Array.from(sliderBox.querySelectorAll(".affective-slider")).map((box) => {
     const name = box.dataset.name;
     const input = box.querySelector(".slider-input");
@@ -272,10 +274,19 @@
       if (!state.firstRecorded) { state.firstRecorded = true; field("_first").value = value(); }
       field("").value = value();
       refresh();
+      store();
     }
+    // Only a choice touches a slider: a pointer on the line (a click sets the value where it
+    // lands, the Affective Slider's way, even at the hidden thumb's place), a key that moves it,
+    // or a value change the browser reports (`input`: assistive technology, too). Focus never
+    // does: a Tab's keyup lands on the slider it moved to, and would store the hidden midpoint.
     input.addEventListener("pointerdown", touch);
-    input.addEventListener("keydown", touch);
-    for (const ev of ["input", "change", "pointerup", "keyup"]) input.addEventListener(ev, () => { touch(); record(); store(); });
+    input.addEventListener("keydown", (e) => { if (VALUE_KEYS.has(e.key)) touch(); });
+    input.addEventListener("input", () => { touch(); record(); });
+    input.addEventListener("change", record);
+    input.addEventListener("pointerup", record);
+    // A value key at the end of the line changes nothing (no `input`), but it is a choice.
+    input.addEventListener("keyup", (e) => { if (VALUE_KEYS.has(e.key)) record(); });
     const saved = stored[name];
     if (saved && /^\d+$/.test(String(saved.position)) && Number(saved.position) <= steps) {
       input.value = saved.position;
