@@ -147,6 +147,9 @@ try:
     CODE_GUESS_PROXY_HOPS, _PROXY_NOTE = proxy_hops(os.environ)
 except ValueError as exc:
     raise ImproperlyConfigured(str(exc)) from None
+# The participant-code guess limit (study.security.ratelimit).
+CODE_GUESS_LIMIT = int(os.environ.get("CODE_GUESS_LIMIT", "20"))
+CODE_GUESS_WINDOW = int(os.environ.get("CODE_GUESS_WINDOW", "600"))  # seconds from the first miss
 
 LOGIN_URL = "login"
 LOGIN_REDIRECT_URL = "/experimenter/"

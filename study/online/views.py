@@ -38,7 +38,8 @@ from study.security import ratelimit
 
 logger = logging.getLogger("study.online.recruitment")
 TEMPLATE_DIR = "study/participant/"
-REFUSED_STATUS = {"invalid_id": 400, "device": 403, "full": 403, "abandoned": 410, "started": 409}
+REFUSED_STATUS = {"invalid_id": 400, "device": 403, "full": 403, "closed": 403, "abandoned": 410, "started": 409}
+REFUSED_TEMPLATE = {"full": "study_full.html", "closed": "recruitment_closed.html"}
 
 
 def _open_study(name: str) -> Study:
@@ -50,7 +51,7 @@ def _open_study(name: str) -> Study:
 
 def _refused(request: HttpRequest, study: Study, refusal: recruitment.JoinRefused,
              problems: list[tuple[str, str]] = ()) -> HttpResponse:
-    template = "study_full.html" if refusal.reason == "full" else "join_refused.html"
+    template = REFUSED_TEMPLATE.get(refusal.reason, "join_refused.html")
     return render(request, TEMPLATE_DIR + template, {
         "study": study, "reason": refusal.reason, "message": refusal.message, "problems": problems,
     }, status=REFUSED_STATUS[refusal.reason])
@@ -82,6 +83,7 @@ def _join(request: HttpRequest, study: Study, ip: str) -> HttpResponse:
         if found is not None:  # the same id again: its participant with the credential, no device check needed
             participant = recruitment.arrive(study, arrival, bound)
             return resume.bind(redirect("study:participant", code=participant.code), participant)
+        recruitment.check_open(study)  # closed to new arrivals: no device check for a new id
         if request.method == "GET":
             return render(request, TEMPLATE_DIR + "join_check.html", {
                 "study": study, "min_width": protocol.MIN_WINDOW[0], "min_height": protocol.MIN_WINDOW[1]})
@@ -106,8 +108,9 @@ def _join(request: HttpRequest, study: Study, ip: str) -> HttpResponse:
 def online_settings(request: HttpRequest, name: str) -> HttpResponse:
     study = owned_study(request, name)
     form = OnlineSettingsForm(request.POST or None, instance=study)
-    if request.method == "POST" and form.is_valid():
-        form.save()
+    if request.method == "POST" and form.is_valid() and form.save_or_refuse():
+        if study.open_link:
+            recruitment.ensure_slots(study)  # before the first arrivals race for it
         messages.success(request, f"Online settings of {study.name} saved.")
         return redirect("experimenter:online_settings", name=study.name)
     return render(request, "study/experimenter/online_settings.html", {
