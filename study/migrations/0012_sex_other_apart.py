@@ -6,7 +6,7 @@ from django.db import migrations, models
 class Migration(migrations.Migration):
 
     dependencies = [
-        ('study', '0010_participant_kind'),
+        ('study', '0011_open_link_closing'),
     ]
 
     operations = [
