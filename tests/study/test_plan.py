@@ -204,11 +204,15 @@ def test_study_counts_override_the_protocol(stimuli):
 
 
 def test_unknown_or_bad_count_is_refused():
-    """An unknown protocol count or a non-positive one raises ValueError naming it."""
+    """An unknown protocol count, a non-positive one or one above MAX_COUNT raises ValueError
+    naming it and the range."""
     with pytest.raises(ValueError, match="unknown protocol count 'trials'"):
         protocol.Protocol.from_overrides({"trials": 3})
-    with pytest.raises(ValueError, match="'practice_trials' must be a whole number >= 1"):
+    with pytest.raises(ValueError, match=f"'practice_trials' must be a whole number from 1 to {protocol.MAX_COUNT}"):
         protocol.Protocol.from_overrides({"practice_trials": 0})
+    with pytest.raises(ValueError, match="'trials_per_cell' must be a whole number from 1"):
+        protocol.Protocol.from_overrides({"trials_per_cell": protocol.MAX_COUNT + 1})
+    assert protocol.Protocol.from_overrides({"trials_per_cell": protocol.MAX_COUNT}).trials_per_cell == protocol.MAX_COUNT
 
 
 def test_too_small_pool_names_the_shortfall():
