@@ -13,14 +13,14 @@ import csv
 from collections import defaultdict
 from pathlib import Path
 
-from analysis.exclusion import copy_with_exclusions
+from analysis.exclusion import copy_with_exclusions, read_participants
 
 ATTENTION_FILE = "attention.csv"
 
 
-def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
-    """Participant -> (checks failed, checks answered), for those who failed at least one.
-    Raises ValueError naming the row whose ``passed`` is not true/false."""
+def attention_counts(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
+    """Participant -> (checks failed, checks answered), for everyone in the file. Raises
+    ValueError naming the row whose ``passed`` is not true/false."""
     counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])
     with Path(attention_csv).open(newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
@@ -33,7 +33,12 @@ def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
             c = counts[row["participant"]]
             c[0] += row["passed"] == "false"
             c[1] += 1
-    return {p: (f, n) for p, (f, n) in counts.items() if f}
+    return {p: (f, n) for p, (f, n) in counts.items()}
+
+
+def failed_attention(attention_csv: str | Path) -> dict[str, tuple[int, int]]:
+    """Participant -> (checks failed, checks answered), for those who failed at least one."""
+    return {p: (f, n) for p, (f, n) in attention_counts(attention_csv).items() if f}
 
 
 def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str]:
@@ -43,8 +48,14 @@ def exclude_failed_attention(source: str | Path, target: str | Path) -> list[str
     if not (source / ATTENTION_FILE).is_file():
         raise ValueError(f"{source}: no {ATTENTION_FILE}, so no attention check to exclude by (the study ran "
                          f"none, or was exported before they existed); drop --exclude-failed-attention")
-    failed = failed_attention(source / ATTENTION_FILE)
-    reasons = {p: f"failed {n_failed} of {n} attention checks" for p, (n_failed, n) in failed.items()}
+    counts = attention_counts(source / ATTENTION_FILE)
+    reasons = {p: f"failed {n_failed} of {n} attention checks" for p, (n_failed, n) in counts.items() if n_failed}
     lines = copy_with_exclusions(source, target, reasons, "--exclude-failed-attention")
-    lines.append(f"--exclude-failed-attention: {len(lines)} participant(s) excluded for failed attention checks")
+    n_excluded = len(lines)
+    _, rows = read_participants(source)
+    unknown = sorted(set(counts) - {row["participant"] for row in rows})
+    if unknown:
+        lines.append(f"WARNING: {ATTENTION_FILE} has attention checks of {len(unknown)} participant(s) not in "
+                     f"participants.csv ({', '.join(unknown[:10])}{' ...' if len(unknown) > 10 else ''}): ignored")
+    lines.append(f"--exclude-failed-attention: {n_excluded} participant(s) excluded for failed attention checks")
     return lines

@@ -2,9 +2,10 @@
 
 ``load_study_dir(path)`` validates every file, column and value and returns a ``StudyData``;
 anything wrong raises ``StudyDataError`` naming the file, the line (header = line 1), the column,
-the value and what was expected. Nothing is silently dropped: participants marked ``excluded``
-or not ``completed`` are removed from every table and the removal is stated in
-``StudyData.notes``. ``write_study_dir(data, path)`` writes the same format (the simulator uses it).
+the value and what was expected. Nothing is silently dropped: previews and bots (a ``kind``
+other than ``participant``: test traffic, not people), participants marked ``excluded`` and
+those not ``completed`` are removed from every table and each removal is stated in
+``StudyData.notes`` (the kinds left out are counted in ``StudyData.left_out``). ``write_study_dir(data, path)`` writes the same format (the simulator uses it).
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from analysis.data import A_LEVELS, GODSPEED_ITEMS, LIKERT_ITEMS, RATINGS, SCALE
 REQUIRED_FILES = ("participants.csv", "ratings.csv", "godspeed.csv")
 OPTIONAL_FILES = ("stimuli.csv", "presentations.csv")
 MAX_LISTED = 10  # problems listed in one error message; the rest are counted
+EXCLUSION_MARK = "(--exclude-"   # in exclusion_reason: written by analysis.exclusion for an analyze option
 
 
 class StudyDataError(ValueError):
@@ -106,8 +108,10 @@ SCHEMA: dict[str, dict[str, Col]] = {
 EXTRA: dict[str, dict[str, Col]] = {
     "participants.csv": {"excluded": Col("bool"), "exclusion_reason": Col("str", optional=True),
                          # the data-quality flags (analysis.flags) and active time, in exports since issue 20
-                         "flags": Col("str", optional=True), "active_minutes": Col("float", lo=0.0, optional=True)},
+                         "flags": Col("str", optional=True), "active_minutes": Col("float", lo=0.0, optional=True),
+                         "kind": Col("level", ("participant", "preview", "bot"))},
 }
+PEOPLE = "participant"  # the kind that is data; the others are left out (an export without the column: all people)
 SIMULATED = Col("bool")  # a `simulated` column may be on every file
 KEYS = {  # what identifies a row: a second row with the same key is a duplicate
     "participants.csv": ("participant",),
@@ -127,13 +131,20 @@ class _Problems:
 
     def __init__(self) -> None:
         self.items: list[str] = []
+        self.unlisted = 0          # problems found but not worded (past MAX_LISTED per check)
 
     def add(self, message: str) -> None:
         self.items.append(message)
 
+    def each(self, mask: np.ndarray, limit: int = MAX_LISTED) -> np.ndarray:
+        """The first ``limit`` row indices where ``mask`` holds; the rest are counted."""
+        idx = np.flatnonzero(mask)
+        self.unlisted += max(0, len(idx) - limit)
+        return idx[:limit]
+
     def rows(self, fname: str, df: pd.DataFrame, mask: np.ndarray, column: str, what: str) -> None:
         """Report each row of ``df`` where ``mask`` holds: ``what`` describes the expectation."""
-        for idx in np.flatnonzero(mask)[: MAX_LISTED + 1]:
+        for idx in self.each(mask, MAX_LISTED + 1):
             value = df[column].iloc[idx]
             self.add(f"{fname}, line {idx + 2}, column '{column}': {value!r}; expected {what}")
 
@@ -141,7 +152,7 @@ class _Problems:
         if not self.items:
             return
         shown = self.items[:MAX_LISTED]
-        more = len(self.items) - len(shown)
+        more = len(self.items) - len(shown) + self.unlisted
         tail = f"\n  ... and {more} more" if more > 0 else ""
         raise StudyDataError(f"invalid study data in {path}:\n  " + "\n  ".join(shown) + tail)
 
@@ -230,7 +241,7 @@ def _read(path: Path, fname: str, problems: _Problems) -> pd.DataFrame | None:
         return None
     key = list(KEYS[fname])
     dup = out.duplicated(key, keep="first").to_numpy()
-    for idx in np.flatnonzero(dup)[:MAX_LISTED]:
+    for idx in problems.each(dup):
         first = out.index[(out[key] == out[key].iloc[idx]).all(axis=1)][0]
         problems.add(f"{fname}, line {idx + 2}: duplicate row for "
                      + ", ".join(f"{k}={str(out[k].iloc[idx])!r}" for k in key)
@@ -242,7 +253,7 @@ def _check_godspeed_items(g: pd.DataFrame, problems: _Problems) -> None:
     """Each item must belong to its scale (``artificial_lifelike`` is on both)."""
     ok = np.array([item in GODSPEED_ITEMS[scale] for scale, item in zip(g["scale"], g["item"])],
                   dtype=bool)
-    for idx in np.flatnonzero(~ok)[:MAX_LISTED]:
+    for idx in problems.each(~ok):
         scale = g["scale"].iloc[idx]
         problems.add(f"godspeed.csv, line {idx + 2}, column 'item': {g['item'].iloc[idx]!r} is not "
                      f"an item of {scale}; expected one of {', '.join(GODSPEED_ITEMS[scale])}")
@@ -251,7 +262,7 @@ def _check_godspeed_items(g: pd.DataFrame, problems: _Problems) -> None:
 def _check_participants(p: pd.DataFrame, problems: _Problems) -> None:
     """A completed participant has a completion time."""
     bad = (p["completed"] & p["completed_at"].isna()).to_numpy()
-    for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+    for idx in problems.each(bad):
         problems.add(f"participants.csv, line {idx + 2}, column 'completed_at': empty although "
                      f"completed is true; expected the completion time")
 
@@ -264,7 +275,7 @@ def _check_ids(frames: dict[str, pd.DataFrame], problems: _Problems) -> None:
             continue
         df = frames[fname]
         bad = ~df["participant"].isin(known).to_numpy()
-        for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+        for idx in problems.each(bad):
             problems.add(f"{fname}, line {idx + 2}, column 'participant': "
                          f"{df['participant'].iloc[idx]!r} is not in participants.csv")
     stimuli = frames.get("stimuli.csv")
@@ -276,7 +287,7 @@ def _check_ids(frames: dict[str, pd.DataFrame], problems: _Problems) -> None:
             continue
         df = frames[fname]
         bad = ~df["animation"].isin(by_id.index).to_numpy()
-        for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+        for idx in problems.each(bad):
             problems.add(f"{fname}, line {idx + 2}, column 'animation': "
                          f"{df['animation'].iloc[idx]!r} is not in stimuli.csv")
     r = frames["ratings.csv"]
@@ -284,7 +295,7 @@ def _check_ids(frames: dict[str, pd.DataFrame], problems: _Problems) -> None:
     for column in ("v_cond", "a_cond"):
         listed = r["animation"].map(by_id[column])
         bad = known_anim & (listed != r[column]).to_numpy()
-        for idx in np.flatnonzero(bad)[:MAX_LISTED]:
+        for idx in problems.each(bad):
             problems.add(f"ratings.csv, line {idx + 2}, column '{column}': {r[column].iloc[idx]!r} "
                          f"but stimuli.csv gives {listed.iloc[idx]!r} for {r['animation'].iloc[idx]!r}")
 
@@ -339,22 +350,38 @@ def load_study_dir(path: str | os.PathLike) -> StudyData:
     if not (path / "stimuli.csv").is_file():
         notes.append("stimuli.csv absent: animation ids and conditions were not cross-checked")
     participants = frames["participants.csv"]
-    dropped = _exclusions(participants, notes)
+    left_out = _test_participants(participants, notes)
+    dropped = [*(pid for pids in left_out.values() for pid in pids), *_exclusions(participants, notes)]
     keep = ~participants["participant"].isin(dropped)
     if not keep.any():
         raise StudyDataError(f"{path}: no participant is left after exclusions "
-                             f"({len(participants)} listed, {len(dropped)} excluded)")
+                             f"({len(participants)} listed, {len(dropped)} excluded"
+                             + "".join(f", of them {len(p)} {k}(s)" for k, p in left_out.items() if p) + ")")
     tables = {f: d[~d["participant"].isin(dropped)].reset_index(drop=True)
               if "participant" in d.columns else d for f, d in frames.items()}
     return StudyData(participants=tables["participants.csv"], ratings=tables["ratings.csv"],
                      godspeed=tables["godspeed.csv"], stimuli=tables.get("stimuli.csv"),
                      presentations=tables.get("presentations.csv"),
                      simulated=bool(simulated == {True}), protocol_version=str(next(iter(protocols))),
-                     notes=notes)
+                     notes=notes, left_out={k: len(p) for k, p in left_out.items()})
+
+
+def _test_participants(participants: pd.DataFrame, notes: list[str]) -> dict[str, list[str]]:
+    """The previews and bots (``kind`` column), by kind, each left out with a line in ``notes``."""
+    out: dict[str, list[str]] = {"bot": [], "preview": []}
+    if "kind" not in participants.columns:
+        return out
+    for pid, kind in zip(participants["participant"], participants["kind"]):
+        if kind != PEOPLE:
+            out[kind].append(pid)
+            notes.append(f"left out {pid}: a {kind}, not a person (kind = {kind})")
+    return out
 
 
 def _exclusions(participants: pd.DataFrame, notes: list[str]) -> list[str]:
-    """Participants removed before analysis, each with the reason written to ``notes``."""
+    """People removed before analysis, each with the reason written to ``notes``."""
+    if "kind" in participants.columns:
+        participants = participants[participants["kind"] == PEOPLE]
     dropped: list[str] = []
     if "excluded" in participants.columns:
         reasons = participants.get("exclusion_reason", pd.Series(None, index=participants.index))
@@ -362,7 +389,10 @@ def _exclusions(participants: pd.DataFrame, notes: list[str]) -> list[str]:
                                reasons[participants["excluded"]]):
             dropped.append(pid)
             why = f": {reason}" if isinstance(reason, str) and reason else ""
-            notes.append(f"excluded {pid}: marked excluded by the experimenter{why}")
+            if isinstance(reason, str) and EXCLUSION_MARK in reason:   # an analyze option excluded them
+                notes.append(f"excluded {pid}: {reason}")
+            else:
+                notes.append(f"excluded {pid}: marked excluded by the experimenter{why}")
     for pid in participants.loc[~participants["completed"], "participant"]:
         if pid not in dropped:
             dropped.append(pid)

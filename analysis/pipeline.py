@@ -32,14 +32,14 @@ from scipy import stats
 from tqdm import tqdm
 
 from .aggregate import FACTORS, check_levels, participant_means, participant_profile, summary_table
-from .anova import rm_anova_matrix
+from .anova import not_estimable, rm_anova_matrix
 from .data import RATINGS, StudyData
 from .effect_sizes import DEFAULT_DRAWS, ges_bootstrap_ci
 from .godspeed import run_godspeed
-from .hypotheses import h3, vad_hypotheses
+from .hypotheses import h3, lmm_hypothesis, vad_hypotheses
 from .likert import run_likert
 from .equivalence import DEFAULT_BOUND
-from .mixed import h3_mixed, run_mixed
+from .mixed import GODSPEED_NAGQ, h3_mixed, run_mixed
 from .normality import shapiro_columns
 from .outliers import boxplot_flags
 from .posthoc import paired_t_matrix, posthoc_decision
@@ -73,6 +73,7 @@ def _wide_means(ratings: pd.DataFrame, factor: str) -> tuple[dict[str, pd.DataFr
                                       "repeated-measures ANOVA needs complete cases"})
         out[dv] = pd.DataFrame(means[complete], index=pd.Index(pids[complete].astype(str), name="participant"),
                                columns=pd.Index(levels, name=factor))
+        out[dv].attrs["empty_levels"] = [lvl for lvl, c in zip(levels, counts.sum(axis=0)) if c == 0]
     return out, dropped
 
 
@@ -90,8 +91,19 @@ def _analyse_pair(wide: pd.DataFrame, dv: str, factor: str, log: list[dict], *,
     x = wide.to_numpy(dtype=float)
     ids = [str(i) for i in wide.index]
     if len(ids) < MIN_PARTICIPANTS:
-        raise ValueError(f"{target}: {len(ids)} complete participant(s); the repeated-measures "
-                         f"ANOVA needs at least {MIN_PARTICIPANTS}")
+        # e.g. a condition nobody saw: this analysis is not estimable, the rest goes on
+        empty = wide.attrs.get("empty_levels", [])
+        detail = (f"no participant has a {dv} rating in {factor} level(s) {empty}" if empty
+                  else f"{len(ids)} complete participant(s), fewer than {MIN_PARTICIPANTS}")
+        anova = not_estimable(len(ids), len(levels), "too few complete participants", detail)
+        anova["levels"] = levels
+        reason = f"no post hoc tests: the ANOVA is {anova['error']}"
+        log.append({"check": "repeated-measures ANOVA", "target": target, "result": anova["error"],
+                    "decision": "not estimable: outliers, normality, ANOVA, post hoc tests and effect "
+                                "sizes not reported; the rest of the analysis goes on"})
+        return {"rating": dv, "factor": factor, "levels": levels, "participants": ids, "n": len(ids),
+                "outliers": [], "normality": [], "anova": anova, "posthoc_run": False,
+                "posthoc_reason": reason, "posthoc": [], "pairwise": []}
     outliers = []
     out, ext = boxplot_flags(x)                 # per column: complete cases have no NaN
     for i, j in zip(*np.nonzero(out)):
@@ -251,21 +263,23 @@ def posthoc_listing(vad: dict, godspeed: dict | None, likert: dict | None) -> li
     return out
 
 
-def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
+def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1, godspeed_nagq: int = GODSPEED_NAGQ,
                  equivalence_bound: float = DEFAULT_BOUND, progress: bool = False,
                  boot_draws: int = DEFAULT_DRAWS, seed: int = 0, authors_coding: bool = False) -> dict:
     """Every statistic of the paper's analysis on ``data`` (see the module docstring for the
     keys). ``ci`` chooses the ordinal models' 95 % intervals: ``"profile"`` (likelihood, as
-    ``confint(clm)``) or ``"wald"``; ``nagq`` the mixed ordinal models' quadrature nodes (1 =
-    Laplace, R's default); ``equivalence_bound`` H3's TOST bound in scale points; ``progress``
+    ``confint(clm)``) or ``"wald"``; ``nagq`` the Likert mixed ordinal models' quadrature nodes
+    (1 = Laplace, R's default), ``godspeed_nagq`` the Godspeed ones' (default 10);
+    ``equivalence_bound`` H3's TOST bound in scale points; ``progress``
     shows a bar over the mixed models; ``boot_draws`` and ``seed`` set the bootstrap of the eta
     squared intervals; ``authors_coding`` fits the ordinal models as the authors' R scripts do
     (polynomial contrasts for v_cond/a_cond, half-point medians recoded to ranks), to compare
     with the paper's tables (docs/analysis-vs-authors.md)."""
     if ci not in ("profile", "wald"):
         raise ValueError(f"ci must be 'profile' or 'wald', got {ci!r}")
-    if isinstance(nagq, bool) or not isinstance(nagq, (int, np.integer)) or nagq < 1:
-        raise ValueError(f"nAGQ must be a positive integer (1 = Laplace), got {nagq!r}")
+    for q in (nagq, godspeed_nagq):
+        if isinstance(q, bool) or not isinstance(q, (int, np.integer)) or q < 1:
+            raise ValueError(f"nAGQ must be a positive integer (1 = Laplace), got {q!r}")
     if not (isinstance(equivalence_bound, (int, float)) and equivalence_bound > 0):
         raise ValueError(f"equivalence bound must be a positive number of scale points, got {equivalence_bound!r}")
     if int(boot_draws) < 1:
@@ -293,9 +307,12 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
             bar.set_postfix_str(label)
             bar.update(1)
         mixed = run_mixed(ratings, pd.DataFrame(godspeed["medians"]), data.participants, nagq=nagq,
+                          godspeed_nagq=godspeed_nagq,
                           equivalence_bound=equivalence_bound, progress=step)
     log = completeness_log + list(vad["log"]) + godspeed.pop("log") + likert["log"] + mixed.pop("log")
     hypotheses = dict(vad["hypotheses"])
+    for name, dv in (("H1", "valence"), ("H2", "arousal")):
+        hypotheses[name]["lmm"] = lmm_hypothesis(name, mixed["lmm"][dv])
     hypotheses["H3"] = h3_mixed(mixed, godspeed["models"])
     hypotheses["H3"]["naive_only"] = h3(godspeed["models"])
     log.append({"check": "H3 basis", "target": "H3",
@@ -304,7 +321,8 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
                           f"±{equivalence_bound:g}): {mixed['equivalence']['verdict']}",
                 "decision": "the verdict uses the cumulative link mixed model: " + hypotheses["H3"]["why"]})
     log.append({"check": "hypotheses", "target": "H1, H2, H3",
-                "result": "; ".join(f"{k}: {v['verdict']}" for k, v in hypotheses.items()),
+                "result": "; ".join(f"{k}: {v['verdict']}" + (f" (linear mixed model: {v['lmm']['verdict']})"
+                                                               if "lmm" in v else "") for k, v in hypotheses.items()),
                 "decision": "stated in the report contrast by contrast"})
     result = {
         "schema_version": SCHEMA_VERSION,
@@ -316,6 +334,7 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1,
         "ci_method": ci,
         "settings": {"ci": ci, "boot_draws": int(boot_draws), "seed": int(seed),
                      "authors_coding": bool(authors_coding), "nagq": int(nagq),
+                     "godspeed_nagq": int(godspeed_nagq),
                      "equivalence_bound": float(equivalence_bound)},
         "participants": participant_profile(data.participants),
         "vad": {"summary": summary_table(ratings), "means": means, "analyses": vad["analyses"],

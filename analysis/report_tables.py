@@ -186,7 +186,9 @@ def godspeed_alpha(r: dict) -> Table:
         raw.append(x)
     return Table("godspeed_alpha", "Internal consistency of the Godspeed scales (Cronbach's alpha)",
                  ["Scale", "Group", "Items", "n", "α", "95 % CI", "α > 0.7"], rows, raw,
-                 note="Confidence interval by Feldt's method.")
+                 note="Confidence interval by Feldt's method. Alpha from the pairwise-complete item "
+                      "covariances, as psych::alpha's default: an incomplete questionnaire counts in n "
+                      "and its answered items are used (the count of incomplete ones is in the log).")
 
 
 def _olr_rows(dv: str, model: dict, clustered: bool) -> tuple[list, list]:
@@ -226,6 +228,11 @@ def godspeed_olr(r: dict) -> Table:
                  note=OLR_NOTE + f" ({r['ci_method']}). Reference levels: designed_pre, pre, F.")
 
 
+def _godspeed_models(r: dict) -> list[tuple[str, str, dict]]:
+    """(scale, kind, model) of every Godspeed model that was fitted, by scale, then kind."""
+    return [(scale, kind, m) for scale, models in r["godspeed"]["models"].items() for kind, m in models.items() if m]
+
+
 def _fit_rows(label: str, m: dict) -> tuple[list, dict]:
     if not m.get("estimable", True):
         return ([label, m["formula"], str(m.get("n", "—")), f"{NOT_ESTIMABLE}: {m['reason']}", "—", "—", "—"],
@@ -243,12 +250,10 @@ def _fit_rows(label: str, m: dict) -> tuple[list, dict]:
 
 def godspeed_fit(r: dict) -> Table:
     rows, raw = [], []
-    for scale, models in r["godspeed"]["models"].items():
-        for kind, m in models.items():
-            if m:
-                row, rec = _fit_rows(scale, m)
-                rows.append(row)
-                raw.append(rec)
+    for scale, _kind, m in _godspeed_models(r):
+        row, rec = _fit_rows(scale, m)
+        rows.append(row)
+        raw.append(rec)
     return Table("godspeed_fit", "Godspeed models: fit and proportional-odds test",
                  ["Scale", "Model", "n", "logLik", "AIC", "Nominal LRT (df)", "p"], rows, raw,
                  note="Proportional-odds likelihood-ratio test as ordinal::nominal_test; p > .05: "
@@ -277,12 +282,10 @@ def _contrast_rows(label: str, iv: str, m: dict, clustered: bool) -> tuple[list,
 
 def godspeed_contrasts(r: dict) -> Table:
     rows, raw = [], []
-    for scale, models in r["godspeed"]["models"].items():
-        for kind, m in models.items():
-            if m:
-                a, b = _contrast_rows(scale.capitalize(), kind, m, clustered=False)
-                rows += a
-                raw += b
+    for scale, kind, m in _godspeed_models(r):
+        a, b = _contrast_rows(scale.capitalize(), kind, m, clustered=False)
+        rows += a
+        raw += b
     return Table("godspeed_contrasts", "Pairwise contrasts of the Godspeed models (estimated marginal means)",
                  ["DV", "IV", "Group 1", "Group 2", "Estimate", "SE", "z", "p (adjusted)"], rows, raw,
                  note="As pairs(emmeans(m, ~group), adjust = \"tukey\"); estimates in log odds.")

@@ -255,7 +255,7 @@ def _robot_play(client: Client, participant: Participant) -> dict:
 def shared_robot(db):
     """Alice's study on a robot address whose play failed for her participant; then Bob creates a
     study with the same address through the form."""
-    from study.lab import plays as robot_play
+    from study.lab import plays as lab_plays
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
     address = "tcp://127.0.0.1:1"  # nothing listens: the play fails at once
@@ -268,8 +268,8 @@ def shared_robot(db):
                                                **SMALL_COUNTS, "consent_text": "x"})
     assert response.status_code == 302, response.content.decode()[:2000]
     yield address, participant, bob
-    for a in list(robot_play._robots):
-        robot_play.forget_robot(a)
+    for a in list(lab_plays._robots):
+        lab_plays.forget_robot(a)
 
 
 def test_shared_robot_dashboard_shows_no_other_experimenters_participant(shared_robot):
@@ -412,7 +412,7 @@ def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings
     """A study whose address was stored before the setting refused it (loopback here): the dashboard
     poll, the test play, a participant's play and the twin view open no connection to it and say
     it is outside ROBOT_ALLOWED_NETWORKS."""
-    from study.lab import plays as robot_play
+    from study.lab import plays as lab_plays
     from study.lab.addresses import DEFAULT_ROBOT_ALLOWED_NETWORKS
 
     settings.ROBOT_ALLOWED_NETWORKS = list(DEFAULT_ROBOT_ALLOWED_NETWORKS)
@@ -429,7 +429,7 @@ def test_a_stored_address_outside_the_allowed_networks_is_never_dialled(settings
     twin = alice.get("/robot/twin/state.json", {"robot": address}).json()
     assert twin["connected"] is False and "ROBOT_ALLOWED_NETWORKS" in twin["detail"]
     assert listener.accepted == 0
-    assert address not in robot_play._robots
+    assert address not in lab_plays._robots
 
 
 @pytest.mark.django_db
@@ -437,7 +437,7 @@ def test_robot_connection_failures_give_one_generic_message(listener):
     """A port where nothing listens and a port that accepts and hangs up (no NAOqi there) look the
     same on the dashboard, in the test play's answer and in the twin view: one generic text with no
     network error in it, so the server cannot be used to scan ports."""
-    from study.lab import plays as robot_play, views as views_robot
+    from study.lab import plays as lab_plays, views as lab_views
     from study.lab.plays import UNREACHABLE
 
     create_stimuli(n_frames=5, n_designed=18, longitudes=range(2))
@@ -454,9 +454,9 @@ def test_robot_connection_failures_give_one_generic_message(listener):
         seen[name] = (robot["ok"], robot["detail"], played["reason"], twin["connected"], twin["detail"])
     assert listener.accepted >= 1  # the open port was really dialled
     assert seen["closed"] == seen["open"] == (False, UNREACHABLE, UNREACHABLE, False, UNREACHABLE)
-    for a in list(robot_play._robots):
-        robot_play.forget_robot(a)
-    views_robot._twins.clear()
+    for a in list(lab_plays._robots):
+        lab_plays.forget_robot(a)
+    lab_views._twins.clear()
 
 
 # --- issue 13, item 3: a real participant's own 404s do not count as code guesses ---------------------
@@ -600,9 +600,10 @@ def _login(client: Client, url: str, username: str, password: str):
 @pytest.mark.django_db
 @pytest.mark.parametrize("url", ["/experimenter/login/", "/admin/login/"])
 def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url, fast_hasher, settings, caplog):
-    """After LOGIN_FAILURE_LIMIT wrong passwords for one account, that login page answers 429 with
-    the lockout message, also for the right password and from another address (per account), and
-    a line naming the account and address is logged; the limit is not reached one failure earlier."""
+    """After LOGIN_FAILURE_LIMIT wrong passwords for one account from one address, that login
+    page answers 429 with the lockout message to that address, also for the right password, and a
+    line naming the account and address is logged; the limit is not reached one failure earlier.
+    The same account from another address still logs in (issue 21: the pair is locked, not the name)."""
     _account("experimenter", "the right password 42", is_staff=True)
     limit = settings.AXES_FAILURE_LIMIT
     attacker = Client(REMOTE_ADDR="203.0.113.9")
@@ -616,20 +617,24 @@ def test_wrong_passwords_lock_the_account_out_with_a_message_and_a_log_line(url,
                for r in caplog.records)
     assert _login(attacker, url, "experimenter", "the right password 42").status_code == 429
     elsewhere = _login(Client(REMOTE_ADDR="198.51.100.20"), url, "experimenter", "the right password 42")
-    assert elsewhere.status_code == 429 and "_auth_user_id" not in elsewhere.client.session
+    assert elsewhere.status_code == 302 and "_auth_user_id" in elsewhere.client.session
 
 
 @pytest.mark.django_db
-def test_wrong_passwords_from_one_address_lock_that_address_out(fast_hasher, settings):
-    """Failures spread over many account names from one address lock out that address (per IP),
-    even for a real account's right password; another address logs in to that account. A forged
-    X-Forwarded-For does not get round it, since no trusted proxy is configured."""
+def test_wrong_passwords_from_one_address_over_many_names_slow_that_address_down(fast_hasher, settings):
+    """Failures spread over many account names from one address (LOGIN_ADDRESS_FAILURE_LIMIT of
+    them) put that address in the back-off: its next attempt is refused (429, password not
+    checked), even for a real account's right password; another address logs in to that account.
+    A forged X-Forwarded-For does not get round it, since no trusted proxy is configured."""
+    settings.LOGIN_ADDRESS_FAILURE_LIMIT = 12
     _account("alice", "alice's password 42")
     attacker = Client(REMOTE_ADDR="203.0.113.10")
-    for i in range(settings.AXES_FAILURE_LIMIT):
+    for i in range(settings.LOGIN_ADDRESS_FAILURE_LIMIT):
         _login(attacker, "/experimenter/login/", f"user{i}", "wrong")
+    _login(attacker, "/experimenter/login/", "user-next", "wrong")  # takes the address's one slot
     forged = Client(REMOTE_ADDR="203.0.113.10", HTTP_X_FORWARDED_FOR=f"192.0.2.{secrets.randbelow(250)}")
-    assert _login(forged, "/experimenter/login/", "alice", "alice's password 42").status_code == 429
+    refused = _login(forged, "/experimenter/login/", "alice", "alice's password 42")
+    assert refused.status_code == 429 and b"Please wait" in refused.content
     ok = _login(Client(REMOTE_ADDR="198.51.100.21"), "/experimenter/login/", "alice", "alice's password 42")
     assert ok.status_code == 302 and ok["Location"] == "/experimenter/"
 

@@ -8,6 +8,7 @@ from analysis.effect_sizes import DEFAULT_DRAWS
 from analysis.equivalence import DEFAULT_BOUND
 from analysis.flags import FLAG_CODES, exclude_flagged, parse_kinds
 from analysis.io import StudyDataError
+from analysis.mixed import GODSPEED_NAGQ
 from analysis.report import DEMO_STUDY, analyze
 
 
@@ -26,7 +27,10 @@ class Command(BaseCommand):
         parser.add_argument("--jobs", type=int, default=2, help="processes drawing the figures (default 2)")
         parser.add_argument("--nagq", type=int, default=1,
                             help="quadrature nodes of the mixed ordinal models: 1 = Laplace (R's default), "
-                                 "more = adaptive Gauss-Hermite (default 1)")
+                                 "more = adaptive Gauss-Hermite (default 1), for the Likert items")
+        parser.add_argument("--godspeed-nagq", type=int, default=GODSPEED_NAGQ,
+                            help="quadrature nodes of the Godspeed mixed ordinal models (default "
+                                 f"{GODSPEED_NAGQ}: Laplace is poor with four medians per participant)")
         parser.add_argument("--equivalence-bound", type=float, default=DEFAULT_BOUND,
                             help=f"H3's equivalence bound in Godspeed scale points, for the TOST "
                                  f"(default {DEFAULT_BOUND:g})")
@@ -53,11 +57,14 @@ class Command(BaseCommand):
                     source = self._exclude(exclude_failed_attention, source, f"{tmp}/attention-checked")
                 if kinds:
                     source = self._exclude(exclude_flagged, source, f"{tmp}/flag-checked", kinds)
-                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"],
+                paths = analyze(source, o["out"], ci=o["ci"], jobs=o["jobs"], nagq=o["nagq"], godspeed_nagq=o["godspeed_nagq"],
                                 equivalence_bound=o["equivalence_bound"], boot_draws=o["boot_draws"],
                                 seed=o["seed"], authors_coding=o["authors_coding"])
         except (StudyDataError, ValueError) as exc:
             raise CommandError(str(exc)) from None
+        left = paths.get("left_out", {})
+        self.stdout.write(f"left out {left.get('bot', 0)} bot(s) and {left.get('preview', 0)} preview(s) "
+                          f"(participants.csv kind; the report's notes name them)")
         self.stdout.write(f"wrote {paths['html']}, {paths['markdown']}, {paths['results']}, "
                           f"{paths['tables']}/ and {paths['figures']}/ in {paths['elapsed_s']:.1f} s")
 
@@ -69,10 +76,11 @@ class Command(BaseCommand):
 
     def _export(self, name: str, directory: str) -> str:
         from study.export.responses import export_responses  # the only Django the analysis touches
-        from study.models import find_study
+        from study.models import Participant, find_study
         try:
             study = find_study(name)
         except LookupError as exc:  # none, or several experimenters' studies of that name
             raise CommandError(str(exc)) from None
-        export_responses(study, directory)
+        # Bots and previews too, marked by kind: the loader leaves them out and says how many.
+        export_responses(study, directory, include=frozenset(k for k in Participant.Kind.values if k != "participant"))
         return directory
