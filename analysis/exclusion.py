@@ -35,9 +35,10 @@ def copy_with_exclusions(source: str | Path, target: str | Path, reasons: dict[s
         row["exclusion_reason"] = row.get("exclusion_reason") or ""
         why = reasons.get(row["participant"])
         if why:
+            why = f"{why} ({option})"  # the option's name marks it: the report says who excluded them (analysis.io)
             row["excluded"] = "true"
             row["exclusion_reason"] = f"{row['exclusion_reason']}; {why}" if row["exclusion_reason"] else why
-            lines.append(f"excluded {row['participant']}: {why} ({option})")
+            lines.append(f"excluded {row['participant']}: {why}")
     with (target / "participants.csv").open("w", newline="", encoding="utf-8") as f:
         writer = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
         writer.writeheader()
