@@ -65,7 +65,7 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
             page.check("input[name=agree]")
         elif k == "demographics":
             page.fill("input[name=age]", "31")
-            page.check("input[name=sex][value=X]")
+            page.check("input[name=sex][value=N]")
             page.check("input[name=robot_experience][value='6']")
             shot("demographics")
         elif k == "intro":
@@ -95,6 +95,7 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
             assert page.inner_text("#submit-hint") == "Sie können die Schieberegler ändern, bis Sie auf Weiter drücken."
             shot("rate-done")
         elif k == "likert":
+            page.click("#watch-again-button")  # the robot panel opens collapsed
             play_and_wait(page)
             page.check("input[name=attention][value='4']")
             page.check("input[name=emotion][value='2']")

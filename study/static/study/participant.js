@@ -32,9 +32,31 @@
     return { ok: response.ok, status: response.status, data };
   }
 
+  // The browser's validation bubbles in the study's language, not the browser's: a control that
+  // fails its constraint gets the page's own message; any change clears it (for a radio group,
+  // on every radio of the group) so the browser checks afresh.
+  function validityMessage(el) {
+    if (el.type === "checkbox") return t("invalid_check");
+    if (el.type === "radio") return t("invalid_choice");
+    if (el.type === "number") return t("invalid_number", { min: el.min, max: el.max });
+    return t("invalid_value");
+  }
+  document.querySelectorAll("form input[required], form input[type=number]").forEach((el) => {
+    el.addEventListener("invalid", () => {
+      if (!el.validity.customError && words.invalid_value) el.setCustomValidity(validityMessage(el));
+    });
+    const clear = () => {
+      const group = el.type === "radio" && el.form ? el.form.querySelectorAll(`input[name="${el.name}"]`) : [el];
+      group.forEach((g) => g.setCustomValidity(""));
+    };
+    el.addEventListener("input", clear);
+    el.addEventListener("change", clear);
+  });
+
   // One submit per form: a second click does nothing (the server would ignore it anyway).
+  // form.elements includes a submit button placed outside the form (form="..."): the watch page's.
   document.querySelectorAll("form").forEach((form) => form.addEventListener("submit", () => {
-    setTimeout(() => form.querySelectorAll("button[type=submit]").forEach((b) => { b.disabled = true; }), 0);
+    setTimeout(() => Array.from(form.elements).forEach((b) => { if (b.type === "submit") b.disabled = true; }), 0);
   }));
 
   // Heartbeat: the experimenter's dashboard sees the page is open; a tab left behind by another
@@ -75,18 +97,50 @@
       .then((r) => { if (!r.ok) throw new Error(`animation ${i + 1}: HTTP ${r.status}`); return r.json(); }));
     // Fetch every animation of the trial up front (one after the other, to spare the server),
     // so a series plays without a pause.
-    let chain = Promise.resolve();
+    // A robot panel inside a closed <details> (the Likert page's "Watch again") is built when opened.
+    const holder = document.getElementById("pepper").closest("details");
+    const opened = !holder || holder.open ? Promise.resolve() : new Promise((resolve) => {
+      holder.addEventListener("toggle", () => { if (holder.open) resolve(); });
+    });
+    let chain = opened;
     for (let i = 0; i < nAnimations; i++) chain = chain.then(() => fetchAnimation(i)).catch(() => {});
+    // A poster frame: the robot at rest as an earlier page drew it at this stage size, shown at
+    // once under the canvas (transparent until its first frame), so the stage is never empty
+    // while this page's robot is built. Stored per size and pixel ratio (localStorage; a data URL).
+    const stageEl = document.getElementById("pepper");
+    let posterKey = null, poster = null;
+    // The stage's inline script (_robot.html) has shown it already where the stage had its size;
+    // a collapsed stage has none until opened. The key: the same in both places.
+    function showPoster() {
+      posterKey = stageEl.dataset.posterKey || `rebl-poster|${stageEl.clientWidth}x${stageEl.clientHeight}@${window.devicePixelRatio || 1}`;
+      try { poster = localStorage.getItem(posterKey); } catch (e) { /* storage off */ }
+      if (poster && poster.startsWith("data:image/")) {
+        stageEl.style.backgroundImage = `url("${poster}")`;
+        stageEl.classList.add("has-poster");
+      }
+    }
     // Play is offered once the robot is on the screen (the player draws its first frame).
     playButton.disabled = true;
     setStatus(t("loading"));
-    const pepperReady = window.virtualPepperReady.then(async (VirtualPepper) => {
+    if (!holder || holder.open) showPoster();
+    const pepperReady = opened.then(() => { if (!posterKey) showPoster(); return window.virtualPepperReady; }).then(async (VirtualPepper) => {
       const pepper = new VirtualPepper(document.getElementById("pepper"), { view: "participant" });
       window.studyPepper = pepper;
       await (pepper.ready || Promise.resolve());
       return pepper;
     });
-    pepperReady.then(() => { playButton.disabled = false; setStatus(""); },
+    pepperReady.then((pepper) => {
+      playButton.disabled = false;
+      setStatus("");
+      if (!poster && pepper.snapshot) {  // the first page at this size makes the poster for the next
+        pepper.snapshot().then((blob) => {
+          if (!blob) return;
+          const reader = new FileReader();
+          reader.onload = () => { try { localStorage.setItem(posterKey, reader.result); } catch (e) { /* full */ } };
+          reader.readAsDataURL(blob);
+        });
+      }
+    },
                      (e) => { setStatus(t("wait"), "failed"); console.error(e); });
     // The end of a play that the next animation of the series follows at once goes with that
     // one's start (one request between two animations, not two).
@@ -178,6 +232,29 @@
   const hint = document.getElementById("submit-hint");
   const steps = Number(sliderBox.querySelector(".slider-input").max);
   let unlocked = false;
+  // What the participant set survives a reload of the same trial (this tab only: sessionStorage,
+  // keyed by participant, step and trial). The sliders stay locked until the animation has been
+  // replayed to its end, as before; only the values come back.
+  const storeKey = `rebl-sliders|${cfg.heartbeatUrl || ""}|${cfg.step}|${trial}`;
+  const stored = (() => {
+    try {
+      for (let i = sessionStorage.length - 1; i >= 0; i--) {  // other trials' values are done with
+        const k = sessionStorage.key(i);
+        if (k && k.startsWith("rebl-sliders|") && k !== storeKey) sessionStorage.removeItem(k);
+      }
+      return JSON.parse(sessionStorage.getItem(storeKey) || "{}") || {};
+    } catch (e) { return {}; }  // storage off (private mode) or damaged: start afresh
+  })();
+  function store() {
+    const out = {};
+    for (const s of sliders) {
+      if (!s.firstRecorded) continue;
+      const box = s.input.closest(".affective-slider");
+      const f = (suffix) => box.querySelector(`input[name="${s.name}${suffix}"]`).value;
+      out[s.name] = { position: s.input.value, value: f(""), first: f("_first"), touch_ms: f("_touch_ms") };
+    }
+    try { sessionStorage.setItem(storeKey, JSON.stringify(out)); } catch (e) { /* storage full or off */ }
+  }
   // The keys that change a range input's value (HTML's keyboard model of a slider).
   const VALUE_KEYS = new Set(["ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "Home", "End", "PageUp", "PageDown"]);
   const sliders = Array.from(sliderBox.querySelectorAll(".affective-slider")).map((box) => {
@@ -197,6 +274,7 @@
       if (!state.firstRecorded) { state.firstRecorded = true; field("_first").value = value(); }
       field("").value = value();
       refresh();
+      store();
     }
     // Only a choice touches a slider: a pointer on the line (a click sets the value where it
     // lands, the Affective Slider's way, even at the hidden thumb's place), a key that moves it,
@@ -209,6 +287,15 @@
     input.addEventListener("pointerup", record);
     // A value key at the end of the line changes nothing (no `input`), but it is a choice.
     input.addEventListener("keyup", (e) => { if (VALUE_KEYS.has(e.key)) record(); });
+    const saved = stored[name];
+    if (saved && /^\d+$/.test(String(saved.position)) && Number(saved.position) <= steps) {
+      input.value = saved.position;
+      input.classList.remove("untouched");
+      field("").value = saved.value;
+      field("_first").value = saved.first;
+      field("_touch_ms").value = saved.touch_ms;
+      state.touched = state.firstRecorded = true;
+    }
     return state;
   });
 
