@@ -10,7 +10,7 @@ from django.conf import settings
 from django.contrib import messages
 from django.contrib.auth.decorators import login_required
 from django.db import transaction
-from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
+from django.http import Http404, HttpRequest, HttpResponse, HttpResponseBadRequest, JsonResponse
 from django.shortcuts import get_object_or_404, redirect, render
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_GET, require_http_methods, require_POST
@@ -169,10 +169,10 @@ def preview(request: HttpRequest, name: str) -> HttpResponse:
     (it freezes nothing, counts against no cap, and is left out of the plots, export and analysis)."""
     study = owned_study(request, name)
     form = PreviewForm(request.POST)
-    if not form.is_valid():
-        messages.error(request, "No preview: choose one of the languages offered ("
-                                + ", ".join(label for _, label in settings.LANGUAGES) + ").")
-        return redirect("experimenter:study_detail", name=study.name)
+    if not form.is_valid():  # only a hand-made request: the buttons post the site's languages
+        return HttpResponseBadRequest("No preview: choose one of the languages offered ("
+                                      + ", ".join(label for _, label in settings.LANGUAGES) + ").",
+                                      content_type="text/plain; charset=utf-8")
     participant = plan.create_preview(study, form.cleaned_data["language"])
     return redirect("study:participant", code=participant.code)
 

@@ -18,7 +18,8 @@ from django.test import Client
 from django.urls import URLPattern, URLResolver, get_resolver
 
 from study import protocol
-from study.experimenter.forms import ExclusionForm, ParticipantBatchForm, StudyForm
+from study.experimenter.forms import (DeleteTestParticipantsForm, ExclusionForm, ParticipantBatchForm, PreviewForm,
+                                     StudyForm)
 from study.models import Participant, Study, Trial
 from study.online.forms import OnlineSettingsForm
 from study.participant.plan import create_participants, start_participant
@@ -64,6 +65,8 @@ FORMS = {
     "experimenter:robot_test_play": lambda o: ["animation"],
     "experimenter:online_settings": lambda o: list(OnlineSettingsForm(instance=o["study"]).fields),
     "experimenter:study_wording": lambda o: list(StudyWordingForm(study=o["study"]).fields),
+    "experimenter:preview": lambda o: list(PreviewForm().fields),
+    "experimenter:delete_test_participants": lambda o: list(DeleteTestParticipantsForm().fields),
     "visibility_beacon": lambda o: ["state"],
     "study:join": lambda o: ["checked", "webgl2", "module_worker", "width", "height"],
     # The participant's pages: tested field by field below, on every kind of step.
@@ -80,6 +83,7 @@ NO_INPUT = {
     "experimenter:dashboard_plot": "an SVG (GET)",
     "experimenter:participant_links": "a page or CSV (GET)",
     "experimenter:export": "the zip (GET)",
+    "experimenter:checklist": "a page (GET)",
     "lab_robot:twin": "a page (GET)",
     "lab_robot:twin_state": "the twin's poll (GET)",
     "robot:virtual": "the robot layer's page (GET)",
