@@ -80,7 +80,7 @@ class Answers:
         self.rng = rng
 
     def demographics(self) -> dict:
-        return {"age": self.rng.randint(20, 45), "sex": self.rng.choice("FFMMX"), "robot_experience": self.rng.randint(0, 10)}
+        return {"age": self.rng.randint(20, 45), "sex": self.rng.choice("FFMMON"), "robot_experience": self.rng.randint(0, 10)}
 
     def godspeed(self, trial: int) -> dict:
         # One impression per questionnaire, items scattered around it.

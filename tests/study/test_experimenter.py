@@ -48,7 +48,7 @@ def test_create_a_study_with_robot_seed_counts_and_consent(stimuli):
     ("robot_address", "ssh://pepper", "is not a robot address"),
     ("practice_trials", "0", "greater than or equal to 1"),
     ("trials_per_cell", "two", "Enter a whole number"),
-    ("name", "has spaces", "Enter a valid"),
+    ("name", "has spaces", "becomes the study"),
     # The library of the fixture: 18 designed, 6 generated per cell (54).
     ("trials_per_cell", "100", "100 is too many for the stored library: at most 5 (Part B draws"),
     ("godspeed_animations", "100", "100 is too many for the stored library: at most 9 (Parts A and C"),

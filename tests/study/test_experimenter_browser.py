@@ -141,12 +141,12 @@ def test_new_study_form_names_the_library_limit(browser, live_server, artifacts_
     page.goto(f"{live_server.url}/experimenter/new/")
     assert page.input_value("#id_trials_per_cell") == "2" and page.input_value("#id_godspeed_animations") == "9"
     page.fill("#id_name", "too-big")
-    page.fill("#id_trials_per_cell", "100000")
+    page.fill("#id_trials_per_cell", "100")  # the field's own bound (issue 20); the library's is lower
     page.get_by_role("button", name="Create study").click()
     page.wait_for_selector(".errorlist")
     page.screenshot(path=str(artifacts_dir / "experimenter-new-study-refused.png"), full_page=True)
     errors = page.locator(".errorlist").all_text_contents()
-    assert errors == ["100000 is too many for the stored library: at most 5 (Part B draws this many distinct "
+    assert errors == ["100 is too many for the stored library: at most 5 (Part B draws this many distinct "
                       "generated animations from each of the 9 v_cond x a_cond cells; the smallest, "
                       "v_cond=negative, a_cond=high, holds 6)"], errors
     assert not Study.objects.exists()
