@@ -1,11 +1,21 @@
-"""Walking a participant through the flow with Django's test client."""
+"""Walking a participant through the flow with Django's test client (and a free loopback port for
+a server a test starts)."""
 from __future__ import annotations
+
+import socket
 
 from django.test import Client
 
 from study import protocol
 from study.models import Participant, Play
 from study.participant.steps import trial_of
+
+
+def free_port() -> int:
+    """A loopback port no one listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def url(participant: Participant) -> str:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import secrets
-import socket
 import subprocess
 import sys
 import time
@@ -13,6 +12,8 @@ from pathlib import Path
 
 import pytest
 import requests
+
+from tests.study.helpers import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 HOST = "study.example.org"  # the server's only allowed host, as behind a proxy in production
@@ -28,12 +29,6 @@ create_study("smoke", owner_name="alice", counts={"godspeed_animations": 2, "pra
 pytestmark = pytest.mark.slow
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def production_server(tmp_path_factory):
     """bin/serve (2 workers) on a free loopback port, BEHIND_PROXY=true, on a scratch SQLite
@@ -44,7 +39,7 @@ def production_server(tmp_path_factory):
                ALLOWED_HOSTS=HOST, BEHIND_PROXY="true", SQLITE_PATH=str(tmp / "db.sqlite3"), VAR_DIR=str(tmp / "var"),
                PYTHONPATH=str(ROOT))
     subprocess.run([sys.executable, "-c", SETUP], cwd=ROOT, env=env, check=True, timeout=300)
-    port = _free_port()
+    port = free_port()
     log = (tmp / "serve.log").open("w")
     server = subprocess.Popen(["bash", str(ROOT / "bin" / "serve")], cwd=ROOT, start_new_session=True,
                               env={**env, "BIND": f"127.0.0.1:{port}", "WEB_CONCURRENCY": "2",

@@ -3,7 +3,6 @@ in the language of the study the address belongs to (else the browser's), never 
 technical page, also under quickstart (which serves with DEBUG off)."""
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
 import time
@@ -16,6 +15,7 @@ from django.test import Client
 from study.participant.plan import create_participants
 from study.quickstart import MANAGE_PY, serve_command
 from tests.study.factories import create_study
+from tests.study.helpers import free_port
 
 pytestmark = pytest.mark.django_db
 ROOT = Path(__file__).resolve().parents[2]
@@ -99,18 +99,12 @@ def test_quickstart_serves_with_debug_off():
     assert env["DEBUG"] == "false"
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
 @pytest.mark.slow
 def test_the_quickstart_server_shows_the_sites_404_and_serves_static_files(tmp_path):
     """The server quickstart starts (its command line and environment, on a scratch database)
     answers a mistyped link with the site's 404 page, not Django's technical one, and serves the
     participant pages' style sheet without collectstatic."""
-    argv, env = serve_command(f"127.0.0.1:{_free_port()}")
+    argv, env = serve_command(f"127.0.0.1:{free_port()}")
     env = {**env, "DATABASE_URL": f"sqlite:///{tmp_path / 'db.sqlite3'}"}
     subprocess.run([sys.executable, str(MANAGE_PY), "migrate", "-v", "0"], cwd=ROOT, env=env, check=True, timeout=300)
     server = subprocess.Popen(argv, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
