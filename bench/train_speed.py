@@ -38,56 +38,50 @@ from generator.train import DEFAULT_THREADS, evaluate, fit, model_inputs  # noqa
 PAPER_EPOCHS = 250
 
 
-def baseline(x_train, x_val, config: CVAEConfig, seed: int) -> list[float]:
-    """The straightforward loop: a shuffled tensor indexed in batches, autograd, Adam; returns the
-    per-epoch training loss."""
-    torch.manual_seed(seed)
-    model = CVAE(config)
+def _textbook_epochs(model: CVAE, batches, x_val, config: CVAEConfig, n_train: int) -> list[float]:
+    """The textbook epoch, ``config.epochs`` times: autograd and the default Adam on each batch of
+    ``batches()`` (a new iterable per epoch), then the validation loss; the per-epoch training loss."""
     optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
-    xt = torch.tensor(x_train, dtype=torch.float32)
     xv = torch.tensor(x_val, dtype=torch.float32)
-    shuffle = torch.Generator().manual_seed(seed)
     losses = []
     for _ in range(config.epochs):
         model.train()
         total = 0.0
-        order = torch.randperm(len(xt), generator=shuffle)
-        for start in range(0, len(xt), config.batch_size):
-            batch = xt[order[start:start + config.batch_size]]
+        for batch in batches():
             optimiser.zero_grad()
             recon, mu, logvar = model(batch)
             loss, _, _ = cvae_loss(recon, batch, mu, logvar, config.beta)
             loss.backward()
             optimiser.step()
             total += loss.item() * batch.shape[0]
-        losses.append(total / len(x_train))
+        losses.append(total / n_train)
         evaluate(model, xv, config.beta)
     return losses
+
+
+def baseline(x_train, x_val, config: CVAEConfig, seed: int) -> list[float]:
+    """The straightforward loop: a shuffled tensor indexed in batches, autograd, Adam; returns the
+    per-epoch training loss."""
+    torch.manual_seed(seed)
+    model = CVAE(config)
+    xt = torch.tensor(x_train, dtype=torch.float32)
+    shuffle = torch.Generator().manual_seed(seed)
+
+    def batches():
+        order = torch.randperm(len(xt), generator=shuffle)
+        return (xt[order[start:start + config.batch_size]] for start in range(0, len(xt), config.batch_size))
+
+    return _textbook_epochs(model, batches, x_val, config, len(x_train))
 
 
 def dataloader_baseline(x_train, x_val, config: CVAEConfig, seed: int) -> list[float]:
     """The textbook loop through ``DataLoader(TensorDataset)``; returns the per-epoch training loss."""
     torch.manual_seed(seed)
     model = CVAE(config)
-    optimiser = torch.optim.Adam(model.parameters(), lr=config.learning_rate)
     loader = DataLoader(TensorDataset(torch.tensor(x_train, dtype=torch.float32)),
                         batch_size=config.batch_size, shuffle=True,
                         generator=torch.Generator().manual_seed(seed))
-    xv = torch.tensor(x_val, dtype=torch.float32)
-    losses = []
-    for _ in range(config.epochs):
-        model.train()
-        total = 0.0
-        for (batch,) in loader:
-            optimiser.zero_grad()
-            recon, mu, logvar = model(batch)
-            loss, _, _ = cvae_loss(recon, batch, mu, logvar, config.beta)
-            loss.backward()
-            optimiser.step()
-            total += loss.item() * batch.shape[0]
-        losses.append(total / len(x_train))
-        evaluate(model, xv, config.beta)
-    return losses
+    return _textbook_epochs(model, lambda: (batch for (batch,) in loader), x_val, config, len(x_train))
 
 
 def matmul_floor(n_train: int, config: CVAEConfig, epochs: int) -> list[float]:
