@@ -399,6 +399,8 @@ class NaoqiRobot(Robot):
             steps.append(lambda link: self._restore_life(
                 link, self.stop_timeout if short or self._abandon.is_set() else self.posture_timeout))
         for step in steps:
+            if failed and not self._reached:
+                break  # a robot never reached: the next step would only wait out another connect
             # Each step has its own bound: autonomous life is tried again after a dropped
             # connection even when the motion's rest used up its time.
             deadline = time.monotonic() + self.rest_retry
