@@ -203,42 +203,69 @@ def _hessian(lik, psi: np.ndarray, free: np.ndarray, step: float = 1e-5) -> np.n
     return (H + H.T) / 2
 
 
-def _minimise(lik, psi: np.ndarray, free: np.ndarray):
-    """BFGS on the analytic gradient over the free components of psi; (psi, iterations)."""
+NEAR_ZERO_SD = 1e-2   # an SD below this is tried at exactly 0 (the boundary)
+PROBE_SD = 0.05       # ... and left there unless the likelihood rises from 0 to this SD
+
+
+def _minimise(lik, psi: np.ndarray, free: np.ndarray, p_fixed: int, stop_near_zero: bool):
+    """BFGS on the analytic gradient over the free components of psi; (psi, iterations). With
+    ``stop_near_zero`` it stops as soon as a free SD falls below NEAR_ZERO_SD: the likelihood
+    is even in each SD, flat at 0, and BFGS in log SD would only crawl towards the boundary."""
+    def full(x):
+        out = psi.copy()
+        out[free] = x
+        return out
+
     def f(x):
-        full = psi.copy()
-        full[free] = x
-        val, g = lik.value_grad(full)
+        val, g = lik.value_grad(full(x))
         return val, g[free]
-    res = optimize.minimize(f, psi[free], jac=True, method="BFGS", options={"gtol": 1e-8, "maxiter": 500})
-    out = psi.copy()
-    out[free] = res.x
-    return out, int(res.nit)
+
+    def near_zero(intermediate_result):
+        sds = lik.sds(full(intermediate_result.x))
+        if np.any((sds < NEAR_ZERO_SD) & free[p_fixed:]):
+            raise StopIteration
+
+    res = optimize.minimize(f, psi[free], jac=True, method="BFGS", options={"gtol": 1e-8, "maxiter": 500},
+                            callback=near_zero if stop_near_zero else None)
+    return full(res.x), int(res.nit)
 
 
-NEAR_ZERO_SD = 1e-2   # an SD below this is tried at exactly 0 (the boundary) as well
-
-
-def _boundary(lik, psi: np.ndarray, free: np.ndarray, p_fixed: int):
-    """Fix at 0 every SD whose optimum is the boundary. The likelihood is even in each SD, so
-    its gradient at 0 is 0 and BFGS only crawls towards it: an SD left below NEAR_ZERO_SD is
-    tried at exactly 0 (with the rest refitted) and kept there when that is no worse."""
-    iterations = 0
-    for k in np.argsort(lik.sds(psi)):
-        sd = lik.sds(psi)[k]
-        if lik.zero[k] or sd >= NEAR_ZERO_SD:
-            continue
-        current = lik.value_grad(psi, grad=False)
+def _fit(lik, start: np.ndarray, p_fixed: int):
+    """The optimum, with every SD whose optimum is the boundary fixed at exactly 0: an SD that
+    falls below NEAR_ZERO_SD is fixed at 0 and the rest refitted; it stays there unless the
+    likelihood then rises when that SD alone moves to PROBE_SD (the likelihood is even in each
+    SD, so 0 is a stationary point, a maximum along the SD when it falls from 0), in which case
+    the fit runs on with it free. Returns (psi, free mask, iterations)."""
+    free = np.ones(len(start), dtype=bool)
+    psi, iterations = _minimise(lik, start, free, p_fixed, stop_near_zero=True)
+    probed = set()
+    while True:
+        sds = lik.sds(psi)
+        near = [k for k in np.argsort(sds) if free[p_fixed + k] and sds[k] < NEAR_ZERO_SD and k not in probed]
+        if not near:
+            break
+        k = int(near[0])
+        probed.add(k)
         lik.zero[k] = True
-        trial_free = free.copy()
-        trial_free[p_fixed + k] = False
-        cand, nit = _minimise(lik, psi, trial_free)
+        free[p_fixed + k] = False
+        psi, nit = _minimise(lik, psi, free, p_fixed, stop_near_zero=True)
         iterations += nit
-        if sd < SINGULAR_SD or lik.value_grad(cand, grad=False) <= current + 1e-9:
-            psi, free = cand, trial_free
+        at_zero = lik.value_grad(psi, grad=False)
+        probe = psi.copy()
+        probe[p_fixed + k] = np.log(PROBE_SD)
+        lik.zero[k] = False
+        rises = lik.value_grad(probe, grad=False) < at_zero - 1e-9
+        if rises:                                       # an interior optimum: fit on with it free
+            free[p_fixed + k] = True
+            psi, nit = _minimise(lik, probe, free, p_fixed, stop_near_zero=False)
+            iterations += nit
         else:
-            lik.zero[k] = False
-            lik.value_grad(psi, grad=False)                # the modes back at psi
+            lik.zero[k] = True
+        lik.value_grad(psi, grad=False)                    # the modes back at psi
+    if not free[p_fixed:].all() or np.any(lik.sds(psi) >= NEAR_ZERO_SD):
+        # converge fully once more (an early stop may have left the rest short of the optimum)
+        psi, nit = _minimise(lik, psi, free, p_fixed, stop_near_zero=False)
+        iterations += nit
     return psi, free, iterations
 
 
@@ -275,9 +302,7 @@ def clmm(df: pd.DataFrame, response: str, terms: list[str], group: str | list[st
     lik = _Likelihood(data, nagq) if len(groups) == 1 else CrossedLaplace(data)
     p_fixed = data.n_fixed
     start = np.concatenate([fixed.theta, fixed.beta, np.zeros(lik.n_sd)])
-    free = np.ones(len(start), dtype=bool)
-    psi, nit = _minimise(lik, start, free)
-    psi, free, more = _boundary(lik, psi, free, p_fixed)
+    psi, free, nit = _fit(lik, start, p_fixed)
     # Newton polish on one numerical Hessian (clmm's own convergence: |gradient| < 1e-6); the
     # steps are ~1e-6, too small to change the Hessian the SEs come from
     H = _hessian(lik, psi, free)
@@ -313,7 +338,7 @@ def clmm(df: pd.DataFrame, response: str, terms: list[str], group: str | list[st
     if np.any(np.diag(vcov) <= 0):
         raise OrdinalFitError("mixed ordinal model: the Hessian is not positive definite at the "
                               "optimum: some parameters are not identifiable")
-    info = {"iterations": nit + more, "max_abs_gradient": float(np.max(np.abs(g[free]))),
+    info = {"iterations": nit, "max_abs_gradient": float(np.max(np.abs(g[free]))),
             "condition_hessian": float(np.linalg.cond(H))}
     return ClmmFit(observed, design, psi[:data.n_cuts], psi[data.n_cuts:p_fixed], sds, groups,
                    list(data.n_levels), vcov, -float(val), len(data.y), int(nagq), info, data.X)

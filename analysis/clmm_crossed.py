@@ -26,7 +26,7 @@ written here on NumPy/SciPy, sharing the per-row algebra with the one-factor mod
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, sparse
 
 from .clmm_rows import ClmmData, cells, fixed_partials, valid
 from .ordinal import OrdinalFitError
@@ -37,17 +37,19 @@ ARMIJO = 1e-4         # sufficient increase of h along a Newton step
 
 
 class _System:
-    """-H at the current modes, in blocks (large factor a, small factor b), with its solves."""
+    """-H at the current modes, in blocks (large factor a, small factor b), with its solves.
+    B is sparse (a participant meets a few of the animations), so B' A^-1 B costs the sum over
+    participants of their animations squared."""
 
     def __init__(self, lik: "CrossedLaplace", w: np.ndarray, s: np.ndarray):
-        a, b = lik.a, lik.b
-        sa, sb = s[a], s[b]
+        sa, sb = s[lik.a], s[lik.b]
         self.A = 1.0 + sa * sa * np.bincount(lik.ca, w, lik.Ga)                 # (Ga,)
-        self.B = (sa * sb * np.bincount(lik.cell, w, lik.Ga * lik.Gb)).reshape(lik.Ga, lik.Gb)
+        B = sparse.csr_matrix((sa * sb * np.bincount(lik.cell_of_row, w, len(lik.cell_a)),
+                               (lik.cell_a, lik.cell_b)), shape=(lik.Ga, lik.Gb))
         C = np.diag(1.0 + sb * sb * np.bincount(lik.cb, w, lik.Gb))
-        self.AinvB = self.B / self.A[:, None]                                    # (Ga, Gb)
+        self.AinvB = sparse.diags(1.0 / self.A) @ B                             # (Ga, Gb) sparse
         try:
-            self.chol = linalg.cho_factor(C - self.B.T @ self.AinvB, lower=True)
+            self.chol = linalg.cho_factor(C - (B.T @ self.AinvB).toarray(), lower=True)
         except linalg.LinAlgError as exc:     # -H is positive definite in exact arithmetic
             raise OrdinalFitError("mixed ordinal model: the random effects' Hessian is not positive "
                                   "definite (numerically)") from exc
@@ -64,8 +66,8 @@ class _System:
     def inverse_parts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Of M = (-H)^-1: diag(M_aa) (Ga,), M_bb (Gb, Gb), M_ab (Ga, Gb)."""
         Mbb = linalg.cho_solve(self.chol, np.eye(self.AinvB.shape[1]))
-        Mab = -self.AinvB @ Mbb
-        Maa = 1.0 / self.A + np.einsum("ij,ij->i", self.AinvB @ Mbb, self.AinvB)
+        Mab = -(self.AinvB @ Mbb)
+        Maa = 1.0 / self.A - np.asarray(self.AinvB.multiply(Mab).sum(axis=1)).ravel()
         return Maa, Mbb, Mab
 
 
@@ -85,7 +87,9 @@ class CrossedLaplace:
         self.a, self.b = (0, 1) if data.n_levels[0] >= data.n_levels[1] else (1, 0)
         self.ca, self.cb = data.codes[self.a], data.codes[self.b]
         self.Ga, self.Gb = data.n_levels[self.a], data.n_levels[self.b]
-        self.cell = self.ca * self.Gb + self.cb        # (n,) the row's (a, b) cell of B
+        # the non-empty (a, b) cells of B, and each row's cell
+        cells_ab, self.cell_of_row = np.unique(self.ca * self.Gb + self.cb, return_inverse=True)
+        self.cell_a, self.cell_b = cells_ab // self.Gb, cells_ab % self.Gb
         self.va, self.vb = np.zeros(self.Ga), np.zeros(self.Gb)
         self.zero = np.zeros(2, dtype=bool)
 

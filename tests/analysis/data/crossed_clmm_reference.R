@@ -37,7 +37,7 @@ flush_rows <- function() {     # append each study's rows as it finishes
 # differentiates clmm's Laplace likelihood numerically, so R's own optimum is reached only to
 # about |gradient| 1e-4 (quantity "maxgrad").
 cctrl <- function(gt) clmm.control(method = "nlminb", rel.tol = 1e-14, x.tol = 1e-14, eval.max = 1e5,
-                                   iter.max = 1e4, gradTol = gt, maxLineIter = 200, maxIter = 1000)
+                                   iter.max = 1e4, gradTol = gt, maxLineIter = 50, maxIter = 1000)
 fit_clmm <- function(study, model, formula, data) {
   t0 <- proc.time()[["elapsed"]]
   for (gt in c(1e-10, 1e-6)) {
