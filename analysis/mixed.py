@@ -25,6 +25,7 @@ from .clmm import clmm_report
 from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
 from .godspeed import SEXES
+from .godspeed_items import item_models, laplace_why
 from .hypotheses import H3_PAIRS, contrast_label, h3_verdict
 from .lmm_contrasts import lmm_report
 from .tables import apa_p
@@ -51,15 +52,18 @@ def _fit_log(log: list, check: str, target: str, rep: dict) -> None:
 
 def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.DataFrame | None = None, *,
               nagq: int = 1, godspeed_nagq: int = GODSPEED_NAGQ, equivalence_bound: float = DEFAULT_BOUND,
-              progress=None) -> dict:
+              godspeed: pd.DataFrame | None = None, progress=None) -> dict:
     """The ``mixed_models`` block: ``{"settings", "clmm": {"likert", "godspeed"}, "lmm",
     "anova2", "equivalence", "log"}``. ``ratings`` one row per trial (participant, animation,
     v_cond, a_cond, the sliders and Likert items), ``medians`` one row per participant, scale
     and group (:func:`analysis.godspeed.medians`); with ``participants`` (participant, sex) also
     the between-subject sex effect, ``median ~ sex + (1 | participant)``, per scale
-    (``clmm.godspeed_sex``). ``nagq``: quadrature nodes of the Likert CLMMs (1 = Laplace, R's
-    default); ``godspeed_nagq`` of the Godspeed ones (default 10, see ``GODSPEED_NAGQ``).
-    ``progress`` (optional) is called with a label before each model."""
+    (``clmm.godspeed_sex``); with ``godspeed`` (the item answers, godspeed.csv) also the item-level
+    ``score ~ group + (1 | participant) + (1 | item)`` per scale (``clmm.godspeed_items``,
+    :mod:`analysis.godspeed_items`). The Likert CLMMs have crossed participant and animation
+    intercepts (Laplace, as clmm: ``nagq`` then applies only without an animation column);
+    ``godspeed_nagq``: quadrature nodes of the Godspeed median models (default 10, see
+    ``GODSPEED_NAGQ``). ``progress`` (optional) is called with a label before each model."""
     step = progress or (lambda label: None)
     log: list[dict] = []
     ratings = ratings.assign(participant=ratings["participant"].astype(str))
@@ -69,11 +73,21 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
                     "result": f"{n_part} participants (fewer than {MIN_CLUSTERS})",
                     "decision": "WARNING: random-effect variances and clustered SEs rest on few "
                                 "clusters; read the mixed models with care"})
+    groups = ["participant", "animation"]
+    if "animation" not in ratings.columns:
+        groups = ["participant"]
+        log.append({"check": "random effects", "target": "linear and cumulative link mixed models",
+                    "result": "the ratings have no animation column",
+                    "decision": "participant random intercept only (no crossed animation intercept)"})
+    elif nagq > 1:
+        log.append({"check": "quadrature (nAGQ)", "target": "Likert CLMMs",
+                    "result": f"nAGQ = {nagq} asked; the models have crossed participant and animation intercepts",
+                    "decision": "Laplace approximation (ordinal::clmm allows nAGQ > 1 only for one grouping factor)"})
     clmm_likert = {}
     for item in LIKERT_ITEMS:
         step(f"CLMM {item}")
-        rep = clmm_report(ratings, item, ["v_cond", "a_cond"], "participant", levels=LEVELS,
-                          response_levels=[1, 2, 3, 4, 5], nagq=nagq)
+        rep = clmm_report(ratings, item, ["v_cond", "a_cond"], groups, levels=LEVELS,
+                          response_levels=[1, 2, 3, 4, 5], nagq=nagq if len(groups) == 1 else 1)
         clmm_likert[item] = rep
         _fit_log(log, "mixed ordinal model fit (clmm)", rep["formula"], rep)
     clmm_godspeed = {}
@@ -84,6 +98,8 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
                           response_levels=sorted(rows["median"].unique()), nagq=godspeed_nagq)
         clmm_godspeed[scale] = rep
         _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
+    clmm_items, items_log = item_models(godspeed, step) if godspeed is not None else ({}, [])
+    log += items_log
     clmm_sex = {}
     if participants is not None:
         sex = medians.merge(participants[["participant", "sex"]].astype({"participant": str}),
@@ -97,12 +113,6 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
             clmm_sex[scale] = rep
             _fit_log(log, "mixed ordinal model fit (clmm)", f"{scale}: {rep['formula']}", rep)
     lmm, anova2 = {}, {}
-    groups = ["participant", "animation"]
-    if "animation" not in ratings.columns:
-        groups = ["participant"]
-        log.append({"check": "random effects", "target": "linear mixed models",
-                    "result": "the ratings have no animation column",
-                    "decision": "participant random intercept only (no crossed animation intercept)"})
     for dv in RATINGS:
         step(f"LMM {dv}")
         rep = lmm_report(ratings, dv, levels=LEVELS, groups=groups, interaction=("v_cond", "a_cond"))
@@ -130,9 +140,12 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
                     "result": f"participant {d['participant']} dropped", "decision": d["reason"]})
     return {"settings": {"nagq": int(nagq), "godspeed_nagq": int(godspeed_nagq),
                          "godspeed_nagq_why": GODSPEED_NAGQ_WHY if godspeed_nagq > 1 else None,
+                         "likert_method": "Laplace" if len(groups) == 2 or nagq == 1 else f"AGQ-{nagq}",
+                         "godspeed_items_method": "Laplace", "godspeed_items_why": laplace_why(),
                          "equivalence_bound": float(equivalence_bound),
                          "lmm_df": "Satterthwaite", "n_participants": int(n_part)},
-            "clmm": {"likert": clmm_likert, "godspeed": clmm_godspeed, "godspeed_sex": clmm_sex},
+            "clmm": {"likert": clmm_likert, "godspeed": clmm_godspeed, "godspeed_sex": clmm_sex,
+                     "godspeed_items": clmm_items},
             "lmm": lmm, "anova2": anova2,
             "equivalence": equivalence, "log": log}
 
@@ -141,20 +154,36 @@ def _pairs(contrasts: list[dict]) -> dict:
     return {frozenset((c["level1"], c["level2"])): c for c in contrasts}
 
 
+H3_ITEMS = "item-level CLMM, score ~ group + (1 | participant) + (1 | item), Laplace"
+H3_MEDIANS = "median CLMM, median ~ group + (1 | participant)"
+
+
+def _h3_model(mixed: dict, scale: str) -> tuple[dict, str, str | None]:
+    """The CLMM H3 uses for ``scale``: the item-level model where it was fitted, else the median
+    model; ``(report, which, why the item model was not used)``."""
+    items = mixed["clmm"].get("godspeed_items", {}).get(scale)
+    if items and not items.get("error"):
+        return items, H3_ITEMS, None
+    why = items["error"] if items else None
+    return mixed["clmm"]["godspeed"].get(scale, {}), H3_MEDIANS, why
+
+
 def h3_mixed(mixed: dict, godspeed_models: dict) -> dict:
     """H3 from the Godspeed CLMMs (Tukey-adjusted designed - generated contrasts within each
     phase), with the paper's naive ordinal logit and its participant-clustered SEs beside each
-    contrast, labelled, and the TOST equivalence result. The verdict uses the mixed model."""
-    checks = []
+    contrast, labelled, and the TOST equivalence result. The verdict uses the mixed model: per
+    scale the item-level CLMM where it was fitted, else the median CLMM (``models`` says which)."""
+    checks, models = [], {}
     for scale in SCALES:
-        mm = mixed["clmm"]["godspeed"].get(scale, {})
+        mm, which, fallback = _h3_model(mixed, scale)
+        models[scale] = {"model": which, "item_model_not_used": fallback}
         naive = (godspeed_models.get(scale) or {}).get("group") or {}
         mixed_c = _pairs(mm.get("emmeans", {}).get("group", {}).get("contrasts", [])) if not mm.get("error") else {}
         naive_c = _pairs(naive.get("contrasts", [])) if not naive.get("error") else {}
         clus_c = _pairs(naive.get("clustered", {}).get("contrasts", [])) if not naive.get("error") else {}
         for pair in H3_PAIRS:
             key = frozenset(pair)
-            rec = {"scale": scale}
+            rec = {"scale": scale, "model": which}
             m = mixed_c.get(key)
             if m is None:
                 rec.update(contrast=contrast_label(pair), verdict="not tested",
@@ -178,11 +207,17 @@ def h3_mixed(mixed: dict, godspeed_models: dict) -> dict:
                   if c.get(lab)) + ")"
         for c in checks)
     eq = mixed["equivalence"]
-    statement = (f"H3 {verdict} (cumulative link mixed model, participant random intercept): {detail}. "
-                 "A non-significant contrast does not show equivalence; the equivalence test does: "
-                 + eq["statement"])
-    return {"basis": "clmm", "contrasts": checks, "verdict": verdict, "statement": statement,
+    used = sorted({m["model"] for m in models.values()})
+    statement = (f"H3 {verdict} (cumulative link mixed model{'s' if len(used) > 1 else ''}: "
+                 + "; ".join(f"{m} for {', '.join(sc for sc in SCALES if models[sc]['model'] == m)}" for m in used)
+                 + f"): {detail}. A non-significant contrast does not show equivalence; the equivalence "
+                   "test does: " + eq["statement"])
+    return {"basis": "clmm", "models": models, "contrasts": checks, "verdict": verdict, "statement": statement,
             "equivalence": {"bound": eq["bound"], "verdict": eq["verdict"]},
-            "why": "the mixed model accounts for the four Godspeed medians of each participant "
-                   "being correlated (a participant random intercept), which the naive model "
-                   "ignores and the clustered SEs only patch (and poorly with few clusters)"}
+            "why": "the mixed model accounts for a participant's Godspeed answers being correlated "
+                   "(a participant random intercept), which the naive model ignores and the "
+                   "clustered SEs only patch (and poorly with few clusters); the item-level model "
+                   "also keeps every answer on the scale's own five levels (the medians of "
+                   "animacy's six items fall on half points, nine levels for four answers per "
+                   "participant) and lets the items differ (an item random intercept); where it "
+                   "cannot be fitted the median model stands in"}

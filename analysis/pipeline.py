@@ -303,12 +303,12 @@ def run_analysis(data: StudyData, *, ci: str = "profile", nagq: int = 1, godspee
         means += m.to_dict("records")
     godspeed = run_godspeed(data.godspeed, data.participants, ci=ci, authors_coding=authors_coding)
     likert = run_likert(ratings, ci=ci, authors_coding=authors_coding)
-    with progress_bar(total=10, desc="mixed models", disable=not progress, leave=False) as bar:
+    with progress_bar(total=12, desc="mixed models", disable=not progress, leave=False) as bar:
         def step(label: str) -> None:
             bar.set_postfix_str(label)
             bar.update(1)
         mixed = run_mixed(ratings, pd.DataFrame(godspeed["medians"]), data.participants, nagq=nagq,
-                          godspeed_nagq=godspeed_nagq,
+                          godspeed_nagq=godspeed_nagq, godspeed=data.godspeed,
                           equivalence_bound=equivalence_bound, progress=step)
     log = completeness_log + list(vad["log"]) + godspeed.pop("log") + likert["log"] + mixed.pop("log")
     hypotheses = dict(vad["hypotheses"])

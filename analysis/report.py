@@ -219,6 +219,10 @@ def _h3_blocks(r: dict) -> list[tuple]:
                        "the paper's naive ordinal logit and its participant-clustered version are "
                        "shown beside it (verdict on the naive model alone: "
                        f"{h['naive_only']['verdict']})."))
+        for scale, m in h.get("models", {}).items():
+            b.append(("p", f"H3 on {scale}: the {m['model']}"
+                           + (f" (the item-level model was not used: {m['item_model_not_used']})"
+                              if m.get("item_model_not_used") else "") + "."))
         b.append(("table", "godspeed_mixed_contrasts"))
         b.append(("table", "h3_equivalence"))
     return b
@@ -232,7 +236,8 @@ def _mixed_blocks(r: dict) -> list[tuple]:
     b = [("h2", "Repeated measures: mixed models"),
          ("p", f"The paper's models treat each participant's trials and questionnaires as "
                f"independent. These models do not: cumulative link mixed models with a participant "
-               f"random intercept (Likert items at trial level, Godspeed medians), linear mixed models "
+               f"random intercept (Likert items at trial level, with a crossed animation intercept; "
+               f"Godspeed medians; Godspeed items, with a crossed item intercept), linear mixed models "
                f"of the sliders with crossed participant and animation intercepts, and the two-way "
                f"v_cond x a_cond repeated-measures ANOVA. {mm['settings']['n_participants']} "
                f"participants.")]
@@ -241,6 +246,9 @@ def _mixed_blocks(r: dict) -> list[tuple]:
         b.append(("p", f"The Godspeed CLMMs use adaptive Gauss-Hermite quadrature with "
                        f"{st['godspeed_nagq']} nodes, not the Laplace approximation, because "
                        f"{st['godspeed_nagq_why']}."))
+    if st.get("godspeed_items_why"):
+        b.append(("p", "The Godspeed item models and the Likert models use the Laplace approximation: "
+                       + st["godspeed_items_why"] + "."))
     sds = [rep["random_intercept_sd"] for rep in mm["clmm"]["godspeed"].values() if not rep.get("error")]
     if sds:
         b.append(("p", "CLMM coefficients are conditional (subject-specific) log odds: the effect for one "

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from analysis.tables import Table, fmt_num, fmt_p
 
-MIXED_NOTE = ("Cumulative link mixed models (logit link) with a participant random intercept, "
-              "fitted by {method}; as ordinal::clmm. Coefficients in log odds; reference levels "
-              "negative, low, designed_pre.")
+MIXED_NOTE = ("Cumulative link mixed models (logit link) with a participant random intercept (and "
+              "crossed animation or item intercepts where the formula has them), fitted by {method}; "
+              "as ordinal::clmm. Coefficients in log odds; reference levels negative, low, designed_pre.")
 
 
 def _one_method(q: int) -> str:
@@ -17,6 +17,10 @@ def _one_method(q: int) -> str:
 def _method(r: dict) -> str:
     st = r["mixed_models"]["settings"]
     q, g = st["nagq"], st.get("godspeed_nagq", st["nagq"])
+    if "godspeed_items_method" in st:       # crossed Likert and item models: Laplace, as clmm
+        likert = 1 if st.get("likert_method", "Laplace") == "Laplace" else q
+        return (f"{_one_method(likert)} for Attention and Emotion and the Godspeed item models "
+                f"(crossed random effects), {_one_method(g)} for the Godspeed median models")
     if q == g:
         return _one_method(q)
     return f"{_one_method(q)} for Attention and Emotion, {_one_method(g)} for the Godspeed scales"
@@ -30,6 +34,14 @@ def _clmm_models(r: dict):
         yield scale.capitalize(), rep
     for scale, rep in mm.get("godspeed_sex", {}).items():
         yield scale.capitalize(), rep
+    for scale, rep in mm.get("godspeed_items", {}).items():
+        yield f"{scale.capitalize()} (items)", rep
+
+
+def _random_effects(rep: dict) -> list[dict]:
+    """A CLMM report's random intercepts (reports before crossed effects had one SD)."""
+    return rep.get("random_effects") or [{"group": rep.get("group", "participant"),
+                                          "sd": rep["random_intercept_sd"]}]
 
 
 def mixed_clmm(r: dict) -> Table:
@@ -43,9 +55,10 @@ def mixed_clmm(r: dict) -> Table:
             rows.append([dv if k == 0 else "", rep["formula"] if k == 0 else "", f"{c['term']}: {c['level']}",
                          fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p"])])
             raw.append({"dv": dv, "formula": rep["formula"], **c})
-        rows.append(["", "", "participant SD (random intercept)", fmt_num(rep["random_intercept_sd"]), "", "", ""])
-        raw.append({"dv": dv, "formula": rep["formula"], "name": "sd(participant)",
-                    "estimate": rep["random_intercept_sd"], "loglik": rep["loglik"]})
+        for re_ in _random_effects(rep):
+            rows.append(["", "", f"{re_['group']} SD (random intercept)", fmt_num(re_["sd"]), "", "", ""])
+            raw.append({"dv": dv, "formula": rep["formula"], "name": f"sd({re_['group']})",
+                        "estimate": re_["sd"], "loglik": rep["loglik"]})
     return Table("mixed_clmm", "Cumulative link mixed models (repeated measures)",
                  ["DV", "Model", "Term", "Coef.", "SE", "z", "p"], rows, raw,
                  note=MIXED_NOTE.format(method=_method(r)) + " SE from the observed information; "
@@ -68,16 +81,17 @@ def _naive_lookup(r: dict, dv: str, factor: str) -> tuple[dict, dict]:
 
 def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
     rows, raw = [], []
-    for dv, rep, factor in sources:
+    for dv, rep, factor, *label in sources:
+        shown = label[0] if label else dv.capitalize()
         if rep.get("error"):
-            rows.append([dv.capitalize(), factor, rep["error"]] + [""] * 7)
+            rows.append([shown, factor, rep["error"]] + [""] * 7)
             raw.append({"dv": dv, "factor": factor, "error": rep["error"]})
             continue
         naive, clus = _naive_lookup(r, dv, factor)
         for k, c in enumerate(rep["emmeans"][factor]["contrasts"]):
             key = frozenset((c["level1"], c["level2"]))
             n, cl = naive.get(key, {}), clus.get(key, {})
-            rows.append([dv.capitalize() if k == 0 else "", factor if k == 0 else "", c["level1"], c["level2"],
+            rows.append([shown if k == 0 else "", factor if k == 0 else "", c["level1"], c["level2"],
                          fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"]),
                          fmt_p(n.get("p_adj")), fmt_p(cl.get("p_adj"))])
             raw.append({"dv": dv, "factor": factor, **c, "naive_estimate": n.get("estimate"),
@@ -90,7 +104,8 @@ def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
                       "averaged over the other factor), as emmeans(m, pairwise ~ x, adjust = \"tukey\"); "
                       "naive: the paper's ordinal logit on the one factor; clustered: the same with "
                       "participant-clustered sandwich SEs (clust.); their z values are in results.json. "
-                      "Every p is Tukey-adjusted. H3 and its verdict use the mixed model.")
+                      "Every p is Tukey-adjusted. H3 and its verdict use the mixed model: the item-level "
+                      "one (items) where it was fitted, else the median one.")
 
 
 def mixed_contrasts(r: dict) -> Table:
@@ -108,7 +123,9 @@ def godspeed_mixed_contrasts(r: dict) -> Table:
     mm = r["mixed_models"]["clmm"]
     return _contrast_table(r, "godspeed_mixed_contrasts", "Godspeed: contrasts of the mixed model "
                            "(H3), the naive and the clustered models",
-                           [(scale, rep, "group") for scale, rep in mm["godspeed"].items()]
+                           [(scale, rep, "group", f"{scale.capitalize()} (items)")
+                            for scale, rep in mm.get("godspeed_items", {}).items()]
+                           + [(scale, rep, "group") for scale, rep in mm["godspeed"].items()]
                            + [(scale, rep, "sex") for scale, rep in mm.get("godspeed_sex", {}).items()])
 
 
@@ -145,15 +162,16 @@ def mixed_variance(r: dict) -> Table:
             raw.append({"dv": dv, "warning": rep["warning"]})
     for dv, rep in _clmm_models(r):
         if not rep.get("error"):
-            rows.append([dv, "participant (latent logit scale)", fmt_num(rep["random_intercept_sd"] ** 2, 4),
-                         fmt_num(rep["random_intercept_sd"], 4), ""])
-            raw.append({"dv": dv, "group": "participant", "variance": rep["random_intercept_sd"] ** 2,
-                        "sd": rep["random_intercept_sd"], "loglik": rep["loglik"]})
+            for k, re_ in enumerate(_random_effects(rep)):
+                rows.append([dv if k == 0 else "", f"{re_['group']} (latent logit scale)", fmt_num(re_["sd"] ** 2, 4),
+                             fmt_num(re_["sd"], 4), ""])
+                raw.append({"dv": dv, "group": re_["group"], "variance": re_["sd"] ** 2,
+                            "sd": re_["sd"], "loglik": rep["loglik"]})
     return Table("mixed_variance", "Variance components and intraclass correlations",
                  ["DV", "Random effect", "Variance", "SD", "ICC"], rows, raw,
                  note="ICC: the random effect's share of the total variance (participant + "
-                      "animation + residual) of the linear mixed model. The CLMMs' participant "
-                      "variance is on the latent logit scale (residual variance pi^2 / 3).")
+                      "animation + residual) of the linear mixed model. The CLMMs' variances are on "
+                      "the latent logit scale (residual variance pi^2 / 3).")
 
 
 def vad_anova2(r: dict) -> Table:
