@@ -112,13 +112,11 @@ def test_singular_item_sd_fixed_at_zero_and_flagged():
     crossed = clmm_report(rows, "score", ["group"], ["participant", "item"], **kw)
     one = clmm_report(rows, "score", ["group"], "participant", **kw)
     assert crossed["random_effects"][1]["group"] == "item"
-    if crossed["random_effects"][1]["sd"] == 0.0:
-        assert "item random-intercept SD" in crossed["warning"]
-        assert_allclose(crossed["loglik"], one["loglik"], rtol=0, atol=1e-8)
-        assert_allclose([c["estimate"] for c in crossed["coefficients"]],
-                        [c["estimate"] for c in one["coefficients"]], rtol=1e-6, atol=1e-7)
-    else:   # an interior optimum must then be at least as likely as the boundary
-        assert crossed["loglik"] >= one["loglik"] - 1e-9
+    assert crossed["random_effects"][1]["sd"] == 0.0
+    assert "item random-intercept SD" in crossed["warning"]
+    assert_allclose(crossed["loglik"], one["loglik"], rtol=0, atol=1e-8)
+    assert_allclose([c["estimate"] for c in crossed["coefficients"]],
+                    [c["estimate"] for c in one["coefficients"]], rtol=1e-6, atol=1e-7)
 
 
 def test_separation_is_still_reported_as_separation(small):
