@@ -28,8 +28,8 @@ LAPLACE_WHY = (
     "answers with the participant intercept alone (where AGQ is possible), over {studies}, "
     "Laplace's logLik is at most {ll:.2g} per participant below AGQ-10's and its group "
     "coefficients differ from AGQ-10's by at most {coef:.2g} SE")
-LAPLACE_MEASURED = {"studies": "18 reference studies (seeds 101-103, 12-60 participants)",
-                    "ll": 0.0, "coef": 0.0}
+LAPLACE_MEASURED = {"studies": "36 fits on 18 reference studies (seeds 101-103; 12, 24, 60 participants; "
+                               "balanced and unbalanced)", "ll": 0.0055, "coef": 0.00083}
 
 
 def laplace_why() -> str:

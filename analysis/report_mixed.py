@@ -81,11 +81,12 @@ def _naive_lookup(r: dict, dv: str, factor: str) -> tuple[dict, dict]:
 
 def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
     rows, raw = [], []
-    for dv, rep, factor, *label in sources:
-        shown = label[0] if label else dv.capitalize()
+    for dv, rep, factor, *model in sources:
+        shown = dv.capitalize() + (" (items)" if model == ["items"] else "")
+        tag = {"model": model[0]} if model else {}
         if rep.get("error"):
             rows.append([shown, factor, rep["error"]] + [""] * 7)
-            raw.append({"dv": dv, "factor": factor, "error": rep["error"]})
+            raw.append({"dv": dv, "factor": factor, **tag, "error": rep["error"]})
             continue
         naive, clus = _naive_lookup(r, dv, factor)
         for k, c in enumerate(rep["emmeans"][factor]["contrasts"]):
@@ -94,7 +95,7 @@ def _contrast_table(r: dict, name: str, title: str, sources: list) -> Table:
             rows.append([shown if k == 0 else "", factor if k == 0 else "", c["level1"], c["level2"],
                          fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"]), fmt_p(c["p_adj"]),
                          fmt_p(n.get("p_adj")), fmt_p(cl.get("p_adj"))])
-            raw.append({"dv": dv, "factor": factor, **c, "naive_estimate": n.get("estimate"),
+            raw.append({"dv": dv, "factor": factor, **tag, **c, "naive_estimate": n.get("estimate"),
                         "naive_se": n.get("se"), "naive_z": n.get("z"), "naive_p_adj": n.get("p_adj"),
                         "clustered_se": cl.get("se"), "clustered_z": cl.get("z"), "clustered_p_adj": cl.get("p_adj")})
     return Table(name, title,
@@ -123,10 +124,9 @@ def godspeed_mixed_contrasts(r: dict) -> Table:
     mm = r["mixed_models"]["clmm"]
     return _contrast_table(r, "godspeed_mixed_contrasts", "Godspeed: contrasts of the mixed model "
                            "(H3), the naive and the clustered models",
-                           [(scale, rep, "group", f"{scale.capitalize()} (items)")
-                            for scale, rep in mm.get("godspeed_items", {}).items()]
-                           + [(scale, rep, "group") for scale, rep in mm["godspeed"].items()]
-                           + [(scale, rep, "sex") for scale, rep in mm.get("godspeed_sex", {}).items()])
+                           [(scale, rep, "group", "items") for scale, rep in mm.get("godspeed_items", {}).items()]
+                           + [(scale, rep, "group", "medians") for scale, rep in mm["godspeed"].items()]
+                           + [(scale, rep, "sex", "medians") for scale, rep in mm.get("godspeed_sex", {}).items()])
 
 
 def mixed_lmm(r: dict) -> Table:

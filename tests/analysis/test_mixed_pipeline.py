@@ -9,6 +9,7 @@ from django.core.management import CommandError, call_command
 
 from analysis.clmm import clmm_report
 from analysis.godspeed import medians as godspeed_medians
+from analysis.godspeed_items import laplace_why
 from analysis.mixed import GODSPEED_NAGQ_WHY, MIN_CLUSTERS, run_mixed
 from analysis.pipeline import SCHEMA_VERSION, run_analysis
 from analysis.report_mixed import mixed_tables
@@ -27,17 +28,27 @@ def results(study):
 
 
 def test_results_hold_the_mixed_models(results):
-    """results.json (schema 2.0) holds the CLMMs of both Likert items and both Godspeed scales,
-    the LMMs and two-way ANOVAs of the three sliders, and the TOST per scale and phase."""
+    """results.json (schema 2.0) holds the CLMMs of both Likert items (crossed participant and
+    animation intercepts, Laplace) and both Godspeed scales (medians, AGQ-10; items, crossed
+    participant and item intercepts, Laplace), the LMMs and two-way ANOVAs of the three sliders,
+    and the TOST per scale and phase."""
     assert SCHEMA_VERSION == "2.0" and results["schema_version"] == "2.0"
     mm = results["mixed_models"]
     assert mm["settings"] == {"nagq": 1, "godspeed_nagq": 10, "godspeed_nagq_why": GODSPEED_NAGQ_WHY,
+                              "likert_method": "Laplace", "godspeed_items_method": "Laplace",
+                              "godspeed_items_why": laplace_why(),
                               "equivalence_bound": 0.5, "lmm_df": "Satterthwaite", "n_participants": 24}
     assert set(mm["clmm"]["likert"]) == {"attention", "emotion"}
     assert set(mm["clmm"]["godspeed"]) == set(mm["clmm"]["godspeed_sex"]) == {"anthropomorphism", "animacy"}
     assert mm["clmm"]["godspeed_sex"]["animacy"]["coefficients"][0]["term"] == "sex"
     for rep in mm["clmm"]["likert"].values():
         assert rep["random_intercept_sd"] > 0 and rep["loglik"] < 0 and rep["nagq"] == 1
+        assert [e["group"] for e in rep["random_effects"]] == ["participant", "animation"]
+    assert set(mm["clmm"]["godspeed_items"]) == {"anthropomorphism", "animacy"}
+    for rep in mm["clmm"]["godspeed_items"].values():
+        assert rep["formula"] == "score ~ group + (1 | participant) + (1 | item)" and rep["nagq"] == 1
+        assert [e["group"] for e in rep["random_effects"]] == ["participant", "item"]
+        assert rep["n_groups"] == 24 and rep["loglik"] < 0
     for rep in mm["clmm"]["godspeed"].values():      # AGQ by default (issue 22)
         assert rep["random_intercept_sd"] > 0 and rep["loglik"] < 0 and rep["nagq"] == 10
     assert set(mm["lmm"]) == set(mm["anova2"]) == {"valence", "arousal", "dominance"}
@@ -49,12 +60,13 @@ def test_results_hold_the_mixed_models(results):
 
 
 def test_h3_verdict_rests_on_the_mixed_model(results):
-    """H3's contrasts are the CLMM's designed - generated contrasts within each phase, its
-    verdict follows their Tukey p, the naive and clustered results sit beside each (labelled),
-    and the log says which one the verdict uses and why."""
+    """H3's contrasts are the item-level CLMM's designed - generated contrasts within each phase
+    (both scales fitted here), its verdict follows their Tukey p, the naive and clustered
+    results sit beside each (labelled), and the log says which one the verdict uses and why."""
     h3 = results["hypotheses"]["H3"]
     assert h3["basis"] == "clmm"
-    mixed = {(s, c["contrast"]): c for s, rep in results["mixed_models"]["clmm"]["godspeed"].items()
+    assert all(m["model"].startswith("item-level CLMM") for m in h3["models"].values())
+    mixed = {(s, c["contrast"]): c for s, rep in results["mixed_models"]["clmm"]["godspeed_items"].items()
              for c in rep["emmeans"]["group"]["contrasts"]}
     naive = {(s, c["contrast"]): c for s, m in results["godspeed"]["models"].items()
              for c in m["group"]["contrasts"]}
@@ -75,11 +87,13 @@ def test_h3_verdict_rests_on_the_mixed_model(results):
 
 def test_equivalence_bound_is_a_setting(study):
     """run_analysis(equivalence_bound=...) reaches every TOST and the settings; a bound that is
-    not positive, or nAGQ < 1, is refused before any work."""
+    not positive, or nAGQ < 1, is refused before any work; nAGQ > 1 for the Likert CLMMs, whose
+    animation intercept is crossed, leaves them at Laplace and the log says so."""
     res = run_analysis(study, ci="wald", equivalence_bound=1.5, nagq=3)
     assert res["mixed_models"]["settings"]["equivalence_bound"] == 1.5
     assert all(t["bound"] == 1.5 for t in res["mixed_models"]["equivalence"]["tests"])
-    assert res["mixed_models"]["clmm"]["likert"]["attention"]["nagq"] == 3
+    assert res["mixed_models"]["clmm"]["likert"]["attention"]["nagq"] == 1
+    assert any(e["check"] == "quadrature (nAGQ)" and "nAGQ = 3" in e["result"] for e in res["log"])
     with pytest.raises(ValueError, match="equivalence bound"):
         run_analysis(study, equivalence_bound=0)
     with pytest.raises(ValueError, match="nAGQ"):
@@ -97,9 +111,11 @@ def test_mixed_tables_show_results_json(results):
     for k, c in enumerate(rep["coefficients"]):
         assert rows[k][3:6] == [fmt_num(c["estimate"]), fmt_num(c["se"]), fmt_num(c["z"])]
     assert "p (naive)" in tables["mixed_contrasts"].header and "p (clust.)" in tables["mixed_contrasts"].header
-    # the Godspeed table H3 rests on: one row per group contrast of each scale, mixed p first
+    # the Godspeed table H3 rests on: one row per group contrast of each scale, mixed p first,
+    # for the item-level models (H3's here) and the median models
     g = tables["godspeed_mixed_contrasts"]
-    assert sum(raw.get("factor") == "group" for raw in g.raw) == 12
+    assert sum(raw.get("factor") == "group" and raw["model"] == "items" for raw in g.raw) == 12
+    assert sum(raw.get("factor") == "group" and raw["model"] == "medians" for raw in g.raw) == 12
     # the between-subject sex effect too, its naive and clustered z beside the mixed one
     sex = [raw for raw in g.raw if raw.get("factor") == "sex"]
     naive = {c["contrast"]: c for c in results["godspeed"]["models"]["animacy"]["sex"]["contrasts"]}
@@ -107,7 +123,7 @@ def test_mixed_tables_show_results_json(results):
     h3 = {(c["scale"], c["contrast"]): c for c in results["hypotheses"]["H3"]["contrasts"]}
     for raw in g.raw:
         c = h3.get((raw["dv"], raw["contrast"]))
-        if c is not None:
+        if c is not None and raw["model"] == "items":
             assert raw["p_adj"] == c["p_adj"] and raw["naive_z"] == c["naive"]["z"]
             assert raw["clustered_z"] == c["clustered"]["z"]
     assert len(tables["h3_equivalence"].rows) == 4
