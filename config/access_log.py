@@ -7,13 +7,13 @@ An open-link arrival's URL carries the participant's platform id (``PROLIFIC_PID
 it) writes every query value of the open link (``/s/NAME/join/``, whatever parameters a study
 names) and these parameters' values anywhere else as ``REDACTED``, in every atom of the log line
 (request line, query string, Referer, headers). gunicorn has no redaction of its own, so this
-is hand-written: a subclass that rewrites the atoms gunicorn formats.
+is hand-written: gunicorn's wrapper of the atoms, redacting each one the line formats.
 """
 from __future__ import annotations
 
 import re
 
-from gunicorn.glogging import Logger
+from gunicorn.glogging import Logger, SafeAtoms
 
 REDACTED = "REDACTED"
 # The presets' parameters (study.protocol.RECRUITMENT_PRESETS; tests/test_access_log.py checks
@@ -38,17 +38,22 @@ def redact_query_string(query: str, path: str) -> str:
     return redact(f"{path}?{query}")[len(path) + 1:] if query else query
 
 
-class RedactingLogger(Logger):
-    """gunicorn's logger, its access log atoms redacted (``redact``)."""
+class RedactedAtoms(SafeAtoms):
+    """gunicorn's atoms of one access line, each redacted (``redact``) as the log format reads it.
+    gunicorn makes an atom of every request and response header and every environ variable
+    (about fifty); a line of the default format reads nine, so redacting them all up front cost
+    about 40 us of every request (``bench/participant_requests.py --access-log``)."""
 
-    def atoms(self, resp, req, environ, request_time):
-        atoms = super().atoms(resp, req, environ, request_time)
-        path = environ.get("PATH_INFO") or "/"
-        for key, value in atoms.items():
-            if not isinstance(value, str) or "=" not in value:
-                continue
-            if key in ("q", "{query_string}e"):
-                atoms[key] = redact_query_string(value, path)
-            else:
-                atoms[key] = redact(value)
-        return atoms
+    def __getitem__(self, key: str):
+        value = super().__getitem__(key)
+        if not isinstance(value, str) or "=" not in value:
+            return value
+        if key == "q" or key.lower() == "{query_string}e":
+            return redact_query_string(value, dict.get(self, "U") or "/")
+        return redact(value)
+
+
+class RedactingLogger(Logger):
+    """gunicorn's logger, the atoms its access lines read redacted (``RedactedAtoms``)."""
+
+    atoms_wrapper_class = RedactedAtoms

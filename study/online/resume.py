@@ -10,16 +10,31 @@ with another site's background requests), Secure under the production settings, 
 participant. The same id coming back resumes only with that cookie or with the platform's own
 per-session value (``study.protocol.SESSION_PARAMETERS``, e.g. Prolific's ``SESSION_ID``) as it
 came the first time.
+
+Every page of a bound browser checks its cookie. Checking a signature is two SHA-256 HMACs (about
+0.03 ms, 0.09 ms on the loaded two-core machine: ``bench/participant_requests.py``), and a
+browser sends the same value on every page, so each process keeps the verdict on the last
+``VERIFIED_MAX`` values it checked (the code and the signing time, or forged), keyed by the
+value, the salt and the signing keys; only the age is computed again on each request. A value is
+accepted from the cache exactly when Django's own check would accept it.
 """
 from __future__ import annotations
 
+import time
+from functools import lru_cache
+
 from django.conf import settings
+from django.core import signing
 from django.http import HttpRequest, HttpResponse
 
 from study.models import Participant, Study
 
 SALT = "study.online.resume"
 MAX_AGE_S = 30 * 24 * 3600  # longer than any study runs; the cookie names a participant, nothing more
+VERIFIED_MAX = 4096  # cookie values whose verdict a process keeps (~200 bytes each), many times the browsers at work
+# A resume cookie is about 70 characters (code, timestamp, signature); a longer value is none of
+# ours, and is refused unchecked so that no client fills the verdicts with long strings.
+MAX_VALUE_LENGTH = 256
 
 
 def cookie_name(study_id: int) -> str:
@@ -32,9 +47,29 @@ def bound_code(request: HttpRequest, study: Study | int) -> str | None:
     valid one (missing, tampered, expired or signed for another study)."""
     study_id = study if isinstance(study, int) else study.pk
     name = cookie_name(study_id)
-    if name not in request.COOKIES:
+    value = request.COOKIES.get(name)
+    if value is None or len(value) > MAX_VALUE_LENGTH:
         return None
-    return request.get_signed_cookie(name, default=None, salt=f"{SALT}:{study_id}", max_age=MAX_AGE_S)
+    verdict = _verified(name, value, f"{SALT}:{study_id}", settings.SECRET_KEY, tuple(settings.SECRET_KEY_FALLBACKS))
+    if verdict is None:
+        return None
+    code, signed_at = verdict
+    return code if time.time() - signed_at <= MAX_AGE_S else None
+
+
+@lru_cache(maxsize=VERIFIED_MAX)
+def _verified(name: str, value: str, salt: str, _key: str, _fallbacks: tuple) -> tuple[str, int] | None:
+    """(code, signing time in epoch seconds) of the resume cookie ``name`` holding ``value``,
+    checked by Django's own ``get_signed_cookie`` (its signer, salts and fallbacks), or None for
+    a forged or malformed one. The keys are arguments so that a changed SECRET_KEY makes a new
+    entry, never an old verdict."""
+    alone = HttpRequest()
+    alone.COOKIES = {name: value}
+    code = alone.get_signed_cookie(name, default=None, salt=salt)  # the age: the caller's, per request
+    if code is None:
+        return None
+    # A verified value is "code:timestamp:signature" (TimestampSigner's layout and separator).
+    return code, signing.b62_decode(value.rsplit(signing.Signer().sep, 2)[1])
 
 
 def is_bound(request: HttpRequest, participant: Participant) -> bool:

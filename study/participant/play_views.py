@@ -19,7 +19,7 @@ from django.views.decorators.http import require_GET, require_POST
 from study.lab.plays import RobotBusy, play_on_robot
 from study.models import Participant, Play, Trial
 from study.participant.steps import PLAY_PHASE, trial_of
-from study.participant.views import get_participant
+from study.participant.views import SEEN_RESOLUTION, get_participant
 from study.security.ratelimit import limit_code_guesses
 from study.stimuli.served import anonymised_json
 from study.wording.texts import participant_language
@@ -171,12 +171,16 @@ def _end(participant: Participant, body: dict) -> JsonResponse:
 @never_cache
 @require_POST
 def heartbeat(request: HttpRequest, code: str) -> HttpResponse:
-    """The open page says it is still there; answers the current step (a stale tab reloads)."""
-    # Two small queries: saying the page is there needs neither the plan nor the study.
+    """The open page says it is still there; answers the current step (a stale tab reloads).
+    Within ``SEEN_RESOLUTION`` of the last time the participant was heard it writes nothing, as
+    a page load does: one small query then, and a second one, the write, otherwise."""
+    # Saying the page is there needs neither the plan nor the study.
     # order_by(): the model's default ordering would join the study table to sort one row.
-    seen = Participant.objects.filter(code=code).order_by().values_list("pk", "step", "status").first()
+    seen = Participant.objects.filter(code=code).order_by().values_list("pk", "step", "status", "last_seen_at").first()
     if seen is None:
         raise Http404("no such participant")
-    pk, step, status = seen
-    Participant.objects.filter(pk=pk).update(last_seen_at=timezone.now())
+    pk, step, status, last_seen_at = seen
+    now = timezone.now()
+    if last_seen_at is None or now - last_seen_at >= SEEN_RESOLUTION:
+        Participant.objects.filter(pk=pk).update(last_seen_at=now)
     return JsonResponse({"step": step, "status": status})

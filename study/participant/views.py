@@ -35,12 +35,14 @@ from study.wording.texts import Wording, for_study, participant_language
 
 TEMPLATE_DIR = "study/participant/"
 logger = logging.getLogger("study")
-# A page load within this long of the last one heard (a submit's redirect, a quick refresh) does
-# not write ``last_seen_at`` again: the dashboard marks a page away after 60 s, and on SQLite
+# A page load or a heartbeat within this long of the last one heard (a submit's redirect, a quick
+# refresh) does not write ``last_seen_at`` again: the dashboard marks a page away after 60 s, and on SQLite
 # every write waits for the one writer lock.
 SEEN_RESOLUTION = timedelta(seconds=10)
-# The participant's fields a submit (study.participant.steps' handlers and the step's advance) writes.
-SUBMIT_FIELDS = ["step", "last_seen_at", "status", "completed_at", "consented_at", "age", "sex", "robot_experience"]
+# The participant's fields a submit writes: the step's advance, and the answers that the consent and
+# demographics handlers (study.participant.steps) store on the participant's own row.
+ADVANCE_FIELDS = ["step", "last_seen_at", "status", "completed_at"]
+ANSWER_FIELDS = ["consented_at", "age", "sex", "robot_experience"]
 
 
 def get_participant(code: str) -> Participant:
@@ -213,22 +215,27 @@ def submit(request: HttpRequest, participant: Participant) -> HttpResponse:
             form.add_error(None, problem)
     if form.is_valid():
         with transaction.atomic():
-            # Concurrent submits of one participant queue on its row; the step under the lock says
-            # whether this answer is still to be stored.
-            locked = Participant.objects.select_for_update().filter(pk=participant.pk).order_by()
-            if locked.values_list("step", flat=True).first() != posted_step:
-                # The same answer was stored meanwhile (a double submit that raced): answers are final.
-                return redirect("study:participant", code=code)
             now = timezone.now()
-            handler.save(participant, trial, form, now)
-            participant.step += 1
+            participant.step = posted_step + 1
             participant.last_seen_at = now
             if participant.current_step["kind"] == "debrief":
                 participant.status = Participant.Status.COMPLETED
                 participant.completed_at = now
-            # Only what a submit writes: a field another request changed meanwhile (an exclusion
-            # by the experimenter, a heartbeat) is not overwritten with what was read before the lock.
-            participant.save(update_fields=SUBMIT_FIELDS)
+            # The step's advance first, as one conditional UPDATE: it takes the participant's row
+            # lock (concurrent submits of one participant queue on it) and says whether this answer
+            # is still to be stored, the lock and the check of a SELECT ... FOR UPDATE in the same
+            # statement. Only what the advance writes: a field another request changed meanwhile
+            # (an exclusion by the experimenter, a heartbeat) is not overwritten.
+            advanced = Participant.objects.filter(pk=participant.pk, step=posted_step).order_by().update(
+                **{name: getattr(participant, name) for name in ADVANCE_FIELDS})
+            if not advanced:
+                # The same answer was stored meanwhile (a double submit that raced): answers are final.
+                return redirect("study:participant", code=code)
+            before = {name: getattr(participant, name) for name in ANSWER_FIELDS}
+            handler.save(participant, trial, form, now)
+            changed = [name for name in ANSWER_FIELDS if getattr(participant, name) != before[name]]
+            if changed:  # consent and demographics answer on the participant's own row
+                participant.save(update_fields=changed)
         if participant.status == Participant.Status.COMPLETED and participant.study.uses_server_robot:
             # The lab robot rests until the next play, in the background: the debrief never waits for it.
             rest_after_session(participant.study.robot_address)
