@@ -45,20 +45,42 @@ def test_under_ci_the_postgresql_pass_is_required():
 
 def test_with_postgresql_the_second_pass_runs_on_it(tmp_path):
     """When pg_reachable says a server answers, bin/test runs the study's tests with DATABASE_URL
-    set to TEST_DATABASE_URL (a stand-in python records the calls)."""
+    set to TEST_DATABASE_URL (a stand-in python records the calls). Each pass runs on
+    TEST_WORKERS processes, except the tests marked ``timing``, which run alone after it."""
     calls = tmp_path / "calls"
     fake = tmp_path / "python"
     fake.write_text(f'#!/usr/bin/env bash\necho "DATABASE_URL=${{DATABASE_URL:-}} $*" >> {calls}\n')
     fake.chmod(0o755)
-    result = run_bin_test(PATH=f"{tmp_path}:{os.environ['PATH']}")
+    result = run_bin_test(PATH=f"{tmp_path}:{os.environ['PATH']}", TEST_WORKERS="3")
     assert result.returncode == 0, result.stderr
     lines = calls.read_text().splitlines()
-    assert lines[0] == "DATABASE_URL= manage.py compile_translations -v 0"  # the build step first
-    assert lines[1] == "DATABASE_URL= -m tests.tools"  # what this machine skips
-    assert lines[2].startswith("DATABASE_URL= -m pytest tests/test_bin_test.py")
-    assert lines[3] == f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}"
-    assert lines[4].startswith(f"DATABASE_URL={UNREACHABLE} -m pytest tests/study -m not browser")
+    selection = " ".join(SELECTION)
+    assert lines == [
+        "DATABASE_URL= manage.py compile_translations -v 0",  # the build step first
+        "DATABASE_URL= -m tests.tools",  # what this machine skips
+        f"DATABASE_URL= -m pytest -n 3 -m not timing {selection}",
+        f"DATABASE_URL= -m pytest -m timing {selection}",
+        f"DATABASE_URL= bin/pg_reachable.py {UNREACHABLE}",
+        f"DATABASE_URL={UNREACHABLE} -m pytest -n 3 -m not timing and not browser tests/study {selection}",
+        f"DATABASE_URL={UNREACHABLE} -m pytest -m timing and not browser tests/study {selection}",
+    ]
     assert "bin/test: wall time" in result.stdout
+
+
+def test_a_pass_that_selects_no_timing_test_is_no_failure_but_a_failing_test_is(tmp_path):
+    """pytest's exit 5 (nothing collected) from either half of a pass does not fail bin/test; any
+    other exit code does, and stops it there."""
+    calls = tmp_path / "calls"
+    fake = tmp_path / "python"
+    fake.write_text(f'#!/usr/bin/env bash\necho "$*" >> {calls}\n'
+                    'case "$*" in *"-m timing"*) exit "$TIMING_EXIT";; esac\n')
+    fake.chmod(0o755)
+    env = {"PATH": f"{tmp_path}:{os.environ['PATH']}"}
+    assert run_bin_test(**env, TIMING_EXIT="5").returncode == 0
+    calls.unlink()
+    failed = run_bin_test(**env, TIMING_EXIT="1")
+    assert failed.returncode == 1
+    assert not any(line.startswith("bin/pg_reachable.py") for line in calls.read_text().splitlines())  # stopped there
 
 
 def test_without_chromium_or_tex_the_test_command_says_which_passes_it_skips(tmp_path, monkeypatch):

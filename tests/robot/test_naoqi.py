@@ -19,6 +19,9 @@ from tests.conftest import FAKE_PEPPER_SPEED as SPEED
 
 from .conftest import wave_animation
 
+# Wall-clock bounds on the robot's replies: bin/test runs these alone, after the parallel pass.
+pytestmark = pytest.mark.timing
+
 
 def _methods(pepper) -> list[str]:
     return [f"{c['service']}.{c['method']}" for c in pepper.calls]

@@ -24,6 +24,9 @@ from tests.conftest import FAKE_PEPPER_SPEED as SPEED
 
 from .conftest import wave_animation
 
+# Wall-clock bounds on the robot's replies: bin/test runs these alone, after the parallel pass.
+pytestmark = pytest.mark.timing
+
 ROOT = Path(__file__).resolve().parents[2]
 NEUTRAL_48 = list(NEUTRAL_EYES) * (len(LED_COLUMNS) // 3)
 

@@ -15,6 +15,9 @@ from robot.pepper import JOINT_NAMES
 
 from .conftest import wave_animation
 
+# Wall-clock bounds on the robot's replies: bin/test runs these alone, after the parallel pass.
+pytestmark = pytest.mark.timing
+
 UNCONFIRMED = "the robot did not confirm the stop within 1 s: use the robot's chest button"
 
 

@@ -63,6 +63,7 @@ def test_a_name_hammered_from_many_addresses_is_slowed_not_locked(throttle):
     assert ok.status_code == 302
 
 
+@pytest.mark.timing  # a 5 s lockout timed to 0.5 s: bin/test runs it alone, after the parallel pass
 def test_attempts_during_a_lockout_do_not_renew_it(throttle):
     """A locked pair stays locked for LOGIN_LOCKOUT_MINUTES from its last counted failure, however
     many attempts come during the lockout: afterwards the right password gets in."""
