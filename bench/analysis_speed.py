@@ -29,7 +29,8 @@ import pandas as pd  # noqa: E402
 from analysis.anova2 import rm_anova2  # noqa: E402
 from analysis.clmm import clmm_report  # noqa: E402
 from analysis.data import GROUPS  # noqa: E402
-from analysis.godspeed import run_godspeed  # noqa: E402
+from analysis.godspeed import run_godspeed, with_groups  # noqa: E402
+from analysis.godspeed_items import item_models  # noqa: E402
 from analysis.likert import run_likert  # noqa: E402
 from analysis.lmm_contrasts import lmm_report  # noqa: E402
 from analysis.mixed import LEVELS  # noqa: E402
@@ -66,11 +67,13 @@ def mixed_models(big, args) -> None:
     paper = time.perf_counter() - t
     t = time.perf_counter()
     parts = {}
-    for label, fn in (("CLMMs (2 Likert at trial level, 2 Godspeed)", lambda: [
-            clmm_report(big.ratings, item, ["v_cond", "a_cond"], levels=LEVELS) for item in ("attention", "emotion")]
+    for label, fn in (("CLMMs (2 Likert crossed, 2 Godspeed medians)", lambda: [
+            clmm_report(big.ratings, item, ["v_cond", "a_cond"], ["participant", "animation"], levels=LEVELS)
+            for item in ("attention", "emotion")]
             + [clmm_report(m, "median", ["group"], levels={"group": list(GROUPS)},
-                           response_levels=sorted(m["median"].unique()))
+                           response_levels=sorted(m["median"].unique()), nagq=10)
                for m in (pd.DataFrame(g["medians"]).query("scale == @s") for s in ("anthropomorphism", "animacy"))]),
+                      ("CLMMs of the Godspeed items (2 scales, crossed)", lambda: item_models(big.godspeed)),
                       ("LMMs (3 sliders, crossed intercepts)", lambda: [
             lmm_report(big.ratings, dv, levels=LEVELS, groups=["participant", "animation"],
                        interaction=("v_cond", "a_cond")) for dv in ("valence", "arousal", "dominance")]),
@@ -85,12 +88,31 @@ def mixed_models(big, args) -> None:
           f"({mixed / paper:.2f}x the paper's)", flush=True)
     for label, sec in parts.items():
         print(f"    {label:<48} {sec:6.1f} s", flush=True)
-    for nagq in (10,):
-        t0 = time.perf_counter()
-        clmm_report(big.ratings, "attention", ["v_cond", "a_cond"], levels=LEVELS, nagq=nagq)
-        print(f"    CLMM attention at nAGQ = {nagq}: {time.perf_counter() - t0:.1f} s", flush=True)
+    crossed_models(big)
     if args.mixedlm_participants:
         mixedlm_comparison(args.mixedlm_participants)
+
+
+def crossed_models(big) -> None:
+    """Each crossed CLMM at 2,000 participants, against the one-factor model (participant
+    intercept alone, Laplace) of the same data in the same process."""
+    items = with_groups(big.godspeed)
+    fits = [("attention", big.ratings, "attention", ["v_cond", "a_cond"], "animation", LEVELS, [1, 2, 3, 4, 5])]
+    for scale in ("anthropomorphism", "animacy"):
+        rows = items[items["scale"] == scale]
+        fits.append((f"{scale} items", rows, "score", ["group"], "item", {"group": list(GROUPS)},
+                     sorted(rows["score"].unique())))
+    for label, df, response, terms, second, levels, rl in fits:
+        t0, c0 = time.perf_counter(), cpu()
+        crossed = clmm_report(df, response, terms, ["participant", second], levels=levels, response_levels=rl)
+        t_crossed, c_crossed = time.perf_counter() - t0, cpu() - c0
+        t0 = time.perf_counter()
+        clmm_report(df, response, terms, "participant", levels=levels, response_levels=rl)
+        t_one = time.perf_counter() - t0
+        print(f"    crossed CLMM {label} + (1 | {second}), {len(df)} rows: {t_crossed:.1f} s wall "
+              f"({c_crossed:.1f} s CPU, {crossed['iterations']} BFGS iterations); participant intercept "
+              f"alone {t_one:.1f} s ({t_crossed / t_one:.2f}x); load average now {os.getloadavg()[0]:.1f}",
+              flush=True)
 
 
 def mixedlm_comparison(n: int) -> None:
