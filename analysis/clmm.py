@@ -1,4 +1,6 @@
-"""Cumulative link mixed models: ``ordinal::clmm(y ~ x + (1 | participant), link = "logit")``.
+"""Cumulative link mixed models: ``ordinal::clmm(y ~ x + (1 | participant), link = "logit")``, and
+with two crossed grouping factors ``clmm(y ~ x + (1 | g1) + (1 | g2))`` (Laplace; the likelihood
+is :mod:`analysis.clmm_crossed`, the fit, SEs and report below are shared).
 
 The model (clmm's parametrisation, a random intercept per group)::
 
