@@ -6,15 +6,21 @@ by ``tests/analysis/data/crossed_clmm_reference.R`` on the studies of
 R's crossed fits stop at |gradient| ~2e-4: clmm cannot use ucminf with more than one
 random-effect term and nlminb differentiates the Laplace likelihood numerically. R's estimates
 are therefore uncertain at about 2e-5 relative (H^-1 g), which bounds the agreement: the logLik
-is held to 1e-6 (never below R's), SEs and SDs to 1e-4 relative, estimates to 5e-5 relative to
-max(|estimate|, SE) (the issue asks 1e-5; docs/analysis-matched-to-r.md states what is reached).
+is held to 1e-6 (never below R's), SDs to 1e-4 of max(SD, 0.1), estimates to 1e-4 of max(|estimate|,
+SE), SEs to 1e-3 where R's Hessian is that of its optimum (R's SEs are second differences of a
+likelihood whose conditional modes are converged only to its inner gradTol, and are 2-12 % off
+in some fits; see tests/analysis/crossed_compare.py). The issue asks 1e-5
+for estimates and SEs; docs/analysis-matched-to-r.md states what is reached.
 """
 from __future__ import annotations
 
 from numpy.testing import assert_allclose
 
+import pytest
+
 from analysis.clmm import clmm_report
 from analysis.mixed import LEVELS
+from tests.analysis.crossed_compare import compare_crossed
 from tests.analysis.mixed_reference import study
 
 # R: d <- simulate_study(12, 101) ratings (tests/analysis/mixed_reference.study(101, 12, "balanced"))
@@ -51,3 +57,14 @@ def test_crossed_likert_equals_clmm_at_the_boundary():
         scale = max(abs(ref["estimate"][c["name"]]), ref["se"][c["name"]])
         assert abs(c["estimate"] - ref["estimate"][c["name"]]) <= 5e-5 * scale, c["name"]
         assert_allclose(c["se"], ref["se"][c["name"]], rtol=1e-5, err_msg=c["name"])
+
+
+@pytest.mark.slow
+def test_crossed_models_equal_clmm_on_reference_studies():
+    """On every pinned crossed reference study (Likert with animation intercepts, Godspeed items
+    with item intercepts; seeded animation and item shifts): every model R fits is fitted, its
+    logLik within 1e-6 of R's and never more than 1e-6 below, estimates, SDs and SEs within the
+    tolerances of crossed_compare."""
+    summary = compare_crossed()
+    assert summary["fits"] >= 8
+    assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
