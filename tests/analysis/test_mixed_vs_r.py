@@ -61,7 +61,7 @@ def test_lmm_optimum_is_not_left_along_a_zero_component(seed):
     for dv in ("valence", "arousal", "dominance"):
         fit = lmer(ratings, dv, ["v_cond", "a_cond"], ["participant", "animation"], levels=LEVELS,
                    interaction=("v_cond", "a_cond"))
-        theta = fit.theta[fit.order]
+        theta = fit.params
         f0 = reml_deviance(fit.cross, theta)
         for i in range(len(theta)):
             for t in (*BOUNDARY_PROBES, 1e-4):
