@@ -94,9 +94,9 @@ def vad_hypotheses(analyses: dict) -> dict:
 
 
 def lmm_hypothesis(name: str, lmm: dict) -> dict:
-    """H1 or H2 tested in the trial-level linear mixed model (``lmm``: an
-    :func:`analysis.lmm_contrasts.lmm_report`): the type III F test of the factor (Satterthwaite
-    df) and each predicted contrast of its marginal means (Satterthwaite df, Bonferroni over the
+    """H1 or H2 tested in the trial-level linear mixed model (``lmm``: the report of
+    :func:`analysis.lmm_fallback.lmm_by_rule`, the model its random-slopes rule chose): the type
+    III F test of the factor (Satterthwaite df) and each predicted contrast of its marginal means (Satterthwaite df, Bonferroni over the
     three pairs, as the paper's post hoc tests; not gated by the F test, since Bonferroni holds
     the family-wise error by itself). Unlike the paper's ANOVA on participant means, it keeps the
     animation random intercept (Judd, Westfall and Kenny 2012)."""
@@ -121,9 +121,11 @@ def lmm_hypothesis(name: str, lmm: dict) -> dict:
     overall, text = _summary(f"{name} (linear mixed model)", verdicts)
     omnibus = (f"F({ftest['num_df']}, {ftest['den_df']:.1f}) = {ftest['F']:.2f}, {apa_p(ftest['p'])}"
                if ftest else (error or f"no F test of {factor}"))
-    return {"basis": "lmm", "dv": dv, "factor": factor, "formula": lmm.get("formula"), "omnibus": ftest,
-            "contrasts": verdicts, "verdict": overall,
-            "statement": text[:-1] + f" (type III F test of {factor}, Satterthwaite df: {omnibus})."}
+    structure = (lmm.get("random_effects") or {}).get("structure")
+    model = f"; model {lmm.get('formula')}, chosen by the random-slopes rule" if structure else ""
+    return {"basis": "lmm", "dv": dv, "factor": factor, "formula": lmm.get("formula"),
+            "random_effects": structure, "omnibus": ftest, "contrasts": verdicts, "verdict": overall,
+            "statement": text[:-1] + f" (type III F test of {factor}, Satterthwaite df: {omnibus}{model})."}
 
 
 def h3_verdict(checks: list[dict]) -> str:

@@ -486,7 +486,7 @@ class LmmFit:
         sd = np.sqrt(np.diag(cov))
         cols = self.re_columns
         with np.errstate(invalid="ignore", divide="ignore"):
-            return [(cols[i], cols[j], float(cov[i, j] / (sd[i] * sd[j])))
+            return [(cols[j], cols[i], float(cov[i, j] / (sd[i] * sd[j])))
                     for j in range(len(cols)) for i in range(j + 1, len(cols))]
 
     @property
@@ -598,10 +598,11 @@ def lmer(df: pd.DataFrame, response: str, terms: list[str], groups: list[str], *
         order = [0, 1] if n_levels[0] * len(re_columns) >= n_levels[1] else [1, 0]
     else:
         order = sorted(range(len(groups)), key=lambda i: -n_levels[i])   # eliminate the larger
-    n_re = n_levels[0] * len(re_columns) + (n_levels[1] if len(groups) == 2 else 0)
-    if len(y) <= n_re:
-        raise ValueError(f"not estimable: {n_re} random effects for {len(y)} observations "
-                         "(lme4 needs more observations than random effects)")
+    # lme4's check.nobs.vs.nRE, per term: more observations than the term's random effects
+    for g, q, r in zip(groups, n_levels, [len(re_columns), 1]):
+        if len(y) <= q * r:
+            raise ValueError(f"not estimable: {q * r} random effects of {g} for {len(y)} observations "
+                             "(lme4 needs more observations than a term's random effects)")
     Z = {0: Zs, 1: one}
     corr = {0: bool(correlated), 1: True}
     i1 = order[0]

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from .lmm import SINGULAR_THETA, LmmFit, lmer, model_matrix
+from .lmm import LmmFit, lmer, model_matrix
 from .threads import one_blas_thread
 
 
@@ -63,20 +63,31 @@ def f_tests(fit: LmmFit) -> list[dict]:
     return rows
 
 
-@one_blas_thread
-def lmm_report(df: pd.DataFrame, response: str, *, levels: dict, groups: list[str],
-               interaction: tuple[str, str]) -> dict:
-    """The report of ``lmer(response ~ a * b + (1 | g1) + (1 | g2))``: fixed effects (estimate,
-    SE, Satterthwaite df, t, p), variance components (variance and SD per random factor and the
-    residual), ICCs (each random factor's share of the total variance), REML criterion. A model
-    that cannot be estimated gives ``{"formula", "error"}``."""
+def formula_of(response: str, interaction: tuple[str, str], groups: list[str],
+               slopes: list[str] | None = None, correlated: bool = True, factor_of: dict | None = None) -> str:
+    """R's formula of the model: ``(1 + v_cond + a_cond | participant)`` when the slopes are
+    whole factors and correlated, ``(1 + v_condneutral + ... || participant)`` (0/1 columns)
+    when uncorrelated, ``(1 | g)`` for an intercept."""
     a, b = interaction
-    formula = f"{response} ~ {a} * {b} + " + " + ".join(f"(1 | {g})" for g in groups)
-    try:
-        fit = lmer(df, response, [a, b], groups, levels=levels, interaction=interaction)
-    except ValueError as exc:
-        msg = str(exc)
-        return {"formula": formula, "error": msg if msg.startswith("not estimable") else f"not estimable: {msg}"}
+    terms = []
+    for k, g in enumerate(groups):
+        if k == 0 and slopes:
+            cols = list(slopes)
+            if correlated and factor_of:
+                seen = []
+                for c in cols:
+                    if factor_of[c] not in seen:
+                        seen.append(factor_of[c])
+                cols = seen
+            terms.append(f"(1 + {' + '.join(cols)} {'|' if correlated else '||'} {g})")
+        else:
+            terms.append(f"(1 | {g})")
+    return f"{response} ~ {a} * {b} + " + " + ".join(terms)
+
+
+def fit_report(fit: LmmFit, formula: str) -> dict:
+    """The report of a fitted LMM (see :func:`lmm_report`): Satterthwaite df, F tests, EMM
+    contrasts (the costly part: derivatives of the REML deviance)."""
     fixed = []
     for name, (est, se, ddf) in zip(fit.names, fit.satterthwaite(np.eye(len(fit.beta)))):
         t = est / se
@@ -84,15 +95,51 @@ def lmm_report(df: pd.DataFrame, response: str, *, levels: dict, groups: list[st
                       "p": float(2 * stats.t.sf(abs(t), ddf))})
     var = fit.variances
     total = sum(var.values())
-    components = [{"group": g, "variance": v, "sd": float(np.sqrt(v)),
-                   "icc": v / total if g != "Residual" else None} for g, v in var.items()]
+    slopes = len(fit.re_columns) > 1
+    # an ICC is a share of one total variance: with slopes the participant variance depends on
+    # the condition, so none is given
+    components = []
+    for key, v in var.items():
+        group, _, name = key.partition(" ")
+        components.append({"group": group, "name": name or ("(Intercept)" if group != "Residual" else ""),
+                           "variance": v, "sd": float(np.sqrt(v)),
+                           "icc": None if slopes or group == "Residual" else v / total})
+    zero = fit.zero_components
     return {"formula": formula, "n": fit.n, "method": "REML", "df_method": "Satterthwaite",
             "n_levels": dict(zip(fit.groups, fit.n_levels)), "fixed_effects": fixed,
+            "random_slopes": list(fit.re_columns[1:]), "correlated": fit.correlated,
             "variance_components": components,
-            "icc": {g: var[g] / total for g in fit.groups}, "remlcrit": fit.remlcrit,
-            "singular": fit.singular,
+            "correlations": [{"group": fit.groups[0], "term1": a, "term2": b,
+                              "correlation": None if np.isnan(c) else c} for a, b, c in fit.correlations],
+            "icc": None if slopes else {g: var[g] / total for g in fit.groups}, "remlcrit": fit.remlcrit,
+            "singular": fit.singular, "zero_variance": zero,
             "anova": f_tests(fit),
             "emmeans": {t: emm_contrasts(fit, t) for t in fit.design.terms},
-            "warning": "singular fit: a random-intercept variance is estimated at 0 "
-                       f"({', '.join(g for g, t in zip(fit.groups, fit.theta) if t < SINGULAR_THETA)})"
-            if fit.singular else None}
+            "warning": "singular fit: a random-effect variance is estimated at 0 "
+                       f"({', '.join(zero)})" if zero else None}
+
+
+def not_estimable(formula: str, exc: ValueError) -> dict:
+    """The report of a model that cannot be estimated: ``{"formula", "error"}``."""
+    msg = str(exc)
+    return {"formula": formula, "error": msg if msg.startswith("not estimable") else f"not estimable: {msg}"}
+
+
+@one_blas_thread
+def lmm_report(df: pd.DataFrame, response: str, *, levels: dict, groups: list[str],
+               interaction: tuple[str, str], slopes: list[str] | None = None,
+               correlated: bool = True) -> dict:
+    """The report of ``lmer(response ~ a * b + (1 [+ slopes] | g1) + (1 | g2))``: fixed effects
+    (estimate, SE, Satterthwaite df, t, p), variance components (variance and SD per random
+    effect and the residual; correlations of correlated slopes), ICCs (each random factor's
+    share of the total variance; intercept models only), REML criterion. A model that cannot be
+    estimated gives ``{"formula", "error"}``."""
+    a, b = interaction
+    factor_of = {f"{t}{lv}": t for t in (a, b) for lv in levels.get(t, [])}
+    formula = formula_of(response, interaction, groups, slopes, correlated, factor_of)
+    try:
+        fit = lmer(df, response, [a, b], groups, levels=levels, interaction=interaction,
+                   slopes=slopes, correlated=correlated)
+    except ValueError as exc:
+        return not_estimable(formula, exc)
+    return fit_report(fit, formula)

@@ -5,8 +5,9 @@ independent. Here:
 
 - cumulative link mixed models with a participant random intercept (:mod:`analysis.clmm`) for
   the Likert items at trial level (``v_cond + a_cond``) and the Godspeed medians (``group``);
-- linear mixed models for the three sliders at trial level, crossed participant and animation
-  intercepts, REML, Satterthwaite df (:mod:`analysis.lmm`);
+- linear mixed models for the three sliders at trial level, by-participant random slopes for
+  v_cond and a_cond (reduced by the fallback rule of :mod:`analysis.lmm_fallback`) and a crossed
+  animation intercept, REML, Satterthwaite df (:mod:`analysis.lmm`);
 - the two-way (v_cond x a_cond) repeated-measures ANOVA on participant cell means
   (:mod:`analysis.anova2`);
 - H3 from the Godspeed CLMM, with the naive and participant-clustered ordinal-logit results
@@ -26,7 +27,7 @@ from .data import A_LEVELS, GROUPS, LIKERT_ITEMS, RATINGS, SCALES, V_LEVELS
 from .equivalence import DEFAULT_BOUND, h3_equivalence
 from .godspeed import SEXES
 from .hypotheses import H3_PAIRS, contrast_label, h3_verdict
-from .lmm_contrasts import lmm_report
+from .lmm_fallback import lmm_by_rule
 from .tables import apa_p
 
 ALPHA = 0.05
@@ -105,8 +106,13 @@ def run_mixed(ratings: pd.DataFrame, medians: pd.DataFrame, participants: pd.Dat
                     "decision": "participant random intercept only (no crossed animation intercept)"})
     for dv in RATINGS:
         step(f"LMM {dv}")
-        rep = lmm_report(ratings, dv, levels=LEVELS, groups=groups, interaction=("v_cond", "a_cond"))
+        rep = lmm_by_rule(ratings, dv, levels=LEVELS, groups=groups, interaction=("v_cond", "a_cond"))
         lmm[dv] = rep
+        for s in rep["random_effects"]["path"]:
+            log.append({"check": "random slopes (fallback rule)", "target": s["formula"],
+                        "result": s.get("error") or ("zero variance: " + ", ".join(s["zero_variance"])
+                                                     if s["zero_variance"] else "no variance at 0"),
+                        "decision": s.get("decision", "")})
         _fit_log(log, "linear mixed model fit (lmer, REML)", rep["formula"], rep)
         res = rm_anova2(ratings, dv, levels_a=LEVELS["v_cond"], levels_b=LEVELS["a_cond"])
         anova2[dv] = res

@@ -250,13 +250,23 @@ def _mixed_blocks(r: dict) -> list[tuple]:
                        + " times the population-averaged ones (sqrt(1 + 0.346^2 SD^2), Zeger, Liang and "
                          "Albert 1988), so larger than the naive coefficients without meaning a larger "
                          "effect."))
-    b.append(("p", "The linear mixed models have random intercepts only: by-participant random slopes for "
-                   "v_cond and a_cond (Barr et al. 2013) are not fitted by this analysis; the two-way "
-                   "repeated-measures ANOVA on cell means, which allows every participant-by-condition "
-                   "deviation, stands beside them."))
+    b.append(("p", lmm_slopes_sentence(mm["lmm"])))
     for t in ("mixed_clmm", "mixed_contrasts", "mixed_lmm", "mixed_variance", "vad_anova2"):
         b.append(("table", t))
     return b
+
+
+def lmm_slopes_sentence(lmm: dict) -> str:
+    """The random-slopes rule of the linear mixed models and, per rating, the model it chose
+    and why."""
+    parts = []
+    for dv, rep in lmm.items():
+        re = rep.get("random_effects") or {}
+        steps = "; ".join(f"{s['structure']}: {s.get('error') or s.get('decision', '')}" for s in re.get("path", []))
+        parts.append(f"{dv}: {rep.get('formula')} ({steps})")
+    rule = next((rep["random_effects"]["rule"] for rep in lmm.values() if rep.get("random_effects")), None)
+    return ("The linear mixed models have by-participant random slopes for v_cond and a_cond where the "
+            f"data carry them; the rule: {rule}. " if rule else "") + "Models: " + "; ".join(parts) + "."
 
 
 def attenuation(sd: float) -> float:

@@ -125,8 +125,9 @@ def mixed_lmm(r: dict) -> Table:
             raw.append({"dv": dv, "formula": rep["formula"], **f})
     return Table("mixed_lmm", "Linear mixed models of the slider ratings (trial level)",
                  ["DV", "Term", "Estimate", "SE", "df", "t", "p"], rows, raw,
-                 note="rating ~ v_cond * a_cond + (1 | participant) + (1 | animation), REML, as "
-                      "lme4::lmer; df by Satterthwaite's method (as lmerTest).")
+                 note="; ".join(rep["formula"] for rep in r["mixed_models"]["lmm"].values())
+                      + " (the random slopes as the fallback rule chose them), REML, as lme4::lmer; df by "
+                        "Satterthwaite's method (as lmerTest).")
 
 
 def mixed_variance(r: dict) -> Table:
@@ -137,9 +138,14 @@ def mixed_variance(r: dict) -> Table:
             raw.append({"dv": dv, "error": rep["error"]})
             continue
         for k, c in enumerate(rep["variance_components"]):
-            rows.append([dv if k == 0 else "", c["group"], fmt_num(c["variance"], 5), fmt_num(c["sd"], 4),
-                         fmt_num(c["icc"], 3)])
+            label = c["group"] if c.get("name") in (None, "", "(Intercept)") else f"{c['group']}: {c['name']}"
+            rows.append([dv if k == 0 else "", label, fmt_num(c["variance"], 5), fmt_num(c["sd"], 4),
+                         fmt_num(c["icc"], 3) if c["icc"] is not None else ""])
             raw.append({"dv": dv, **c, "remlcrit": rep["remlcrit"], "singular": rep["singular"]})
+        for c in rep.get("correlations") or []:
+            rows.append(["", f"{c['group']}: corr({c['term1']}, {c['term2']})", "",
+                         fmt_num(c["correlation"], 3) if c["correlation"] is not None else "NA", ""])
+            raw.append({"dv": dv, **c})
         if rep.get("warning"):
             rows.append(["", rep["warning"], "", "", ""])
             raw.append({"dv": dv, "warning": rep["warning"]})
@@ -152,7 +158,9 @@ def mixed_variance(r: dict) -> Table:
     return Table("mixed_variance", "Variance components and intraclass correlations",
                  ["DV", "Random effect", "Variance", "SD", "ICC"], rows, raw,
                  note="ICC: the random effect's share of the total variance (participant + "
-                      "animation + residual) of the linear mixed model. The CLMMs' participant "
+                      "animation + residual) of a linear mixed model with intercepts only (with random "
+                      "slopes the participant variance depends on the condition: no ICC); corr: the "
+                      "correlation of two correlated random effects, in the SD column. The CLMMs' participant "
                       "variance is on the latent logit scale (residual variance pi^2 / 3).")
 
 

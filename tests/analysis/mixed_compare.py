@@ -27,6 +27,12 @@ P_ABS = 1e-5
 NEAR_BOUNDARY = 0.1
 NB_DF_REL = 1e-3
 NB_P_ABS = P_ABS
+# The slope models' variance components: with 16 variance parameters the REML criterion is flat
+# to its rounding (~1e-11 at a criterion of ~1e3) over theta differences of ~3e-6 (smallest
+# Hessian eigenvalue ~2.6 in s301_n12_balanced arousal, where this fit's criterion is 2.3e-11
+# below lme4's), so lme4's and this optimum differ by ~1e-6 relative in the variances: they are
+# held to 1e-5 of the residual variance; the fixed effects, SEs, df and p to the issue's tolerances.
+VAR_REL_SLOPES = 1e-5
 DVS = ("valence", "arousal", "dominance")
 EMM_NAMES = {"v_cond": ("negative - neutral", "negative - positive", "neutral - positive"),
              "a_cond": ("low - medium", "low - high", "medium - high")}
@@ -179,3 +185,113 @@ def compare_clmm(studies: list[str] | None = None, big: bool = False) -> dict:
     return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
             "notes": [f"R (tight control) did not fit {r_failed} of {fits} cleanly "
                       "(error, |gradient| >= 1e-4 or singular Hessian)"] + failures[:10]}
+
+
+def _compare_lmm_report(w: _Worst, rep: dict, r: dict, tag: str, df_tol: float, p_tol: float) -> None:
+    """One LMM report against R's numbers of the same model (lmerTest, emmeans)."""
+    w.below("REML logLik (below R)", -rep["remlcrit"] / 2, -r[("remlcrit", "")] / 2, LOGLIK_BELOW)
+    for f in rep["fixed_effects"]:
+        se = r[("Std. Error", f["name"])]
+        w.check("fixed estimate (rel.)", f["estimate"], r[("Estimate", f["name"])], REL,
+                max(abs(r[("Estimate", f["name"])]), se))
+        w.check("fixed SE (rel.)", f["se"], se, REL, se)
+        w.check("fixed df (rel.)" + tag, f["df"], r[("df", f["name"])], df_tol, r[("df", f["name"])])
+        w.check("fixed p" + tag, f["p"], r[("Pr(>|t|)", f["name"])], p_tol)
+    resid = r[("variance", "Residual ")]
+    var = {}
+    for c in rep["variance_components"]:
+        var[c["group"], c["name"]] = c["variance"]
+        w.check("variance (rel. to residual)", c["variance"], r[("variance", f"{c['group']} {c['name']}")],
+                VAR_REL_SLOPES, resid)
+    for c in rep["correlations"]:
+        want = r[("covariance", f"{c['group']} {c['term1']} {c['term2']}")]
+        got = (c["correlation"] or 0.0) * (var[c["group"], c["term1"]] * var[c["group"], c["term2"]]) ** 0.5
+        w.check("covariance (rel. to residual)", got, want, VAR_REL_SLOPES, resid)
+    for a in rep["anova"]:
+        w.check("F (rel.)", a["F"], r[("F value", a["term"])], REL, max(1.0, r[("F value", a["term"])]))
+        w.check("F den. df (rel.)" + tag, a["den_df"], r[("DenDF", a["term"])], df_tol, r[("DenDF", a["term"])])
+        w.check("F p" + tag, a["p"], r[("Pr(>F)", a["term"])], p_tol)
+    for factor, names in EMM_NAMES.items():
+        got = {c["contrast"]: c for c in rep["emmeans"][factor]}
+        for name in names:
+            c, se = got[name], r[("emm_SE", name)]
+            w.check("EMM contrast (rel.)", c["estimate"], r[("emm_estimate", name)], REL,
+                    max(abs(r[("emm_estimate", name)]), se))
+            w.check("EMM SE (rel.)", c["se"], se, REL, se)
+            w.check("EMM df (rel.)" + tag, c["df"], r[("emm_df", name)], df_tol, r[("emm_df", name)])
+            w.check("EMM p" + tag, c["p"], r[("emm_p.value", name)], p_tol)
+
+
+def _structure_args(structure: str) -> tuple[list[str], bool]:
+    """(slopes, correlated) of a structure label of the slope reference."""
+    slopes = ["v_condneutral", "v_condpositive", "a_condmedium", "a_condhigh"]
+    if structure == "correlated":
+        return slopes, True
+    if structure == "intercepts":
+        return [], True
+    _, _, kept = structure.partition(":")
+    return (kept.split("+") if kept else slopes), False
+
+
+def compare_lmm_slopes(studies: list[str] | None = None, big: bool = False, ref: pd.DataFrame | None = None) -> dict:
+    """The fallback rule (analysis.lmm_fallback.lmm_by_rule) and every model on its path in R
+    against lme4/lmerTest/emmeans (tests/analysis/data/lmm_slopes_reference.R): the rule's path
+    and choice equal R's; each model within the tolerances of ``compare_lmm`` (df near the
+    boundary as there)."""
+    from analysis.lmm_fallback import lmm_by_rule
+    ref = _table(reference("lmm_slopes_reference") if ref is None else ref)
+    keys = sorted({s for s, _ in ref}) if studies is None else studies
+    keys = [k for k in keys if big or "_n2000_" not in k]
+    worst, fits, agree, failures, n_near, decisions, decisions_agree = defaultdict(float), 0, 0, [], 0, 0, 0
+    for k in keys:
+        ratings, _ = study(*_parse(k))
+        rows, total = fingerprint(ratings)
+        data = ref[(k, "data")]
+        if rows != data[("rows", "")] or abs(total - data[("sum", "")]) > 1e-6:
+            raise AssertionError(f"{k}: the simulated study changed; regenerate the reference "
+                                 "(tests/analysis/data/lmm_slopes_reference.R)")
+        for dv in DVS:
+            if (k, f"{dv}:chosen") not in ref:
+                continue
+            ch = ref[(k, f"{dv}:chosen")]
+            r_chosen = next(n for q, n in ch if q == "chosen")
+            r_path = next(n for q, n in ch if q == "path").split(" > ")
+            rule = lmm_by_rule(ratings, dv, levels=LEVELS, groups=["participant", "animation"],
+                               interaction=("v_cond", "a_cond"))
+            ours_path = [s["structure"] for s in rule["random_effects"]["path"]]
+            decisions += 1
+            if ours_path == r_path and rule["random_effects"]["structure"] == r_chosen:
+                decisions_agree += 1
+            else:
+                failures.append(f"{k} {dv}: path {' > '.join(ours_path)}, R {' > '.join(r_path)}")
+            for structure in r_path:
+                r = ref[(k, f"{dv}:{structure}")]
+                if structure == r_chosen and rule["random_effects"]["structure"] == r_chosen:
+                    rep = rule
+                else:
+                    slopes, correlated = _structure_args(structure)
+                    rep = lmm_report(ratings, dv, levels=LEVELS, groups=["participant", "animation"],
+                                     interaction=("v_cond", "a_cond"), slopes=slopes, correlated=correlated)
+                w = _Worst()
+                if rep.get("error"):
+                    w.bad = True
+                    failures.append(f"{k} {dv} {structure}: {rep['error']}")
+                else:
+                    resid = r[("variance", "Residual ")]
+                    sds = [(v / resid) ** 0.5 for (q, n), v in r.items() if q == "variance" and n != "Residual "]
+                    near = any(0 < t < NEAR_BOUNDARY for t in sds)
+                    tag, df_tol, p_tol = (" [near boundary]", NB_DF_REL, NB_P_ABS) if near else ("", DF_REL, P_ABS)
+                    _compare_lmm_report(w, rep, r, tag, df_tol, p_tol)
+                    n_near += near
+                fits += 1
+                agree += not w.bad
+                if w.bad:
+                    failures.append(f"{k} {dv} {structure}: " + ", ".join(
+                        f"{q} {x:.3g}" for q, x in w.worst.items() if x > 1))
+                for q, x in w.worst.items():
+                    worst[q] = max(worst[q], x)
+    return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
+            "near_boundary": n_near, "decisions": decisions, "decisions_agree": decisions_agree,
+            "notes": [f"fallback decisions equal to R's: {decisions_agree} of {decisions}",
+                      f"{n_near} of {fits} fits near the boundary (a relative SD in (0, {NEAR_BOUNDARY})): "
+                      f"df within {NB_DF_REL:g} relative, p within {NB_P_ABS:g}"] + failures[:10]}

@@ -2,8 +2,10 @@
 # seeded synthetic studies of tests/analysis/mixed_reference.py. Run from the repository root:
 #   python bench/mixed_vs_r.py --write-studies /tmp/mixed_studies --big
 #   Rscript tests/analysis/data/lmm_slopes_reference.R /tmp/mixed_studies tests/analysis/data 101:106 [big]
-# The 4th argument: the seeds (all sizes and variants of each); "big" fits only the
-# 2,000-participant study (appended to the same file).
+# The 3rd argument: the seeds (all sizes and variants of each); a 4th, "big", fits only the
+# 2,000-participant study (appended to the same file), with lme4 alone: estimates, SEs, variances
+# and the REML criterion, no Satterthwaite df, F tests or EMMs (lmerTest's numerical Hessian of
+# 17 variance parameters at 36,000 rows did not finish in 30 minutes on the shared machine).
 # R 4.2.2, lme4 1.1.31, lmerTest 3.1.3, emmeans 1.8.4.1.
 # Writes lmm_slopes_reference.csv (long: study, model, quantity, name, value; model is
 # "{dv}:{structure}", structure "correlated", "uncorrelated", "uncorrelated:{kept slopes, +}" or
@@ -60,10 +62,12 @@ part_diag <- function(m) {
   out
 }
 fit_one <- function(study, label, formula, d) {
-  m <- lmerTest::lmer(formula, data = d, REML = TRUE, control = lctrl)
+  m <- if (big_only) lme4::lmer(formula, data = d, REML = TRUE, control = lctrl) else
+    lmerTest::lmer(formula, data = d, REML = TRUE, control = lctrl)
   model <- label
   cs <- coef(summary(m))
-  for (q in c("Estimate", "Std. Error", "df", "Pr(>|t|)")) add(study, model, q, rownames(cs), cs[, q])
+  for (q in intersect(c("Estimate", "Std. Error", "df", "Pr(>|t|)"), colnames(cs)))
+    add(study, model, q, rownames(cs), cs[, q])
   vc <- as.data.frame(VarCorr(m))
   grp <- sub("\\.[0-9]+$", "", vc$grp)
   var1 <- ifelse(is.na(vc$var1), "", vc$var1); var2 <- ifelse(is.na(vc$var2), "", vc$var2)
@@ -73,6 +77,7 @@ fit_one <- function(study, label, formula, d) {
   add(study, model, "remlcrit", "", REMLcrit(m))
   pd <- part_diag(m)
   add(study, model, "participant_diag", names(pd), pd)
+  if (big_only) { flush_rows(); return(list(model = m, diag = pd)) }
   a <- anova(m, type = 3)
   for (q in c("F value", "NumDF", "DenDF", "Pr(>F)")) add(study, model, q, rownames(a), a[, q])
   for (f in c("v_cond", "a_cond")) {
