@@ -395,6 +395,29 @@ def _deviance_full(cr: _Cross, varpar: np.ndarray) -> float:
     return float(logL + logRX + r2 / sigma ** 2 + (cr.n - cr.p) * np.log(2 * np.pi * sigma ** 2))
 
 
+def _full_batch(cr: _Cross, varpars: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For a batch of varpar = (theta, sigma) (b, k + 1): the unprofiled REML deviance (b,)
+    and vcov(beta) at sigma (b, p, p), as lmerTest's devfun and vcov (``_deviance_full`` and
+    ``_beta_vcov``, batched for the Satterthwaite derivatives)."""
+    varpars = np.atleast_2d(varpars)
+    p, q2 = cr.p, cr.k2
+    dev, vcov = np.empty(len(varpars)), np.empty((len(varpars), p, p))
+    size = max(1, min(BATCH, int(4e6 // (len(cr.direct_C) * cr.r1 * cr.R0.shape[0] + cr.R0.size))))
+    for start in range(0, len(varpars), size):
+        chunk = varpars[start:start + size]
+        L, logdet1 = _factor_batch(cr, chunk[:, :-1])
+        sigma = chunk[:, -1]
+        d = np.diagonal(L, axis1=1, axis2=2)
+        logL = logdet1 + 2 * np.log(d[:, :q2]).sum(axis=1)
+        logRX = 2 * np.log(d[:, q2:q2 + p]).sum(axis=1)
+        dev[start:start + len(chunk)] = (logL + logRX + d[:, -1] ** 2 / sigma ** 2
+                                         + (cr.n - cr.p) * np.log(2 * np.pi * sigma ** 2))
+        RX = L[:, q2:q2 + p, q2:q2 + p]
+        inv = np.linalg.inv(RX)                                     # (RX RX')^-1 = RX'^-1 RX^-1
+        vcov[start:start + len(chunk)] = (sigma ** 2)[:, None, None] * (np.swapaxes(inv, 1, 2) @ inv)
+    return dev, vcov
+
+
 def _beta_vcov(cr: _Cross, theta: np.ndarray, sigma: float | None = None):
     """(beta, vcov(beta) at sigma, sigma^2 REML estimate) at theta."""
     _, _, r2, L = _pieces(cr, theta)
@@ -513,8 +536,10 @@ class LmmFit:
         # steps: relative to sigma; for a theta at least THETA_STEP_SCALE, since near 0 the
         # criterion is flat in theta and steps relative to theta drown in rounding (issue 22)
         scale = np.append(np.maximum(np.abs(varpar[:-1]), THETA_STEP_SCALE), self.sigma)
-        H = satterthwaite.hessian(lambda v: _deviance_full(self.cross, v), varpar, scale)
-        dV = satterthwaite.jacobian(lambda v: _beta_vcov(self.cross, v[:-1], v[-1])[1], varpar, scale)
+        H = satterthwaite.hessian(lambda v: _deviance_full(self.cross, v), varpar, scale,
+                                  many=lambda vs: _full_batch(self.cross, vs)[0])
+        dV = satterthwaite.jacobian(lambda v: _beta_vcov(self.cross, v[:-1], v[-1])[1], varpar, scale,
+                                    many=lambda vs: _full_batch(self.cross, vs)[1])
         return satterthwaite.varpar_covariance(H), dV
 
     def satterthwaite(self, L: np.ndarray) -> list[tuple[float, float, float]]:

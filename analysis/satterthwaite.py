@@ -41,39 +41,47 @@ def _extrapolate(table: list) -> np.ndarray:
     return est[0]
 
 
-def hessian(f: Callable[[np.ndarray], float], x: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+def hessian(f: Callable[[np.ndarray], float], x: np.ndarray, scale: np.ndarray | None = None,
+            many: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """Hessian of a scalar function by extrapolated central differences; the base step of
-    component i is ``BASE_STEP * scale[i]`` (default: its size, 1 at 0)."""
+    component i is ``BASE_STEP * scale[i]`` (default: its size, 1 at 0). ``many`` (optional)
+    evaluates f at a batch of points (b, k) -> (b,): all the points are then passed at once."""
     x = np.asarray(x, dtype=float)
-    k, f0 = len(x), f(x)
-    table = []
+    k = len(x)
+    pairs = [(i, j) for i in range(k) for j in range(i)]
+    pts, where = [x], []
     for level in range(RICHARDSON_LEVELS):
-        h = _steps(x, scale) / 2 ** level
-        H = np.zeros((k, k))
-        for i in range(k):
-            ei = np.zeros(k)
-            ei[i] = h[i]
-            H[i, i] = (f(x + ei) - 2 * f0 + f(x - ei)) / h[i] ** 2
-            for j in range(i):
-                ej = np.zeros(k)
-                ej[j] = h[j]
-                H[i, j] = H[j, i] = (f(x + ei + ej) - f(x + ei - ej) - f(x - ei + ej)
-                                     + f(x - ei - ej)) / (4 * h[i] * h[j])
+        E = np.diag(_steps(x, scale) / 2 ** level)
+        start = len(pts)
+        pts += [x + E[i] for i in range(k)] + [x - E[i] for i in range(k)]
+        pts += [x + s1 * E[i] + s2 * E[j] for i, j in pairs for s1, s2 in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
+        where.append((start, np.diag(E)))
+    v = many(np.array(pts)) if many is not None else np.array([f(p) for p in pts])
+    f0, table = v[0], []
+    for start, h in where:
+        fp, fm = v[start:start + k], v[start + k:start + 2 * k]
+        H = np.diag((fp - 2 * f0 + fm) / h ** 2)
+        c = v[start + 2 * k:start + 2 * k + 4 * len(pairs)].reshape(-1, 4)
+        for (i, j), (pp, pm, mp, mm) in zip(pairs, c):
+            H[i, j] = H[j, i] = (pp - pm - mp + mm) / (4 * h[i] * h[j])
         table.append(H)
     return _extrapolate(table)
 
 
 def jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
-             scale: np.ndarray | None = None) -> np.ndarray:
-    """Derivatives of an array-valued function, (k, *shape), by extrapolated central differences."""
+             scale: np.ndarray | None = None, many: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """Derivatives of an array-valued function, (k, *shape), by extrapolated central
+    differences. ``many`` (optional) evaluates f at a batch of points (b, k) -> (b, *shape)."""
     x = np.asarray(x, dtype=float)
+    k = len(x)
+    h = np.array([_steps(x, scale) / 2 ** level for level in range(RICHARDSON_LEVELS)])   # (levels, k)
+    pts = [x + s * h[level, i] * np.eye(k)[i] for i in range(k) for level in range(RICHARDSON_LEVELS)
+           for s in (1, -1)]
+    v = many(np.array(pts)) if many is not None else np.array([np.asarray(f(p)) for p in pts])
+    v = v.reshape(k, RICHARDSON_LEVELS, 2, *v.shape[1:])
     out = []
-    for i in range(len(x)):
-        table = []
-        for level in range(RICHARDSON_LEVELS):
-            e = np.zeros(len(x))
-            e[i] = _steps(x, scale)[i] / 2 ** level
-            table.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * e[i]))
+    for i in range(k):
+        table = [(v[i, level, 0] - v[i, level, 1]) / (2 * h[level, i]) for level in range(RICHARDSON_LEVELS)]
         out.append(_extrapolate(table))
     return np.array(out)
 
