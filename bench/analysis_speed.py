@@ -32,6 +32,7 @@ from analysis.data import GROUPS  # noqa: E402
 from analysis.godspeed import run_godspeed  # noqa: E402
 from analysis.likert import run_likert  # noqa: E402
 from analysis.lmm_contrasts import lmm_report  # noqa: E402
+from analysis.lmm_fallback import lmm_by_rule  # noqa: E402
 from analysis.mixed import LEVELS  # noqa: E402
 from analysis.pipeline import run_analysis, run_vad  # noqa: E402
 from analysis.power import run_power, unresolved_statement  # noqa: E402
@@ -71,9 +72,10 @@ def mixed_models(big, args) -> None:
             + [clmm_report(m, "median", ["group"], levels={"group": list(GROUPS)},
                            response_levels=sorted(m["median"].unique()))
                for m in (pd.DataFrame(g["medians"]).query("scale == @s") for s in ("anthropomorphism", "animacy"))]),
-                      ("LMMs (3 sliders, crossed intercepts)", lambda: [
-            lmm_report(big.ratings, dv, levels=LEVELS, groups=["participant", "animation"],
-                       interaction=("v_cond", "a_cond")) for dv in ("valence", "arousal", "dominance")]),
+                      ("LMMs (3 sliders, random slopes by the fallback rule)", lambda: [
+            lmm_by_rule(big.ratings.assign(participant=big.ratings["participant"].astype(str)), dv,
+                        levels=LEVELS, groups=["participant", "animation"], interaction=("v_cond", "a_cond"))
+            for dv in ("valence", "arousal", "dominance")]),
                       ("two-way RM ANOVAs (3 sliders)", lambda: [
             rm_anova2(big.ratings, dv, levels_a=LEVELS["v_cond"], levels_b=LEVELS["a_cond"])
             for dv in ("valence", "arousal", "dominance")])):

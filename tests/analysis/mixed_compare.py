@@ -195,8 +195,9 @@ def _compare_lmm_report(w: _Worst, rep: dict, r: dict, tag: str, df_tol: float, 
         w.check("fixed estimate (rel.)", f["estimate"], r[("Estimate", f["name"])], REL,
                 max(abs(r[("Estimate", f["name"])]), se))
         w.check("fixed SE (rel.)", f["se"], se, REL, se)
-        w.check("fixed df (rel.)" + tag, f["df"], r[("df", f["name"])], df_tol, r[("df", f["name"])])
-        w.check("fixed p" + tag, f["p"], r[("Pr(>|t|)", f["name"])], p_tol)
+        if ("df", f["name"]) in r:        # the 2,000-participant reference has lme4's numbers only
+            w.check("fixed df (rel.)" + tag, f["df"], r[("df", f["name"])], df_tol, r[("df", f["name"])])
+            w.check("fixed p" + tag, f["p"], r[("Pr(>|t|)", f["name"])], p_tol)
     resid = r[("variance", "Residual ")]
     var = {}
     for c in rep["variance_components"]:
@@ -207,6 +208,8 @@ def _compare_lmm_report(w: _Worst, rep: dict, r: dict, tag: str, df_tol: float, 
         want = r[("covariance", f"{c['group']} {c['term1']} {c['term2']}")]
         got = (c["correlation"] or 0.0) * (var[c["group"], c["term1"]] * var[c["group"], c["term2"]]) ** 0.5
         w.check("covariance (rel. to residual)", got, want, VAR_REL_SLOPES, resid)
+    if ("F value", "v_cond") not in r:
+        return
     for a in rep["anova"]:
         w.check("F (rel.)", a["F"], r[("F value", a["term"])], REL, max(1.0, r[("F value", a["term"])]))
         w.check("F den. df (rel.)" + tag, a["den_df"], r[("DenDF", a["term"])], df_tol, r[("DenDF", a["term"])])
@@ -243,6 +246,7 @@ def compare_lmm_slopes(studies: list[str] | None = None, big: bool = False, ref:
     keys = sorted({s for s, _ in ref}) if studies is None else studies
     keys = [k for k in keys if big or "_n2000_" not in k]
     worst, fits, agree, failures, n_near, decisions, decisions_agree = defaultdict(float), 0, 0, [], 0, 0, 0
+    r_short: list[str] = []
     for k in keys:
         ratings, _ = study(*_parse(k))
         rows, total = fingerprint(ratings)
@@ -276,6 +280,13 @@ def compare_lmm_slopes(studies: list[str] | None = None, big: bool = False, ref:
                 if rep.get("error"):
                     w.bad = True
                     failures.append(f"{k} {dv} {structure}: {rep['error']}")
+                elif -rep["remlcrit"] / 2 > -r[("remlcrit", "")] / 2 + LOGLIK_BELOW:
+                    # lme4 stopped short of the optimum (bobyqa's "failed to converge" with negative
+                    # Hessian eigenvalues): only the criterion is compared, as the CLMMs' where R
+                    # stopped short
+                    r_short.append(f"{k} {dv} {structure}: REML logLik {(r[('remlcrit', '')] - rep['remlcrit']) / 2:.3g} above lme4's")
+                    worst["logLik above R's where R stopped short"] = max(
+                        worst["logLik above R's where R stopped short"], (r[("remlcrit", "")] - rep["remlcrit"]) / 2)
                 else:
                     resid = r[("variance", "Residual ")]
                     sds = [(v / resid) ** 0.5 for (q, n), v in r.items() if q == "variance" and n != "Residual "]
@@ -292,6 +303,9 @@ def compare_lmm_slopes(studies: list[str] | None = None, big: bool = False, ref:
                     worst[q] = max(worst[q], x)
     return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
             "near_boundary": n_near, "decisions": decisions, "decisions_agree": decisions_agree,
+            "r_stopped_short": r_short,
             "notes": [f"fallback decisions equal to R's: {decisions_agree} of {decisions}",
+                      f"lme4 stopped short of the optimum in {len(r_short)} fits (ours lower in the REML "
+                      "criterion; only it compared)"] + r_short[:10] + [
                       f"{n_near} of {fits} fits near the boundary (a relative SD in (0, {NEAR_BOUNDARY})): "
                       f"df within {NB_DF_REL:g} relative, p within {NB_P_ABS:g}"] + failures[:10]}

@@ -17,7 +17,7 @@ from analysis.clmm import clmm, clmm_report
 from analysis.data import GROUPS
 from analysis.lmm import BOUNDARY_PROBES, lmer, reml_deviance
 from analysis.mixed import LEVELS
-from tests.analysis.mixed_compare import compare_clmm, compare_lmm
+from tests.analysis.mixed_compare import compare_clmm, compare_lmm, compare_lmm_slopes
 from tests.analysis.mixed_reference import DATA, SIZES, VARIANTS, key, study
 
 LMM_SEEDS = (101, 102, 103, 104)
@@ -35,6 +35,27 @@ def test_lmm_equals_lme4_on_reference_studies():
     studies = [key(s, n, v) for s in LMM_SEEDS for n in SIZES for v in VARIANTS]
     summary = compare_lmm(studies)
     assert summary["fits"] == 72
+    assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
+
+
+SLOPES_SEEDS = (101,)
+
+
+@pytest.mark.slow
+def test_lmm_random_slopes_equal_lme4_on_reference_studies():
+    """On 8 reference studies (seed 101 x 12/24/60 participants x balanced/unbalanced, seed 102 x 12
+    participants, where R drops a zero-variance slope): the
+    fallback rule takes lme4's path (correlated slopes, uncorrelated, zero-variance slopes
+    dropped, intercepts) and makes R's choice for every rating; every model on R's path has a
+    REML logLik never more than 1e-6 below lme4's, estimates and SEs (fixed effects, EMM
+    contrasts, F) to 1e-6 relative, df to 1e-5 relative (1e-3 near the boundary) and p to
+    1e-5, the variances and covariances to 1e-5 of the residual variance
+    (mixed_compare.VAR_REL_SLOPES). R: tests/analysis/data/lmm_slopes_reference.R."""
+    studies = [key(s, n, v) for s in SLOPES_SEEDS for n in SIZES for v in VARIANTS]
+    studies += [key(102, 12, v) for v in VARIANTS]           # the rule's third step in R
+    summary = compare_lmm_slopes(studies)
+    assert summary["decisions"] == 24
+    assert summary["decisions_agree"] == summary["decisions"], summary["failures"]
     assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
 
 
