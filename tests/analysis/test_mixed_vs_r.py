@@ -48,7 +48,7 @@ def test_lmm_random_slopes_equal_lme4_on_reference_studies():
     fallback rule takes lme4's path (correlated slopes, uncorrelated, zero-variance slopes
     dropped, intercepts) and makes R's choice for every rating; every model on R's path has a
     REML logLik never more than 1e-6 below lme4's, estimates and SEs (fixed effects, EMM
-    contrasts, F) to 1e-6 relative, df to 2e-5 relative (mixed_compare.DF_REL_SLOPES; 1e-3 near
+    contrasts) to 1e-6 relative, F to 2e-6 (mixed_compare.F_REL_SLOPES), df to 2e-5 relative (mixed_compare.DF_REL_SLOPES; 1e-3 near
     the boundary) and p to 1e-5, the variances and covariances to 1e-5 of the residual variance
     (mixed_compare.VAR_REL_SLOPES). R: tests/analysis/data/lmm_slopes_reference.R."""
     studies = [key(s, n, v) for s in SLOPES_SEEDS for n in SIZES for v in VARIANTS]
