@@ -394,16 +394,17 @@ def setup_study(n: int, checkpoint: str | None, open_link: bool = False) -> tupl
     return study.name, [p.code for p in create_participants(study, n)]
 
 
-def start_server(env: dict, port: int, workers: int | None, threads: int | None, log: Path) -> subprocess.Popen:
-    """``bin/serve`` on ``port``; its error log goes to ``log`` (a pipe nobody reads would fill
-    and stall the workers)."""
+def start_server(env: dict, port: int, workers: int | None, threads: int | None, log: Path,
+                 root: Path = ROOT) -> subprocess.Popen:
+    """``bin/serve`` of the project tree ``root`` (default: this one) on ``port``; its error log
+    goes to ``log`` (a pipe nobody reads would fill and stall the workers)."""
     env = {**env, "BIND": f"127.0.0.1:{port}", "ACCESS_LOG": "/dev/null"}
     if workers:
         env["WEB_CONCURRENCY"] = str(workers)
     if threads:
         env["THREADS"] = str(threads)
     with log.open("w") as sink:
-        server = subprocess.Popen(["bash", str(ROOT / "bin" / "serve")], cwd=ROOT, env=env, start_new_session=True,
+        server = subprocess.Popen(["bash", str(root / "bin" / "serve")], cwd=root, env=env, start_new_session=True,
                                   stdout=subprocess.DEVNULL, stderr=sink)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:

@@ -48,12 +48,25 @@ def skip_rest_of_part_b(page, live_server, client: Client, participant) -> bool:
     return True
 
 
+def next_page(page, timeout: float = 30000) -> None:
+    """Wait for a participant page not taken yet, and take it: the pages of a visit are swapped in
+    without a navigation (Turbo Drive), so the page before stays until the next one is in."""
+    page.wait_for_function("() => { const m = document.getElementById('step'); return m && !m.__taken; }",
+                           timeout=timeout)
+    page.evaluate("() => { document.getElementById('step').__taken = true; }")
+
+
+def untake(page) -> None:
+    """Let the page shown be taken again by ``next_page``."""
+    page.evaluate("() => { document.getElementById('step').__taken = false; }")
+
+
 def browser_steps(page, live_server, participant, limit: int = 80):
     """The kind of each step the browser shows, at most ``limit``; Part B after its second rating
     trial is answered by the test client (``skip_rest_of_part_b``)."""
     client = Client()
     for _ in range(limit):
-        page.wait_for_selector("main#step")
+        next_page(page)
         k = kind(page)
         if not skip_rest_of_part_b(page, live_server, client, participant):
             yield k
@@ -107,10 +120,12 @@ after the first go through the same views with the test client, to keep the test
             shot(page, artifacts_dir, "consent", taken)
             page.check("input[name=agree]")
             page.click("button[type=submit]")
-            page.wait_for_selector("main.step-demographics")
-            page.go_back()  # the back button shows the current step, not the answered one
-            page.wait_for_selector("main#step")
+            next_page(page)
             assert kind(page) == "demographics"
+            page.go_back()  # the back button shows the current step, not the answered one
+            next_page(page)  # the page Back brings, from the server
+            assert kind(page) == "demographics"
+            untake(page)
             continue
         elif k == "demographics":
             page.fill("input[name=age]", "31")
@@ -143,7 +158,7 @@ after the first go through the same views with the test client, to keep the test
                 refreshed = True
                 step = page.get_attribute("main#step", "data-step")
                 page.reload()
-                page.wait_for_selector("main#step")
+                next_page(page)
                 assert page.get_attribute("main#step", "data-step") == step
                 assert all(s.is_disabled() for s in page.query_selector_all(".slider-input"))
                 play_and_wait(page)

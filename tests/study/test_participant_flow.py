@@ -17,7 +17,7 @@ pytestmark = pytest.mark.django_db
 def without_csrf(html: bytes) -> bytes:
     """The page without its CSRF tokens (masked afresh on every render) and its scripts' CSP nonces
     (fresh on every response)."""
-    return re.sub(rb'(name="csrfmiddlewaretoken" value="|data-csrf="|nonce=")[^"]+', rb"\1", html)
+    return re.sub(rb'(name="csrfmiddlewaretoken" value="|name="visibility-beacon-csrf" content="|nonce=")[^"]+', rb"\1", html)
 
 
 def test_opening_a_link_does_not_start_it(study):

@@ -373,10 +373,14 @@ export class Stage {
     this.setPose(angles, leds);
   }
 
-  /** Frames drawn during the current (or else the last) play, and its seconds so far. */
+  /** Frames drawn during the current (or else the last) play, and its seconds so far; and what
+   * the renderer holds on the GPU (three.js' counts: geometries, textures, shader programs), which
+   * stays the same however long the stage lives (bench/robot_ready.py checks it over a study). */
   stats() {
     const p = this.playing;
-    return p ? { frames: p.frames, seconds: (epochNow() - p.t0) / 1000 } : this.lastPlay;
+    const play = p ? { frames: p.frames, seconds: (epochNow() - p.t0) / 1000 } : this.lastPlay;
+    const { geometries, textures } = this.renderer.info.memory;
+    return { ...play, gpu: { geometries, textures, programs: (this.renderer.info.programs || []).length } };
   }
 
   _endPlay() {

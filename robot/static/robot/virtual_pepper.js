@@ -11,6 +11,7 @@
 //   await pepper.play();                   // resolves at the end with {completed, elapsed, ...}
 //   pepper.events.addEventListener("start" | "end", e => e.detail);
 //   pepper.setJoint(name, radians); pepper.setLeds(array48); pepper.stop();
+//   pepper.reset();                        // StandInit, neutral eyes, nothing loaded (as new)
 //   await pepper.snapshot();               // a Blob of the robot as drawn (worker mode), else null
 //
 // The eyes show the neutral colour (NEUTRAL_EYES of robot/pepper.py, white) at rest, and fade to
@@ -186,6 +187,17 @@ export class VirtualPepper {
     else { this._version++; this._stage.stop(this._angles, null); }
   }
 
+  /** Back to how a new robot stands: StandInit, the neutral eyes, no animation loaded (a robot
+   * kept from one page to the next shows each page what a robot built for it would). */
+  reset() {
+    this.stop();
+    this._fade = null;
+    this.animation = null;
+    Object.assign(this._angles, STAND_INIT);
+    this._leds.set(NEUTRAL_LEDS);
+    this._pushPose();
+  }
+
   /** Set one joint (radians; hands: opening fraction 0..1), clamped to the NAOqi limits. */
   setJoint(name, radians) {
     this._setJoint(name, radians);
@@ -258,6 +270,9 @@ export class VirtualPepper {
   }
 
   resize() {
+    // A hidden stage (display: none, a closed <details>) has no size: it keeps the size it was
+    // drawn at, so showing it again costs no redraw when the size is the same.
+    if (!this.container.clientWidth || !this.container.clientHeight) return;
     const [w, h] = this._size();
     if (this._sized && this._sized[0] === w && this._sized[1] === h) return; // nothing to redraw
     this._sized = [w, h];
