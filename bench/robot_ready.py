@@ -148,7 +148,7 @@ def answer(page, kind: str, virtual: bool, run: Run) -> None:
         if virtual:
             page.evaluate(CLICK_TO_START)
         page.click("#play-button")
-        page.wait_for_selector("#robot-status.finished", timeout=120000)
+        page.locator("#robot-status.finished").wait_for(timeout=120000)
         if virtual:
             run.start_delays.append(page.evaluate("() => window.__startDelay"))
         if kind == "rate":
