@@ -22,8 +22,8 @@ On each watch and rating page it notes, on the wall clock shared by the pages of
 
 It prints each page's figures, then the first trial page apart (it builds the visit's robot) and
 the median and max of the later ones; the delay from a click on Play to the robot's start; the
-robots built in the run (the renderer workers Chromium started); and, at the first trial page and
-at the end, the page's JS heap, DOM nodes and listeners (Chrome DevTools Protocol, after a
+robots built in the run (the renderer workers Chromium started); and, at the first and at the
+last rating page, the page's JS heap, DOM nodes and listeners (Chrome DevTools Protocol, after a
 garbage collection), the robot's GPU resources (three.js' geometries, textures and programs) and
 the proportional resident memory (PSS) of Chromium's processes (Linux /proc).
 
@@ -105,7 +105,7 @@ class Run:
     start_delays: list[float] = field(default_factory=list)  # ms from a click on Play to the robot's start
     builds: int = 0
     steps: int = 0
-    memory: list[dict] = field(default_factory=list)  # at the first trial page, then at the end
+    memory: list[dict] = field(default_factory=list)  # at each rating page (after its Play is enabled)
 
 
 def setup_study(frames: int, counts: dict, participants: int) -> list[str]:
@@ -233,10 +233,9 @@ def walk(label: str, base: str, code: str, max_pages: int) -> Run:
                 after = f"{submitted:6.0f} ms after the submit" if submitted is not None else ""
                 print(f"  {label} page {len(run.pages):3d} {kind:5s} ({t['via']}): Play enabled {shown:6.0f} ms after "
                       f"the page was shown, {after}", flush=True)
-                if len(run.pages) == 1:
+                if kind == "rate":
                     run.memory.append(memory(page, cdp))
             answer(page, kind, virtual, run)
-        run.memory.append(memory(page, cdp))
         browser.close()
     return run
 
@@ -260,7 +259,10 @@ def summary(run: Run) -> None:
     if run.start_delays:
         print(f"  click on Play to the robot's start: median {statistics.median(run.start_delays):.1f} ms, "
               f"max {max(run.start_delays):.1f} ms")
-    for when, m in zip(("at the first trial page", "at the end"), run.memory):
+    if not run.memory:
+        return
+    # Rating page against rating page (the same page): a growth is what the pages gone left behind.
+    for when, m in (("at the first rating page", run.memory[0]), (f"at the last ({len(run.memory)}th)", run.memory[-1])):
         pss = ", ".join(f"{k} {v:.0f}" for k, v in sorted(m["pss"].items()))
         print(f"  memory {when}: JS heap {m['heap_mb']:.1f} MB, {m['nodes']} DOM nodes, {m['listeners']} listeners; "
               f"robot GPU {m['gpu']}; Chromium PSS MB: {pss}")
