@@ -12,7 +12,7 @@ from tests.study.conftest import SMALL
 from tests.study.factories import create_stimuli, create_study
 from tests.study.helpers import run_to
 from tests.study.language_helpers import compiled_catalogues, english_left, german_catalogue, page_text
-from tests.study.test_participant_browser import browser_steps, drag, page, play_and_wait
+from tests.study.test_participant_browser import browser_steps, drag, next_page, page, play_and_wait
 
 __all__ = ["compiled_catalogues", "page"]  # fixtures, used by being imported (page: fails on a page error)
 pytestmark = [pytest.mark.browser, pytest.mark.django_db(transaction=True)]
@@ -42,6 +42,7 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
             page.screenshot(path=str(artifacts_dir / f"de-{name}.png"), full_page=True)
 
     page.goto(f"{live_server.url}/p/{participant.code}/")
+    next_page(page)  # the welcome page, taken: the steps after it are swapped in
     assert page.inner_text("#start-button") == "Starten"
     no_english(page, catalogue, "welcome")
     shot("welcome")
@@ -58,7 +59,7 @@ def test_a_whole_participant_run_in_german(page, live_server, artifacts_dir):
             # Without the tick (the browser's own check lifted): the server refuses, in German.
             page.evaluate("document.querySelector('input[name=agree]').required = false")
             page.click("button[type=submit]")
-            page.wait_for_selector("[data-testid=errors]")
+            next_page(page)  # the refused page, swapped in
             assert "Bitte setzen Sie das Häkchen" in page.inner_text("[data-testid=errors]")
             no_english(page, catalogue, "consent refused")
             shot("consent-refused")

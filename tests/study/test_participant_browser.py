@@ -50,8 +50,11 @@ def skip_rest_of_part_b(page, live_server, client: Client, participant) -> bool:
 
 def next_page(page, timeout: float = 30000) -> None:
     """Wait for a participant page not taken yet, and take it: the pages of a visit are swapped in
-    without a navigation (Turbo Drive), so the page before stays until the next one is in."""
-    page.wait_for_function("() => { const m = document.getElementById('step'); return m && !m.__taken; }",
+    without a navigation (Turbo Drive), so the page before stays until the next one is in; and
+    until Turbo has finished the visit (``aria-busy`` off the document; a submit in the few
+    milliseconds between the render and the visit's end would cancel the visit)."""
+    page.wait_for_function("() => { const m = document.getElementById('step');"
+                           " return m && !m.__taken && !document.documentElement.hasAttribute('aria-busy'); }",
                            timeout=timeout)
     page.evaluate("() => { document.getElementById('step').__taken = true; }")
 
@@ -109,6 +112,7 @@ after the first go through the same views with the test client, to keep the test
     participant = create_participants(study, 1)[0]
     taken: set[str] = set()
     page.goto(f"{live_server.url}/p/{participant.code}/")
+    next_page(page)  # the welcome page, taken: the steps after it are swapped in
     shot(page, artifacts_dir, "welcome", taken)
     page.click("#start-button")
     refreshed = False
