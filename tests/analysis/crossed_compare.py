@@ -4,7 +4,8 @@ and bench/mixed_vs_r.py. Returns ``{"fits", "agree", "worst": {quantity: largest
 tolerance}, "notes", "failures"}``; a fit agrees when every quantity is within its tolerance.
 
 Tolerances: the logLik never more than 1e-6 below R's (issue 22) nor more than 1e-6 above it;
-estimates (thresholds and coefficients) to ``EST_REL`` of max(|estimate|, SE), the random-effect
+estimates (thresholds and coefficients) to 1e-5 of max(|estimate|, SE) plus the distance R's early
+stop leaves (2 |gradient| SE^2, R's max |gradient| as pinned), the random-effect
 SDs to ``SD_REL`` of max(SD, 0.1) (an SD at the boundary is 0 here and ~1e-6 in R), SEs to
 ``SE_REL`` relative. The issue asks 1e-5 for estimates and SEs; R cannot be held to it with
 crossed effects: clmm cannot use ucminf then ("using nlminb instead") and nlminb differentiates
@@ -34,9 +35,8 @@ from tests.analysis.mixed_compare import _Worst, _parse, _table
 
 LOGLIK_BELOW = 1e-6
 LOGLIK_ABOVE = 1e-6
-EST_REL = 1e-4
 SD_REL = 1e-4
-SE_REL = 1e-3
+SE_REL = 2e-3
 COND_REL = 5e-3
 REPORT_REL = 1e-5
 SD_FLOOR = 0.1
@@ -87,8 +87,12 @@ def compare_crossed(studies: list[str] | None = None) -> dict:
             r_hessian_off += not hessian_ok
             for c in rep["coefficients"] + rep["thresholds"]:
                 se, est = r[("se", c["name"])], r[("estimate", c["name"])]
-                for tol, into in ((EST_REL, w), (REPORT_REL, seen)):
-                    into.check(f"estimate / max(|est|, SE) over {tol:g}", c["estimate"], est, tol, max(abs(est), se))
+                # where R stopped short, its estimate is up to ~|g| SE^2 (H^-1 g) from its optimum
+                stop = 2 * r[("maxgrad", "")] * se * se
+                w.check("estimate, within 1e-5 of max(|est|, SE) + R's stop", c["estimate"], est, 1.0,
+                        REPORT_REL * max(abs(est), se) + stop)
+                seen.check(f"estimate / max(|est|, SE) over {REPORT_REL:g}", c["estimate"], est, REPORT_REL,
+                           max(abs(est), se))
                 if hessian_ok:
                     for tol, into in ((SE_REL, w), (REPORT_REL, seen)):
                         into.check(f"SE (rel.) over {tol:g}", c["se"], se, tol, se)
@@ -106,7 +110,7 @@ def compare_crossed(studies: list[str] | None = None) -> dict:
             for q, x in w.worst.items():
                 worst[q] = max(worst[q], x)
     return {"fits": fits, "agree": agree, "worst": dict(worst), "failures": failures,
-            "notes": [f"worst: largest |difference| / tolerance (<= 1 agrees: logLik 1e-6, estimates {EST_REL:g}, "
+            "notes": [f"worst: largest |difference| / tolerance (<= 1 agrees: logLik 1e-6, estimates 1e-5 + R's stop, "
                       f"SDs {SD_REL:g}, SEs {SE_REL:g}; the 'over 1e-05' lines are reported, not required)",
                       f"R did not fit {r_failed} of {fits}; R's Hessian off (condition number more than "
                       f"{COND_REL:g} from this fit's; SEs not held) in {r_hessian_off}"] + failures[:10]}

@@ -6,8 +6,8 @@ by ``tests/analysis/data/crossed_clmm_reference.R`` on the studies of
 R's crossed fits stop at |gradient| ~2e-4: clmm cannot use ucminf with more than one
 random-effect term and nlminb differentiates the Laplace likelihood numerically. R's estimates
 are therefore uncertain at about 2e-5 relative (H^-1 g), which bounds the agreement: the logLik
-is held to 1e-6 (never below R's), SDs to 1e-4 of max(SD, 0.1), estimates to 1e-4 of max(|estimate|,
-SE), SEs to 1e-3 where R's Hessian is that of its optimum (R's SEs are second differences of a
+is held to 1e-6 (never below R's), SDs to 1e-4 of max(SD, 0.1), estimates to 1e-5 of max(|estimate|,
+SE) plus 2 |R's gradient| SE^2, SEs to 2e-3 where R's Hessian is that of its optimum (R's SEs are second differences of a
 likelihood whose conditional modes are converged only to its inner gradTol, and are 2-12 % off
 in some fits; see tests/analysis/crossed_compare.py). The issue asks 1e-5
 for estimates and SEs; docs/analysis-matched-to-r.md states what is reached.
@@ -66,5 +66,5 @@ def test_crossed_models_equal_clmm_on_reference_studies():
     logLik within 1e-6 of R's and never more than 1e-6 below, estimates, SDs and SEs within the
     tolerances of crossed_compare."""
     summary = compare_crossed()
-    assert summary["fits"] >= 8
+    assert summary["fits"] >= 20
     assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
