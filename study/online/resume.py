@@ -11,9 +11,9 @@ participant. The same id coming back resumes only with that cookie or with the p
 per-session value (``study.protocol.SESSION_PARAMETERS``, e.g. Prolific's ``SESSION_ID``) as it
 came the first time.
 
-Every page of a bound browser checks its cookie. Checking a signature is two SHA-256 HMACs (about
-0.03 ms, 0.09 ms on the loaded two-core machine: ``bench/participant_requests.py``), and a
-browser sends the same value on every page, so each process keeps the verdict on the last
+Every page of a bound browser checks its cookie. Checking a signature is two SHA-256 HMACs (0.09
+ms a page on the loaded two-core machine, docs/benchmarks.md), and a browser sends the same value
+on every page, so each process keeps the verdict on the last
 ``VERIFIED_MAX`` values it checked (the code and the signing time, or forged), keyed by the
 value, the salt and the signing keys; only the age is computed again on each request. A value is
 accepted from the cache exactly when Django's own check would accept it.

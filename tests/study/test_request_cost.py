@@ -30,18 +30,26 @@ def seen_now(participant: Participant) -> None:
     Participant.objects.filter(pk=participant.pk).update(last_seen_at=timezone.now())
 
 
-def test_a_page_load_soon_after_the_last_is_one_query_and_writes_nothing(participant):
+def test_a_page_load_soon_after_the_last_is_one_query_and_writes_nothing(participant, monkeypatch):
     """A started participant's page loaded within SEEN_RESOLUTION of the last one heard is one
-    query (the participant with its study; the plan comes from the process' cache) and leaves
-    last_seen_at as it was."""
+    query (the participant with its study; the plan comes from the process' cache), leaves
+    last_seen_at as it was and writes nothing to the shared cache."""
+    from django.core.cache import caches
+
     client = Client()
     assert client.get(url(participant)).status_code == 200  # the process reads the unchanging part once
     seen_now(participant)
     before = Participant.objects.get(pk=participant.pk).last_seen_at
+    written = []
+    shared = caches["default"]
+    for name in ("set", "add", "incr", "set_many", "delete"):
+        real = getattr(shared, name)
+        monkeypatch.setattr(shared, name, lambda *a, _real=real, _name=name, **k: written.append(_name) or _real(*a, **k))
     with CaptureQueriesContext(connection) as queries:
         assert client.get(url(participant)).status_code == 200
     assert len(statements(queries)) == 1 and statements(queries)[0].startswith("SELECT")
     assert Participant.objects.get(pk=participant.pk).last_seen_at == before
+    assert written == []
 
 
 def test_a_heartbeat_soon_after_the_last_writes_nothing_and_a_later_one_does(participant):
