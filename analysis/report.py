@@ -219,6 +219,10 @@ def _h3_blocks(r: dict) -> list[tuple]:
                        "the paper's naive ordinal logit and its participant-clustered version are "
                        "shown beside it (verdict on the naive model alone: "
                        f"{h['naive_only']['verdict']})."))
+        for scale, m in h.get("models", {}).items():
+            b.append(("p", f"H3 on {scale}: the {m['model']}"
+                           + (f" (the item-level model was not used: {m['item_model_not_used']})"
+                              if m.get("item_model_not_used") else "") + "."))
         b.append(("table", "godspeed_mixed_contrasts"))
         b.append(("table", "h3_equivalence"))
     return b
@@ -232,7 +236,8 @@ def _mixed_blocks(r: dict) -> list[tuple]:
     b = [("h2", "Repeated measures: mixed models"),
          ("p", f"The paper's models treat each participant's trials and questionnaires as "
                f"independent. These models do not: cumulative link mixed models with a participant "
-               f"random intercept (Likert items at trial level, Godspeed medians), linear mixed models "
+               f"random intercept (Likert items at trial level, with a crossed animation intercept; "
+               f"Godspeed medians; Godspeed items, with a crossed item intercept), linear mixed models "
                f"of the sliders with crossed participant and animation intercepts, and the two-way "
                f"v_cond x a_cond repeated-measures ANOVA. {mm['settings']['n_participants']} "
                f"participants.")]
@@ -241,6 +246,9 @@ def _mixed_blocks(r: dict) -> list[tuple]:
         b.append(("p", f"The Godspeed CLMMs use adaptive Gauss-Hermite quadrature with "
                        f"{st['godspeed_nagq']} nodes, not the Laplace approximation, because "
                        f"{st['godspeed_nagq_why']}."))
+    if st.get("godspeed_items_why"):
+        b.append(("p", "The Godspeed item models and the Likert models use the Laplace approximation: "
+                       + st["godspeed_items_why"] + "."))
     sds = [rep["random_intercept_sd"] for rep in mm["clmm"]["godspeed"].values() if not rep.get("error")]
     if sds:
         b.append(("p", "CLMM coefficients are conditional (subject-specific) log odds: the effect for one "
@@ -250,13 +258,23 @@ def _mixed_blocks(r: dict) -> list[tuple]:
                        + " times the population-averaged ones (sqrt(1 + 0.346^2 SD^2), Zeger, Liang and "
                          "Albert 1988), so larger than the naive coefficients without meaning a larger "
                          "effect."))
-    b.append(("p", "The linear mixed models have random intercepts only: by-participant random slopes for "
-                   "v_cond and a_cond (Barr et al. 2013) are not fitted by this analysis; the two-way "
-                   "repeated-measures ANOVA on cell means, which allows every participant-by-condition "
-                   "deviation, stands beside them."))
+    b.append(("p", lmm_slopes_sentence(mm["lmm"])))
     for t in ("mixed_clmm", "mixed_contrasts", "mixed_lmm", "mixed_variance", "vad_anova2"):
         b.append(("table", t))
     return b
+
+
+def lmm_slopes_sentence(lmm: dict) -> str:
+    """The random-slopes rule of the linear mixed models and, per rating, the model it chose
+    and why."""
+    parts = []
+    for dv, rep in lmm.items():
+        re = rep.get("random_effects") or {}
+        steps = "; ".join(f"{s['structure']}: {s.get('error') or s.get('decision', '')}" for s in re.get("path", []))
+        parts.append(f"{dv}: {rep.get('formula')} ({steps})")
+    rule = next((rep["random_effects"]["rule"] for rep in lmm.values() if rep.get("random_effects")), None)
+    return ("The linear mixed models have by-participant random slopes for v_cond and a_cond where the "
+            f"data carry them; the rule: {rule}. " if rule else "") + "Models: " + "; ".join(parts) + "."
 
 
 def attenuation(sd: float) -> float:
