@@ -310,6 +310,7 @@ BOUNDARY_PROBES = (1e-3, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0)
 # element of T, across 0 too), forward in phi = theta^2 (bounded at 0)
 GRADIENT_STEP = 1e-6
 PHI_STEP = 1e-9
+SINGULAR_RESTART = 0.2  # a second start, T = 0.2 I, where correlated slopes end singular
 
 
 def _start(cr: _Cross) -> np.ndarray:
@@ -364,6 +365,12 @@ def _minimise(cr: _Cross) -> tuple[np.ndarray, int]:
     for start in starts:
         theta = run(start)
         if best is None or reml_deviance(cr, theta) < reml_deviance(cr, best):
+            best = theta
+    if not squared and np.any(bounded & (best < 1e-6)):
+        # a singular correlated fit can be a local optimum: from T = I the search stopped 0.043
+        # above lme4's criterion in s106_n12_unbalanced (valence), from T = 0.2 I it reached it
+        theta = run(SINGULAR_RESTART * _start(cr))
+        if reml_deviance(cr, theta) < reml_deviance(cr, best):
             best = theta
     for _ in range(int(bounded.sum())):                # each restart frees at least one component
         f0, moved = reml_deviance(cr, best), None

@@ -43,8 +43,9 @@ SLOPES_SEEDS = (101,)
 
 @pytest.mark.slow
 def test_lmm_random_slopes_equal_lme4_on_reference_studies():
-    """On 8 reference studies (seed 101 x 12/24/60 participants x balanced/unbalanced, seed 102 x 12
-    participants, where R drops a zero-variance slope): the
+    """On 9 reference studies (seed 101 x 12/24/60 participants x balanced/unbalanced, seed 102 x 12
+    participants, where R drops a zero-variance slope, and s106_n12_unbalanced, where the search
+    from T = I stopped at a local optimum): the
     fallback rule takes lme4's path (correlated slopes, uncorrelated, zero-variance slopes
     dropped, intercepts) and makes R's choice for every rating; every model on R's path has a
     REML logLik never more than 1e-6 below lme4's, estimates and SEs (fixed effects, EMM
@@ -53,8 +54,9 @@ def test_lmm_random_slopes_equal_lme4_on_reference_studies():
     (mixed_compare.VAR_REL_SLOPES). R: tests/analysis/data/lmm_slopes_reference.R."""
     studies = [key(s, n, v) for s in SLOPES_SEEDS for n in SIZES for v in VARIANTS]
     studies += [key(102, 12, v) for v in VARIANTS]           # the rule's third step in R
+    studies += [key(106, 12, "unbalanced")]                 # a local optimum from T = I (valence)
     summary = compare_lmm_slopes(studies)
-    assert summary["decisions"] == 24
+    assert summary["decisions"] == 27
     assert summary["decisions_agree"] == summary["decisions"], summary["failures"]
     assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
 
