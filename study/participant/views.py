@@ -17,6 +17,7 @@ from django.db import transaction
 from django.http import Http404, HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 from django.utils import timezone
+from django.utils.safestring import mark_safe
 from django.utils.translation import gettext as _
 from django.views.decorators.cache import never_cache
 from django.views.decorators.http import require_http_methods, require_POST
@@ -31,6 +32,7 @@ from study.participant.progress import progress_of
 from study.participant.query import participant_by_code
 from study.participant.steps import HANDLERS, trial_of
 from study.security.ratelimit import limit_code_guesses
+from study.stimuli.served import anonymised_json
 from study.wording.texts import Wording, for_study, participant_language
 
 TEMPLATE_DIR = "study/participant/"
@@ -70,6 +72,8 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form,
     if trial is not None and step["kind"] in ("watch", "rate", "likert"):
         ctx["n_animations"] = trial.n_stimuli() if step["kind"] == "watch" else 1
         ctx["play_phase"] = {"watch": "watch", "rate": "rating", "likert": "likert"}[step["kind"]]
+    if trial is not None and step["kind"] in ("watch", "rate") and not study.uses_server_robot:
+        ctx["first_animation"] = first_animation(trial)
     if step["kind"] == "rate":
         ctx["sliders"] = [{"name": n, "left": wording[f"slider.{n}.left"], "right": wording[f"slider.{n}.right"],
                            "icons": protocol.SLIDER_ICONS[n], "bound": form[n]} for n, _l, _r in protocol.SLIDERS]
@@ -78,6 +82,14 @@ def context_for(participant: Participant, step: dict, trial: Trial | None, form,
     if step["kind"] == "debrief":
         ctx["completion_code"], ctx["completion_url"] = study.completion_target(participant)
     return ctx
+
+
+def first_animation(trial: Trial) -> str:
+    """The trial's first animation, anonymised (what ``/trial/<id>/animation/0.json`` serves),
+    written into the watch and rating pages: the page's Play needs no request after the page is
+    in. ``<`` is escaped as JSON allows (``\\u003c``), so the text cannot end its ``<script>``."""
+    stimulus = trial.stimulus_at(0)
+    return mark_safe(anonymised_json(stimulus, 0).decode().replace("<", "\\u003c")) if stimulus else ""
 
 
 def js_text(wording: Wording) -> dict[str, str]:

@@ -294,3 +294,36 @@ def test_participant_pages_use_the_sliders_words(participant):
         assert f"{left} – {right}" in intro
     assert "valence (Displeased – Pleased)" in debrief and "arousal (Inactive – Active)" in debrief
     assert "unpleasant" not in debrief and "calm to excited" not in debrief
+
+
+def test_watch_and_rating_pages_carry_their_first_animation_anonymised(participant):
+    """A watch or rating page with the virtual Pepper carries its first animation as the animation
+    address serves it (the same bytes: anonymised, no stimulus id), so its Play needs no request;
+    a Likert page (its robot collapsed) carries none."""
+    import json
+    import re
+
+    client = Client()
+    for kind in ("watch", "rate", "likert"):
+        run_to(client, participant, kind)
+        page = client.get(url(participant)).content.decode()
+        found = re.search(r'<script type="application/json" id="first-animation">(.*?)</script>', page, re.S)
+        if kind == "likert":
+            assert found is None
+            continue
+        trial = re.search(r'data-trial="(\d+)"', page).group(1)
+        served = client.get(f"{url(participant)}trial/{trial}/animation/0.json").content.decode()
+        assert found and json.loads(found.group(1)) == json.loads(served)
+        assert json.loads(found.group(1))["id"] == "animation-1" and "Designed_" not in page and "gen_" not in page
+
+
+def test_a_lab_robot_page_carries_no_animation(stimuli):
+    """With a lab robot the page plays nothing itself: no animation in it."""
+    from study.participant.plan import start_participant
+    from tests.study.conftest import SMALL
+    from tests.study.factories import create_study
+
+    lab = start_participant(create_participants(create_study(name="lab", counts=SMALL, robot_address="tcp://127.0.0.1:9559"), 1)[0])
+    client = Client()
+    run_to(client, lab, "rate")
+    assert b'id="first-animation"' not in client.get(url(lab)).content

@@ -86,14 +86,6 @@
     if (submittedFrom === window.location.href) window.Turbo.session.history.push(new URL(window.location.href));
     submittedFrom = null;
   });
-  // The first animation of the page coming in is asked for as soon as its HTML is here, while
-  // Turbo renders it (the page's own request would wait for the render).
-  let early = null;  // {url, json: Promise}
-  document.addEventListener("turbo:before-render", (event) => {
-    const next = event.detail.newBody.querySelector("main#step[data-animation-url]");
-    early = next && next.dataset.serverRobot !== "true" ? { url: next.dataset.animationUrl, json: getAnimation(next.dataset.animationUrl) } : null;
-    if (early) early.json.catch(() => {});  // the page's own request reports a failure
-  });
   document.addEventListener("turbo:before-render", leave);
   // A page that could not be fetched at all (the network gone, the server down): a full load of
   // the participant's address, so the browser says what is wrong and, once it can, the server
@@ -208,8 +200,10 @@
 
     function virtualPlayer() {
       const cache = {};
-      if (early && early.url === animationUrl(0)) cache[0] = early.json;
-      early = null;
+      // The watch and rating pages carry their first animation (views.first_animation): Play
+      // waits for no request.
+      const inline = document.getElementById("first-animation");
+      if (inline) cache[0] = Promise.resolve().then(() => JSON.parse(inline.textContent));
       const fetchAnimation = (i) => (cache[i] = cache[i] || getAnimation(animationUrl(i)));
       // Fetch every animation of the trial up front (one after the other, to spare the server),
       // so a series plays without a pause.
