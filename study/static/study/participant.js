@@ -234,9 +234,9 @@
       }
       // Play is offered once the robot can play at once: it is built and drawn (on this visit's
       // first trial page: its modules loaded, its WebGL scene compiled), stands as a new robot
-      // does, and the first animation is here. Later pages find it built: they only reset it and
-      // wait for the animation (the reset pose is drawn with the next display frame; a click
-      // before that plays at once all the same, the play running on the page's clock).
+      // does, and the first animation is here (in the page: views.first_animation). Later pages
+      // find it built and only reset it (the reset pose is drawn with the next display frame; a
+      // click before that plays at once all the same, the play running on the page's clock).
       playButton.disabled = true;
       const built = robot !== null && robot.stage === stageEl;
       if (!built) {
