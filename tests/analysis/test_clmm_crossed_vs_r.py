@@ -66,5 +66,5 @@ def test_crossed_models_equal_clmm_on_reference_studies():
     logLik within 1e-6 of R's and never more than 1e-6 below, estimates, SDs and SEs within the
     tolerances of crossed_compare."""
     summary = compare_crossed()
-    assert summary["fits"] >= 20
+    assert summary["fits"] >= 24
     assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
