@@ -210,9 +210,10 @@ PROBE_SD = 0.05       # ... and left there unless the likelihood rises from 0 to
 
 
 def _minimise(lik, psi: np.ndarray, free: np.ndarray, p_fixed: int, stop_near_zero: bool):
-    """BFGS on the analytic gradient over the free components of psi; (psi, iterations). With
-    ``stop_near_zero`` it stops as soon as a free SD falls below NEAR_ZERO_SD: the likelihood
-    is even in each SD, flat at 0, and BFGS in log SD would only crawl towards the boundary."""
+    """BFGS on the analytic gradient over the free components of psi; (psi, iterations, whether
+    it stopped early). With ``stop_near_zero`` it stops as soon as a free SD falls below
+    NEAR_ZERO_SD: the likelihood is even in each SD, flat at 0, and BFGS in log SD would only
+    crawl towards the boundary."""
     def full(x):
         out = psi.copy()
         out[free] = x
@@ -222,14 +223,17 @@ def _minimise(lik, psi: np.ndarray, free: np.ndarray, p_fixed: int, stop_near_ze
         val, g = lik.value_grad(full(x))
         return val, g[free]
 
+    early = []
+
     def near_zero(intermediate_result):
         sds = lik.sds(full(intermediate_result.x))
         if np.any((sds < NEAR_ZERO_SD) & free[p_fixed:]):
+            early.append(True)
             raise StopIteration
 
     res = optimize.minimize(f, psi[free], jac=True, method="BFGS", options={"gtol": 1e-8, "maxiter": 500},
                             callback=near_zero if stop_near_zero else None)
-    return full(res.x), int(res.nit)
+    return full(res.x), int(res.nit), bool(early)
 
 
 def _fit(lik, start: np.ndarray, p_fixed: int):
@@ -239,7 +243,7 @@ def _fit(lik, start: np.ndarray, p_fixed: int):
     SD, so 0 is a stationary point, a maximum along the SD when it falls from 0), in which case
     the fit runs on with it free. Returns (psi, free mask, iterations)."""
     free = np.ones(len(start), dtype=bool)
-    psi, iterations = _minimise(lik, start, free, p_fixed, stop_near_zero=True)
+    psi, iterations, rerun = _minimise(lik, start, free, p_fixed, stop_near_zero=True)
     probed = set()
     while True:
         sds = lik.sds(psi)
@@ -250,8 +254,9 @@ def _fit(lik, start: np.ndarray, p_fixed: int):
         probed.add(k)
         lik.zero[k] = True
         free[p_fixed + k] = False
-        psi, nit = _minimise(lik, psi, free, p_fixed, stop_near_zero=True)
+        psi, nit, _ = _minimise(lik, psi, free, p_fixed, stop_near_zero=True)
         iterations += nit
+        rerun = True
         at_zero = lik.value_grad(psi, grad=False)
         probe = psi.copy()
         probe[p_fixed + k] = np.log(PROBE_SD)
@@ -259,14 +264,14 @@ def _fit(lik, start: np.ndarray, p_fixed: int):
         rises = lik.value_grad(probe, grad=False) < at_zero - 1e-9
         if rises:                                       # an interior optimum: fit on with it free
             free[p_fixed + k] = True
-            psi, nit = _minimise(lik, probe, free, p_fixed, stop_near_zero=False)
+            psi, nit, _ = _minimise(lik, probe, free, p_fixed, stop_near_zero=False)
             iterations += nit
         else:
             lik.zero[k] = True
         lik.value_grad(psi, grad=False)                    # the modes back at psi
-    if not free[p_fixed:].all() or np.any(lik.sds(psi) >= NEAR_ZERO_SD):
+    if rerun:
         # converge fully once more (an early stop may have left the rest short of the optimum)
-        psi, nit = _minimise(lik, psi, free, p_fixed, stop_near_zero=False)
+        psi, nit, _ = _minimise(lik, psi, free, p_fixed, stop_near_zero=False)
         iterations += nit
     return psi, free, iterations
 
