@@ -12,7 +12,8 @@ from generator.library_key import library_key
 from robot.animation import Animation
 from robot.pepper import JOINT_NAMES, LED_COLUMNS, STAND_INIT
 from study import protocol
-from study.models import LibraryVersion, Stimulus, Study
+from study.models import LibraryVersion, ServedAnimation, Stimulus, Study
+from study.stimuli import served
 
 AXES = ("LD1", "LD2", "LD3")
 LONGITUDES = range(8)
@@ -59,7 +60,12 @@ def create_stimuli(n_frames: int = 5, fps: float = 25.0, n_designed: int = 36, l
                     rows.append(Stimulus.from_animation(
                         anim, "generated", v_cond=v_cond, a_cond=a_cond, c=c, radius=radius, axis=axis,
                         longitude=longitude, checkpoint=library.checkpoint, library=library))
-    return Stimulus.objects.bulk_create(rows)
+    created = Stimulus.objects.bulk_create(rows)
+    # The page's encoding of each, as the importer stores it (study.stimuli.served.store): so a
+    # page load in a test reads it, as in a real study, instead of writing it on first use.
+    ServedAnimation.objects.bulk_create([ServedAnimation(stimulus=s, sha256=s.sha256, body=served.encode(s.animation_json))
+                                         for s in created])
+    return created
 
 
 def create_study(name: str = "test-study", owner_name: str = "experimenter", **fields) -> Study:

@@ -162,7 +162,8 @@ def snapshot() -> dict:
     is not an answer): what a refused request must leave as it was."""
     rows = {}
     for model in [*apps.get_app_config("study").get_models(), get_user_model()]:
-        values = sorted(model.objects.values(), key=lambda r: r["id"])
+        pk = model._meta.pk.attname  # not always "id": a served animation is keyed by its stimulus
+        values = sorted(model.objects.values(), key=lambda r: r[pk])
         for r in values:
             r.pop("last_seen_at", None)
             r.pop("last_login", None)
