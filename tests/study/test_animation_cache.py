@@ -52,10 +52,12 @@ def test_a_worker_reads_a_body_once_then_serves_it_from_memory(stimuli):
 
 
 def test_a_stimulus_stored_otherwise_is_encoded_once_and_stored(stimuli, monkeypatch):
-    """The test factories bulk-create stimuli without bodies: the first fetch encodes and stores
-    the body, and another worker then reads it without encoding."""
+    """A stimulus stored without its body (not by the importer: here the factories' body is
+    deleted): the first fetch encodes and stores the body, and another worker then reads it
+    without encoding."""
     stimulus = Stimulus.objects.defer("animation_json").first()
-    assert not ServedAnimation.objects.filter(stimulus=stimulus).exists()
+    ServedAnimation.objects.filter(stimulus=stimulus).delete()
+    served._body.cache_clear()
     first = served.anonymised_json(stimulus, 0)
     assert ServedAnimation.objects.filter(stimulus=stimulus, sha256=stimulus.sha256).exists()
     served._body.cache_clear()  # another worker
