@@ -41,8 +41,15 @@ def test_lmm_equals_lme4_on_reference_studies():
 SLOPES_SEEDS = (101,)
 
 
+# One test per study, so that pytest-xdist spreads them over its workers (together they take minutes).
+SLOPES_STUDIES = ([key(s, n, v) for s in SLOPES_SEEDS for n in SIZES for v in VARIANTS]
+                  + [key(102, 12, v) for v in VARIANTS]        # the rule's third step in R
+                  + [key(106, 12, "unbalanced")])              # a local optimum from T = I (valence)
+
+
 @pytest.mark.slow
-def test_lmm_random_slopes_equal_lme4_on_reference_studies():
+@pytest.mark.parametrize("study_key", SLOPES_STUDIES)
+def test_lmm_random_slopes_equal_lme4_on_reference_studies(study_key):
     """On 9 reference studies (seed 101 x 12/24/60 participants x balanced/unbalanced, seed 102 x 12
     participants, where R drops a zero-variance slope, and s106_n12_unbalanced, where the search
     from T = I stopped at a local optimum): the
@@ -52,11 +59,8 @@ def test_lmm_random_slopes_equal_lme4_on_reference_studies():
     contrasts) to 1e-6 relative, F to 2e-6 (mixed_compare.F_REL_SLOPES), df to 2e-5 relative (mixed_compare.DF_REL_SLOPES; 1e-3 near
     the boundary) and p to 1e-5, the variances and covariances to 1e-5 of the residual variance
     (mixed_compare.VAR_REL_SLOPES). R: tests/analysis/data/lmm_slopes_reference.R."""
-    studies = [key(s, n, v) for s in SLOPES_SEEDS for n in SIZES for v in VARIANTS]
-    studies += [key(102, 12, v) for v in VARIANTS]           # the rule's third step in R
-    studies += [key(106, 12, "unbalanced")]                 # a local optimum from T = I (valence)
-    summary = compare_lmm_slopes(studies)
-    assert summary["decisions"] == 27
+    summary = compare_lmm_slopes([study_key])
+    assert summary["decisions"] == 3  # valence, arousal, dominance
     assert summary["decisions_agree"] == summary["decisions"], summary["failures"]
     assert summary["agree"] == summary["fits"], (summary["failures"], summary["worst"])
 
