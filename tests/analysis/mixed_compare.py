@@ -112,19 +112,7 @@ def compare_lmm(studies: list[str] | None = None, big: bool = False) -> dict:
             for c in rep["variance_components"]:
                 v = r[("variance", c["group"])]
                 w.check("variance (rel. to residual)", c["variance"], v, REL, r[("variance", "Residual")])
-            for a in rep["anova"]:
-                w.check("F (rel.)", a["F"], r[("F value", a["term"])], REL, max(1.0, r[("F value", a["term"])]))
-                w.check("F den. df (rel.)" + tag, a["den_df"], r[("DenDF", a["term"])], df_tol, r[("DenDF", a["term"])])
-                w.check("F p" + tag, a["p"], r[("Pr(>F)", a["term"])], p_tol)
-            for factor, names in EMM_NAMES.items():
-                got = {c["contrast"]: c for c in rep["emmeans"][factor]}
-                for name in names:
-                    c, se = got[name], r[("emm_SE", name)]
-                    w.check("EMM contrast (rel.)", c["estimate"], r[("emm_estimate", name)], REL,
-                            max(abs(r[("emm_estimate", name)]), se))
-                    w.check("EMM SE (rel.)", c["se"], se, REL, se)
-                    w.check("EMM df (rel.)" + tag, c["df"], r[("emm_df", name)], df_tol, r[("emm_df", name)])
-                    w.check("EMM p" + tag, c["p"], r[("emm_p.value", name)], p_tol)
+            _compare_tests(w, rep, r, tag, df_tol, p_tol, REL)
             fits += 1
             n_near += near
             agree += not w.bad
@@ -220,6 +208,11 @@ def _compare_lmm_report(w: _Worst, rep: dict, r: dict, tag: str, df_tol: float, 
         w.check("covariance (rel. to residual)", got, want, VAR_REL_SLOPES, resid)
     if ("F value", "v_cond") not in r:
         return
+    _compare_tests(w, rep, r, tag, df_tol, p_tol, f_tol)
+
+
+def _compare_tests(w: _Worst, rep: dict, r: dict, tag: str, df_tol: float, p_tol: float, f_tol: float) -> None:
+    """An LMM report's type III F tests and EMM contrasts against lmerTest's and emmeans'."""
     for a in rep["anova"]:
         w.check("F (rel.)", a["F"], r[("F value", a["term"])], f_tol, max(1.0, r[("F value", a["term"])]))
         w.check("F den. df (rel.)" + tag, a["den_df"], r[("DenDF", a["term"])], df_tol, r[("DenDF", a["term"])])
